@@ -1,0 +1,1 @@
+"""Stand-in data sets: seeded generators that write the formats real data comes in."""

@@ -1,0 +1,262 @@
+"""The embedded, on-disk store backend: pyoxigraph (RocksDB underneath).
+
+DESIGN.md chose it for bulk-load speed and complete SPARQL 1.1. Loads and updates are
+transactional in Oxigraph itself; ``transaction()`` gathers several operations into one commit.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO
+
+import pyoxigraph as ox
+
+from semrob import vocab
+from semrob.errors import KnowledgeBaseLockedError, ParseError, QueryError, StoreError
+from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
+                             Transaction)
+
+RDF_FORMATS: dict[RdfSyntax, ox.RdfFormat] = {
+    RdfSyntax.TURTLE: ox.RdfFormat.TURTLE,
+    RdfSyntax.RDFXML: ox.RdfFormat.RDF_XML,
+    RdfSyntax.NTRIPLES: ox.RdfFormat.N_TRIPLES,
+    RdfSyntax.NQUADS: ox.RdfFormat.N_QUADS,
+    RdfSyntax.TRIG: ox.RdfFormat.TRIG,
+}
+RESULT_FORMATS: dict[ResultFormat, ox.QueryResultsFormat] = {
+    ResultFormat.JSON: ox.QueryResultsFormat.JSON,
+    ResultFormat.XML: ox.QueryResultsFormat.XML,
+    ResultFormat.CSV: ox.QueryResultsFormat.CSV,
+    ResultFormat.TSV: ox.QueryResultsFormat.TSV,
+}
+_QUAD_SYNTAXES = {RdfSyntax.NQUADS, RdfSyntax.TRIG}
+
+# A SPARQL request is an update when its first keyword after the prologue is one of these.
+_UPDATE_KEYWORDS = re.compile(
+    r"^\s*(INSERT|DELETE|LOAD|CLEAR|CREATE|DROP|COPY|MOVE|ADD|WITH)\b", re.IGNORECASE)
+_PROLOGUE = re.compile(r"^\s*(?:#[^\n]*\n|PREFIX\s+[^:\s]*:\s*<[^>]*>|BASE\s*<[^>]*>|\s+)",
+                       re.IGNORECASE)
+
+
+def is_update(sparql: str) -> bool:
+    """True when the SPARQL text is an update rather than a query."""
+    text = sparql
+    while True:
+        m = _PROLOGUE.match(text)
+        if not m or not m.group(0):
+            break
+        text = text[m.end():]
+    return bool(_UPDATE_KEYWORDS.match(text))
+
+
+def _ntriples_term(term: Term | GraphName) -> str:
+    return str(term)  # pyoxigraph prints terms in N-Triples syntax, valid in SPARQL data blocks
+
+
+class OxigraphStore:
+    """A ``Store`` on a pyoxigraph database directory (or in memory when ``path`` is None)."""
+
+    capabilities = (Capability.QUERY | Capability.UPDATE | Capability.NAMED_GRAPHS
+                    | Capability.TRANSACTIONS | Capability.BULK_LOAD | Capability.PERSISTENT
+                    | Capability.EXPORT)
+
+    def __init__(self, path: Path | None = None) -> None:
+        self.path = path
+        try:
+            self._store = ox.Store(str(path)) if path is not None else ox.Store()
+        except OSError as exc:
+            if "lock" in str(exc).lower():
+                raise KnowledgeBaseLockedError(
+                    "the store is open in another process", where=str(path)) from exc
+            raise StoreError(f"cannot open the store: {exc}", where=str(path)) from exc
+        self._prefixes = vocab.sparql_prefixes()
+
+    # --- reading -------------------------------------------------------------------------------
+    def quads(self, subject: Term | None = None, predicate: ox.NamedNode | None = None,
+              obj: Term | None = None, graph: GraphName | None = None) -> Iterator[ox.Quad]:
+        """Quads matching a pattern (``None`` matches anything)."""
+        return self._store.quads_for_pattern(subject, predicate, obj, graph)
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    def graphs(self) -> list[ox.NamedNode | ox.BlankNode]:
+        """The named graphs present."""
+        return list(self._store.named_graphs())
+
+    def _run_query(self, sparql: str, union: bool):
+        try:
+            return self._store.query(sparql, prefixes=self._prefixes,
+                                     use_default_graph_as_union=union)
+        except SyntaxError as exc:
+            raise QueryError(f"SPARQL syntax error: {exc}", where="query") from exc
+        except (ValueError, OSError, RuntimeError) as exc:
+            raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
+
+    def query(self, sparql: str, *, union: bool = True) -> QueryResult:
+        """Evaluate a SPARQL 1.1 query and materialise its answer."""
+        if is_update(sparql):
+            raise QueryError("this is a SPARQL update; use update()", where="query")
+        answer = self._run_query(sparql, union)
+        if isinstance(answer, ox.QueryBoolean):
+            return QueryResult(kind="ask", boolean=bool(answer))
+        if isinstance(answer, ox.QuerySolutions):
+            names = tuple(v.value for v in answer.variables)
+            try:
+                rows = tuple(tuple(sol[i] for i in range(len(names))) for sol in answer)
+            except (ValueError, OSError, RuntimeError) as exc:
+                raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
+            return QueryResult(kind="select", variables=names, rows=rows)
+        try:
+            return QueryResult(kind="graph", triples=tuple(answer))
+        except (ValueError, OSError, RuntimeError) as exc:
+            raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
+
+    def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
+                         union: bool = True) -> bytes:
+        """Evaluate a query and serialise the answer (results formats, or RDF for graphs)."""
+        if is_update(sparql):
+            raise QueryError("this is a SPARQL update; use update()", where="query")
+        answer = self._run_query(sparql, union)
+        try:
+            if isinstance(answer, ox.QueryTriples):
+                syntax = fmt if isinstance(fmt, RdfSyntax) else RdfSyntax.NTRIPLES
+                return answer.serialize(format=RDF_FORMATS[syntax])
+            results_fmt = fmt if isinstance(fmt, ResultFormat) else ResultFormat.JSON
+            return answer.serialize(format=RESULT_FORMATS[results_fmt])
+        except (ValueError, OSError, RuntimeError) as exc:
+            raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
+
+    # --- writing -------------------------------------------------------------------------------
+    def update(self, sparql: str) -> None:
+        """Apply a SPARQL 1.1 update atomically."""
+        try:
+            self._store.update(sparql, prefixes=self._prefixes)
+        except SyntaxError as exc:
+            raise QueryError(f"SPARQL update syntax error: {exc}", where="update") from exc
+        except (ValueError, OSError, RuntimeError) as exc:
+            raise QueryError(f"SPARQL update failed: {exc}", where="update") from exc
+
+    def add(self, quads: Iterable[ox.Quad]) -> None:
+        """Add quads in one transaction."""
+        try:
+            self._store.extend(quads)
+        except OSError as exc:
+            raise StoreError(f"adding quads failed: {exc}") from exc
+
+    def remove(self, quads: Iterable[ox.Quad]) -> None:
+        """Remove quads in one transaction."""
+        with self.transaction() as tx:
+            tx.remove(quads)
+
+    def load(self, source: Path | bytes, syntax: RdfSyntax, *, graph: ox.NamedNode,
+             base_iri: str | None = None, bulk: bool = False) -> None:
+        """Parse a document into one named graph; atomic unless ``bulk`` (faster, for staging)."""
+        where = str(source) if isinstance(source, Path) else "input"
+        kwargs = {"format": RDF_FORMATS[syntax], "base_iri": base_iri, "to_graph": graph}
+        if isinstance(source, Path):
+            kwargs["path"] = str(source)
+        else:
+            kwargs["input"] = source
+        try:
+            (self._store.bulk_load if bulk else self._store.load)(**kwargs)
+        except SyntaxError as exc:
+            raise ParseError(f"malformed {syntax.value}: {exc}", where=where) from exc
+        except (ValueError, OSError) as exc:
+            raise ParseError(f"cannot load {syntax.value}: {exc}", where=where) from exc
+
+    @contextmanager
+    def transaction(self) -> Iterator[Transaction]:
+        """Gather adds, removes and updates; commit them together when the block ends cleanly."""
+        tx = Transaction()
+        yield tx
+        if not tx.empty:
+            self._commit(tx)
+
+    def _commit(self, tx: Transaction) -> None:
+        if not tx.removed and not tx.updates:
+            self.add(tx.added)
+            return
+        has_bnodes = any(isinstance(t, ox.BlankNode) for q in tx.removed + tx.added
+                         for t in (q.subject, q.object, q.graph_name))
+        if not has_bnodes:
+            parts = []
+            if tx.removed:
+                parts.append("DELETE DATA { " + " ".join(map(_quad_pattern, tx.removed)) + " }")
+            if tx.added:
+                parts.append("INSERT DATA { " + " ".join(map(_quad_pattern, tx.added)) + " }")
+            parts.extend(tx.updates)
+            self.update(" ;\n".join(parts))
+            return
+        # SPARQL data blocks cannot name existing blank nodes: apply in steps and undo on failure.
+        present = [q for q in tx.removed if q in self._store]
+        for q in present:
+            self._store.remove(q)
+        try:
+            for sparql in tx.updates:
+                self.update(sparql)
+            self.add(tx.added)
+        except Exception:
+            self._store.extend(present)
+            raise
+
+    # --- export --------------------------------------------------------------------------------
+    def export(self, out: IO[bytes], syntax: RdfSyntax, *, graph: GraphName | None = None) -> None:
+        """Serialise one graph, or all graphs (quads syntaxes) / their union as triples."""
+        fmt = RDF_FORMATS[syntax]
+        try:
+            if graph is not None:
+                self._store.dump(out, fmt, from_graph=graph, prefixes=vocab.PREFIXES)
+            elif syntax in _QUAD_SYNTAXES:
+                self._store.dump(out, fmt, prefixes=vocab.PREFIXES)
+            else:
+                ox.serialize(self._union_triples(), out, fmt, prefixes=vocab.PREFIXES)
+        except (ValueError, OSError) as exc:
+            raise StoreError(f"export failed: {exc}") from exc
+
+    def _union_triples(self) -> Iterator[ox.Triple]:
+        seen: set[ox.Triple] = set()
+        single_graph = len(self.graphs()) <= 1
+        for quad in self._store.quads_for_pattern(None, None, None, None):
+            triple = quad.triple
+            if single_graph:
+                yield triple
+            elif triple not in seen:
+                seen.add(triple)
+                yield triple
+
+    def clear_graph(self, graph: ox.NamedNode) -> None:
+        """Remove every quad of one named graph."""
+        if self._store.contains_named_graph(graph):
+            self._store.remove_graph(graph)
+
+    def flush(self) -> None:
+        """Make sure every write is on disk."""
+        self._store.flush()
+
+    def close(self) -> None:
+        """Flush and release the database (RocksDB frees its lock when the object goes)."""
+        if self._store is not None:
+            try:
+                self._store.flush()
+            except OSError:
+                pass
+            self._store = None  # type: ignore[assignment]
+
+
+def _quad_pattern(q: ox.Quad) -> str:
+    triple = f"{_ntriples_term(q.subject)} {_ntriples_term(q.predicate)} {_ntriples_term(q.object)} ."
+    if isinstance(q.graph_name, ox.DefaultGraph):
+        return triple
+    return f"GRAPH {_ntriples_term(q.graph_name)} {{ {triple} }}"
+
+
+def serialize_triples(triples: Iterable[ox.Triple], syntax: RdfSyntax) -> bytes:
+    """Serialise triples (a CONSTRUCT answer, say) in an RDF syntax."""
+    buf = io.BytesIO()
+    ox.serialize(triples, buf, RDF_FORMATS[syntax], prefixes=vocab.PREFIXES)
+    return buf.getvalue()

@@ -1,0 +1,140 @@
+"""The ``Store`` protocol every triple-store backend implements, with declared capabilities.
+
+Terms crossing this seam are pyoxigraph's term types (``NamedNode``, ``BlankNode``, ``Literal``,
+``Quad``): light, immutable and spoken by every backend semrob has. A backend says what it can do
+through ``capabilities`` (as rdflib's stores do), and callers check before they rely on it.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Iterable, Iterator
+from contextlib import AbstractContextManager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Protocol, runtime_checkable
+
+from pyoxigraph import BlankNode, DefaultGraph, Literal, NamedNode, Quad, Triple
+
+Term = NamedNode | BlankNode | Literal
+GraphName = NamedNode | BlankNode | DefaultGraph
+
+
+class Capability(enum.Flag):
+    """What a backend offers; operations that need a missing one raise ``CapabilityError``."""
+
+    QUERY = enum.auto()
+    UPDATE = enum.auto()
+    NAMED_GRAPHS = enum.auto()
+    TRANSACTIONS = enum.auto()
+    BULK_LOAD = enum.auto()
+    PERSISTENT = enum.auto()
+    EXPORT = enum.auto()
+
+
+class ResultFormat(str, enum.Enum):
+    """SPARQL result serialisations (for SELECT/ASK) and RDF ones (for CONSTRUCT/DESCRIBE)."""
+
+    JSON = "json"
+    XML = "xml"
+    CSV = "csv"
+    TSV = "tsv"
+
+
+class RdfSyntax(str, enum.Enum):
+    """RDF document syntaxes semrob reads and writes."""
+
+    TURTLE = "turtle"
+    RDFXML = "rdfxml"
+    NTRIPLES = "ntriples"
+    NQUADS = "nquads"
+    TRIG = "trig"
+
+
+@dataclass(frozen=True)
+class QueryResult:
+    """A materialised SPARQL answer: SELECT rows, an ASK boolean, or CONSTRUCT triples."""
+
+    kind: str  # "select" | "ask" | "graph"
+    variables: tuple[str, ...] = ()
+    rows: tuple[tuple[Term | None, ...], ...] = ()
+    boolean: bool | None = None
+    triples: tuple[Triple, ...] = field(default=())
+
+    def __len__(self) -> int:
+        return len(self.rows) if self.kind == "select" else len(self.triples)
+
+    def bindings(self) -> list[dict[str, Term]]:
+        """Rows as dicts from variable name to term, unbound variables left out."""
+        return [{v: t for v, t in zip(self.variables, row) if t is not None} for row in self.rows]
+
+
+@runtime_checkable
+class Store(Protocol):
+    """A quad store: the only place that touches stored RDF data."""
+
+    capabilities: Capability
+
+    def add(self, quads: Iterable[Quad]) -> None:
+        """Add quads atomically."""
+
+    def remove(self, quads: Iterable[Quad]) -> None:
+        """Remove quads atomically."""
+
+    def quads(self, subject: Term | None = None, predicate: NamedNode | None = None,
+              obj: Term | None = None, graph: GraphName | None = None) -> Iterator[Quad]:
+        """Quads matching a pattern (``None`` matches anything; graph ``None`` means all)."""
+
+    def query(self, sparql: str, *, union: bool = True) -> QueryResult:
+        """Evaluate a SPARQL 1.1 query; ``union`` makes the default graph the union of all."""
+
+    def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
+                         union: bool = True) -> bytes:
+        """Evaluate a query and serialise its answer in a standard result format."""
+
+    def update(self, sparql: str) -> None:
+        """Apply a SPARQL 1.1 update atomically."""
+
+    def load(self, source: Path | bytes, syntax: RdfSyntax, *, graph: NamedNode,
+             base_iri: str | None = None) -> None:
+        """Parse a document into one named graph, atomically."""
+
+    def export(self, out: IO[bytes], syntax: RdfSyntax, *, graph: GraphName | None = None) -> None:
+        """Serialise one graph, or the union of all graphs as triples."""
+
+    def graphs(self) -> list[NamedNode | BlankNode]:
+        """The named graphs present."""
+
+    def transaction(self) -> AbstractContextManager["Transaction"]:
+        """A unit of work whose adds and removes apply all together or not at all."""
+
+    def __len__(self) -> int: ...
+
+    def close(self) -> None:
+        """Release the store and any lock on it."""
+
+
+class Transaction:
+    """Buffered adds and removes, applied by the store when the ``with`` block ends cleanly."""
+
+    def __init__(self) -> None:
+        self.added: list[Quad] = []
+        self.removed: list[Quad] = []
+        self.updates: list[str] = []
+
+    def add(self, quads: Iterable[Quad]) -> None:
+        """Queue quads to add."""
+        self.added.extend(quads)
+
+    def remove(self, quads: Iterable[Quad]) -> None:
+        """Queue quads to remove."""
+        self.removed.extend(quads)
+
+    def update(self, sparql: str) -> None:
+        """Queue a SPARQL update to run inside the same commit."""
+        self.updates.append(sparql)
+
+    @property
+    def empty(self) -> bool:
+        """True when nothing was queued."""
+        return not (self.added or self.removed or self.updates)

@@ -1,0 +1,140 @@
+"""Every namespace, prefix and well-known term IRI semrob uses, in one registry.
+
+``expand`` turns what a user types (a full IRI, ``prefix:local``, or a bare local name, which
+means the semrob namespace) into a full IRI; ``compact`` goes the other way for display.
+"""
+
+from __future__ import annotations
+
+import re
+
+from semrob.errors import InvalidNameError, UnknownPrefixError
+
+RDF = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
+RDFS = "http://www.w3.org/2000/01/rdf-schema#"
+OWL = "http://www.w3.org/2002/07/owl#"
+XSD = "http://www.w3.org/2001/XMLSchema#"
+DCTERMS = "http://purl.org/dc/terms/"
+SKOS = "http://www.w3.org/2004/02/skos/core#"
+SEMROB = "http://semrob.org/ontology/semrob.owl#"
+KNOWROB = "http://knowrob.org/kb/knowrob.owl#"
+GRAPH = "http://semrob.org/graph/"
+
+SEMROB_ONTOLOGY = "http://semrob.org/ontology/semrob.owl"
+SEMROB_ALIGNMENT = "http://semrob.org/ontology/semrob-knowrob.owl"
+
+PREFIXES: dict[str, str] = {
+    "rdf": RDF,
+    "rdfs": RDFS,
+    "owl": OWL,
+    "xsd": XSD,
+    "dcterms": DCTERMS,
+    "skos": SKOS,
+    "semrob": SEMROB,
+    "knowrob": KNOWROB,
+    "graph": GRAPH,
+}
+
+# Terms used by code (not by the ontology files, which spell them out themselves).
+RDF_TYPE = RDF + "type"
+RDFS_SUBCLASS_OF = RDFS + "subClassOf"
+RDFS_SUBPROPERTY_OF = RDFS + "subPropertyOf"
+RDFS_LABEL = RDFS + "label"
+RDFS_CLASS = RDFS + "Class"
+OWL_CLASS = OWL + "Class"
+OWL_THING = OWL + "Thing"
+OWL_NOTHING = OWL + "Nothing"
+OWL_EQUIVALENT_CLASS = OWL + "equivalentClass"
+OWL_IMPORTS = OWL + "imports"
+OWL_ONTOLOGY = OWL + "Ontology"
+OWL_DISJOINT_WITH = OWL + "disjointWith"
+OWL_NAMED_INDIVIDUAL = OWL + "NamedIndividual"
+
+SOMETHING = SEMROB + "Something"
+
+# Named graphs of a knowledge base.
+GRAPH_ASSERTED = GRAPH + "asserted"
+GRAPH_INFERRED = GRAPH + "inferred"
+GRAPH_MODEL = GRAPH + "model/"
+GRAPH_TASK = GRAPH + "task/"
+
+
+def model_graph(name: str) -> str:
+    """The named graph holding one learned model."""
+    return GRAPH_MODEL + _graph_local(name)
+
+
+def task_graph(name: str) -> str:
+    """The named graph holding one task."""
+    return GRAPH_TASK + _graph_local(name)
+
+
+# Characters RFC 3987 forbids anywhere in an IRI (plus whitespace and controls).
+_FORBIDDEN = re.compile(r'[\x00-\x20<>"{}|^`\\\x7f]')
+_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
+_PREFIXED = re.compile(r"^([A-Za-z_][A-Za-z0-9_.\-]*)?:(.*)$")
+
+
+def _graph_local(name: str) -> str:
+    if not name or _FORBIDDEN.search(name) or "/" in name or "#" in name:
+        raise InvalidNameError(f"{name!r} cannot name a graph (no spaces, '/', '#' or <>\"{{}}|^`\\)")
+    return name
+
+
+# Schemes taken as absolute IRIs without angle brackets; anything else before a colon is a prefix,
+# so that a typo such as ``knowrb:Bread`` is reported instead of silently becoming an IRI.
+IRI_SCHEMES = frozenset({"http", "https", "urn", "file", "package", "mailto", "tag", "ftp", "data"})
+
+
+def is_full_iri(text: str) -> bool:
+    """True when ``text`` is an absolute IRI rather than a prefixed or bare name."""
+    m = _SCHEME.match(text)
+    if not m:
+        return False
+    scheme = m.group(0)[:-1].lower()
+    return scheme in IRI_SCHEMES or text[m.end():].startswith("//")
+
+
+def expand(name: str, prefixes: dict[str, str] | None = None) -> str:
+    """Full IRI for a full IRI, ``<IRI>``, ``prefix:local`` or a bare local name (semrob's)."""
+    table = PREFIXES if prefixes is None else prefixes
+    text = name.strip()
+    if text.startswith("<") and text.endswith(">"):
+        text = text[1:-1]
+        iri = text
+    elif is_full_iri(text):
+        iri = text
+    else:
+        m = _PREFIXED.match(text)
+        if m:
+            prefix = m.group(1) or ""
+            if prefix not in table:
+                raise UnknownPrefixError(
+                    f"unknown prefix {prefix!r} in {name!r}; known: {', '.join(sorted(table))}")
+            iri = table[prefix] + m.group(2)
+        else:
+            iri = SEMROB + text
+    if not text or _FORBIDDEN.search(iri):
+        raise InvalidNameError(f"{name!r} is not a valid IRI or name")
+    return iri
+
+
+def compact(iri: str, prefixes: dict[str, str] | None = None) -> str:
+    """``prefix:local`` for an IRI under a known namespace, else the IRI itself."""
+    table = PREFIXES if prefixes is None else prefixes
+    best = ""
+    best_prefix = None
+    for prefix, namespace in table.items():
+        if iri.startswith(namespace) and len(namespace) > len(best):
+            best, best_prefix = namespace, prefix
+    if best_prefix is None:
+        return iri
+    local = iri[len(best):]
+    if not local or not re.fullmatch(r"[A-Za-z0-9_.\-]*", local) or local.endswith("."):
+        return iri
+    return f"{best_prefix}:{local}"
+
+
+def sparql_prefixes(prefixes: dict[str, str] | None = None) -> dict[str, str]:
+    """The prefix table to hand to a SPARQL parser as default prefixes."""
+    return dict(PREFIXES if prefixes is None else prefixes)

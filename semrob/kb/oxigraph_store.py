@@ -148,6 +148,13 @@ class OxigraphStore:
         except OSError as exc:
             raise StoreError(f"adding quads failed: {exc}") from exc
 
+    def bulk_extend(self, quads: Iterable[ox.Quad]) -> None:
+        """Add many quads fast, outside a single transaction (callers validate first)."""
+        try:
+            self._store.bulk_extend(quads)
+        except OSError as exc:
+            raise StoreError(f"bulk insertion failed: {exc}") from exc
+
     def remove(self, quads: Iterable[ox.Quad]) -> None:
         """Remove quads in one transaction."""
         with self.transaction() as tx:

@@ -1,0 +1,83 @@
+/*  semrob: the Prolog predicates semrob offers over its knowledge base.
+
+    Load it in semrob (it is consulted automatically) or in plain swipl beside a fact module
+    written by semrob (module semrob_kb, exporting kb_subclass/2, kb_type/2, kb_triple/3 and
+    kb_prefix/2).
+
+    Class and individual names are full IRIs as atoms, or Prefix:Local terms with a known
+    prefix, e.g.  ?- subclass_of(knowrob:'Bread', C).   (quote local names that start with an
+    upper-case letter, or Prolog reads them as variables).
+
+    The subclass relation is the knowledge base's precomputed reflexive-transitive closure of
+    rdfs:subClassOf (owl:equivalentClass counted both ways), so every call is an indexed
+    lookup, never a search.
+*/
+:- module(semrob,
+          [ subclass_of/2,          % ?Sub, ?Super
+            instance_of/2,          % ?Individual, ?Class
+            triple/3,               % ?Subject, ?Predicate, ?Object
+            iri/2,                  % +Name, -IRI
+            rdfs_subclass_of/2,     % KnowRob-era alias of subclass_of/2
+            owl_subclass_of/2,      % KnowRob-era alias of subclass_of/2
+            rdfs_individual_of/2    % KnowRob-era alias of instance_of/2
+          ]).
+:- use_module(library(solution_sequences)).
+
+%!  iri(+Name, -IRI) is det.
+%
+%   IRI is the full IRI for Name: an atom is taken as it is, Prefix:Local is expanded with the
+%   knowledge base's prefix table. A variable stays a variable.
+iri(Name, IRI) :- var(Name), !, IRI = Name.
+iri(Prefix:Local, IRI) :- !,
+    atom(Prefix), atom(Local),
+    semrob_kb:kb_prefix(Prefix, Namespace),
+    atom_concat(Namespace, Local, IRI).
+iri(IRI, IRI).
+
+%!  subclass_of(?Sub, ?Super) is nondet.
+%
+%   Sub is Super or a subclass of it, directly or through any chain of subclass and
+%   equivalence axioms.
+subclass_of(Sub, Super) :-
+    iri(Sub, S),
+    iri(Super, P),
+    semrob_kb:kb_subclass(S, P).
+
+%!  instance_of(?Individual, ?Class) is nondet.
+%
+%   Individual is typed with Class or with any subclass of it. Each pair is given once.
+instance_of(Individual, Class) :-
+    iri(Individual, I),
+    iri(Class, C),
+    (   nonvar(I)
+    ->  distinct(C, (semrob_kb:kb_type(I, D), semrob_kb:kb_subclass(D, C)))
+    ;   distinct(I-C, (semrob_kb:kb_subclass(D, C), semrob_kb:kb_type(I, D)))
+    ).
+
+%!  triple(?Subject, ?Predicate, ?Object) is nondet.
+%
+%   A triple of any graph of the knowledge base. Literals are literal(Value) for plain
+%   strings, literal(type(Datatype, Lexical)) and literal(lang(Language, Lexical)), as in
+%   SWI-Prolog's semweb; blank nodes are atoms starting with '_:'.
+triple(Subject, Predicate, Object) :-
+    iri(Subject, S),
+    iri(Predicate, P),
+    object_iri(Object, O),
+    semrob_kb:kb_triple(S, P, O).
+
+object_iri(O, O) :- var(O), !.
+object_iri(literal(L), literal(L)) :- !.
+object_iri(Name, IRI) :- iri(Name, IRI).
+
+%!  rdfs_subclass_of(?Sub, ?Super) is nondet.
+%   KnowRob-era name of subclass_of/2.
+rdfs_subclass_of(Sub, Super) :- subclass_of(Sub, Super).
+
+%!  owl_subclass_of(?Sub, ?Super) is nondet.
+%   KnowRob-era name of subclass_of/2 (the closure already holds equivalences; inferences of
+%   the OWL reasoner join it once `semrob reason` has run).
+owl_subclass_of(Sub, Super) :- subclass_of(Sub, Super).
+
+%!  rdfs_individual_of(?Individual, ?Class) is nondet.
+%   KnowRob-era name of instance_of/2.
+rdfs_individual_of(Individual, Class) :- instance_of(Individual, Class).

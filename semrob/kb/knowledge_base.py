@@ -1,0 +1,347 @@
+"""The knowledge base: an ontology store with its taxonomy, Prolog view and reasoner.
+
+A ``KnowledgeBase`` owns one store (the on-disk pyoxigraph backend by default), keeps the
+taxonomy in step with every write it makes, hands the Prolog engine the same closure as indexed
+facts, and runs the OWL reasoner into the ``inferred`` graph. Storage and reasoning stay apart,
+as in KnowRob 2: this class only wires them together.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+import pyoxigraph as ox
+
+from semrob import vocab
+from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, QueryError,
+                           StoreError, UnknownTermError)
+from semrob.kb.catalog import Catalog
+from semrob.kb.loading import LoadReport, plan_load, write_documents
+from semrob.kb.oxigraph_store import OxigraphStore, is_update
+from semrob.kb.store import QueryResult, RdfSyntax, ResultFormat, Store
+from semrob.kb.taxonomy import Taxonomy
+
+MARKER = "semrob-kb.json"
+FORMAT_VERSION = 1
+LOCK_FILE = "lock"
+STORE_DIR = "store"
+
+
+class KnowledgeBase:
+    """Triples, taxonomy, Prolog and reasoner over one store."""
+
+    def __init__(self, store: Store, *, path: Path | None = None, lock: IO | None = None) -> None:
+        self.store = store
+        self.path = path
+        self._lock = lock
+        self._taxonomy: Taxonomy | None = None
+        self._generation = 0
+        self._prolog_generation = -1
+
+    # --- opening -------------------------------------------------------------------------------
+    @classmethod
+    def open(cls, path: Path | str, *, create: bool = False) -> "KnowledgeBase":
+        """Open the on-disk knowledge base at ``path`` (creating it when ``create``)."""
+        path = Path(path)
+        if path.exists() and not path.is_dir():
+            raise KnowledgeBasePathError("is a file, not a knowledge-base directory", where=str(path))
+        marker = path / MARKER
+        if not marker.is_file():
+            if not create:
+                raise KnowledgeBasePathError(
+                    "no knowledge base here (create one with `semrob init`)", where=str(path))
+            if path.exists() and any(path.iterdir()):
+                raise KnowledgeBasePathError(
+                    "directory is not empty and holds no semrob knowledge base", where=str(path))
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise KnowledgeBasePathError(f"cannot create: {exc.strerror}", where=str(path)) from exc
+        lock = _acquire_lock(path)
+        try:
+            if not marker.is_file():
+                marker.write_text(json.dumps({"format": "semrob-kb", "version": FORMAT_VERSION}) + "\n")
+            else:
+                _check_marker(marker)
+            store = OxigraphStore(path / STORE_DIR)
+        except BaseException:
+            lock.close()
+            raise
+        return cls(store, path=path, lock=lock)
+
+    @classmethod
+    def in_memory(cls) -> "KnowledgeBase":
+        """A throw-away knowledge base in memory (tests, quick experiments)."""
+        return cls(OxigraphStore(None))
+
+    def close(self) -> None:
+        """Flush the store and release the lock."""
+        self.store.close()
+        if self._lock is not None:
+            self._lock.close()
+            self._lock = None
+
+    def __enter__(self) -> "KnowledgeBase":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # --- changes -------------------------------------------------------------------------------
+    def _changed(self, quads: Sequence[ox.Quad] | None = None) -> None:
+        """Keep the taxonomy in step: extend it for added quads, rebuild lazily otherwise."""
+        self._generation += 1
+        if self._taxonomy is None:
+            return
+        if quads is None:
+            self._taxonomy = None
+            return
+        edges, classes, types = _taxonomy_delta(quads)
+        self._taxonomy.add_edges(edges, classes)
+        self._taxonomy.add_instances(types)
+
+    def load(self, paths: Iterable[Path | str], *, catalog: Path | str | Catalog | None = None,
+             graph: str = vocab.GRAPH_ASSERTED,
+             progress: Callable[[int, int], None] | None = None) -> LoadReport:
+        """Load ontology files and their imports; all or nothing."""
+        if catalog is not None and not isinstance(catalog, Catalog):
+            catalog = Catalog.from_file(catalog)
+        documents = plan_load([Path(p) for p in paths], catalog=catalog, graph=graph,
+                              known_ontologies=self.ontologies())
+        total = sum(len(d.quads) for d in documents)
+        done = 0
+
+        def step(n: int) -> None:
+            nonlocal done
+            done += n
+            if progress:
+                progress(done, total)
+
+        report = write_documents(self.store, documents, graph=graph, progress=step)
+        self._changed([q for d in documents for q in d.quads])
+        return report
+
+    def load_semrob_ontology(self) -> LoadReport:
+        """Load semrob's own ontology and its KnowRob alignment."""
+        from semrob.resources import catalog_file, ontology_files
+        return self.load(ontology_files(), catalog=catalog_file())
+
+    def add(self, quads: Iterable[ox.Quad]) -> None:
+        """Add quads in one transaction."""
+        quads = list(quads)
+        self.store.add(quads)
+        self._changed(quads)
+
+    def remove(self, quads: Iterable[ox.Quad]) -> None:
+        """Remove quads in one transaction."""
+        self.store.remove(list(quads))
+        self._changed(None)
+
+    def update(self, sparql: str) -> None:
+        """Apply a SPARQL 1.1 update atomically."""
+        self.store.update(sparql)
+        self._changed(None)
+
+    def clear_graph(self, graph: str) -> None:
+        """Empty one named graph."""
+        with self.store.transaction() as tx:
+            tx.update(f"DROP SILENT GRAPH <{vocab.expand(graph)}>")
+        self._changed(None)
+
+    # --- asking --------------------------------------------------------------------------------
+    def query(self, sparql: str) -> QueryResult:
+        """Evaluate a SPARQL query (the default graph is the union of all graphs)."""
+        return self.store.query(sparql)
+
+    def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax) -> bytes:
+        """Evaluate a SPARQL query and serialise its answer."""
+        return self.store.query_serialized(sparql, fmt)
+
+    def sparql(self, text: str) -> QueryResult | None:
+        """Run a query or an update, whichever the text is (an update answers None)."""
+        if is_update(text):
+            self.update(text)
+            return None
+        return self.query(text)
+
+    def ontologies(self) -> list[str]:
+        """IRIs of the ontologies loaded."""
+        owl_ontology = ox.NamedNode(vocab.OWL_ONTOLOGY)
+        return sorted({q.subject.value for q in self.store.quads(
+            None, ox.NamedNode(vocab.RDF_TYPE), owl_ontology, None)
+            if isinstance(q.subject, ox.NamedNode)})
+
+    def __len__(self) -> int:
+        return len(self.store)
+
+    @property
+    def taxonomy(self) -> Taxonomy:
+        """The class closure, computed on first use and kept up to date."""
+        if self._taxonomy is None:
+            self._taxonomy = Taxonomy.from_store(self.store)
+        return self._taxonomy
+
+    def subsumes(self, sub: str, sup: str) -> bool:
+        """True when class ``sub`` is ``sup`` or below it (names may be prefixed)."""
+        return self.taxonomy.subsumes(vocab.expand(sub), vocab.expand(sup))
+
+    def subsumes_pairs(self, pairs: Iterable[tuple[str, str]]) -> np.ndarray:
+        """The batch form over (sub, super) name pairs."""
+        pairs = list(pairs)
+        tax = self.taxonomy
+        subs = tax.ids(vocab.expand(s) for s, _ in pairs)
+        sups = tax.ids(vocab.expand(p) for _, p in pairs)
+        return tax.subsumes_batch(subs, sups)
+
+    def require_class(self, name: str) -> str:
+        """The IRI of a class the taxonomy knows, or ``UnknownTermError``."""
+        iri = vocab.expand(name)
+        if iri not in self.taxonomy:
+            raise UnknownTermError(f"no class {vocab.compact(iri)} in the knowledge base",
+                                   where=name)
+        return iri
+
+    def ancestors(self, name: str) -> list[str]:
+        """Named superclasses of a class."""
+        return self.taxonomy.ancestors(self.require_class(name))
+
+    def descendants(self, name: str, *, include_self: bool = False) -> list[str]:
+        """Named subclasses of a class."""
+        return self.taxonomy.descendants(self.require_class(name), strict=not include_self)
+
+    def instances(self, name: str) -> list[str]:
+        """Individuals of a class, its subclasses included."""
+        return self.taxonomy.instances(self.require_class(name))
+
+    # --- Prolog --------------------------------------------------------------------------------
+    @property
+    def prolog(self):
+        """The process's Prolog engine, with semrob's rules and this knowledge base's facts."""
+        from semrob.prolog.engine import get_engine
+        from semrob.resources import rules_dir
+
+        engine = get_engine()
+        if getattr(engine, "_semrob_rules_loaded", False) is False:
+            self._sync_prolog(engine, force=True)
+            report = engine.consult(rules_dir() / "semrob.pl")
+            if not report.ok:
+                raise StoreError(f"rules library failed to load: {report.errors[0].message}")
+            engine._semrob_rules_loaded = True
+        if getattr(engine, "_semrob_facts_owner", None) != (id(self), self._generation):
+            self._sync_prolog(engine)
+        return engine
+
+    def _sync_prolog(self, engine, force: bool = False) -> None:
+        engine.load_facts("semrob_kb", prolog_facts(self), header=(
+            "Facts of a semrob knowledge base, written by semrob; regenerated on change."))
+        engine._semrob_facts_owner = (id(self), self._generation)
+
+    def ask(self, goal: str, *, limit: int = 100, time_limit: float | None = 10.0,
+            safe: bool = False):
+        """Solutions of a Prolog goal over this knowledge base, JSON-shaped."""
+        return self.prolog.ask(goal, limit=limit, time_limit=time_limit, safe=safe)
+
+    # --- export and reasoning ------------------------------------------------------------------
+    def export(self, out: IO[bytes], syntax: RdfSyntax, *, graph: str | None = None) -> None:
+        """Serialise one named graph, or every graph's triples together."""
+        self.store.export(out, syntax, graph=ox.NamedNode(vocab.expand(graph)) if graph else None)
+
+    def reason(self, *, timeout: float = 300.0, memory_mb: int = 2000):
+        """Classify with HermiT and replace the ``inferred`` graph with what it infers."""
+        from semrob.kb.reasoner import classify
+
+        report = classify(self, timeout=timeout, memory_mb=memory_mb)
+        graph = ox.NamedNode(vocab.GRAPH_INFERRED)
+        with self.store.transaction() as tx:
+            tx.update(f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>")
+            tx.add(ox.Quad(t.subject, t.predicate, t.object, graph) for t in report.triples)
+        self._changed(None)
+        return report
+
+
+def prolog_facts(kb: KnowledgeBase) -> dict[str, list[tuple[Any, ...]]]:
+    """The knowledge base as Prolog fact rows: closure, typings, triples and prefixes."""
+    tax = kb.taxonomy
+    triples = []
+    for q in kb.store.quads(None, None, None, None):
+        triples.append((_prolog_node(q.subject), q.predicate.value, _prolog_object(q.object)))
+    return {
+        "kb_subclass": list(tax.closure_pairs()),
+        "kb_type": list(tax.instance_pairs()),
+        "kb_triple": list(dict.fromkeys(triples)),
+        "kb_prefix": sorted(vocab.PREFIXES.items()),
+    }
+
+
+def _prolog_node(term) -> str:
+    return term.value if isinstance(term, ox.NamedNode) else "_:" + term.value
+
+
+def _prolog_object(term):
+    from semrob.prolog.terms import compound
+
+    if isinstance(term, ox.Literal):
+        if term.language:
+            return compound("literal", compound("lang", term.language, term.value))
+        if term.datatype.value == vocab.XSD + "string":
+            return compound("literal", term.value)
+        return compound("literal", compound("type", term.datatype.value, term.value))
+    return _prolog_node(term)
+
+
+def _taxonomy_delta(quads: Sequence[ox.Quad]):
+    sub_of, equivalent, rdf_type = vocab.RDFS_SUBCLASS_OF, vocab.OWL_EQUIVALENT_CLASS, vocab.RDF_TYPE
+    edges, classes, types = [], [], []
+    for q in quads:
+        p = q.predicate.value
+        if isinstance(q.object, ox.Literal):
+            continue
+        if p == sub_of:
+            edges.append((_prolog_node(q.subject), _prolog_node(q.object)))
+        elif p == equivalent:
+            a, b = _prolog_node(q.subject), _prolog_node(q.object)
+            edges += [(a, b), (b, a)]
+        elif p == rdf_type and isinstance(q.subject, ox.NamedNode):
+            cls = q.object.value
+            if cls in (vocab.OWL_CLASS, vocab.RDFS_CLASS):
+                classes.append(q.subject.value)
+            elif not cls.startswith((vocab.OWL, vocab.RDF, vocab.RDFS)):
+                types.append((q.subject.value, cls))
+    # Blank-node classes only matter with superclasses of their own (see taxonomy.py).
+    edges = [(a, b) for a, b in edges if not b.startswith("_:") or
+             any(x == b for x, _ in edges)]
+    return edges, classes, types
+
+
+def _acquire_lock(path: Path) -> IO:
+    lock = (path / LOCK_FILE).open("a+")
+    try:
+        fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        lock.seek(0)
+        holder = lock.read().strip()
+        lock.close()
+        raise KnowledgeBaseLockedError(
+            f"is locked by {f'process {holder}' if holder else 'another process'} (one writer at a time)", where=str(path))
+    lock.seek(0)
+    lock.truncate()
+    lock.write(str(os.getpid()))
+    lock.flush()
+    return lock
+
+
+def _check_marker(marker: Path) -> None:
+    try:
+        info = json.loads(marker.read_text())
+    except (OSError, ValueError) as exc:
+        raise KnowledgeBasePathError(f"unreadable marker: {exc}", where=str(marker)) from exc
+    if info.get("format") != "semrob-kb" or info.get("version") != FORMAT_VERSION:
+        raise KnowledgeBasePathError(
+            f"unsupported knowledge-base format {info!r} (this semrob reads version {FORMAT_VERSION})",
+            where=str(marker))

@@ -1,0 +1,371 @@
+"""The class taxonomy: the reflexive-transitive closure of rdfs:subClassOf, kept in memory.
+
+DESIGN.md: subsumption is precomputed, never searched. ``owl:equivalentClass`` counts as a
+subclass edge both ways, so cycles are allowed and collapse into one set of ancestors. Every
+named class is also below ``owl:Thing`` (OWL semantics). Blank-node classes take part only when
+they have superclasses of their own (otherwise no path between named classes runs through them),
+and never appear in answers.
+
+Two representations serve two kinds of caller: per-class frozensets of ancestor IRIs for the
+single ``subsumes`` (one dict lookup and one set probe), and integer arrays for the vectorised
+``subsumes_batch`` (a bit matrix while it stays small, sorted packed pair keys beyond).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Iterable
+from graphlib import TopologicalSorter
+
+import numpy as np
+import pyoxigraph as ox
+
+from semrob import vocab
+from semrob.kb.store import Store
+
+# A dense bit matrix costs classes² / 8 bytes; beyond this many classes use packed keys.
+DENSE_LIMIT = 20_000
+
+_META_NAMESPACES = (vocab.OWL, vocab.RDF, vocab.RDFS)
+
+
+def _key(term: ox.NamedNode | ox.BlankNode) -> str:
+    return term.value if isinstance(term, ox.NamedNode) else "_:" + term.value
+
+
+def _named(key: str) -> bool:
+    return not key.startswith("_:")
+
+
+class Taxonomy:
+    """Class closure and instance index computed from a store; refreshed as classes are added."""
+
+    def __init__(self) -> None:
+        self.classes_: list[str] = []
+        self.index_: dict[str, int] = {}
+        self._parents: list[set[int]] = []
+        self._children: list[set[int]] = []
+        self._ancestors: list[frozenset[int]] = []
+        self._ancestor_iris: dict[str, frozenset[str]] = {}
+        self._instances: dict[int, list[str]] = defaultdict(list)
+        self._descendants: list[frozenset[int]] | None = None
+        self._batch: _BatchIndex | None = None
+
+    # --- building ------------------------------------------------------------------------------
+    @classmethod
+    def from_store(cls, store: Store) -> "Taxonomy":
+        """Read every subclass, equivalence, class declaration and typing in the store."""
+        edges, classes, types = read_taxonomy_triples(store)
+        tax = cls()
+        tax._build(edges, classes, types)
+        return tax
+
+    @classmethod
+    def from_edges(cls, edges: Iterable[tuple[str, str]], classes: Iterable[str] = (),
+                   types: Iterable[tuple[str, str]] = ()) -> "Taxonomy":
+        """A taxonomy from (sub, super) IRI pairs, extra class IRIs and (individual, class) pairs."""
+        tax = cls()
+        tax._build(list(edges), set(classes), list(types))
+        return tax
+
+    def _node(self, key: str) -> int:
+        idx = self.index_.get(key)
+        if idx is None:
+            idx = len(self.classes_)
+            self.index_[key] = idx
+            self.classes_.append(key)
+            self._parents.append(set())
+            self._children.append(set())
+        return idx
+
+    def _build(self, edges: list[tuple[str, str]], classes: set[str],
+               types: list[tuple[str, str]]) -> None:
+        with_parents = {s for s, _ in edges}
+        for key in sorted(classes | {k for e in edges for k in e}):
+            if _named(key) or key in with_parents:
+                self._node(key)
+        thing = self._node(vocab.OWL_THING)
+        for sub, sup in edges:
+            if sub in self.index_ and sup in self.index_:
+                self._link(self.index_[sub], self.index_[sup])
+        for idx, key in enumerate(self.classes_):
+            if _named(key) and idx != thing:
+                self._link(idx, thing)
+        self._close_all()
+        for individual, cls in types:
+            idx = self.index_.get(cls)
+            if idx is not None:
+                self._instances[idx].append(individual)
+
+    def _link(self, sub: int, sup: int) -> None:
+        if sub != sup:
+            self._parents[sub].add(sup)
+            self._children[sup].add(sub)
+
+    def _close_all(self) -> None:
+        components = _strongly_connected(self._parents)
+        comp_of = {n: ci for ci, comp in enumerate(components) for n in comp}
+        graph = {ci: {comp_of[p] for n in comp for p in self._parents[n]} - {ci}
+                 for ci, comp in enumerate(components)}
+        comp_anc: dict[int, frozenset[int]] = {}
+        for ci in TopologicalSorter(graph).static_order():  # parents before children
+            members = frozenset(components[ci])
+            comp_anc[ci] = members.union(*(comp_anc[p] for p in graph[ci]))
+        self._ancestors = [comp_anc[comp_of[n]] for n in range(len(self.classes_))]
+        self._ancestor_iris = {}
+        self._invalidate()
+
+    def _invalidate(self) -> None:
+        self._ancestor_iris.clear()
+        self._descendants = None
+        self._batch = None
+
+    def add_edges(self, edges: Iterable[tuple[str, str]], classes: Iterable[str] = ()) -> None:
+        """Add subclass edges (and classes) without recomputing the whole closure."""
+        for key in classes:
+            if key not in self.index_:
+                self._add_class(key)
+        for sub, sup in edges:
+            a = self.index_.get(sub)
+            if a is None:
+                a = self._add_class(sub)
+            b = self.index_.get(sup)
+            if b is None:
+                b = self._add_class(sup)
+            if a == b or b in self._parents[a]:
+                continue
+            self._link(a, b)
+            if b in self._ancestors[a]:
+                continue
+            gained = self._ancestors[b]
+            for d in self._reach(a, self._children):  # everything below a, a included
+                self._ancestors[d] = self._ancestors[d] | gained
+        self._invalidate()
+
+    def _add_class(self, key: str) -> int:
+        idx = self._node(key)
+        thing = self.index_.get(vocab.OWL_THING)
+        if thing is None:
+            thing = self._node(vocab.OWL_THING)
+            self._ancestors.append(frozenset({thing}))
+        self._ancestors.append(frozenset({idx}))
+        if _named(key) and idx != thing:
+            self._link(idx, thing)
+            self._ancestors[idx] = frozenset({idx, thing})
+        return idx
+
+    def add_instances(self, types: Iterable[tuple[str, str]]) -> None:
+        """Record (individual, class) typings."""
+        for individual, cls in types:
+            idx = self.index_.get(cls)
+            if idx is not None:
+                self._instances[idx].append(individual)
+
+    @staticmethod
+    def _reach(start: int, adjacency: list[set[int]]) -> set[int]:
+        seen, stack = {start}, [start]
+        while stack:
+            for nxt in adjacency[stack.pop()]:
+                if nxt not in seen:
+                    seen.add(nxt)
+                    stack.append(nxt)
+        return seen
+
+    # --- asking --------------------------------------------------------------------------------
+    def __contains__(self, iri: str) -> bool:
+        return iri in self.index_
+
+    def __len__(self) -> int:
+        return sum(1 for k in self.classes_ if _named(k))
+
+    def subsumes(self, sub: str, sup: str) -> bool:
+        """True when ``sub`` ⊑* ``sup`` (reflexive for known classes)."""
+        ancestors = self._ancestor_iris.get(sub)
+        if ancestors is None:
+            ancestors = self._ancestor_set(sub)
+            if ancestors is None:
+                return False
+        return sup in ancestors
+
+    def _ancestor_set(self, iri: str) -> frozenset[str] | None:
+        idx = self.index_.get(iri)
+        if idx is None:
+            return None
+        names = frozenset(self.classes_[a] for a in self._ancestors[idx])
+        self._ancestor_iris[iri] = names
+        return names
+
+    def ancestors(self, iri: str, *, strict: bool = True) -> list[str]:
+        """Named superclasses of a class, sorted (``strict`` leaves the class itself out)."""
+        idx = self.index_.get(iri)
+        if idx is None:
+            return []
+        return sorted(self.classes_[a] for a in self._ancestors[idx]
+                      if _named(self.classes_[a]) and not (strict and a == idx))
+
+    def descendants(self, iri: str, *, strict: bool = True) -> list[str]:
+        """Named subclasses of a class, sorted (``strict`` leaves the class itself out)."""
+        idx = self.index_.get(iri)
+        if idx is None:
+            return []
+        return sorted(self.classes_[d] for d in self._descendant_ids(idx)
+                      if _named(self.classes_[d]) and not (strict and d == idx))
+
+    def _descendant_ids(self, idx: int) -> frozenset[int]:
+        if self._descendants is None:
+            below: list[list[int]] = [[] for _ in self.classes_]
+            for d, ancestors in enumerate(self._ancestors):
+                for a in ancestors:
+                    below[a].append(d)
+            self._descendants = [frozenset(b) for b in below]
+        return self._descendants[idx]
+
+    def instances(self, iri: str) -> list[str]:
+        """Individuals typed with the class or any subclass of it (each once, in index order)."""
+        idx = self.index_.get(iri)
+        if idx is None:
+            return []
+        out: list[str] = []
+        for d in sorted(self._descendant_ids(idx)):
+            out.extend(self._instances.get(d, ()))
+        return list(dict.fromkeys(out)) if len(out) > 1 else out
+
+    def types_of(self, individual: str) -> list[str]:
+        """Every named class an individual belongs to, through subsumption."""
+        direct = [c for c, members in self._instances.items() if individual in members]
+        return sorted({self.classes_[a] for c in direct for a in self._ancestors[c]
+                       if _named(self.classes_[a])})
+
+    def closure_pairs(self, *, named_only: bool = True) -> Iterable[tuple[str, str]]:
+        """Every (sub, super) pair of the reflexive-transitive closure."""
+        names = self.classes_
+        for sub, ancestors in enumerate(self._ancestors):
+            if named_only and not _named(names[sub]):
+                continue
+            for sup in ancestors:
+                if not named_only or _named(names[sup]):
+                    yield names[sub], names[sup]
+
+    def instance_pairs(self) -> Iterable[tuple[str, str]]:
+        """Every direct (individual, class) typing."""
+        for idx, members in self._instances.items():
+            for individual in members:
+                yield individual, self.classes_[idx]
+
+    # --- batch form ----------------------------------------------------------------------------
+    def ids(self, iris: Iterable[str]) -> np.ndarray:
+        """Class ids for IRIs (-1 where unknown), for the batch form."""
+        get = self.index_.get
+        return np.fromiter((get(i, -1) for i in iris), dtype=np.int64)
+
+    def subsumes_batch(self, sub_ids: np.ndarray, sup_ids: np.ndarray) -> np.ndarray:
+        """Vectorised ``subsumes`` over arrays of class ids (-1 never subsumes)."""
+        if self._batch is None:
+            self._batch = _BatchIndex(self._ancestors)
+        return self._batch.lookup(np.asarray(sub_ids, dtype=np.int64),
+                                  np.asarray(sup_ids, dtype=np.int64))
+
+
+class _BatchIndex:
+    """Closure pairs as arrays: a packed bit matrix when small, sorted int64 keys otherwise."""
+
+    def __init__(self, ancestors: list[frozenset[int]]) -> None:
+        n = self.n = len(ancestors)
+        counts = np.fromiter((len(a) for a in ancestors), dtype=np.int64, count=n)
+        subs = np.repeat(np.arange(n, dtype=np.int64), counts)
+        sups = np.fromiter((a for anc in ancestors for a in anc), dtype=np.int64,
+                           count=int(counts.sum()))
+        self.dense = n <= DENSE_LIMIT
+        if self.dense:
+            matrix = np.zeros((n, n), dtype=bool)
+            matrix[subs, sups] = True
+            self.bits = np.packbits(matrix, axis=1, bitorder="little")
+        else:
+            self.keys = np.sort(subs * n + sups)
+
+    def lookup(self, sub: np.ndarray, sup: np.ndarray) -> np.ndarray:
+        valid = (sub >= 0) & (sup >= 0) & (sub < self.n) & (sup < self.n)
+        s = np.where(valid, sub, 0)
+        p = np.where(valid, sup, 0)
+        if self.dense:
+            hit = (self.bits[s, p >> 3] >> (p & 7).astype(np.uint8)) & 1
+            return hit.astype(bool) & valid
+        q = s * self.n + p
+        pos = np.minimum(np.searchsorted(self.keys, q), len(self.keys) - 1)
+        return (self.keys[pos] == q) & valid
+
+
+def _strongly_connected(parents: list[set[int]]) -> list[list[int]]:
+    """Tarjan's algorithm, iterative (taxonomies are deep enough to break recursion)."""
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    on_stack: set[int] = set()
+    stack: list[int] = []
+    components: list[list[int]] = []
+    counter = 0
+    for root in range(len(parents)):
+        if root in index:
+            continue
+        work = [(root, iter(parents[root]))]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack.add(root)
+        while work:
+            node, it = work[-1]
+            advanced = False
+            for nxt in it:
+                if nxt not in index:
+                    index[nxt] = low[nxt] = counter
+                    counter += 1
+                    stack.append(nxt)
+                    on_stack.add(nxt)
+                    work.append((nxt, iter(parents[nxt])))
+                    advanced = True
+                    break
+                if nxt in on_stack:
+                    low[node] = min(low[node], index[nxt])
+            if advanced:
+                continue
+            work.pop()
+            if work:
+                parent = work[-1][0]
+                low[parent] = min(low[parent], low[node])
+            if low[node] == index[node]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    comp.append(w)
+                    if w == node:
+                        break
+                components.append(comp)
+    return components
+
+
+def read_taxonomy_triples(store: Store) -> tuple[list[tuple[str, str]], set[str],
+                                                 list[tuple[str, str]]]:
+    """Subclass edges, declared classes and instance typings, read from every graph."""
+    sub_of = ox.NamedNode(vocab.RDFS_SUBCLASS_OF)
+    equivalent = ox.NamedNode(vocab.OWL_EQUIVALENT_CLASS)
+    rdf_type = ox.NamedNode(vocab.RDF_TYPE)
+    edges: list[tuple[str, str]] = []
+    for q in store.quads(None, sub_of, None, None):
+        if not isinstance(q.object, ox.Literal):
+            edges.append((_key(q.subject), _key(q.object)))
+    for q in store.quads(None, equivalent, None, None):
+        if not isinstance(q.object, ox.Literal):
+            a, b = _key(q.subject), _key(q.object)
+            edges += [(a, b), (b, a)]
+    classes: set[str] = set()
+    types: list[tuple[str, str]] = []
+    class_types = {vocab.OWL_CLASS, vocab.RDFS_CLASS}
+    for q in store.quads(None, rdf_type, None, None):
+        if not isinstance(q.subject, ox.NamedNode) or not isinstance(q.object, ox.NamedNode):
+            continue
+        cls = q.object.value
+        if cls in class_types:
+            classes.add(q.subject.value)
+        elif not cls.startswith(_META_NAMESPACES):
+            types.append((q.subject.value, cls))
+    return list(dict.fromkeys(edges)), classes, list(dict.fromkeys(types))

@@ -1,0 +1,395 @@
+"""The SWI-Prolog engine: one per process, owned by one thread.
+
+SWI-Prolog lives once in a process, and pyswip allows one open query at a time, so semrob keeps
+a single ``PrologEngine``. In the default *inline* mode it belongs to the thread that created it
+and is called directly (no thread hand-off: a ground query costs ~10 µs). In *threaded* mode it
+starts its own thread and every caller's goal is handed to that thread (the server uses this).
+Goals travel as text, are parsed by Prolog itself, are bounded by a solution limit and a time
+limit, and answers come back as one JSON text per call.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import queue
+import tempfile
+import threading
+from collections.abc import Iterable, Sequence
+from concurrent.futures import Future
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from semrob.errors import (PrologError, PrologSyntaxError, PrologThreadError, PrologTimeoutError,
+                           PrologUnavailableError, UnsafeGoalError)
+from semrob.prolog import terms
+
+ENGINE_FILE = Path(__file__).with_name("semrob_engine.pl")
+DEFAULT_LIMIT = 100
+DEFAULT_TIME_LIMIT = 10.0
+USER_MODULE = "user"
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One error or warning from consulting a file."""
+
+    message: str
+    file: str | None = None
+    line: int | None = None
+    column: int | None = None
+
+
+@dataclass(frozen=True)
+class ConsultReport:
+    """What consulting a file produced: ``ok`` is False when any error was reported."""
+
+    path: str
+    ok: bool
+    errors: tuple[Diagnostic, ...] = ()
+    warnings: tuple[Diagnostic, ...] = ()
+
+
+@dataclass(frozen=True)
+class Answers:
+    """Solutions of one goal: variable bindings per solution, JSON-shaped."""
+
+    solutions: list[dict[str, Any]]
+    truncated: bool = False
+
+    def __bool__(self) -> bool:
+        return bool(self.solutions)
+
+    def __len__(self) -> int:
+        return len(self.solutions)
+
+    def __iter__(self):
+        return iter(self.solutions)
+
+    def __getitem__(self, i: int) -> dict[str, Any]:
+        return self.solutions[i]
+
+
+class _Foreign:
+    """The handful of libswipl C functions semrob calls, with exact ctypes signatures."""
+
+    def __init__(self) -> None:
+        try:
+            import pyswip.core as core  # importing pyswip starts SWI-Prolog in this process
+            import pyswip.prolog  # noqa: F401  (runs PL_initialise)
+        except (ImportError, OSError) as exc:  # pragma: no cover - depends on the machine
+            raise PrologUnavailableError(
+                f"SWI-Prolog is not available ({exc}); install it: apt-get install swi-prolog-nox",
+                where="pyswip") from exc
+        lib = core._lib
+        uptr, cint = ctypes.c_size_t, ctypes.c_int
+        self.open_frame = _bind(lib.PL_open_foreign_frame, uptr, [])
+        self.discard_frame = _bind(lib.PL_discard_foreign_frame, None, [uptr])
+        self.new_term_refs = _bind(lib.PL_new_term_refs, uptr, [cint])
+        self.put_chars = _bind(lib.PL_put_chars, cint, [uptr, cint, ctypes.c_size_t, ctypes.c_char_p])
+        self.put_integer = _bind(lib.PL_put_int64, cint, [uptr, ctypes.c_int64])
+        self.put_float = _bind(lib.PL_put_float, cint, [uptr, ctypes.c_double])
+        self.put_atom_chars = _bind(lib.PL_put_atom_chars, cint, [uptr, ctypes.c_char_p])
+        self.predicate = _bind(lib.PL_predicate, ctypes.c_void_p,
+                               [ctypes.c_char_p, cint, ctypes.c_char_p])
+        self.call_predicate = _bind(lib.PL_call_predicate, cint,
+                                    [ctypes.c_void_p, cint, ctypes.c_void_p, uptr])
+        self.get_nchars = _bind(lib.PL_get_nchars, cint,
+                                [uptr, ctypes.POINTER(ctypes.c_size_t),
+                                 ctypes.POINTER(ctypes.c_char_p), ctypes.c_uint])
+        self.chars_to_term = _bind(lib.PL_chars_to_term, cint, [ctypes.c_char_p, uptr])
+        self.record = _bind(lib.PL_record, ctypes.c_void_p, [uptr])
+        self.recorded = _bind(lib.PL_recorded, cint, [ctypes.c_void_p, uptr])
+        self.thread_self = _bind(lib.PL_thread_self, cint, [])
+        self.attach = _bind(lib.PL_thread_attach_engine, cint, [ctypes.c_void_p])
+        self.PL_STRING = core.PL_STRING
+        self.REP_UTF8 = core.REP_UTF8
+        self.GET_FLAGS = core.CVT_STRING | core.CVT_ATOM | core.REP_UTF8 | core.BUF_STACK
+        self.CALL_FLAGS = core.PL_Q_NODEBUG | core.PL_Q_CATCH_EXCEPTION
+
+
+def _bind(fn, restype, argtypes):
+    fn.restype = restype
+    fn.argtypes = argtypes
+    return fn
+
+
+class PrologEngine:
+    """Ask goals, consult files and load fact modules on the process's SWI-Prolog."""
+
+    def __init__(self, *, threaded: bool = False, rules: Iterable[Path] = ()) -> None:
+        self.threaded = threaded
+        self._closed = False
+        self._queue: queue.SimpleQueue | None = None
+        self._facts_dir = Path(tempfile.mkdtemp(prefix="semrob-prolog-"))
+        if threaded:
+            self._queue = queue.SimpleQueue()
+            ready: Future = Future()
+            self._thread = threading.Thread(target=self._serve, args=(ready,),
+                                            name="semrob-prolog", daemon=True)
+            self._thread.start()
+            ready.result()
+        else:
+            self._thread = threading.current_thread()
+            self._start()
+        for path in rules:
+            report = self.consult(path)
+            if not report.ok:
+                raise PrologError(f"cannot load rules: {report.errors[0].message}", where=str(path))
+
+    # --- ownership -----------------------------------------------------------------------------
+    def _start(self) -> None:
+        global _STRING_UTF8
+        self._ffi = _Foreign()
+        _STRING_UTF8 = self._ffi.PL_STRING | self._ffi.REP_UTF8
+        if self._ffi.thread_self() < 0:
+            self._ffi.attach(None)
+        self._ask_pred = self._ffi.predicate(b"ask_json", 3, b"semrob_engine")
+        self._options: dict[tuple[str, int, float, bool], int] = {}
+        # Output buffers for PL_get_nchars, reused: only the owner thread ever touches them.
+        self._size, self._ptr = ctypes.c_size_t(), ctypes.c_char_p()
+        self._size_ref, self._ptr_ref = ctypes.byref(self._size), ctypes.byref(self._ptr)
+        self._batch_pred = self._ffi.predicate(b"ask_batch_json", 4, b"semrob_engine")
+        self._consult_pred = self._ffi.predicate(b"consult_json", 3, b"semrob_engine")
+        self._bootstrap()
+
+    def _bootstrap(self) -> None:
+        ffi = self._ffi
+        fid = ffi.open_frame()
+        try:
+            path = ffi.new_term_refs(1)
+            ffi.put_atom_chars(path, str(ENGINE_FILE).encode())
+            ok = ffi.call_predicate(None, ffi.CALL_FLAGS,
+                                    ffi.predicate(b"use_module", 1, b"user"), path)
+        finally:
+            ffi.discard_frame(fid)
+        if not ok:
+            raise PrologUnavailableError("cannot load the engine bridge", where=str(ENGINE_FILE))
+
+    def _serve(self, ready: Future) -> None:
+        try:
+            self._start()
+        except BaseException as exc:  # noqa: BLE001 - handed to the creating thread
+            ready.set_exception(exc)
+            return
+        ready.set_result(True)
+        assert self._queue is not None
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            fn, args, future = item
+            try:
+                future.set_result(fn(*args))
+            except BaseException as exc:  # noqa: BLE001 - re-raised in the caller's thread
+                future.set_exception(exc)
+
+    def _run(self, fn, *args):
+        if threading.current_thread() is self._thread and not self._closed:
+            return fn(*args)
+        if self._closed:
+            raise PrologError("the Prolog engine is closed")
+        if self._queue is None:
+            raise PrologThreadError(
+                f"the Prolog engine belongs to thread {self._thread.name!r}; "
+                "create it with threaded=True to call it from several threads")
+        future: Future = Future()
+        self._queue.put((fn, args, future))
+        return future.result()
+
+    # --- the seam ------------------------------------------------------------------------------
+    def ask(self, goal: str, *, limit: int = DEFAULT_LIMIT,
+            time_limit: float | None = DEFAULT_TIME_LIMIT, safe: bool = False,
+            module: str = USER_MODULE) -> Answers:
+        """All solutions (up to ``limit``) of a goal given as Prolog text, JSON-shaped."""
+        if limit < 0:
+            raise PrologError(f"solution limit must be >= 0, not {limit}", where=goal)
+        return self._run(self._ask, goal, module, limit, float(time_limit or 0.0), safe)
+
+    def ask_batch(self, goals: Sequence[str], *, safe: bool = False,
+                  module: str = USER_MODULE) -> list[dict[str, Any] | None]:
+        """First-solution bindings (or None) for each goal, all in one call into Prolog."""
+        for g in goals:
+            if "\0" in g:
+                raise PrologSyntaxError("a goal may not contain a NUL character", where=g[:40])
+        text = "\0".join(goals)
+        results = self._run(self._call_batch, text, module, safe)
+        out: list[dict[str, Any] | None] = []
+        for g, r in zip(goals, results):
+            if r is False:
+                out.append(None)
+            elif isinstance(r, dict) and "status" in r:
+                raise _answer_error(r, g)
+            else:
+                out.append(r)
+        return out
+
+    def consult(self, path: Path | str, *, module: str = "user") -> ConsultReport:
+        """Load a Prolog file; syntax errors and warnings come back as data, not exceptions."""
+        path = Path(path)
+        if not path.is_file():
+            return ConsultReport(str(path), False, (Diagnostic("file not found", str(path)),))
+        raw = self._run(self._consult, str(path.resolve()), module)
+        report = ConsultReport(
+            str(path), bool(raw["ok"]),
+            tuple(Diagnostic(d["message"], d.get("file"), d.get("line"), d.get("column"))
+                  for d in raw["errors"]),
+            tuple(Diagnostic(d["message"], d.get("file"), d.get("line"), d.get("column"))
+                  for d in raw["warnings"]))
+        return report
+
+    def load_facts(self, module: str, facts: dict[str, Iterable[Sequence[object]]],
+                   *, header: str = "") -> ConsultReport:
+        """Replace the clauses of a fact module: ``{predicate_name: rows}``, all quoted here."""
+        path = self._facts_dir / f"{module}.pl"
+        with path.open("w", encoding="utf-8") as fh:
+            if header:
+                fh.writelines(f"% {line}\n" for line in header.splitlines())
+            exports = ", ".join(f"{terms.atom(name)}/{arity}"
+                                for name, arity in _arities(facts))
+            fh.write(f":- module({terms.atom(module)}, [{exports}]).\n")
+            fh.write(":- set_prolog_flag(generate_debug_info, false).\n")
+            for name, arity in _arities(facts):
+                fh.write(f":- discontiguous({terms.atom(name)}/{arity}).\n")
+            for name, rows in facts.items():
+                fh.writelines(terms.fact_lines(name, rows))
+        report = self.consult(path)
+        if not report.ok:
+            raise PrologError(f"cannot load facts: {report.errors[0].message}", where=str(path))
+        return report
+
+    def close(self) -> None:
+        """Stop the engine's thread (threaded mode); SWI itself lives until the process ends."""
+        if self._queue is not None and not self._closed:
+            self._queue.put(None)
+        self._closed = True
+
+    # --- crossing the foreign interface (owner thread only) ------------------------------------
+    def _options_record(self, key: tuple[str, int, float, bool]) -> int:
+        # Options are recorded once as a Prolog term and copied in per call: one foreign
+        # call instead of four puts on the hot path.
+        record = self._options.get(key)
+        if record is None:
+            module, limit, time_limit, safe = key
+            text = terms.term(terms.compound("opts", module, limit, time_limit, safe)).encode()
+            fid = self._ffi.open_frame()
+            try:
+                t = self._ffi.new_term_refs(1)
+                if not self._ffi.chars_to_term(text, t):
+                    raise PrologError("cannot build the options term", where=text.decode())
+                record = self._options[key] = self._ffi.record(t)
+            finally:
+                self._ffi.discard_frame(fid)
+        return record
+
+    def _ask(self, goal: str, module: str, limit: int, time_limit: float,
+             safe: bool) -> Answers:
+        ffi = self._ffi
+        key = (module, limit, time_limit, safe)
+        record = self._options.get(key) or self._options_record(key)
+        fid = ffi.open_frame()
+        try:
+            t = ffi.new_term_refs(3)
+            text = goal.encode("utf-8")
+            ffi.put_chars(t, _STRING_UTF8, len(text), text)
+            ffi.recorded(record, t + 1)
+            if not ffi.call_predicate(None, ffi.CALL_FLAGS, self._ask_pred, t):
+                raise PrologError("the engine bridge failed", where=goal)
+            if not ffi.get_nchars(t + 2, self._size_ref, self._ptr_ref, ffi.GET_FLAGS):
+                raise PrologError("the engine bridge returned no text", where=goal)
+            raw = ctypes.string_at(self._ptr, self._size.value).decode("utf-8")
+        finally:
+            ffi.discard_frame(fid)
+        count = _GROUND_ANSWERS.get(raw)
+        if count is not None:
+            return Answers([{}] if count else [], False)
+        result = json.loads(raw)
+        if result.get("status") != "ok":
+            raise _answer_error(result, goal)
+        return Answers(result["answers"], result["truncated"])
+
+    def _call_batch(self, text: str, module: str, safe: bool) -> list[Any]:
+        ffi = self._ffi
+        fid = ffi.open_frame()
+        try:
+            t = ffi.new_term_refs(4)
+            data = text.encode("utf-8")
+            ffi.put_chars(t, ffi.PL_STRING | ffi.REP_UTF8, len(data), data)
+            ffi.put_atom_chars(t + 1, module.encode())
+            ffi.put_atom_chars(t + 2, b"true" if safe else b"false")
+            if not ffi.call_predicate(None, ffi.CALL_FLAGS, self._batch_pred, t):
+                raise PrologError("the engine bridge failed on a batch")
+            return json.loads(self._text(t + 3))
+        finally:
+            ffi.discard_frame(fid)
+
+    def _consult(self, path: str, module: str) -> dict[str, Any]:
+        ffi = self._ffi
+        fid = ffi.open_frame()
+        try:
+            t = ffi.new_term_refs(3)
+            ffi.put_atom_chars(t, path.encode())
+            ffi.put_atom_chars(t + 1, module.encode())
+            if not ffi.call_predicate(None, ffi.CALL_FLAGS, self._consult_pred, t):
+                raise PrologError("the engine bridge failed to consult", where=path)
+            return json.loads(self._text(t + 2))
+        finally:
+            ffi.discard_frame(fid)
+
+    def _text(self, term: int) -> str:
+        size = ctypes.c_size_t()
+        ptr = ctypes.c_char_p()
+        if not self._ffi.get_nchars(term, ctypes.byref(size), ctypes.byref(ptr),
+                                    self._ffi.GET_FLAGS):
+            raise PrologError("the engine bridge returned no text")
+        return ctypes.string_at(ptr, size.value).decode("utf-8")
+
+
+_STRING_UTF8 = 0  # set once the FFI is loaded (PL_STRING | REP_UTF8)
+# The two answers of a yes/no question, recognised without parsing JSON: solution counts.
+_GROUND_ANSWERS = {
+    '{"status":"ok","answers":[],"truncated":false}': 0,
+    '{"status":"ok","answers":[{}],"truncated":false}': 1,
+}
+
+
+def _arities(facts: dict[str, Iterable[Sequence[object]]]) -> list[tuple[str, int]]:
+    out = []
+    for name, rows in facts.items():
+        rows = rows if isinstance(rows, list) else list(rows)
+        facts[name] = rows
+        arity = len(rows[0]) if rows else 0
+        out.append((name, arity))
+    return out
+
+
+def _answer_error(result: dict[str, Any], goal: str) -> PrologError:
+    status = result.get("status")
+    message = " ".join(str(result.get("message", "")).split())  # one line, whatever Prolog wrote
+    where = goal if len(goal) <= 80 else goal[:77] + "..."
+    if status == "syntax_error":
+        pos = result.get("position")
+        at = f" at character {pos}" if isinstance(pos, int) else ""
+        return PrologSyntaxError(f"syntax error{at}: {message}", where=where)
+    if status == "unsafe":
+        return UnsafeGoalError(f"refused: {message}", where=where)
+    if status == "timeout":
+        return PrologTimeoutError("time limit exceeded", where=where)
+    return PrologError(message.strip() or "goal raised an error", where=where)
+
+
+_ENGINE: PrologEngine | None = None
+_ENGINE_LOCK = threading.Lock()
+
+
+def get_engine(*, threaded: bool = False) -> PrologEngine:
+    """The process's Prolog engine, started on first use."""
+    global _ENGINE
+    with _ENGINE_LOCK:
+        if _ENGINE is None or _ENGINE._closed:
+            _ENGINE = PrologEngine(threaded=threaded)
+        elif threaded and not _ENGINE.threaded:
+            raise PrologThreadError("the process's Prolog engine is already running inline")
+        return _ENGINE

@@ -1,0 +1,222 @@
+/*  semrob_engine: the bridge predicates semrob's Python engine calls.
+
+    Internal to semrob (users load rules/semrob.pl instead). Every answer leaves Prolog as one
+    JSON text, so a call costs one crossing of the foreign interface whatever the answer holds.
+    Goals arrive as text and are parsed here (term_string/3), so Python never builds goal terms.
+*/
+:- module(semrob_engine,
+          [ ask_json/3,        % +GoalText, +opts(Module, Limit, TimeLimit, Safe), -Json
+            ask_batch_json/4,  % +GoalsText, +Module, +Safe, -Json
+            consult_json/3,    % +File, +Module, -Json
+            term_json/2        % +Term, -JsonTerm
+          ]).
+:- use_module(library(http/json)).
+:- use_module(library(sandbox)).
+:- use_module(library(time)).
+:- use_module(library(lists)).
+:- use_module(library(apply)).
+
+:- thread_local collecting/0, collected/3.
+
+%!  ask_json(+GoalText, +Options, -Json) is det.
+%
+%   Options is opts(Module, Limit, TimeLimit, Safe). Parse GoalText in Module, run it for at
+%   most Limit solutions and TimeLimit seconds (0 = no time limit), and describe the outcome as
+%   one JSON string: {"status":"ok","answers":[{Var:Value,...}],"truncated":Bool} or
+%   {"status":"syntax_error"|"unsafe"|"timeout"|"error","message":Text,...}.
+ask_json(GoalText, opts(Module, Limit, TimeLimit, Safe), Json) :-
+    catch(ask_answer(GoalText, Module, Limit, TimeLimit, Safe, Answer), E, error_dict(E, Answer)),
+    (   string(Answer)
+    ->  Json = Answer
+    ;   with_output_to(string(Json), json_write_dict(current_output, Answer, [width(0)]))
+    ).
+
+ask_answer(GoalText, Module, Limit, TimeLimit, Safe, Answer) :-
+    (   parse_goal(GoalText, Module, Goal, Bindings, SyntaxError)
+    ->  (   nonvar(SyntaxError)
+        ->  Answer = SyntaxError
+        ;   check_safe(Safe, Module, Goal, Unsafe),
+            (   nonvar(Unsafe)
+            ->  Answer = Unsafe
+            ;   Bindings == []
+            ->  ground_answer(Module:Goal, Limit, TimeLimit, Answer)
+            ;   Limit1 is Limit + 1,
+                run_bounded(TimeLimit,
+                            findall(Bindings, limit(Limit1, Module:Goal), Solutions)),
+                truncate(Solutions, Limit, Kept, Truncated),
+                maplist(bindings_json, Kept, Answers),
+                Answer = _{status: ok, answers: Answers, truncated: Truncated}
+            )
+        )
+    ;   Answer = _{status: syntax_error, message: "empty goal"}
+    ).
+
+% A goal without named variables answers only how many times it is true; the JSON is
+% written directly, which keeps yes/no questions (the commonest kind) cheap.
+ground_answer(Goal, Limit, TimeLimit, Json) :-
+    Limit1 is Limit + 1,
+    run_bounded(TimeLimit, findall(x, limit(Limit1, Goal), Xs)),
+    truncate(Xs, Limit, Kept, Truncated),
+    (   Kept == []
+    ->  format(string(Json), '{"status":"ok","answers":[],"truncated":~w}', [Truncated])
+    ;   Kept = [_]
+    ->  format(string(Json), '{"status":"ok","answers":[{}],"truncated":~w}', [Truncated])
+    ;   length(Kept, N),
+        findall("{}", between(1, N, _), Objs),
+        atomic_list_concat(Objs, ',', Inner),
+        format(string(Json), '{"status":"ok","answers":[~w],"truncated":~w}', [Inner, Truncated])
+    ).
+
+truncate(List, Limit, Kept, Truncated) :-
+    length(List, N),
+    (   N > Limit
+    ->  Truncated = true, length(Kept, Limit), append(Kept, _, List)
+    ;   Truncated = false, Kept = List
+    ).
+
+parse_goal(Text, Module, Goal, Bindings, SyntaxError) :-
+    catch(term_string(Goal, Text, [variable_names(Bindings), module(Module)]),
+          error(syntax_error(What), Context),
+          syntax_dict(What, Context, Text, SyntaxError)),
+    (   nonvar(SyntaxError) -> true ; nonvar(Goal) ).
+
+syntax_dict(What, Context, _Text, _{status: syntax_error, message: Msg, position: Pos}) :-
+    format(string(Msg), "~w", [What]),
+    (   Context = string(_, Pos0), integer(Pos0) -> Pos = Pos0 ; Pos = null ).
+
+check_safe(false, _, _, _) :- !.
+check_safe(true, Module, Goal, Unsafe) :-
+    catch(( safe_goal(Module:Goal) -> true
+          ; Unsafe = _{status: unsafe, message: "goal is not safe"} ),
+          E,
+          ( message_text(E, Msg), Unsafe = _{status: unsafe, message: Msg} )).
+
+run_bounded(TimeLimit, Goal) :-
+    (   TimeLimit =< 0
+    ->  call(Goal)
+    ;   call_with_time_limit(TimeLimit, Goal)
+    ).
+
+error_dict(time_limit_exceeded, _{status: timeout, message: "time limit exceeded"}) :- !.
+error_dict(E, _{status: error, message: Msg, error: J}) :-
+    message_text(E, Msg),
+    term_json(E, J).
+
+message_text(E, Msg) :-
+    (   catch(message_to_codes(E, Codes), _, fail)
+    ->  string_codes(Msg, Codes)
+    ;   format(string(Msg), "~q", [E])
+    ).
+
+message_to_codes(E, Codes) :-
+    '$messages':translate_message(E, Lines, []),
+    with_output_to(codes(Codes), print_message_lines(current_output, '', Lines)).
+
+bindings_json(Bindings, Dict) :-
+    findall(Name-J, (member(Name=Value, Bindings), \+ sub_atom(Name, 0, _, _, '_'),
+                     term_json(Value, J)), Pairs),
+    dict_pairs(Dict, _, Pairs).
+
+%!  term_json(+Term, -Json) is det.
+%
+%   Atoms and strings become JSON strings, numbers numbers, lists arrays, unbound variables
+%   {"var": Name} and compound terms {"functor": Name, "args": [...]}.
+term_json(V, _{var: Name}) :- var(V), !, format(string(Name), "~w", [V]).
+term_json(A, A) :- atom(A), !.
+term_json(S, S) :- string(S), !.
+term_json(N, N) :- integer(N), !.
+term_json(F, J) :- float(F), !, ( F =:= F, abs(F) =\= inf -> J = F ; format(string(J), "~w", [F]) ).
+term_json(N, J) :- number(N), !, format(string(J), "~w", [N]).
+term_json([], []) :- !.
+term_json(L, J) :- is_list(L), !, maplist(term_json, L, J).
+term_json(T, _{functor: Name, args: Args}) :-
+    compound_name_arguments(T, Name, Args0),
+    maplist(term_json, Args0, Args).
+
+%!  ask_batch_json(+GoalsText, +Module, +Safe, -Json) is det.
+%
+%   GoalsText holds goals separated by NUL characters. Each is parsed on its own (variables
+%   never leak between goals) and run once; the answer is a JSON array with, per goal, the
+%   bindings of its first solution, false, or an {"status": ...} object for an error.
+ask_batch_json(GoalsText, Module, Safe, Json) :-
+    split_string(GoalsText, "\u0000", "", Texts),
+    maplist(batch_one(Module, Safe), Texts, Pieces),
+    atomic_list_concat(Pieces, ',', Inner),
+    atomic_list_concat(['[', Inner, ']'], Json).
+
+% Each piece is JSON text: false and {} (the common answers) are written as constants.
+batch_one(Module, Safe, Text, Piece) :-
+    catch(batch_goal(Module, Safe, Text, Result), E, (error_dict(E, D), dict_json(D, Result))),
+    (   atom(Result) -> Piece = Result
+    ;   with_output_to(string(Piece), json_write(current_output, Result, [width(0)]))
+    ).
+
+batch_goal(Module, Safe, Text, Result) :-
+    (   parse_goal(Text, Module, Goal, Bindings, SyntaxError)
+    ->  (   nonvar(SyntaxError)
+        ->  dict_json(SyntaxError, Result)
+        ;   check_safe(Safe, Module, Goal, Unsafe),
+            (   nonvar(Unsafe)
+            ->  dict_json(Unsafe, Result)
+            ;   Module:Goal
+            ->  batch_bindings(Bindings, Result)
+            ;   Result = false
+            )
+        )
+    ;   Result = json([status=syntax_error, message="empty goal"])
+    ).
+
+batch_bindings(Bindings, Result) :-
+    findall(Name=J, (member(Name=Value, Bindings), \+ sub_atom(Name, 0, _, _, '_'),
+                     term_json(Value, J0), json_classic(J0, J)), Pairs),
+    (   Pairs == [] -> Result = '{}' ; Result = json(Pairs) ).
+
+dict_json(D, json(Pairs)) :-
+    dict_pairs(D, _, KVs),
+    findall(K=V, (member(K-V0, KVs), json_classic(V0, V)), Pairs).
+
+json_classic(D, J) :- is_dict(D), !, dict_json(D, J).
+json_classic(L, J) :- is_list(L), !, maplist(json_classic, L, J).
+json_classic(true, @(true)) :- !.
+json_classic(false, @(false)) :- !.
+json_classic(null, @(null)) :- !.
+json_classic(X, X).
+
+%!  consult_json(+File, +Module, -Json) is det.
+%
+%   Load File in the context of Module (a module file's exports go there) and report errors and warnings as
+%   data: {"ok":Bool,"errors":[{"file","line","column","message"}],"warnings":[...]}.
+consult_json(File, Module, Json) :-
+    retractall(collected(_, _, _)),
+    setup_call_cleanup(
+        assertz(collecting),
+        catch(Module:load_files(File, [if(true)]), E, record_exception(E)),
+        retractall(collecting)),
+    findall(D, collected(error, D, _), Errors),
+    findall(D, collected(warning, D, _), Warnings),
+    ( Errors == [] -> Ok = true ; Ok = false ),
+    with_output_to(string(Json),
+                   json_write_dict(current_output,
+                                   _{ok: Ok, errors: Errors, warnings: Warnings}, [width(0)])).
+
+record_exception(E) :-
+    message_text(E, Msg),
+    location(E, F, L, C),
+    assertz(collected(error, _{file: F, line: L, column: C, message: Msg}, E)).
+
+location(error(_, file(F, L, C, _)), F, L, C) :- !.
+location(error(_, stream(_, L, C, _)), null, L, C) :- !.
+location(_, null, null, null).
+
+:- multifile user:message_hook/3.
+user:message_hook(Term, Kind, Lines) :-
+    collecting,
+    memberchk(Kind, [error, warning]),
+    with_output_to(string(Msg0), print_message_lines(current_output, '', Lines)),
+    normalize_space(string(Msg), Msg0),
+    hook_location(Term, F, L, C),
+    assertz(collected(Kind, _{file: F, line: L, column: C, message: Msg}, Term)).
+
+hook_location(error(_, file(F, L, C, _)), F, L, C) :- !.
+hook_location(_, F, L, C) :-
+    (   source_location(F, L) -> C = null ; F = null, L = null, C = null ).

@@ -1,0 +1,363 @@
+"""The ``semrob`` command line: every subcommand calls the Python API and nothing else.
+
+Every failure is one line on stderr (``semrob: error: WHERE: WHAT``) and a non-zero exit; a
+failed command leaves the knowledge base as it was.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import click
+
+from semrob import vocab
+from semrob.errors import SemrobError, ValidationError
+
+DEFAULT_KB = "./semrob-kb"
+EXIT_ERROR = 1
+EXIT_USAGE = 2
+
+
+def _kb_path(ctx: click.Context) -> Path:
+    return Path(ctx.obj["kb"])
+
+
+def _open(ctx: click.Context, *, create: bool = False):
+    from semrob.kb.knowledge_base import KnowledgeBase
+    return KnowledgeBase.open(_kb_path(ctx), create=create)
+
+
+def _fail_cleanly(fn):
+    """Turn semrob's errors into one line and exit status 1."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except SemrobError as exc:
+            click.echo(f"semrob: error: {_one_line(str(exc))}", err=True)
+            sys.exit(EXIT_ERROR)
+        except BrokenPipeError:
+            sys.exit(EXIT_ERROR)
+    return wrapper
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def _progress_bar(label: str):
+    """A (callback, context) pair drawing a progress bar on stderr for long loads."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    progress = Progress(TextColumn(label), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                        transient=True, console=_stderr_console())
+    task = progress.add_task(label, total=None)
+
+    def update(done: int, total: int) -> None:
+        if total >= 100_000:  # small loads finish before a bar would be readable
+            if not progress.live.is_started:
+                progress.start()
+            progress.update(task, completed=done, total=total)
+
+    return update, progress
+
+
+def _stderr_console():
+    from rich.console import Console
+    return Console(stderr=True)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("--kb", "kb", envvar="SEMROB_KB", default=DEFAULT_KB, show_default=True,
+              help="Knowledge-base directory (or set $SEMROB_KB).")
+@click.version_option(package_name="semrob")
+@click.pass_context
+def cli(ctx: click.Context, kb: str) -> None:
+    """semrob: a knowledge base and semantic reasoning engine for robots that learn from people."""
+    ctx.ensure_object(dict)
+    ctx.obj["kb"] = kb
+
+
+@cli.command()
+@click.option("--empty", is_flag=True, help="Do not load semrob's ontology.")
+@click.pass_context
+@_fail_cleanly
+def init(ctx: click.Context, empty: bool) -> None:
+    """Create a knowledge base (with semrob's ontology and KnowRob alignment)."""
+    from semrob.kb.knowledge_base import MARKER
+    path = _kb_path(ctx)
+    if (path / MARKER).is_file():
+        raise ValidationError("a knowledge base already exists here", where=str(path))
+    with _open(ctx, create=True) as kb:
+        if not empty:
+            report = kb.load_semrob_ontology()
+            click.echo(f"created {path} with {report.quads} triples ({', '.join(report.ontologies)})")
+        else:
+            click.echo(f"created empty knowledge base {path}")
+
+
+@cli.command()
+@click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--catalog", type=click.Path(path_type=Path),
+              help="OASIS XML catalog mapping imported IRIs to local files.")
+@click.option("--graph", default=vocab.GRAPH_ASSERTED, show_default=True,
+              help="Named graph to load into.")
+@click.pass_context
+@_fail_cleanly
+def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, graph: str) -> None:
+    """Load ontology files (RDF/XML, Turtle, N-Triples, OWL/XML...) with their imports."""
+    graph_iri = vocab.expand(graph)
+    with _open(ctx) as kb:
+        update, progress = _progress_bar("loading")
+        try:
+            report = kb.load(files, catalog=catalog, graph=graph_iri, progress=update)
+        finally:
+            progress.stop()
+        click.echo(f"loaded {report.quads} triples from {len(report.documents)} files into "
+                   f"{vocab.compact(graph_iri)}")
+        for path in report.documents:
+            click.echo(f"  {path}")
+
+
+QUERY_FORMATS = ["table", "json", "csv", "tsv", "xml", "turtle", "ntriples", "rdfxml"]
+
+
+@cli.command()
+@click.argument("sparql")
+@click.option("--format", "fmt", type=click.Choice(QUERY_FORMATS), default="table",
+              show_default=True)
+@click.pass_context
+@_fail_cleanly
+def query(ctx: click.Context, sparql: str, fmt: str) -> None:
+    """Run a SPARQL 1.1 query (SELECT, ASK, CONSTRUCT, DESCRIBE) or update."""
+    from semrob.kb.oxigraph_store import is_update
+    from semrob.kb.store import RdfSyntax, ResultFormat
+    with _open(ctx) as kb:
+        if is_update(sparql):
+            before = len(kb)
+            kb.update(sparql)
+            click.echo(f"ok: {before} -> {len(kb)} quads")
+            return
+        if fmt == "table":
+            _print_table(kb.query(sparql))
+            return
+        target = (ResultFormat(fmt) if fmt in ("json", "csv", "tsv", "xml") else RdfSyntax(fmt))
+        sys.stdout.buffer.write(kb.query_serialized(sparql, target))
+        sys.stdout.flush()
+
+
+def _print_table(result) -> None:
+    from semrob.kb.oxigraph_store import serialize_triples
+    from semrob.kb.store import RdfSyntax
+    if result.kind == "ask":
+        click.echo("true" if result.boolean else "false")
+        return
+    if result.kind == "graph":
+        sys.stdout.buffer.write(serialize_triples(result.triples, RdfSyntax.TURTLE))
+        return
+    rows = [[_show(t) for t in row] for row in result.rows]
+    widths = [max([len(v)] + [len(r[i]) for r in rows]) for i, v in enumerate(result.variables)]
+    click.echo("  ".join(v.ljust(w) for v, w in zip(result.variables, widths)).rstrip())
+    for r in rows:
+        click.echo("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+    click.echo(f"({len(rows)} rows)", err=True)
+
+
+def _show(term) -> str:
+    import pyoxigraph as ox
+    if term is None:
+        return ""
+    if isinstance(term, ox.NamedNode):
+        return vocab.compact(term.value)
+    if isinstance(term, ox.Literal):
+        return term.value
+    return str(term)
+
+
+@cli.command()
+@click.argument("goal")
+@click.option("--limit", type=click.IntRange(min=0), default=100, show_default=True,
+              help="At most this many solutions.")
+@click.option("--time-limit", type=click.FloatRange(min=0), default=10.0, show_default=True,
+              help="Seconds before the goal is stopped (0: no limit).")
+@click.option("--safe", is_flag=True, help="Refuse goals outside the sandbox (no I/O, no shell).")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text",
+              show_default=True)
+@click.pass_context
+@_fail_cleanly
+def ask(ctx: click.Context, goal: str, limit: int, time_limit: float, safe: bool,
+        fmt: str) -> None:
+    """Ask a Prolog goal over the knowledge base (e.g. "subclass_of(semrob:'Bread', C)")."""
+    with _open(ctx) as kb:
+        answers = kb.ask(goal, limit=limit, time_limit=time_limit or None, safe=safe)
+    if fmt == "json":
+        click.echo(json.dumps({"answers": answers.solutions, "truncated": answers.truncated}))
+        return
+    if not answers:
+        click.echo("false")
+    for solution in answers:
+        click.echo(", ".join(f"{k} = {_show_json(v)}" for k, v in solution.items()) or "true")
+    if answers.truncated:
+        click.echo(f"(stopped after {limit} solutions)", err=True)
+
+
+def _show_json(value) -> str:
+    if isinstance(value, str):
+        return vocab.compact(value)
+    if isinstance(value, dict) and "functor" in value:
+        return f"{value['functor']}({', '.join(_show_json(a) for a in value['args'])})"
+    if isinstance(value, dict) and "var" in value:
+        return "_"
+    if isinstance(value, list):
+        return "[" + ", ".join(_show_json(v) for v in value) + "]"
+    return json.dumps(value)
+
+
+@cli.command()
+@click.argument("names", nargs=-1)
+@click.option("--pairs", type=click.Path(path_type=Path),
+              help="Tab-separated sub<TAB>super lines (a header line allowed); '-' for stdin.")
+@click.pass_context
+@_fail_cleanly
+def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> None:
+    """Print true when SUB is SUPER or a subclass of it, else false."""
+    if pairs is None:
+        if len(names) != 2:
+            raise ValidationError("give SUB and SUPER, or --pairs FILE", where="subsumes")
+        with _open(ctx) as kb:
+            click.echo("true" if kb.subsumes(names[0], names[1]) else "false")
+        return
+    if names:
+        raise ValidationError("give either SUB SUPER or --pairs, not both", where="subsumes")
+    rows = _read_pairs(pairs)
+    with _open(ctx) as kb:
+        answers = kb.subsumes_pairs(rows)
+    out = sys.stdout
+    out.write("".join("true\n" if a else "false\n" for a in answers))
+    out.flush()
+
+
+def _read_pairs(path: Path) -> list[tuple[str, str]]:
+    try:
+        text = sys.stdin.read() if str(path) == "-" else path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ValidationError(f"cannot read pairs: {exc.strerror}", where=str(path)) from exc
+    rows: list[tuple[str, str]] = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip() or line.startswith("#"):
+            continue
+        fields = line.rstrip("\r").split("\t")
+        if number == 1 and fields[0].strip().lower() in ("sub", "subclass", "child"):
+            continue  # header
+        if len(fields) < 2 or not fields[0].strip() or not fields[1].strip():
+            raise ValidationError("expected sub<TAB>super", where=f"{path}:{number}")
+        try:
+            rows.append((vocab.expand(fields[0]), vocab.expand(fields[1])))
+        except ValidationError as exc:
+            raise ValidationError(exc.message, where=f"{path}:{number}") from exc
+    return rows
+
+
+@cli.command()
+@click.option("--under", "under", required=True, help="List the classes below this one.")
+@click.option("--full-iri", is_flag=True, help="Print full IRIs instead of prefixed names.")
+@click.pass_context
+@_fail_cleanly
+def classes(ctx: click.Context, under: str, full_iri: bool) -> None:
+    """List every class below a class (its subclasses at any depth)."""
+    with _open(ctx) as kb:
+        for iri in kb.descendants(under):
+            click.echo(iri if full_iri else vocab.compact(iri))
+
+
+@cli.command()
+@click.argument("out", type=click.Path(path_type=Path, allow_dash=True))
+@click.option("--format", "fmt", type=click.Choice(["turtle", "rdfxml", "ntriples", "nquads",
+                                                    "trig"]),
+              default="turtle", show_default=True)
+@click.option("--graph", help="Export only this named graph.")
+@click.pass_context
+@_fail_cleanly
+def export(ctx: click.Context, out: Path, fmt: str, graph: str | None) -> None:
+    """Write the knowledge base (or one graph) to OUT ('-' for stdout)."""
+    from semrob.kb.store import RdfSyntax
+    with _open(ctx) as kb:
+        if str(out) == "-":
+            kb.export(sys.stdout.buffer, RdfSyntax(fmt), graph=graph)
+            sys.stdout.flush()
+            return
+        tmp = out.with_name(out.name + ".part")
+        try:
+            with tmp.open("wb") as fh:
+                kb.export(fh, RdfSyntax(fmt), graph=graph)
+            tmp.replace(out)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise ValidationError(f"cannot write: {exc.strerror}", where=str(out)) from exc
+        finally:
+            tmp.unlink(missing_ok=True)
+        click.echo(f"wrote {out}")
+
+
+@cli.command()
+@click.option("--timeout", type=click.FloatRange(min=0.1), default=300.0, show_default=True,
+              help="Seconds before the reasoner is stopped.")
+@click.option("--memory-mb", type=click.IntRange(min=64), default=2000, show_default=True,
+              help="Java heap limit for HermiT.")
+@click.pass_context
+@_fail_cleanly
+def reason(ctx: click.Context, timeout: float, memory_mb: int) -> None:
+    """Classify with HermiT; what it infers goes into the inferred graph only."""
+    with _open(ctx) as kb:
+        with _stderr_console().status("HermiT is classifying..."):
+            report = kb.reason(timeout=timeout, memory_mb=memory_mb)
+    click.echo(f"consistent: {len(report.triples)} inferred triples in "
+               f"{vocab.compact(vocab.GRAPH_INFERRED)} ({report.seconds:.1f} s)")
+    for iri in report.unsatisfiable:
+        click.echo(f"unsatisfiable: {vocab.compact(iri)}")
+
+
+@cli.command()
+def doctor() -> None:
+    """Print the versions of what semrob runs on, and how to install what is missing."""
+    from semrob.doctor import checks
+    missing = 0
+    for check in checks():
+        if check.version:
+            click.echo(f"{check.name:<12} {check.version}")
+        else:
+            missing += check.required
+            click.echo(f"{check.name:<12} MISSING  fix: {check.fix}")
+    sys.exit(EXIT_ERROR if missing else 0)
+
+
+@cli.command()
+@click.option("--keep", type=click.Path(path_type=Path),
+              help="Build the demo knowledge base here and keep it (default: a temporary one).")
+@_fail_cleanly
+def demo(keep: Path | None) -> None:
+    """Run the main job end to end on a fresh knowledge base and print what it finds."""
+    from semrob import demo as demo_module
+    if keep is not None:
+        demo_module.run(keep, click.echo)
+        return
+    with tempfile.TemporaryDirectory(prefix="semrob-demo-") as tmp:
+        demo_module.run(Path(tmp) / "kb", click.echo)
+
+
+def main() -> None:
+    """Entry point of the ``semrob`` console script."""
+    try:
+        cli.main(prog_name="semrob", standalone_mode=True)
+    except KeyboardInterrupt:
+        click.echo("semrob: interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -165,8 +165,22 @@ class PrologEngine:
                                     ffi.predicate(b"use_module", 1, b"user"), path)
         finally:
             ffi.discard_frame(fid)
-        if not ok:
+        # use_module succeeds even when clauses had syntax errors: check the bridge is whole.
+        if not ok or not self._ffi.predicate(b"ask_json", 3, b"semrob_engine") or \
+                not self._defined("semrob_engine:ask_json/3"):
             raise PrologUnavailableError("cannot load the engine bridge", where=str(ENGINE_FILE))
+
+    def _defined(self, indicator: str) -> bool:
+        ffi = self._ffi
+        fid = ffi.open_frame()
+        try:
+            t = ffi.new_term_refs(1)
+            if not ffi.chars_to_term(indicator.encode(), t):
+                return False
+            return bool(ffi.call_predicate(None, ffi.CALL_FLAGS,
+                                           ffi.predicate(b"current_predicate", 1, b"user"), t))
+        finally:
+            ffi.discard_frame(fid)
 
     def _serve(self, ready: Future) -> None:
         try:

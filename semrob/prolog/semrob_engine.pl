@@ -28,8 +28,13 @@ ask_json(GoalText, opts(Module, Limit, TimeLimit, Safe), Json) :-
     catch(ask_answer(GoalText, Module, Limit, TimeLimit, Safe, Answer), E, error_dict(E, Answer)),
     (   string(Answer)
     ->  Json = Answer
-    ;   with_output_to(string(Json), json_write_dict(current_output, Answer, [width(0)]))
+    ;   json_literals(Opts),
+        with_output_to(string(Json), json_write_dict(current_output, Answer, [width(0)|Opts]))
     ).
+
+% JSON true, false and null are written only for @(true), @(false) and @(null), so the atoms true, false and
+% null a goal binds come back as the strings they are.
+json_literals([true(@(true)), false(@(false)), null(@(null))]).
 
 ask_answer(GoalText, Module, Limit, TimeLimit, Safe, Answer) :-
     (   parse_goal(GoalText, Module, Goal, Bindings, SyntaxError)
@@ -45,7 +50,8 @@ ask_answer(GoalText, Module, Limit, TimeLimit, Safe, Answer) :-
                             findall(Bindings, limit(Limit1, Module:Goal), Solutions)),
                 truncate(Solutions, Limit, Kept, Truncated),
                 maplist(bindings_json, Kept, Answers),
-                Answer = _{status: ok, answers: Answers, truncated: Truncated}
+                json_bool(Truncated, T),
+                Answer = _{status: ok, answers: Answers, truncated: T}
             )
         )
     ;   Answer = _{status: syntax_error, message: "empty goal"}
@@ -67,6 +73,9 @@ ground_answer(Goal, Limit, TimeLimit, Json) :-
         format(string(Json), '{"status":"ok","answers":[~w],"truncated":~w}', [Inner, Truncated])
     ).
 
+json_bool(true, @(true)).
+json_bool(false, @(false)).
+
 truncate(List, Limit, Kept, Truncated) :-
     length(List, N),
     (   N > Limit
@@ -82,7 +91,7 @@ parse_goal(Text, Module, Goal, Bindings, SyntaxError) :-
 
 syntax_dict(What, Context, _Text, _{status: syntax_error, message: Msg, position: Pos}) :-
     format(string(Msg), "~w", [What]),
-    (   Context = string(_, Pos0), integer(Pos0) -> Pos = Pos0 ; Pos = null ).
+    (   Context = string(_, Pos0), integer(Pos0) -> Pos = Pos0 ; Pos = @(null) ).
 
 check_safe(false, _, _, _) :- !.
 check_safe(true, Module, Goal, Unsafe) :-
@@ -148,7 +157,8 @@ ask_batch_json(GoalsText, Module, Safe, Json) :-
 batch_one(Module, Safe, Text, Piece) :-
     catch(batch_goal(Module, Safe, Text, Result), E, (error_dict(E, D), dict_json(D, Result))),
     (   atom(Result) -> Piece = Result
-    ;   with_output_to(string(Piece), json_write(current_output, Result, [width(0)]))
+    ;   json_literals(Opts),
+        with_output_to(string(Piece), json_write(current_output, Result, [width(0)|Opts]))
     ).
 
 batch_goal(Module, Safe, Text, Result) :-
@@ -177,9 +187,6 @@ dict_json(D, json(Pairs)) :-
 
 json_classic(D, J) :- is_dict(D), !, dict_json(D, J).
 json_classic(L, J) :- is_list(L), !, maplist(json_classic, L, J).
-json_classic(true, @(true)) :- !.
-json_classic(false, @(false)) :- !.
-json_classic(null, @(null)) :- !.
 json_classic(X, X).
 
 %!  consult_json(+File, +Module, -Json) is det.
@@ -194,10 +201,11 @@ consult_json(File, Module, Json) :-
         retractall(collecting)),
     findall(D, collected(error, D, _), Errors),
     findall(D, collected(warning, D, _), Warnings),
-    ( Errors == [] -> Ok = true ; Ok = false ),
+    ( Errors == [] -> Ok = @(true) ; Ok = @(false) ),
+    json_literals(Opts),
     with_output_to(string(Json),
                    json_write_dict(current_output,
-                                   _{ok: Ok, errors: Errors, warnings: Warnings}, [width(0)])).
+                                   _{ok: Ok, errors: Errors, warnings: Warnings}, [width(0)|Opts])).
 
 record_exception(E) :-
     message_text(E, Msg),
@@ -205,8 +213,8 @@ record_exception(E) :-
     assertz(collected(error, _{file: F, line: L, column: C, message: Msg}, E)).
 
 location(error(_, file(F, L, C, _)), F, L, C) :- !.
-location(error(_, stream(_, L, C, _)), null, L, C) :- !.
-location(_, null, null, null).
+location(error(_, stream(_, L, C, _)), @(null), L, C) :- !.
+location(_, @(null), @(null), @(null)).
 
 :- multifile user:message_hook/3.
 user:message_hook(Term, Kind, Lines) :-
@@ -219,4 +227,4 @@ user:message_hook(Term, Kind, Lines) :-
 
 hook_location(error(_, file(F, L, C, _)), F, L, C) :- !.
 hook_location(_, F, L, C) :-
-    (   source_location(F, L) -> C = null ; F = null, L = null, C = null ).
+    (   source_location(F, L) -> C = @(null) ; F = @(null), L = @(null), C = @(null) ).

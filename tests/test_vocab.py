@@ -1,0 +1,34 @@
+import pytest
+
+from semrob import vocab
+from semrob.errors import InvalidNameError, UnknownPrefixError
+
+
+@pytest.mark.parametrize("name, iri", [
+    ("knowrob:Bread", vocab.KNOWROB + "Bread"),
+    ("semrob:Something", vocab.SEMROB + "Something"),
+    ("Bread", vocab.SEMROB + "Bread"),
+    ("http://example.org/x#y", "http://example.org/x#y"),
+    ("<urn:x:y>", "urn:x:y"),
+    ("urn:isbn:123", "urn:isbn:123"),
+    ("bread'),halt,('x", vocab.SEMROB + "bread'),halt,('x"),
+])
+def test_expand(name, iri):
+    assert vocab.expand(name) == iri
+
+
+def test_unknown_prefix_is_reported_with_the_known_ones():
+    with pytest.raises(UnknownPrefixError, match="unknown prefix 'knowrb'.*knowrob"):
+        vocab.expand("knowrb:Bread")
+
+
+@pytest.mark.parametrize("bad", ["bread'), halt, ('x", "a b", "x<y", "", "semrob:a\"b"])
+def test_invalid_names(bad):
+    with pytest.raises(InvalidNameError):
+        vocab.expand(bad)
+
+
+def test_compact_round_trips():
+    for local in ["Bread", "Box-Container", "a_b"]:
+        assert vocab.expand(vocab.compact(vocab.KNOWROB + local)) == vocab.KNOWROB + local
+    assert vocab.compact("http://nowhere.example/x") == "http://nowhere.example/x"

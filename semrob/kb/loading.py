@@ -114,7 +114,22 @@ def parse_document(path: Path, graph: ox.NamedNode,
     return Document(path, syntax, quads, ontology_iri, imports)
 
 
+def _check_well_formed_xml(path: Path) -> None:
+    # Oxigraph's RDF/XML reader accepts a document cut short (unclosed elements); expat,
+    # with no handlers attached, checks well-formedness at C speed.
+    import xml.parsers.expat
+
+    parser = xml.parsers.expat.ParserCreate()
+    try:
+        with path.open("rb") as fh:
+            parser.ParseFile(fh)
+    except xml.parsers.expat.ExpatError as exc:
+        raise ParseError(f"malformed XML: {exc}", where=f"{path}:{exc.lineno}") from exc
+
+
 def _parse_rdf(path: Path, syntax: RdfSyntax, graph: ox.NamedNode) -> list[ox.Quad]:
+    if syntax is RdfSyntax.RDFXML:
+        _check_well_formed_xml(path)
     try:
         parsed = ox.parse(path=str(path), format=RDF_FORMATS[syntax], base_iri=path.resolve().as_uri())
         if syntax in (RdfSyntax.NQUADS, RdfSyntax.TRIG):

@@ -1,0 +1,130 @@
+"""Loading every syntax, imports through catalogs, and bad documents leaving the KB unchanged."""
+
+import io
+from pathlib import Path
+
+import pytest
+
+from semrob import vocab
+from semrob.errors import ImportCycleError, OntologyImportError, ParseError, UnresolvableImportError
+from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.kb.store import RdfSyntax
+
+PREFIX = "@prefix owl: <http://www.w3.org/2002/07/owl#> .\n" \
+         "@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .\n" \
+         "@prefix ex: <http://example.org/a#> .\n"
+
+
+def snapshot(kb: KnowledgeBase) -> bytes:
+    buf = io.BytesIO()
+    kb.export(buf, RdfSyntax.NQUADS)
+    return b"\n".join(sorted(buf.getvalue().splitlines()))
+
+
+def write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def ontology(iri: str, imports=(), body: str = "") -> str:
+    imp = "".join(f" ; owl:imports <{i}>" for i in imports)
+    return PREFIX + f"<{iri}> a owl:Ontology{imp} .\n" + body
+
+
+def test_each_syntax_loads(tmp_path):
+    kb = KnowledgeBase.in_memory()
+    write(tmp_path / "a.ttl", PREFIX + "ex:A rdfs:subClassOf ex:B .")
+    write(tmp_path / "b.nt", "<http://example.org/a#B> <http://www.w3.org/2000/01/rdf-schema#subClassOf> <http://example.org/a#C> .\n")
+    write(tmp_path / "c.owl", '<?xml version="1.0"?>\n<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#" '
+          'xmlns:rdfs="http://www.w3.org/2000/01/rdf-schema#"><rdf:Description rdf:about="http://example.org/a#C">'
+          '<rdfs:subClassOf rdf:resource="http://example.org/a#D"/></rdf:Description></rdf:RDF>\n')
+    write(tmp_path / "d.owx", '<?xml version="1.0"?>\n<Ontology xmlns="http://www.w3.org/2002/07/owl#" '
+          'ontologyIRI="http://example.org/d"><Declaration><Class IRI="http://example.org/a#D"/></Declaration>'
+          '<SubClassOf><Class IRI="http://example.org/a#D"/><Class IRI="http://example.org/a#E"/></SubClassOf>'
+          '</Ontology>\n')
+    kb.load(sorted(tmp_path.iterdir()))
+    assert kb.subsumes("http://example.org/a#A", "http://example.org/a#E")
+    assert "http://example.org/d" in kb.ontologies()
+
+
+def test_imports_resolve_through_catalog_package_and_http(tmp_path):
+    (tmp_path / "lib").mkdir()
+    write(tmp_path / "lib" / "base.ttl", ontology("http://example.org/base", body="ex:B rdfs:subClassOf ex:Top ."))
+    write(tmp_path / "lib" / "mid.ttl", ontology("http://example.org/mid", ["http://example.org/base"],
+                                                 "ex:M rdfs:subClassOf ex:B ."))
+    write(tmp_path / "top.ttl", ontology("http://example.org/top", ["package://lib/owl/mid.owl"],
+                                         "ex:T rdfs:subClassOf ex:M ."))
+    write(tmp_path / "catalog.xml",
+          '<catalog xmlns="urn:oasis:names:tc:entity:xmlns:xml:catalog">'
+          '<uri name="package://lib/owl/mid.owl" uri="lib/mid.ttl"/>'
+          '<rewriteURI uriStartString="http://example.org/" rewritePrefix="lib/"/></catalog>')
+    # http://example.org/base rewrites to lib/base — no extension, so map exactly too
+    write(tmp_path / "lib" / "base", (tmp_path / "lib" / "base.ttl").read_text())
+    kb = KnowledgeBase.in_memory()
+    report = kb.load([tmp_path / "top.ttl"], catalog=tmp_path / "catalog.xml")
+    assert [p.name for p in report.documents] == ["base", "mid.ttl", "top.ttl"]
+    assert kb.subsumes("http://example.org/a#T", "http://example.org/a#Top")
+
+
+def test_catalog_beside_the_document_is_used(tmp_path):
+    write(tmp_path / "base.ttl", ontology("http://example.org/base"))
+    write(tmp_path / "top.ttl", ontology("http://example.org/top", ["http://example.org/base"]))
+    write(tmp_path / "catalog-v001.xml",
+          '<catalog xmlns="urn:oasis:names:tc:entity:xmlns:xml:catalog">'
+          '<uri name="http://example.org/base" uri="base.ttl"/></catalog>')
+    kb = KnowledgeBase.in_memory()
+    assert len(kb.load([tmp_path / "top.ttl"]).documents) == 2
+
+
+def test_import_already_in_the_kb_needs_no_file(tmp_path):
+    kb = KnowledgeBase.in_memory()
+    kb.load([write(tmp_path / "base.ttl", ontology("http://example.org/base"))])
+    kb.load([write(tmp_path / "top.ttl", ontology("http://example.org/top", ["http://example.org/base"]))])
+    assert kb.ontologies() == ["http://example.org/base", "http://example.org/top"]
+
+
+@pytest.mark.parametrize("case", ["cycle", "unresolvable", "missing_file", "malformed_turtle",
+                                  "malformed_rdfxml", "missing_root", "malformed_catalog"])
+def test_bad_loads_change_nothing(tmp_path, case):
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    before = snapshot(kb)
+    catalog = None
+    if case == "cycle":
+        write(tmp_path / "a.ttl", ontology("http://example.org/a", ["b.ttl"]))
+        write(tmp_path / "b.ttl", ontology("http://example.org/b", ["a.ttl"]))
+        files, error, text = [tmp_path / "a.ttl"], ImportCycleError, "a.ttl -> b.ttl -> a.ttl"
+    elif case == "unresolvable":
+        write(tmp_path / "a.ttl", ontology("http://example.org/a", ["http://example.org/nowhere"]))
+        files, error, text = [tmp_path / "a.ttl"], UnresolvableImportError, "http://example.org/nowhere"
+    elif case == "missing_file":
+        write(tmp_path / "a.ttl", ontology("http://example.org/a", ["gone.ttl"]))
+        files, error, text = [tmp_path / "a.ttl"], OntologyImportError, "gone.ttl"
+    elif case == "malformed_turtle":
+        write(tmp_path / "ok.ttl", PREFIX + "ex:A rdfs:subClassOf ex:B .")
+        write(tmp_path / "bad.ttl", PREFIX + "ex:A rdfs:subClassOf .")
+        files, error, text = [tmp_path / "ok.ttl", tmp_path / "bad.ttl"], ParseError, "bad.ttl"
+    elif case == "malformed_rdfxml":
+        write(tmp_path / "bad.owl", '<?xml version="1.0"?><rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#"><rdf:Description>')
+        files, error, text = [tmp_path / "bad.owl"], ParseError, "bad.owl"
+    elif case == "missing_root":
+        files, error, text = [tmp_path / "nope.ttl"], ParseError, "file not found"
+    else:
+        write(tmp_path / "a.ttl", ontology("http://example.org/a"))
+        catalog = write(tmp_path / "cat.xml", "<catalog><uri")
+        files, error, text = [tmp_path / "a.ttl"], ParseError, "catalog"
+    with pytest.raises(error, match=text.replace(".", r"\.").replace("-", r"\-")):
+        kb.load(files, catalog=catalog)
+    assert snapshot(kb) == before
+
+
+def test_large_loads_take_the_bulk_path_and_report_progress(tmp_path, monkeypatch):
+    from semrob.kb import loading
+    monkeypatch.setattr(loading, "BULK_THRESHOLD", 10)
+    lines = "".join(f"ex:C{i} rdfs:subClassOf ex:C{i + 1} .\n" for i in range(100))
+    kb = KnowledgeBase.in_memory()
+    seen = []
+    kb.load([write(tmp_path / "chain.ttl", PREFIX + lines)], progress=lambda d, t: seen.append((d, t)))
+    assert seen[-1] == (100, 100)
+    assert kb.subsumes("http://example.org/a#C0", "http://example.org/a#C100")
+    assert set(kb.store.graphs()) == {__import__("pyoxigraph").NamedNode(vocab.GRAPH_ASSERTED)}

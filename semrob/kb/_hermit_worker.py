@@ -54,21 +54,32 @@ def java_version(java: str) -> str:
 
 
 def _java_message(output: bytes | str | None) -> str:
-    """The line of a Java failure worth showing: the exception line, else the first line."""
+    """A Java failure in one line: the exception and its message, without the stack trace."""
     if isinstance(output, bytes):
         output = output.decode("utf-8", "replace")
     lines = [ln.strip() for ln in (output or "").splitlines() if ln.strip()]
-    for ln in lines:
+    for i, ln in enumerate(lines):
         if "Exception" in ln or "Error" in ln:
-            # 'Exception in thread "main" org.semanticweb...InconsistentOntologyException: Inconsistent
-            # ontology' reads better without the thread and the Java package.
-            ln = ln.split('Exception in thread "main" ', 1)[-1]
-            return re.sub(r"^(?:[\w$]+\.)+(?=\w+(?:Exception|Error)\b)", "", ln)
+            # HermiT's messages run over several lines before the first 'at ...' frame.
+            text = [ln] + _until_stack(lines[i + 1:])
+            # 'Exception in thread "main" org.semanticweb...InconsistentOntologyException: ...'
+            # reads better without the thread and the Java package.
+            one = " ".join(text).split('Exception in thread "main" ', 1)[-1]
+            return re.sub(r"^(?:[\w$]+\.)+(?=\w+(?:Exception|Error)\b)", "", one)
     return lines[0] if lines else ""
 
 
+def _until_stack(lines: list[str]) -> list[str]:
+    out = []
+    for ln in lines:
+        if ln.startswith(("at ", "Caused by", "...")):
+            break
+        out.append(ln)
+    return out
+
+
 def _trivial(s: str, p: str, o: str) -> bool:
-    """True for conclusions that hold of everything (X ⊑ X, X ⊑ owl:Thing, owl:Nothing ⊑ X)."""
+    """True for conclusions that hold of anything (X ⊑ X, X ⊑ owl:Thing, owl:Nothing ⊑ X)."""
     if p in _REFLEXIVE and s == o:
         return True
     if p in (RDFS + "subClassOf", RDFS + "subPropertyOf", RDF_TYPE) and o in _TOP:
@@ -139,8 +150,9 @@ def run(in_path: Path, memory_mb: int) -> dict[str, Any]:
         return _done(result, t0)
 
     result["triples"] = inferred_lines(world)
+    # inconsistent_classes() walks owl:equivalentClass from owl:Nothing, which it includes.
     result["unsatisfiable"] = sorted(
-        c.iri for c in world.inconsistent_classes() if getattr(c, "iri", None))
+        {c.iri for c in world.inconsistent_classes() if getattr(c, "iri", None)} - _BOTTOM)
     result["status"] = "ok"
     return _done(result, t0)
 

@@ -60,7 +60,7 @@ class ReasonerReport:
 
 def classify(kb: "KnowledgeBase", *, timeout: float = 300.0,
              memory_mb: int = 2000) -> ReasonerReport:
-    """Classify the knowledge base with HermiT and report what it infers (the store is untouched)."""
+    """Classify the knowledge base with HermiT; report what it infers (the store is untouched)."""
     if not timeout > 0:
         raise ValidationError(f"the reasoner timeout must be positive, not {timeout!r}",
                               where="timeout")
@@ -202,7 +202,7 @@ def explain_inconsistency(kb: "KnowledgeBase") -> list[str]:
 
 
 def disjoint_pairs(store: Store) -> list[tuple[str, str]]:
-    """Pairs of named classes declared disjoint (disjointWith, AllDisjointClasses, disjointUnionOf)."""
+    """Named class pairs declared disjoint (disjointWith, AllDisjointClasses, disjointUnionOf)."""
     pairs: list[tuple[str, str]] = []
     for q in store.quads(None, ox.NamedNode(vocab.OWL_DISJOINT_WITH), None, None):
         pairs.append((q.subject, q.object))

@@ -93,12 +93,29 @@ syntax_dict(What, Context, _Text, _{status: syntax_error, message: Msg, position
     format(string(Msg), "~w", [What]),
     (   Context = string(_, Pos0), integer(Pos0) -> Pos = Pos0 ; Pos = @(null) ).
 
+% Safe mode: library(sandbox) must accept the goal, and the goal may not change the database
+% (sandbox allows asserting into dynamic predicates; a remote client must not).
 check_safe(false, _, _, _) :- !.
 check_safe(true, Module, Goal, Unsafe) :-
-    catch(( safe_goal(Module:Goal) -> true
-          ; Unsafe = _{status: unsafe, message: "goal is not safe"} ),
-          E,
-          ( message_text(E, Msg), Unsafe = _{status: unsafe, message: Msg} )).
+    (   modifies_database(Goal, Culprit)
+    ->  format(string(Msg), "~w changes the database", [Culprit]),
+        Unsafe = _{status: unsafe, message: Msg}
+    ;   catch(( safe_goal(Module:Goal) -> true
+              ; Unsafe = _{status: unsafe, message: "goal is not safe"} ),
+              E,
+              ( message_text(E, Msg), Unsafe = _{status: unsafe, message: Msg} ))
+    ).
+
+modifies_database(Goal, Name/Arity) :-
+    sub_term(Sub, Goal),
+    compound(Sub),
+    compound_name_arity(Sub, Name, Arity),
+    database_changing(Name),
+    !.
+
+database_changing(Name) :-
+    memberchk(Name, [assert, asserta, assertz, retract, retractall, abolish, erase, recorda,
+                     recordz, flag, nb_setval, b_setval, set_prolog_flag, op]).
 
 run_bounded(TimeLimit, Goal) :-
     (   TimeLimit =< 0

@@ -1,0 +1,187 @@
+"""The real ``semrob`` command in child processes: outputs, and bad input changing nothing."""
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import semrob_cli
+
+
+def snapshot(kb: Path) -> list[str]:
+    result = semrob_cli("export", "--format", "nquads", "-", kb=kb)
+    assert result.returncode == 0, result.stderr
+    return sorted(result.stdout.splitlines())
+
+
+def test_init_load_query_ask(kb_dir, knowrob_owl):
+    assert semrob_cli("load", str(knowrob_owl), kb=kb_dir).returncode == 0
+    assert semrob_cli("subsumes", "knowrob:Bread", "semrob:Something", kb=kb_dir).stdout == "true\n"
+    assert semrob_cli("subsumes", "semrob:Bread", "semrob:Tool", kb=kb_dir).stdout == "false\n"
+    table = semrob_cli("query", "SELECT ?c WHERE { ?c rdfs:subClassOf semrob:Fruit } ORDER BY ?c",
+                       kb=kb_dir)
+    assert table.stdout.split() == ["c", "semrob:Apple", "semrob:Banana", "semrob:Orange"]
+    as_json = json.loads(semrob_cli("query", "ASK { semrob:Orange rdfs:subClassOf+ semrob:Food }",
+                                    "--format", "json", kb=kb_dir).stdout)
+    assert as_json["boolean"] is True
+    csv = semrob_cli("query", "SELECT ?c WHERE { ?c rdfs:subClassOf semrob:Fruit }", "--format",
+                     "csv", kb=kb_dir).stdout.splitlines()
+    assert csv[0] == "c" and len(csv) == 4
+    construct = semrob_cli("query", "CONSTRUCT { ?c a owl:Class } WHERE { ?c rdfs:subClassOf "
+                           "semrob:Fruit }", "--format", "ntriples", kb=kb_dir)
+    assert construct.stdout.count("\n") == 3
+    ask = semrob_cli("ask", "subclass_of(semrob:'Orange', semrob:'Food')", kb=kb_dir)
+    assert ask.stdout == "true\n"
+    hands = semrob_cli("ask", "instance_of(H, semrob:'Hand')", "--format", "json", kb=kb_dir)
+    assert {a["H"] for a in json.loads(hands.stdout)["answers"]} == {
+        "http://semrob.org/ontology/semrob.owl#LeftHand",
+        "http://semrob.org/ontology/semrob.owl#RightHand"}
+    under = semrob_cli("classes", "--under", "semrob:Fruit", kb=kb_dir).stdout.split()
+    # semrob:Fruit ≡ knowrob:EdibleFruit, so KnowRob's fruit classes are below it too
+    assert {"semrob:Apple", "semrob:Banana", "semrob:Orange", "knowrob:EdibleFruit"} <= set(under)
+
+
+def test_update_then_query(kb_dir):
+    result = semrob_cli("query", "INSERT DATA { semrob:orange_1 a semrob:Orange }", kb=kb_dir)
+    assert result.returncode == 0 and result.stdout.startswith("ok:")
+    ask = semrob_cli("ask", "instance_of(semrob:orange_1, semrob:'Fruit')", kb=kb_dir)
+    assert ask.stdout == "true\n"
+
+
+def test_pairs_from_stdin_with_header(kb_dir):
+    pairs = "sub\tsuper\nsemrob:Bread\tsemrob:Food\nsemrob:Knife\tsemrob:Food\n"
+    result = semrob_cli("subsumes", "--pairs", "-", kb=kb_dir, input=pairs)
+    assert result.stdout == "true\nfalse\n"
+
+
+def test_export_round_trips_through_rdflib(kb_dir, tmp_path):
+    import rdflib
+    for fmt, rdflib_fmt in [("rdfxml", "xml"), ("turtle", "turtle"), ("ntriples", "nt")]:
+        out = tmp_path / f"kb.{fmt}"
+        assert semrob_cli("export", "--format", fmt, str(out), kb=kb_dir).returncode == 0
+        graph = rdflib.Graph().parse(out, format=rdflib_fmt)
+        assert len(graph) == len(snapshot(kb_dir))
+
+
+def test_help_everywhere():
+    for command in ["", "init", "load", "query", "ask", "subsumes", "classes", "export",
+                    "reason", "doctor", "demo"]:
+        result = semrob_cli(*([command] if command else []), "--help")
+        assert result.returncode == 0 and "Usage:" in result.stdout
+
+
+def test_doctor_lists_versions():
+    result = semrob_cli("doctor")
+    assert result.returncode == 0, result.stdout
+    for name in ["Python", "SWI-Prolog", "pyswip", "Java", "pyoxigraph", "owlready2"]:
+        assert name in result.stdout
+    assert "MISSING" not in result.stdout
+
+
+def test_demo_runs():
+    result = semrob_cli("demo")
+    assert result.returncode == 0, result.stderr
+    assert "Bread ⊑" in result.stdout and "semrob:Something" in result.stdout
+
+
+def test_kb_from_environment(kb_dir):
+    result = semrob_cli("subsumes", "Bread", "Food", env={"SEMROB_KB": str(kb_dir)})
+    assert result.stdout == "true\n"
+
+
+BAD_INPUTS = {
+    "malformed turtle": (["load", "{bad_ttl}"], "bad.ttl"),
+    "malformed rdfxml": (["load", "{bad_owl}"], "bad.owl"),
+    "missing import": (["load", "{missing_import}"], "gone.ttl"),
+    "import cycle": (["load", "{cycle}"], "import cycle"),
+    "unknown prefix": (["subsumes", "knowrb:Bread", "semrob:Food"], "unknown prefix 'knowrb'"),
+    "sparql syntax": (["query", "SELEKT ?x WHERE { ?x ?p ?o }"], "SPARQL syntax error"),
+    "sparql update syntax": (["query", "INSERT DATA { semrob:a semrob:b }"], "SPARQL update"),
+    "prolog syntax": (["ask", "subclass_of(X"], "syntax error"),
+    "hostile name": (["subsumes", "bread'), halt, ('x", "Something"], "not a valid IRI"),
+    "hostile class": (["classes", "--under", "x'),shell('touch /tmp/semrob-pwned'),('y"],
+                      "not a valid IRI"),
+    "hostile class no spaces": (["classes", "--under", "x'),shell(true),('y"], "no class"),
+    "unknown class": (["classes", "--under", "semrob:NoSuchThing"], "no class semrob:NoSuchThing"),
+    "bad pairs line": (["subsumes", "--pairs", "{bad_pairs}"], "pairs.tsv:2"),
+    "missing file": (["load", "{nowhere}"], "file not found"),
+    "prolog error": (["ask", "X is foo + 1"], "Arithmetic"),
+    "unsafe goal": (["ask", "--safe", "shell('touch /tmp/semrob-pwned')"], "refused"),
+}
+
+
+@pytest.fixture()
+def bad_files(tmp_path):
+    (tmp_path / "bad.ttl").write_text("@prefix ex: <http://e.org/> . ex:a ex:b .")
+    (tmp_path / "bad.owl").write_text('<?xml version="1.0"?><rdf:RDF xmlns:rdf='
+                                      '"http://www.w3.org/1999/02/22-rdf-syntax-ns#"><oops')
+    (tmp_path / "mi.ttl").write_text("@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
+                                     "<http://e.org/mi> a owl:Ontology ; owl:imports <gone.ttl> .")
+    (tmp_path / "c1.ttl").write_text("@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
+                                     "<http://e.org/c1> a owl:Ontology ; owl:imports <c2.ttl> .")
+    (tmp_path / "c2.ttl").write_text("@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
+                                     "<http://e.org/c2> a owl:Ontology ; owl:imports <c1.ttl> .")
+    (tmp_path / "pairs.tsv").write_text("semrob:Bread\tsemrob:Food\nonly-one-column\n")
+    return {"bad_ttl": tmp_path / "bad.ttl", "bad_owl": tmp_path / "bad.owl",
+            "missing_import": tmp_path / "mi.ttl", "cycle": tmp_path / "c1.ttl",
+            "bad_pairs": tmp_path / "pairs.tsv", "nowhere": tmp_path / "nowhere.ttl"}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS))
+def test_bad_input_is_one_line_nonzero_and_changes_nothing(kb_dir, bad_files, case):
+    args, expected = BAD_INPUTS[case]
+    args = [str(bad_files[a[1:-1]]) if a[:1] == "{" and a[1:-1] in bad_files else a
+            for a in args]
+    before = snapshot(kb_dir)
+    pwned = Path("/tmp/semrob-pwned")
+    pwned.unlink(missing_ok=True)
+    result = semrob_cli(*args, kb=kb_dir)
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("semrob: error:"), result.stderr
+    assert expected in lines[0]
+    assert not pwned.exists()
+    assert snapshot(kb_dir) == before
+
+
+def test_kb_path_that_is_a_file(tmp_path):
+    f = tmp_path / "not-a-dir"
+    f.write_text("x")
+    result = semrob_cli("query", "ASK {}", kb=f)
+    assert result.returncode == 1 and "is a file" in result.stderr
+    assert f.read_text() == "x"
+
+
+def test_missing_kb(tmp_path):
+    result = semrob_cli("query", "ASK {}", kb=tmp_path / "none")
+    assert result.returncode == 1 and "semrob init" in result.stderr
+    assert not (tmp_path / "none").exists() or not any((tmp_path / "none").iterdir())
+
+
+def test_locked_kb(kb_dir):
+    holder = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(f"""
+            import sys, time
+            from semrob.kb.knowledge_base import KnowledgeBase
+            kb = KnowledgeBase.open({str(kb_dir)!r})
+            print("open", flush=True)
+            sys.stdin.read()
+        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "open"
+        result = semrob_cli("query", "INSERT DATA { semrob:a a semrob:Orange }", kb=kb_dir)
+        assert result.returncode == 1
+        assert "locked by process" in result.stderr and len(result.stderr.splitlines()) == 1
+    finally:
+        holder.communicate("", timeout=30)
+    assert "semrob.owl#a>" not in "".join(snapshot(kb_dir))
+
+
+def test_init_twice_is_refused(kb_dir):
+    before = snapshot(kb_dir)
+    result = semrob_cli("init", kb=kb_dir)
+    assert result.returncode == 1 and "already exists" in result.stderr
+    assert snapshot(kb_dir) == before

@@ -1,0 +1,116 @@
+"""The Prolog engine on real SWI-Prolog: bounds, errors as data, JSON shapes, threads."""
+
+import threading
+
+import pytest
+
+from semrob.errors import (PrologError, PrologSyntaxError, PrologThreadError, PrologTimeoutError,
+                           UnsafeGoalError)
+from semrob.prolog.engine import PrologEngine, get_engine
+
+
+@pytest.fixture(scope="module")
+def engine():
+    e = get_engine()
+    e.load_facts("test_facts", {"tf_edge": [("a", "b"), ("b", "c"), ("c", "d")],
+                                "tf_num": [(i,) for i in range(50)]})
+    return e
+
+
+def test_answers_are_json_shaped(engine):
+    answers = engine.ask('X = f(Y, "s", [1, 2.5], \'A b\', true, null)')
+    (solution,) = answers.solutions
+    assert solution["X"]["functor"] == "f"
+    var, s, lst, atom, t, n = solution["X"]["args"]
+    assert "var" in var and s == "s" and lst == [1, 2.5] and atom == "A b"
+    assert t == "true" and n == "null"  # atoms stay strings, never JSON literals
+
+
+def test_solution_limit_and_truncation(engine):
+    answers = engine.ask("tf_num(N)", limit=5)
+    assert [a["N"] for a in answers] == [0, 1, 2, 3, 4] and answers.truncated
+    assert not engine.ask("tf_num(N)", limit=100).truncated
+    assert engine.ask("tf_num(N)", limit=0).solutions == []
+
+
+def test_time_limit(engine):
+    with pytest.raises(PrologTimeoutError):
+        engine.ask("repeat, fail", time_limit=0.3)
+    assert engine.ask("tf_edge(a, X)").solutions == [{"X": "b"}]  # still usable
+
+
+def test_syntax_error_is_typed_with_position(engine):
+    with pytest.raises(PrologSyntaxError, match="character"):
+        engine.ask("tf_edge(a, X")
+
+
+def test_exceptions_inside_goals(engine):
+    with pytest.raises(PrologError, match="zero_divisor"):
+        engine.ask("X is 1 / 0")
+    with pytest.raises(PrologError, match="Unknown procedure"):
+        engine.ask("no_such_predicate_here(1)")
+
+
+@pytest.mark.parametrize("goal", ["shell('touch /tmp/semrob-pwned')", "halt",
+                                  "open('/etc/passwd', read, _)", "assertz(x(1))"])
+def test_safe_mode_refuses(engine, goal, tmp_path):
+    with pytest.raises(UnsafeGoalError):
+        engine.ask(goal, safe=True)
+
+
+def test_safe_mode_allows_pure_goals(engine):
+    assert engine.ask("tf_edge(a, X), atom_length(X, N)", safe=True).solutions == [{"X": "b", "N": 1}]
+
+
+def test_batch(engine):
+    got = engine.ask_batch(["tf_edge(a, X)", "tf_edge(z, _)", "true", "tf_edge(X, d)"])
+    assert got == [{"X": "b"}, None, {}, {"X": "c"}]
+    with pytest.raises(PrologSyntaxError):
+        engine.ask_batch(["tf_edge(a"])
+
+
+def test_consult_reports_syntax_errors_as_data(engine, tmp_path):
+    bad = tmp_path / "bad.pl"
+    bad.write_text("ok(1).\nbad( :- .\nok(2).\nsingleton(X) :- true.\n")
+    report = engine.consult(bad)
+    assert not report.ok
+    (error,) = report.errors
+    assert error.line == 2 and "Syntax error" in error.message
+    assert any("Singleton" in w.message for w in report.warnings)
+    assert not engine.consult(tmp_path / "missing.pl").ok
+
+
+def test_fact_values_are_quoted(engine):
+    hostile = "x'), halt, ('y"
+    engine.load_facts("test_hostile", {"th_name": [(hostile, "ok")]})
+    assert engine.ask("th_name(N, ok)").solutions == [{"N": hostile}]
+
+
+def test_inline_engine_refuses_other_threads(engine):
+    errors = []
+    t = threading.Thread(target=lambda: _capture(errors, lambda: engine.ask("true")))
+    t.start()
+    t.join()
+    assert isinstance(errors[0], PrologThreadError)
+
+
+def test_threaded_engine_serves_several_threads():
+    worker = PrologEngine(threaded=True)
+    try:
+        results = []
+        threads = [threading.Thread(target=lambda i=i: results.append(
+            worker.ask(f"X is {i} * 2").solutions[0]["X"])) for i in range(8)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert sorted(results) == [i * 2 for i in range(8)]
+    finally:
+        worker.close()
+
+
+def _capture(errors, fn):
+    try:
+        fn()
+    except Exception as exc:  # noqa: BLE001
+        errors.append(exc)

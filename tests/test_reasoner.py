@@ -1,0 +1,195 @@
+"""The HermiT reasoner: real Java, real HermiT, small in-memory knowledge bases."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pyoxigraph as ox
+import pytest
+
+from semrob import vocab
+from semrob.errors import InconsistentOntologyError, JavaNotFoundError, ReasonerTimeoutError
+from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.kb.reasoner import ReasonerReport, classify
+
+pytestmark = pytest.mark.skipif(shutil.which("java") is None, reason="needs a Java runtime")
+
+EX = "http://example.org/reasoner-test#"
+PREFIXES = f"""
+@prefix rdf: <{vocab.RDF}> .
+@prefix rdfs: <{vocab.RDFS}> .
+@prefix owl: <{vocab.OWL}> .
+@prefix semrob: <{vocab.SEMROB}> .
+@prefix ex: <{EX}> .
+"""
+
+# Cake ⊑ Sweet follows from Sweet's definition; bob's type from the domain of ex:eats;
+# Impossible sits under two disjoint classes.
+DEFINED = PREFIXES + """
+ex:Food a owl:Class .
+ex:taste a owl:ObjectProperty .
+ex:sweet a owl:NamedIndividual .
+ex:Sweet a owl:Class ;
+    owl:equivalentClass [ a owl:Class ; owl:intersectionOf ( ex:Food
+        [ a owl:Restriction ; owl:onProperty ex:taste ; owl:hasValue ex:sweet ] ) ] .
+ex:Cake a owl:Class ;
+    rdfs:subClassOf ex:Food ,
+        [ a owl:Restriction ; owl:onProperty ex:taste ; owl:hasValue ex:sweet ] .
+ex:Eater a owl:Class .
+ex:eats a owl:ObjectProperty ; rdfs:domain ex:Eater .
+ex:cake1 a owl:NamedIndividual , ex:Cake .
+ex:bob a owl:NamedIndividual ; ex:eats ex:cake1 .
+ex:A a owl:Class ; owl:disjointWith ex:B .
+ex:B a owl:Class .
+ex:Impossible a owl:Class ; rdfs:subClassOf ex:A , ex:B .
+"""
+
+CONFLICT = PREFIXES + """
+semrob:reasonerTestThing a owl:NamedIndividual , semrob:TemporalThing , semrob:SpatialThing .
+"""
+
+
+def _kb_with(tmp_path: Path, turtle: str, *, semrob: bool = False) -> KnowledgeBase:
+    kb = KnowledgeBase.in_memory()
+    if semrob:
+        kb.load_semrob_ontology()
+    path = tmp_path / "extra.ttl"
+    path.write_text(turtle)
+    kb.load([path])
+    return kb
+
+
+def _in_graph(kb: KnowledgeBase, graph: str, s: str, p: str, o: str) -> bool:
+    return kb.query(f"ASK {{ GRAPH <{graph}> {{ <{s}> <{p}> <{o}> }} }}").boolean
+
+
+def _hermit_pids() -> set[int]:
+    """Processes running HermiT, from /proc (zombies have an empty cmdline and do not count)."""
+    pids = set()
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                cmdline = Path("/proc", entry, "cmdline").read_bytes()
+            except OSError:
+                continue
+            if b"org.semanticweb.HermiT" in cmdline:
+                pids.add(int(entry))
+    return pids
+
+
+def test_semrob_ontology_is_consistent() -> None:
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    report = kb.reason()
+    assert isinstance(report, ReasonerReport)
+    assert report.consistent
+    assert report.unsatisfiable == ()
+    assert report.java.startswith(("openjdk", "java"))
+    assert report.seconds > 0
+
+
+def test_classify_reports_inferences_and_writes_nothing(tmp_path: Path) -> None:
+    kb = _kb_with(tmp_path, DEFINED)
+    before = len(kb)
+    report = classify(kb, timeout=120)
+    assert len(kb) == before
+    got = {(t.subject.value, t.predicate.value, t.object.value) for t in report.triples}
+    assert (EX + "Cake", vocab.RDFS_SUBCLASS_OF, EX + "Sweet") in got
+    assert (EX + "bob", vocab.RDF_TYPE, EX + "Eater") in got
+    assert report.unsatisfiable == (EX + "Impossible",)
+    # Nothing trivial and nothing already stated.
+    assert not any(p in (vocab.RDFS_SUBCLASS_OF, vocab.RDF_TYPE) and o == vocab.OWL_THING
+                   for _, p, o in got)
+    assert not any(s == o for s, _, o in got)
+    assert (EX + "cake1", vocab.RDF_TYPE, EX + "Cake") not in got
+
+
+def test_inferred_triples_land_in_the_inferred_graph_only(tmp_path: Path) -> None:
+    kb = _kb_with(tmp_path, DEFINED)
+    asserted = set(kb.store.quads(None, None, None, ox.NamedNode(vocab.GRAPH_ASSERTED)))
+    assert not kb.subsumes(EX + "Cake", EX + "Sweet")
+
+    kb.reason(timeout=120)
+    sub = (EX + "Cake", vocab.RDFS_SUBCLASS_OF, EX + "Sweet")
+    assert _in_graph(kb, vocab.GRAPH_INFERRED, *sub)
+    assert not _in_graph(kb, vocab.GRAPH_ASSERTED, *sub)
+    assert set(kb.store.quads(None, None, None, ox.NamedNode(vocab.GRAPH_ASSERTED))) == asserted
+    assert kb.subsumes(EX + "Cake", EX + "Sweet")
+    assert EX + "bob" in kb.instances(EX + "Eater")
+
+    # A second run replaces the inferred graph instead of piling onto it.
+    size = len(kb)
+    kb.reason(timeout=120)
+    assert len(kb) == size
+
+
+def test_inferred_graph_is_not_fed_back(tmp_path: Path) -> None:
+    kb = _kb_with(tmp_path, DEFINED)
+    # A contradiction that lives only in the inferred graph must not reach HermiT.
+    x = ox.NamedNode(EX + "ghost")
+    graph = ox.NamedNode(vocab.GRAPH_INFERRED)
+    kb.add([ox.Quad(x, ox.NamedNode(vocab.RDF_TYPE), ox.NamedNode(EX + c), graph)
+            for c in ("A", "B")])
+    assert classify(kb, timeout=120).consistent
+
+
+def test_inconsistent_ontology_is_explained_and_changes_nothing(tmp_path: Path) -> None:
+    kb = _kb_with(tmp_path, CONFLICT, semrob=True)
+    quads_before = sorted(map(str, kb.store.quads(None, None, None, None)))
+    size = len(kb)
+    with pytest.raises(InconsistentOntologyError) as info:
+        kb.reason(timeout=120)
+    err = info.value
+    assert any("semrob:reasonerTestThing" in line and "disjoint" in line
+               for line in err.explanation), err.explanation
+    assert "semrob:reasonerTestThing" in str(err)
+    assert "\n" not in str(err)
+    assert err.where
+    assert len(kb) == size
+    assert sorted(map(str, kb.store.quads(None, None, None, None))) == quads_before
+
+
+def test_timeout_kills_java(knowrob_owl: Path) -> None:
+    kb = KnowledgeBase.in_memory()
+    kb.load([knowrob_owl])
+    before = _hermit_pids()
+    seen: set[int] = set()
+    done = threading.Event()
+
+    def watch() -> None:
+        while not done.is_set():
+            seen.update(_hermit_pids() - before)
+            time.sleep(0.02)
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        with pytest.raises(ReasonerTimeoutError) as info:
+            kb.reason(timeout=0.5)
+    finally:
+        done.set()
+        watcher.join()
+    assert "0.5" in str(info.value)
+    # The kill is SIGKILL to the whole group; give the kernel a moment to reap the JVM.
+    deadline = time.monotonic() + 5
+    while (_hermit_pids() - before) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not (_hermit_pids() - before)
+    assert not (seen & _hermit_pids())
+    assert len(kb.store.graphs()) == 1  # nothing written, not even an empty inferred graph
+
+
+def test_no_java(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    (bin_dir / "python").symlink_to(sys.executable)
+    monkeypatch.setenv("PATH", str(bin_dir))
+    kb = _kb_with(tmp_path, DEFINED)
+    with pytest.raises(JavaNotFoundError) as info:
+        kb.reason()
+    assert "apt-get install openjdk-17-jre-headless" in str(info.value)

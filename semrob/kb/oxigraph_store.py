@@ -185,30 +185,46 @@ class OxigraphStore:
             self._commit(tx)
 
     def _commit(self, tx: Transaction) -> None:
-        if not tx.removed and not tx.updates:
-            self.add(tx.added)
+        if all(kind == "add" for kind, _ in tx.operations):
+            self.add(tx.quads("add"))
             return
-        has_bnodes = any(isinstance(t, ox.BlankNode) for q in tx.removed + tx.added
-                         for t in (q.subject, q.object, q.graph_name))
-        if not has_bnodes:
+        touched = tx.quads("add") + tx.quads("remove")
+        if not any(isinstance(t, ox.BlankNode) for q in touched
+                   for t in (q.subject, q.object, q.graph_name)):
+            # One SPARQL update, operations in the order queued: Oxigraph applies it atomically.
             parts = []
-            if tx.removed:
-                parts.append("DELETE DATA { " + " ".join(map(_quad_pattern, tx.removed)) + " }")
-            if tx.added:
-                parts.append("INSERT DATA { " + " ".join(map(_quad_pattern, tx.added)) + " }")
-            parts.extend(tx.updates)
-            self.update(" ;\n".join(parts))
+            for kind, payload in tx.operations:
+                if kind == "update":
+                    parts.append(payload)
+                elif payload:
+                    verb = "INSERT DATA" if kind == "add" else "DELETE DATA"
+                    parts.append(f"{verb} {{ " + " ".join(map(_quad_pattern, payload)) + " }")
+            if parts:
+                self.update(" ;\n".join(parts))
             return
-        # SPARQL data blocks cannot name existing blank nodes: apply in steps and undo on failure.
-        present = [q for q in tx.removed if q in self._store]
-        for q in present:
-            self._store.remove(q)
+        # SPARQL data blocks cannot name existing blank nodes: apply step by step, undoing the
+        # quad changes made so far if a later step fails.
+        undo: list[tuple[str, list[ox.Quad]]] = []
         try:
-            for sparql in tx.updates:
-                self.update(sparql)
-            self.add(tx.added)
+            for kind, payload in tx.operations:
+                if kind == "update":
+                    self.update(payload)
+                elif kind == "add":
+                    fresh = [q for q in payload if q not in self._store]
+                    self.add(fresh)
+                    undo.append(("remove", fresh))
+                else:
+                    present = [q for q in payload if q in self._store]
+                    for q in present:
+                        self._store.remove(q)
+                    undo.append(("add", present))
         except Exception:
-            self._store.extend(present)
+            for kind, quads in reversed(undo):
+                if kind == "add":
+                    self._store.extend(quads)
+                else:
+                    for q in quads:
+                        self._store.remove(q)
             raise
 
     # --- export --------------------------------------------------------------------------------

@@ -115,26 +115,28 @@ class Store(Protocol):
 
 
 class Transaction:
-    """Buffered adds and removes, applied by the store when the ``with`` block ends cleanly."""
+    """Adds, removes and updates in the order queued, applied together when the block ends."""
 
     def __init__(self) -> None:
-        self.added: list[Quad] = []
-        self.removed: list[Quad] = []
-        self.updates: list[str] = []
+        self.operations: list[tuple[str, list[Quad] | str]] = []
 
     def add(self, quads: Iterable[Quad]) -> None:
         """Queue quads to add."""
-        self.added.extend(quads)
+        self.operations.append(("add", list(quads)))
 
     def remove(self, quads: Iterable[Quad]) -> None:
         """Queue quads to remove."""
-        self.removed.extend(quads)
+        self.operations.append(("remove", list(quads)))
 
     def update(self, sparql: str) -> None:
         """Queue a SPARQL update to run inside the same commit."""
-        self.updates.append(sparql)
+        self.operations.append(("update", sparql))
 
     @property
     def empty(self) -> bool:
         """True when nothing was queued."""
-        return not (self.added or self.removed or self.updates)
+        return not self.operations
+
+    def quads(self, kind: str) -> list[Quad]:
+        """Every quad queued for ``kind`` ("add" or "remove")."""
+        return [q for k, payload in self.operations if k == kind for q in payload]

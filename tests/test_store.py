@@ -1,0 +1,82 @@
+"""The pyoxigraph backend: declared capabilities, named graphs, atomic transactions."""
+
+import pyoxigraph as ox
+import pytest
+
+from semrob import vocab
+from semrob.errors import QueryError
+from semrob.kb.oxigraph_store import OxigraphStore, is_update
+from semrob.kb.store import Capability, Store
+
+EX = "http://example.org/s#"
+
+
+def q(s, p, o, g=vocab.GRAPH_ASSERTED):
+    obj = o if isinstance(o, (ox.Literal, ox.BlankNode)) else ox.NamedNode(EX + o)
+    return ox.Quad(ox.NamedNode(EX + s), ox.NamedNode(EX + p), obj, ox.NamedNode(g))
+
+
+def test_protocol_and_capabilities(tmp_path):
+    store = OxigraphStore(tmp_path / "db")
+    assert isinstance(store, Store)
+    assert Capability.TRANSACTIONS in store.capabilities and Capability.PERSISTENT in store.capabilities
+
+
+def test_named_graphs_and_union_queries():
+    store = OxigraphStore(None)
+    store.add([q("a", "p", "b"), q("b", "p", "c", vocab.GRAPH_INFERRED),
+               q("m", "p", "n", vocab.model_graph("tree"))])
+    assert {g.value for g in store.graphs()} == {vocab.GRAPH_ASSERTED, vocab.GRAPH_INFERRED,
+                                                vocab.GRAPH + "model/tree"}
+    assert len(store.query(f"SELECT * WHERE {{ ?s <{EX}p> ?o }}")) == 3
+    assert len(store.query(f"SELECT * WHERE {{ ?s <{EX}p> ?o }}", union=False)) == 0
+
+
+def test_transaction_commits_together_or_not_at_all():
+    store = OxigraphStore(None)
+    store.add([q("a", "p", "b")])
+    with store.transaction() as tx:
+        tx.remove([q("a", "p", "b")])
+        tx.add([q("a", "p", "c")])
+    assert [x.object.value for x in store.quads()] == [EX + "c"]
+    with pytest.raises(QueryError):
+        with store.transaction() as tx:
+            tx.add([q("x", "p", "y")])
+            tx.update("INSERT DATA { this is not sparql }")
+    assert len(store) == 1
+
+
+def test_transaction_with_blank_nodes_undoes_on_failure():
+    store = OxigraphStore(None)
+    blank = q("a", "p", ox.BlankNode("b1"))
+    store.add([blank])
+    with pytest.raises(QueryError):
+        with store.transaction() as tx:
+            tx.remove([blank])
+            tx.update("DELETE nonsense")
+    assert blank in set(store.quads())
+
+
+def test_graph_names_are_validated():
+    with pytest.raises(Exception, match="cannot name a graph"):
+        vocab.task_graph("a/b")
+
+
+@pytest.mark.parametrize("text, update", [
+    ("SELECT * WHERE { ?s ?p ?o }", False),
+    ("PREFIX ex: <http://e/>\n# c\nINSERT DATA { ex:a ex:b ex:c }", True),
+    ("  delete where { ?s ?p ?o }", True),
+    ("ASK {}", False),
+    ("BASE <http://e/> DROP ALL", True),
+])
+def test_is_update(text, update):
+    assert is_update(text) is update
+
+
+def test_operations_apply_in_the_order_queued():
+    store = OxigraphStore(None)
+    store.add([q("old", "p", "x", vocab.GRAPH_INFERRED)])
+    with store.transaction() as tx:
+        tx.update(f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>")
+        tx.add([q("new", "p", "x", vocab.GRAPH_INFERRED)])
+    assert [x.subject.value for x in store.quads()] == [EX + "new"]

@@ -10,7 +10,7 @@ limit, and answers come back as one JSON text per call.
 
 from __future__ import annotations
 
-import ctypes
+import atexit
 import json
 import os
 import queue
@@ -72,48 +72,81 @@ class Answers:
         return self.solutions[i]
 
 
+_CDEF = """
+typedef uintptr_t term_t;
+typedef uintptr_t fid_t;
+typedef void *predicate_t;
+typedef void *record_t;
+typedef void *module_t;
+fid_t PL_open_foreign_frame(void);
+void PL_discard_foreign_frame(fid_t);
+term_t PL_new_term_refs(int);
+int PL_put_chars(term_t, int, size_t, const char *);
+int PL_put_int64(term_t, int64_t);
+int PL_put_float(term_t, double);
+int PL_put_atom_chars(term_t, const char *);
+predicate_t PL_predicate(const char *, int, const char *);
+int PL_call_predicate(module_t, int, predicate_t, term_t);
+int PL_get_nchars(term_t, size_t *, char **, unsigned int);
+int PL_chars_to_term(const char *, term_t);
+record_t PL_record(term_t);
+int PL_recorded(record_t, term_t);
+int PL_thread_self(void);
+int PL_thread_attach_engine(void *);
+int PL_thread_destroy_engine(void);
+"""
+
+
 class _Foreign:
-    """The handful of libswipl C functions semrob calls, with exact ctypes signatures."""
+    """The handful of libswipl C functions semrob calls, through cffi's ABI mode.
+
+    pyswip finds and starts libswipl; the calls themselves go through cffi because on the hot
+    path (seven calls per goal) its per-call cost is well under ctypes'.
+    """
 
     def __init__(self) -> None:
         try:
+            import cffi
             import pyswip.core as core  # importing pyswip starts SWI-Prolog in this process
             import pyswip.prolog  # noqa: F401  (runs PL_initialise)
         except (ImportError, OSError) as exc:  # pragma: no cover - depends on the machine
             raise PrologUnavailableError(
                 f"SWI-Prolog is not available ({exc}); install it: apt-get install swi-prolog-nox",
                 where="pyswip") from exc
-        lib = core._lib
-        uptr, cint = ctypes.c_size_t, ctypes.c_int
-        self.open_frame = _bind(lib.PL_open_foreign_frame, uptr, [])
-        self.discard_frame = _bind(lib.PL_discard_foreign_frame, None, [uptr])
-        self.new_term_refs = _bind(lib.PL_new_term_refs, uptr, [cint])
-        self.put_chars = _bind(lib.PL_put_chars, cint, [uptr, cint, ctypes.c_size_t, ctypes.c_char_p])
-        self.put_integer = _bind(lib.PL_put_int64, cint, [uptr, ctypes.c_int64])
-        self.put_float = _bind(lib.PL_put_float, cint, [uptr, ctypes.c_double])
-        self.put_atom_chars = _bind(lib.PL_put_atom_chars, cint, [uptr, ctypes.c_char_p])
-        self.predicate = _bind(lib.PL_predicate, ctypes.c_void_p,
-                               [ctypes.c_char_p, cint, ctypes.c_char_p])
-        self.call_predicate = _bind(lib.PL_call_predicate, cint,
-                                    [ctypes.c_void_p, cint, ctypes.c_void_p, uptr])
-        self.get_nchars = _bind(lib.PL_get_nchars, cint,
-                                [uptr, ctypes.POINTER(ctypes.c_size_t),
-                                 ctypes.POINTER(ctypes.c_char_p), ctypes.c_uint])
-        self.chars_to_term = _bind(lib.PL_chars_to_term, cint, [ctypes.c_char_p, uptr])
-        self.record = _bind(lib.PL_record, ctypes.c_void_p, [uptr])
-        self.recorded = _bind(lib.PL_recorded, cint, [ctypes.c_void_p, uptr])
-        self.thread_self = _bind(lib.PL_thread_self, cint, [])
-        self.attach = _bind(lib.PL_thread_attach_engine, cint, [ctypes.c_void_p])
+        self.cffi = cffi.FFI()
+        self.cffi.cdef(_CDEF)
+        lib = self.cffi.dlopen(core._path)
+        self.open_frame = lib.PL_open_foreign_frame
+        self.discard_frame = lib.PL_discard_foreign_frame
+        self.new_term_refs = lib.PL_new_term_refs
+        self.put_chars = lib.PL_put_chars
+        self.put_integer = lib.PL_put_int64
+        self.put_float = lib.PL_put_float
+        self.put_atom_chars = lib.PL_put_atom_chars
+        self.predicate = lib.PL_predicate
+        self.call_predicate = lib.PL_call_predicate
+        self.get_nchars = lib.PL_get_nchars
+        self.chars_to_term = lib.PL_chars_to_term
+        self.record = lib.PL_record
+        self.recorded = lib.PL_recorded
+        self.thread_self = lib.PL_thread_self
+        self.attach = lib.PL_thread_attach_engine
+        self.detach = lib.PL_thread_destroy_engine
         self.PL_STRING = core.PL_STRING
         self.REP_UTF8 = core.REP_UTF8
+        self.STRING_UTF8 = core.PL_STRING | core.REP_UTF8
         self.GET_FLAGS = core.CVT_STRING | core.CVT_ATOM | core.REP_UTF8 | core.BUF_STACK
         self.CALL_FLAGS = core.PL_Q_NODEBUG | core.PL_Q_CATCH_EXCEPTION
+        # Output buffers for PL_get_nchars, reused: only the owner thread ever calls text().
+        self._size = self.cffi.new("size_t *")
+        self._chars = self.cffi.new("char **")
+        self._unpack = self.cffi.unpack
 
-
-def _bind(fn, restype, argtypes):
-    fn.restype = restype
-    fn.argtypes = argtypes
-    return fn
+    def text(self, term: int) -> str | None:
+        """The text of an atom or string term (UTF-8), or None if it holds neither."""
+        if not self.get_nchars(term, self._size, self._chars, self.GET_FLAGS):
+            return None
+        return self._unpack(self._chars[0], self._size[0]).decode("utf-8")
 
 
 class PrologEngine:
@@ -141,19 +174,15 @@ class PrologEngine:
 
     # --- ownership -----------------------------------------------------------------------------
     def _start(self) -> None:
-        global _STRING_UTF8
         self._ffi = _Foreign()
-        _STRING_UTF8 = self._ffi.PL_STRING | self._ffi.REP_UTF8
         if self._ffi.thread_self() < 0:
-            self._ffi.attach(None)
+            self._ffi.attach(self._ffi.cffi.NULL)
         self._ask_pred = self._ffi.predicate(b"ask_json", 3, b"semrob_engine")
         self._options: dict[tuple[str, int, float, bool], int] = {}
-        # Output buffers for PL_get_nchars, reused: only the owner thread ever touches them.
-        self._size, self._ptr = ctypes.c_size_t(), ctypes.c_char_p()
-        self._size_ref, self._ptr_ref = ctypes.byref(self._size), ctypes.byref(self._ptr)
         self._batch_pred = self._ffi.predicate(b"ask_batch_json", 4, b"semrob_engine")
         self._consult_pred = self._ffi.predicate(b"consult_json", 3, b"semrob_engine")
         self._bootstrap()
+        atexit.register(self._shutdown)
 
     def _bootstrap(self) -> None:
         ffi = self._ffi
@@ -161,13 +190,12 @@ class PrologEngine:
         try:
             path = ffi.new_term_refs(1)
             ffi.put_atom_chars(path, str(ENGINE_FILE).encode())
-            ok = ffi.call_predicate(None, ffi.CALL_FLAGS,
+            ok = ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS,
                                     ffi.predicate(b"use_module", 1, b"user"), path)
         finally:
             ffi.discard_frame(fid)
         # use_module succeeds even when clauses had syntax errors: check the bridge is whole.
-        if not ok or not self._ffi.predicate(b"ask_json", 3, b"semrob_engine") or \
-                not self._defined("semrob_engine:ask_json/3"):
+        if not ok or not self._defined("semrob_engine:ask_json/3"):
             raise PrologUnavailableError("cannot load the engine bridge", where=str(ENGINE_FILE))
 
     def _defined(self, indicator: str) -> bool:
@@ -177,7 +205,7 @@ class PrologEngine:
             t = ffi.new_term_refs(1)
             if not ffi.chars_to_term(indicator.encode(), t):
                 return False
-            return bool(ffi.call_predicate(None, ffi.CALL_FLAGS,
+            return bool(ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS,
                                            ffi.predicate(b"current_predicate", 1, b"user"), t))
         finally:
             ffi.discard_frame(fid)
@@ -193,6 +221,7 @@ class PrologEngine:
         while True:
             item = self._queue.get()
             if item is None:
+                self._ffi.detach()  # so SWI-Prolog's exit does not wait for this thread
                 return
             fn, args, future = item
             try:
@@ -274,10 +303,22 @@ class PrologEngine:
             raise PrologError(f"cannot load facts: {report.errors[0].message}", where=str(path))
         return report
 
+    def _shutdown(self) -> None:
+        # Stop the watchdog thread before pyswip's own exit handler runs PL_cleanup, which
+        # would otherwise warn that it cannot stop Prolog threads.
+        if self._closed:
+            return
+        try:
+            self._run(self._ask, "semrob_engine:stop_watchdog", USER_MODULE, 1, 0.0, False)
+        except PrologError:
+            pass
+
     def close(self) -> None:
         """Stop the engine's thread (threaded mode); SWI itself lives until the process ends."""
         if self._queue is not None and not self._closed:
+            self._shutdown()
             self._queue.put(None)
+            self._thread.join(timeout=10)
         self._closed = True
 
     # --- crossing the foreign interface (owner thread only) ------------------------------------
@@ -307,13 +348,13 @@ class PrologEngine:
         try:
             t = ffi.new_term_refs(3)
             text = goal.encode("utf-8")
-            ffi.put_chars(t, _STRING_UTF8, len(text), text)
+            ffi.put_chars(t, ffi.STRING_UTF8, len(text), text)
             ffi.recorded(record, t + 1)
-            if not ffi.call_predicate(None, ffi.CALL_FLAGS, self._ask_pred, t):
+            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._ask_pred, t):
                 raise PrologError("the engine bridge failed", where=goal)
-            if not ffi.get_nchars(t + 2, self._size_ref, self._ptr_ref, ffi.GET_FLAGS):
+            raw = ffi.text(t + 2)
+            if raw is None:
                 raise PrologError("the engine bridge returned no text", where=goal)
-            raw = ctypes.string_at(self._ptr, self._size.value).decode("utf-8")
         finally:
             ffi.discard_frame(fid)
         count = _GROUND_ANSWERS.get(raw)
@@ -333,7 +374,7 @@ class PrologEngine:
             ffi.put_chars(t, ffi.PL_STRING | ffi.REP_UTF8, len(data), data)
             ffi.put_atom_chars(t + 1, module.encode())
             ffi.put_atom_chars(t + 2, b"true" if safe else b"false")
-            if not ffi.call_predicate(None, ffi.CALL_FLAGS, self._batch_pred, t):
+            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._batch_pred, t):
                 raise PrologError("the engine bridge failed on a batch")
             return json.loads(self._text(t + 3))
         finally:
@@ -346,22 +387,19 @@ class PrologEngine:
             t = ffi.new_term_refs(3)
             ffi.put_atom_chars(t, path.encode())
             ffi.put_atom_chars(t + 1, module.encode())
-            if not ffi.call_predicate(None, ffi.CALL_FLAGS, self._consult_pred, t):
+            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._consult_pred, t):
                 raise PrologError("the engine bridge failed to consult", where=path)
             return json.loads(self._text(t + 2))
         finally:
             ffi.discard_frame(fid)
 
     def _text(self, term: int) -> str:
-        size = ctypes.c_size_t()
-        ptr = ctypes.c_char_p()
-        if not self._ffi.get_nchars(term, ctypes.byref(size), ctypes.byref(ptr),
-                                    self._ffi.GET_FLAGS):
+        text = self._ffi.text(term)
+        if text is None:
             raise PrologError("the engine bridge returned no text")
-        return ctypes.string_at(ptr, size.value).decode("utf-8")
+        return text
 
 
-_STRING_UTF8 = 0  # set once the FFI is loaded (PL_STRING | REP_UTF8)
 # The two answers of a yes/no question, recognised without parsing JSON: solution counts.
 _GROUND_ANSWERS = {
     '{"status":"ok","answers":[],"truncated":false}': 0,

@@ -8,6 +8,7 @@
           [ ask_json/3,        % +GoalText, +opts(Module, Limit, TimeLimit, Safe), -Json
             ask_batch_json/4,  % +GoalsText, +Module, +Safe, -Json
             consult_json/3,    % +File, +Module, -Json
+            stop_watchdog/0,
             term_json/2        % +Term, -JsonTerm
           ]).
 :- use_module(library(http/json)).
@@ -117,10 +118,62 @@ database_changing(Name) :-
     memberchk(Name, [assert, asserta, assertz, retract, retractall, abolish, erase, recorda,
                      recordz, flag, nb_setval, b_setval, set_prolog_flag, op]).
 
+%   Time limits are kept by a watchdog thread instead of call_with_time_limit/2: the owner
+%   thread only writes its deadline (ms) into a flag before the goal and clears it after, where
+%   setting up and removing an alarm costs several microseconds a call. The watchdog looks every
+%   20 ms and, past the deadline, signals the owner thread; the handler throws only if that same
+%   deadline is still set, so a late signal never stops a later goal early. Goal is always
+%   deterministic here (a findall/3), so catch/3 suffices to clear the deadline.
 run_bounded(TimeLimit, Goal) :-
     (   TimeLimit =< 0
     ->  call(Goal)
-    ;   call_with_time_limit(TimeLimit, Goal)
+    ;   ensure_watchdog,
+        get_time(Now),
+        Deadline is integer((Now + TimeLimit) * 1000),
+        flag(semrob_deadline, _, Deadline),
+        catch(Goal, E, true),
+        flag(semrob_deadline, _, 0),
+        (   var(E) -> true ; throw(E) )
+    ).
+
+:- dynamic owner/1, watchdog_running/0.
+
+ensure_watchdog :-
+    watchdog_running,
+    !.
+ensure_watchdog :-
+    thread_self(Me),
+    retractall(owner(_)),
+    assertz(owner(Me)),
+    thread_create(watchdog_loop(-1), _, [alias(semrob_watchdog)]),
+    assertz(watchdog_running).
+
+watchdog_loop(Signalled) :-
+    (   thread_get_message(semrob_watchdog, stop, [timeout(0.02)])
+    ->  true
+    ;   flag(semrob_deadline, Deadline, Deadline),
+        get_time(Now),
+        (   Deadline > 0, Now * 1000 > Deadline, Deadline \== Signalled, owner(Owner)
+        ->  catch(thread_signal(Owner, semrob_engine:expire(Deadline)), _, true),
+            watchdog_loop(Deadline)
+        ;   watchdog_loop(Signalled)
+        )
+    ).
+
+expire(Deadline) :-
+    flag(semrob_deadline, Deadline, Deadline),
+    !,
+    throw(time_limit_exceeded).
+expire(_).
+
+%!  stop_watchdog is det.
+%
+%   Stop the watchdog thread (semrob calls this at exit so SWI-Prolog shuts down cleanly).
+stop_watchdog :-
+    (   retract(watchdog_running)
+    ->  catch(thread_send_message(semrob_watchdog, stop), _, true),
+        catch(thread_join(semrob_watchdog, _), _, true)
+    ;   true
     ).
 
 error_dict(time_limit_exceeded, _{status: timeout, message: "time limit exceeded"}) :- !.

@@ -96,7 +96,7 @@ def test_semrob_ontology_is_consistent() -> None:
 def test_classify_reports_inferences_and_writes_nothing(tmp_path: Path) -> None:
     kb = _kb_with(tmp_path, DEFINED)
     before = len(kb)
-    report = classify(kb, timeout=120)
+    report = classify(kb.store, kb.taxonomy, timeout=120)
     assert len(kb) == before
     got = {(t.subject.value, t.predicate.value, t.object.value) for t in report.triples}
     assert (EX + "Cake", vocab.RDFS_SUBCLASS_OF, EX + "Sweet") in got
@@ -135,7 +135,7 @@ def test_inferred_graph_is_not_fed_back(tmp_path: Path) -> None:
     graph = ox.NamedNode(vocab.GRAPH_INFERRED)
     kb.add([ox.Quad(x, ox.NamedNode(vocab.RDF_TYPE), ox.NamedNode(EX + c), graph)
             for c in ("A", "B")])
-    assert classify(kb, timeout=120).consistent
+    assert classify(kb.store, kb.taxonomy, timeout=120).consistent
 
 
 def test_inconsistent_ontology_is_explained_and_changes_nothing(tmp_path: Path) -> None:

@@ -19,8 +19,7 @@ import numpy as np
 import pyoxigraph as ox
 
 from semrob import vocab
-from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, QueryError,
-                           StoreError, UnknownTermError)
+from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, StoreError, UnknownTermError)
 from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
@@ -256,7 +255,7 @@ class KnowledgeBase:
         """Classify with HermiT and replace the ``inferred`` graph with what it infers."""
         from semrob.kb.reasoner import classify
 
-        report = classify(self, timeout=timeout, memory_mb=memory_mb)
+        report = classify(self.store, self.taxonomy, timeout=timeout, memory_mb=memory_mb)
         graph = ox.NamedNode(vocab.GRAPH_INFERRED)
         with self.store.transaction() as tx:
             tx.update(f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>")

@@ -26,7 +26,6 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import pyoxigraph as ox
 
@@ -34,9 +33,8 @@ from semrob import vocab
 from semrob.errors import (InconsistentOntologyError, JavaNotFoundError, ReasonerError,
                            ReasonerTimeoutError, ValidationError)
 from semrob.kb.store import Store
+from semrob.kb.taxonomy import Taxonomy
 
-if TYPE_CHECKING:
-    from semrob.kb.knowledge_base import KnowledgeBase
 
 WHERE = "HermiT"
 JAVA_FIX = "apt-get install openjdk-17-jre-headless"
@@ -58,9 +56,13 @@ class ReasonerReport:
     java: str  # the first line of `java -version`
 
 
-def classify(kb: "KnowledgeBase", *, timeout: float = 300.0,
+def classify(store: Store, taxonomy: Taxonomy, *, timeout: float = 300.0,
              memory_mb: int = 2000) -> ReasonerReport:
-    """Classify the knowledge base with HermiT; report what it infers (the store is untouched)."""
+    """Classify a store's ontology with HermiT; report what it infers (the store is untouched).
+
+    The taxonomy serves only to explain an inconsistency (which individuals sit in two
+    disjoint classes).
+    """
     if not timeout > 0:
         raise ValidationError(f"the reasoner timeout must be positive, not {timeout!r}",
                               where="timeout")
@@ -75,19 +77,19 @@ def classify(kb: "KnowledgeBase", *, timeout: float = 300.0,
     with tempfile.TemporaryDirectory(prefix="semrob-hermit-") as tmp:
         in_path, out_path = Path(tmp) / "input.nt", Path(tmp) / "result.json"
         with in_path.open("wb") as f:
-            ox.serialize(_input_triples(kb.store), f, format=ox.RdfFormat.N_TRIPLES)
+            ox.serialize(_input_triples(store), f, format=ox.RdfFormat.N_TRIPLES)
         result = _run_worker(in_path, out_path, Path(tmp) / "stderr.txt",
                              timeout=timeout, memory_mb=int(memory_mb))
     status, message = result.get("status"), str(result.get("message") or "")
     if status == "inconsistent":
-        raise _inconsistent(kb, message)
+        raise _inconsistent(store, taxonomy, message)
     if status != "ok":
         if "OutOfMemoryError" in message:
             raise ReasonerTimeoutError(
                 f"Java ran out of its {memory_mb} MB heap (pass a larger memory_mb)", where=WHERE)
         raise ReasonerError(message or "the reasoner failed without a message", where=WHERE)
     triples = tuple(t for t in _parse_lines(result.get("triples", []))
-                    if not _asserted(kb.store, t))
+                    if not _asserted(store, t))
     return ReasonerReport(consistent=True, triples=triples,
                           unsatisfiable=tuple(result.get("unsatisfiable", [])),
                           seconds=round(time.monotonic() - t0, 3),
@@ -177,8 +179,9 @@ def _asserted(store: Store, t: ox.Triple) -> bool:
 
 
 # --- explaining an inconsistency -------------------------------------------------------------
-def _inconsistent(kb: "KnowledgeBase", hermit_message: str) -> InconsistentOntologyError:
-    explanation = explain_inconsistency(kb)
+def _inconsistent(store: Store, taxonomy: Taxonomy,
+                  hermit_message: str) -> InconsistentOntologyError:
+    explanation = explain_inconsistency(store, taxonomy)
     if explanation:
         more = f" (and {len(explanation) - 1} more)" if len(explanation) > 1 else ""
         message = f"the ontology is inconsistent: {explanation[0]}{more}"
@@ -188,11 +191,10 @@ def _inconsistent(kb: "KnowledgeBase", hermit_message: str) -> InconsistentOntol
                                      explanation=explanation)
 
 
-def explain_inconsistency(kb: "KnowledgeBase") -> list[str]:
+def explain_inconsistency(store: Store, tax: Taxonomy) -> list[str]:
     """Individuals that belong to two disjoint classes, one sentence each."""
-    tax = kb.taxonomy
     out: list[str] = []
-    for a, b in disjoint_pairs(kb.store):
+    for a, b in disjoint_pairs(store):
         in_b = set(tax.instances(b))
         for x in tax.instances(a):
             if x in in_b:

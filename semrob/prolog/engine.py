@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import atexit
 import json
-import os
 import queue
 import tempfile
 import threading
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Future
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 

@@ -229,6 +229,10 @@ def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> 
         if len(names) != 2:
             raise ValidationError("give SUB and SUPER, or --pairs FILE", where="subsumes")
         with _open(ctx) as kb:
+            for name in names:
+                if vocab.expand(name) not in kb.taxonomy:
+                    click.echo(f"semrob: note: {name} is not a class in the knowledge base",
+                               err=True)
             click.echo("true" if kb.subsumes(names[0], names[1]) else "false")
         return
     if names:

@@ -64,7 +64,8 @@ def run(path: Path, say: Callable[[str], None]) -> None:
                 say("    " + (", ".join(f"{k} = {vocab.compact(v)}" for k, v in solution.items())
                               or "true"))
         say("")
-        chain = [c for c in kb.ancestors("semrob:Bread") if c.startswith(vocab.SEMROB)]
+        # semrob's superclasses of Bread, the most specific first (fewest classes below it)
+        chain = sorted((c for c in kb.ancestors("semrob:Bread") if c.startswith(vocab.SEMROB)),
+                       key=lambda c: len(kb.descendants(c)))
         say("Bread was never seen in training, yet a rule about Something applies to it:")
-        say("  Bread ⊑ " + " ⊑ ".join(sorted((vocab.compact(c) for c in chain),
-                                               key=lambda c: -len(kb.descendants(c)))[::-1]))
+        say("  semrob:Bread ⊑ " + " ⊑ ".join(vocab.compact(c) for c in chain))

@@ -84,7 +84,7 @@ def test_doctor_lists_versions():
 def test_demo_runs():
     result = semrob_cli("demo")
     assert result.returncode == 0, result.stderr
-    assert "Bread ⊑" in result.stdout and "semrob:Something" in result.stdout
+    assert "semrob:Bread ⊑ semrob:Food" in result.stdout and "semrob:Something" in result.stdout
 
 
 def test_kb_from_environment(kb_dir):

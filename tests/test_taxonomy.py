@@ -90,3 +90,27 @@ def test_unknown_classes_subsume_nothing():
     assert not tax.subsumes(NS + "Nope", NS + "Nope")
     assert tax.ancestors(NS + "Nope") == []
     assert not np.any(tax.subsumes_batch(np.array([-1]), np.array([0])))
+
+
+def test_generated_knowrob_style_ontology_closure(tmp_path):
+    """Through the real loader and store: the closure equals the generator's own DAG."""
+    from semrob.datasets.synthetic_ontology import generate
+    from semrob.kb.knowledge_base import KnowledgeBase
+
+    onto = generate(30_000, tmp_path / "synthetic.owl", seed=3)
+    kb = KnowledgeBase.in_memory()
+    kb.load([onto.path])
+    rng = random.Random(11)
+    memo: dict[int, set[int]] = {}
+
+    def ancestors(i: int) -> set[int]:
+        if i not in memo:
+            memo[i] = {i}.union(*(ancestors(p) for p in onto.parents[i])) if onto.parents[i] else {i}
+        return memo[i]
+
+    for _ in range(3000):
+        a, b = rng.randrange(len(onto.classes)), rng.randrange(len(onto.classes))
+        assert kb.taxonomy.subsumes(onto.classes[a], onto.classes[b]) == (b in ancestors(a))
+    cls = 0
+    expected = {ind for ind, c in onto.individuals if 0 in ancestors(c)}
+    assert set(kb.instances(onto.classes[cls])) == expected

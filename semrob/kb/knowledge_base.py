@@ -19,7 +19,8 @@ import numpy as np
 import pyoxigraph as ox
 
 from semrob import vocab
-from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, StoreError, UnknownTermError)
+from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, StoreError,
+                           UnknownTermError)
 from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
@@ -226,20 +227,20 @@ class KnowledgeBase:
         from semrob.resources import rules_dir
 
         engine = get_engine()
-        if getattr(engine, "_semrob_rules_loaded", False) is False:
-            self._sync_prolog(engine, force=True)
+        # One SWI-Prolog per process: the fact module is rewritten whenever another knowledge
+        # base, or this one after a change, asks next.
+        owner = (id(self), self._generation)
+        if engine.tags.get("semrob_kb") != owner:
+            engine.load_facts("semrob_kb", prolog_facts(self), header=(
+                "Facts of a semrob knowledge base, written by semrob; regenerated on change."))
+            engine.tags["semrob_kb"] = owner
+        if "rules" not in engine.tags:
             report = engine.consult(rules_dir() / "semrob.pl")
             if not report.ok:
-                raise StoreError(f"rules library failed to load: {report.errors[0].message}")
-            engine._semrob_rules_loaded = True
-        if getattr(engine, "_semrob_facts_owner", None) != (id(self), self._generation):
-            self._sync_prolog(engine)
+                raise StoreError(f"rules library failed to load: {report.errors[0].message}",
+                                 where=report.path)
+            engine.tags["rules"] = True
         return engine
-
-    def _sync_prolog(self, engine, force: bool = False) -> None:
-        engine.load_facts("semrob_kb", prolog_facts(self), header=(
-            "Facts of a semrob knowledge base, written by semrob; regenerated on change."))
-        engine._semrob_facts_owner = (id(self), self._generation)
 
     def ask(self, goal: str, *, limit: int = 100, time_limit: float | None = 10.0,
             safe: bool = False):

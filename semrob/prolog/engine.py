@@ -153,6 +153,8 @@ class PrologEngine:
 
     def __init__(self, *, threaded: bool = False, rules: Iterable[Path] = ()) -> None:
         self.threaded = threaded
+        # What callers have loaded into this engine (e.g. whose facts), for them to check.
+        self.tags: dict[str, object] = {}
         self._closed = False
         self._queue: queue.SimpleQueue | None = None
         self._facts_dir = Path(tempfile.mkdtemp(prefix="semrob-prolog-"))

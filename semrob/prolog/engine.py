@@ -13,6 +13,7 @@ from __future__ import annotations
 import atexit
 import json
 import queue
+import shutil
 import tempfile
 import threading
 from collections.abc import Iterable, Sequence
@@ -158,6 +159,7 @@ class PrologEngine:
         self._closed = False
         self._queue: queue.SimpleQueue | None = None
         self._facts_dir = Path(tempfile.mkdtemp(prefix="semrob-prolog-"))
+        atexit.register(shutil.rmtree, self._facts_dir, ignore_errors=True)
         if threaded:
             self._queue = queue.SimpleQueue()
             ready: Future = Future()

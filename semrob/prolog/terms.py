@@ -8,6 +8,7 @@ round trip (Python text → quoted atom → Prolog's reader → the same text) i
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -17,7 +18,13 @@ _ESCAPES = {"\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\a": "\\a", "\
             "\f": "\\f", "\v": "\\v", "\0": "\\x0\\"}
 
 
+# Anything that needs a backslash in a quoted atom or string; most names have none of it.
+_NEEDS_ESCAPE = re.compile(r"[\\'\"\x00-\x1f\x7f-\x9f\ud800-\udfff]")
+
+
 def _escape(text: str, quote: str) -> str:
+    if _NEEDS_ESCAPE.search(text) is None:
+        return text
     out = []
     for ch in text:
         if ch == quote:

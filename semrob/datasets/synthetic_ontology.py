@@ -1,7 +1,9 @@
 """Seeded KnowRob-style ontologies of a chosen size, for benchmarks and property tests.
 
-The shape copies knowrob.owl: a deep class DAG (mostly one parent, some two), labels and
-comments, existential restrictions as blank nodes, and individuals typed with leaf classes.
+The shape copies knowrob.owl: a class DAG whose depth grows like log n (a random recursive
+tree: each class hangs below a uniformly chosen earlier one, a tenth get a second parent),
+labels and comments, existential restrictions as blank nodes, and typed individuals. Sizes are
+chosen so the file holds ``n_triples`` within a few percent.
 """
 
 from __future__ import annotations
@@ -32,8 +34,10 @@ def generate(n_triples: int, out: Path, *, seed: int = 0,
              syntax: str = "rdfxml") -> SyntheticOntology:
     """Write an ontology of about ``n_triples`` triples to ``out`` and describe it."""
     rng = np.random.default_rng(seed)
-    n_classes = max(8, n_triples // 12)
-    n_individuals = max(4, n_triples // 8)
+    # ~5.1 triples per class (type, label, comment, 1.1 parents, a restriction in 4 of 16 lines
+    # a quarter of the time) and 2 per individual.
+    n_classes = max(8, n_triples // 10)
+    n_individuals = max(4, n_triples // 4)
     nn = ox.NamedNode
     a, sub, label, comment = (nn(vocab.RDF_TYPE), nn(vocab.RDFS_SUBCLASS_OF),
                               nn(vocab.RDFS_LABEL), nn(vocab.RDFS + "comment"))
@@ -51,8 +55,7 @@ def generate(n_triples: int, out: Path, *, seed: int = 0,
                     ox.Triple(c, comment, ox.Literal(f"Synthetic class number {i}."))]
         if i == 0:
             continue
-        # Attach to a recent class so the DAG is deep (depth grows like log n, as in KnowRob).
-        first = int(rng.integers(max(0, i - 1 - int(rng.integers(1, 64))), i))
+        first = int(rng.integers(0, i))
         ps = [first]
         if i > 2 and rng.random() < 0.1:
             second = int(rng.integers(0, i))

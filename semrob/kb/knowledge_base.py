@@ -9,6 +9,7 @@ as in KnowRob 2: this class only wires them together.
 from __future__ import annotations
 
 import fcntl
+from contextlib import contextmanager
 import json
 import os
 from collections.abc import Callable, Iterable, Sequence
@@ -28,6 +29,8 @@ from semrob.kb.store import QueryResult, RdfSyntax, ResultFormat, Store
 from semrob.kb.taxonomy import Taxonomy
 
 MARKER = "semrob-kb.json"
+GENERATION_FILE = "generation"
+CACHE_DIR = "cache"
 FORMAT_VERSION = 1
 LOCK_FILE = "lock"
 STORE_DIR = "store"
@@ -41,8 +44,8 @@ class KnowledgeBase:
         self.path = path
         self._lock = lock
         self._taxonomy: Taxonomy | None = None
-        self._generation = 0
-        self._prolog_generation = -1
+        self._changes = 0  # writes made through this object, for the Prolog facts' freshness
+        self._generation, self._last_generation = self._read_generation()
 
     # --- opening -------------------------------------------------------------------------------
     @classmethod
@@ -66,6 +69,7 @@ class KnowledgeBase:
         lock = _acquire_lock(path)
         try:
             if not marker.is_file():
+                (path / GENERATION_FILE).write_text("clean 0\n")
                 marker.write_text(json.dumps({"format": "semrob-kb", "version": FORMAT_VERSION}) + "\n")
             else:
                 _check_marker(marker)
@@ -93,10 +97,47 @@ class KnowledgeBase:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    # --- generations: what derived data (the taxonomy cache) was computed from ----------------
+    # The file holds "clean N" between writes and "dirty N" during one, so a crash mid-write
+    # (the bulk path is not one transaction) can never pass an old cache off as current.
+    def _read_generation(self) -> tuple[int | None, int]:
+        """(current generation or None when unknown, highest number ever used)."""
+        if self.path is None:
+            return 0, 0
+        try:
+            state, number = (self.path / GENERATION_FILE).read_text().split()
+            return (int(number) if state == "clean" else None), int(number)
+        except (OSError, ValueError):
+            return None, 0
+
+    def _write_generation(self, state: str, number: int) -> None:
+        if self.path is not None:
+            tmp = self.path / (GENERATION_FILE + ".part")
+            tmp.write_text(f"{state} {number}\n")
+            tmp.replace(self.path / GENERATION_FILE)
+
+    @contextmanager
+    def _writing(self):
+        """Mark the knowledge base dirty, under a number never used before, for one write."""
+        before = self._generation
+        self._last_generation += 1
+        self._write_generation("dirty", self._last_generation)
+        try:
+            yield
+        except BaseException:
+            if before is not None:
+                self._write_generation("clean", before)  # atomic writes left nothing behind
+            raise
+        self._generation = self._last_generation
+        self._write_generation("clean", self._generation)
+
+    def _taxonomy_cache(self) -> Path | None:
+        return None if self.path is None else self.path / CACHE_DIR / "taxonomy.npz"
+
     # --- changes -------------------------------------------------------------------------------
     def _changed(self, quads: Sequence[ox.Quad] | None = None) -> None:
         """Keep the taxonomy in step: extend it for added quads, rebuild lazily otherwise."""
-        self._generation += 1
+        self._changes += 1
         if self._taxonomy is None:
             return
         if quads is None:
@@ -123,7 +164,8 @@ class KnowledgeBase:
             if progress:
                 progress(done, total)
 
-        report = write_documents(self.store, documents, graph=graph, progress=step)
+        with self._writing():
+            report = write_documents(self.store, documents, graph=graph, progress=step)
         self._changed([q for d in documents for q in d.quads])
         return report
 
@@ -135,22 +177,25 @@ class KnowledgeBase:
     def add(self, quads: Iterable[ox.Quad]) -> None:
         """Add quads in one transaction."""
         quads = list(quads)
-        self.store.add(quads)
+        with self._writing():
+            self.store.add(quads)
         self._changed(quads)
 
     def remove(self, quads: Iterable[ox.Quad]) -> None:
         """Remove quads in one transaction."""
-        self.store.remove(list(quads))
+        with self._writing():
+            self.store.remove(list(quads))
         self._changed(None)
 
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update atomically."""
-        self.store.update(sparql)
+        with self._writing():
+            self.store.update(sparql)
         self._changed(None)
 
     def clear_graph(self, graph: str) -> None:
         """Empty one named graph."""
-        with self.store.transaction() as tx:
+        with self._writing(), self.store.transaction() as tx:
             tx.update(f"DROP SILENT GRAPH <{vocab.expand(graph)}>")
         self._changed(None)
 
@@ -184,7 +229,15 @@ class KnowledgeBase:
     def taxonomy(self) -> Taxonomy:
         """The class closure, computed on first use and kept up to date."""
         if self._taxonomy is None:
-            self._taxonomy = Taxonomy.from_store(self.store)
+            cache = self._taxonomy_cache()
+            tag = f"generation {self._generation}"
+            if cache is not None and self._generation is not None:
+                self._taxonomy = Taxonomy.load(cache, tag=tag)
+            if self._taxonomy is None:
+                self._taxonomy = Taxonomy.from_store(self.store)
+                if cache is not None and self._generation is not None:
+                    cache.parent.mkdir(exist_ok=True)
+                    self._taxonomy.save(cache, tag=tag)
         return self._taxonomy
 
     def subsumes(self, sub: str, sup: str) -> bool:
@@ -229,10 +282,9 @@ class KnowledgeBase:
         engine = get_engine()
         # One SWI-Prolog per process: the fact module is rewritten whenever another knowledge
         # base, or this one after a change, asks next.
-        owner = (id(self), self._generation)
+        owner = (id(self), self._changes)
         if engine.tags.get("semrob_kb") != owner:
-            engine.load_facts("semrob_kb", prolog_facts(self), header=(
-                "Facts of a semrob knowledge base, written by semrob; regenerated on change."))
+            self._load_prolog_facts(engine)
             engine.tags["semrob_kb"] = owner
         if "rules" not in engine.tags:
             report = engine.consult(rules_dir() / "semrob.pl")
@@ -241,6 +293,26 @@ class KnowledgeBase:
                                  where=report.path)
             engine.tags["rules"] = True
         return engine
+
+    def _load_prolog_facts(self, engine) -> None:
+        # On disk the facts are kept compiled (.qlf) under the generation they were made from:
+        # a later process loads them in a fraction of a second instead of rebuilding them.
+        header = "Facts of a semrob knowledge base, written by semrob; regenerated on change."
+        if self.path is None or self._generation is None:
+            engine.load_facts("semrob_kb", prolog_facts(self), header=header)
+            return
+        source = self.path / CACHE_DIR / "prolog-facts.pl"
+        compiled, tag_file = source.with_suffix(".qlf"), source.with_suffix(".tag")
+        tag = f"generation {self._generation}"
+        if compiled.is_file() and tag_file.is_file() and tag_file.read_text() == tag:
+            if engine.load_compiled_facts("semrob_kb", compiled):
+                return
+        source.parent.mkdir(exist_ok=True)
+        tag_file.unlink(missing_ok=True)
+        engine.load_facts("semrob_kb", prolog_facts(self), header=header, path=source,
+                          compile=True)
+        tag_file.write_text(tag)
+        source.unlink(missing_ok=True)  # the .qlf is what later processes load
 
     def ask(self, goal: str, *, limit: int = 100, time_limit: float | None = 10.0,
             safe: bool = False):
@@ -258,7 +330,7 @@ class KnowledgeBase:
 
         report = classify(self.store, self.taxonomy, timeout=timeout, memory_mb=memory_mb)
         graph = ox.NamedNode(vocab.GRAPH_INFERRED)
-        with self.store.transaction() as tx:
+        with self._writing(), self.store.transaction() as tx:
             tx.update(f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>")
             tx.add(ox.Quad(t.subject, t.predicate, t.object, graph) for t in report.triples)
         self._changed(None)

@@ -23,7 +23,7 @@ from semrob.kb.store import Capability, RdfSyntax, Store
 
 # Above this many quads a load goes through the bulk path (no single transaction, far faster);
 # the documents were all parsed and checked first, so only an I/O failure can interrupt it.
-BULK_THRESHOLD = 200_000
+BULK_THRESHOLD = 50_000
 CATALOG_FILE = "catalog-v001.xml"
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Iterable
 from graphlib import TopologicalSorter
+from pathlib import Path
 
 import numpy as np
 import pyoxigraph as ox
@@ -171,6 +172,44 @@ class Taxonomy:
                     stack.append(nxt)
         return seen
 
+    # --- persisting -----------------------------------------------------------------------------
+    def save(self, path: Path, *, tag: str) -> None:
+        """Write the taxonomy as plain arrays (no pickle) with a tag saying what it is of."""
+        n = len(self.classes_)
+        anc_ptr, anc_idx = _csr(self._ancestors)
+        par_ptr, par_idx = _csr(self._parents)
+        inst = [(ind, c) for c, members in self._instances.items() for ind in members]
+        tmp = path.with_name(path.name + ".part.npz")
+        np.savez(tmp, format=np.array([CACHE_FORMAT]), tag=np.array([tag]),
+                 classes=_blob(self.classes_), n=np.array([n]),
+                 anc_ptr=anc_ptr, anc_idx=anc_idx, par_ptr=par_ptr, par_idx=par_idx,
+                 inst_names=_blob([i for i, _ in inst]),
+                 inst_classes=np.array([c for _, c in inst], dtype=np.int64))
+        tmp.replace(path)
+
+    @classmethod
+    def load(cls, path: Path, *, tag: str) -> "Taxonomy | None":
+        """The taxonomy saved at ``path`` if its tag matches, else None."""
+        try:
+            data = np.load(path, allow_pickle=False)
+        except (OSError, ValueError):
+            return None
+        with data:
+            if str(data["format"][0]) != CACHE_FORMAT or str(data["tag"][0]) != tag:
+                return None
+            tax = cls()
+            tax.classes_ = _unblob(data["classes"])
+            tax.index_ = {k: i for i, k in enumerate(tax.classes_)}
+            tax._ancestors = _uncsr(data["anc_ptr"], data["anc_idx"], frozenset)
+            tax._parents = _uncsr(data["par_ptr"], data["par_idx"], set)
+            tax._children = [set() for _ in tax.classes_]
+            for sub, parents in enumerate(tax._parents):
+                for sup in parents:
+                    tax._children[sup].add(sub)
+            for name, c in zip(_unblob(data["inst_names"]), data["inst_classes"].tolist()):
+                tax._instances[c].append(name)
+        return tax
+
     # --- asking --------------------------------------------------------------------------------
     def __contains__(self, iri: str) -> bool:
         return iri in self.index_
@@ -264,6 +303,33 @@ class Taxonomy:
             self._batch = _BatchIndex(self._ancestors)
         return self._batch.lookup(np.asarray(sub_ids, dtype=np.int64),
                                   np.asarray(sup_ids, dtype=np.int64))
+
+
+CACHE_FORMAT = "semrob-taxonomy-1"
+
+
+def _csr(rows: list) -> tuple[np.ndarray, np.ndarray]:
+    counts = np.fromiter((len(r) for r in rows), dtype=np.int64, count=len(rows))
+    ptr = np.zeros(len(rows) + 1, dtype=np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    idx = np.fromiter((x for r in rows for x in r), dtype=np.int32, count=int(ptr[-1]))
+    return ptr, idx
+
+
+def _uncsr(ptr: np.ndarray, idx: np.ndarray, kind) -> list:
+    values = idx.tolist()
+    bounds = ptr.tolist()
+    return [kind(values[bounds[i]:bounds[i + 1]]) for i in range(len(bounds) - 1)]
+
+
+def _blob(names: list[str]) -> np.ndarray:
+    # IRIs never hold a newline (RFC 3987 forbids whitespace), so one joined text holds them all.
+    return np.frombuffer("\n".join(names).encode("utf-8"), dtype=np.uint8)
+
+
+def _unblob(blob: np.ndarray) -> list[str]:
+    text = blob.tobytes().decode("utf-8")
+    return text.split("\n") if text else []
 
 
 class _BatchIndex:

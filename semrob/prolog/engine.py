@@ -156,6 +156,7 @@ class PrologEngine:
         self.threaded = threaded
         # What callers have loaded into this engine (e.g. whose facts), for them to check.
         self.tags: dict[str, object] = {}
+        self._module_sources: dict[str, Path] = {}
         self._closed = False
         self._queue: queue.SimpleQueue | None = None
         self._facts_dir = Path(tempfile.mkdtemp(prefix="semrob-prolog-"))
@@ -184,6 +185,7 @@ class PrologEngine:
         self._options: dict[tuple[str, int, float, bool], int] = {}
         self._batch_pred = self._ffi.predicate(b"ask_batch_json", 4, b"semrob_engine")
         self._consult_pred = self._ffi.predicate(b"consult_json", 3, b"semrob_engine")
+        self._qcompile_pred = self._ffi.predicate(b"qcompile_json", 3, b"semrob_engine")
         self._bootstrap()
         atexit.register(self._shutdown)
 
@@ -272,12 +274,14 @@ class PrologEngine:
                 out.append(r)
         return out
 
-    def consult(self, path: Path | str, *, module: str = "user") -> ConsultReport:
-        """Load a Prolog file; syntax errors and warnings come back as data, not exceptions."""
+    def consult(self, path: Path | str, *, module: str = "user",
+                compile: bool = False) -> ConsultReport:
+        """Load a Prolog file (``compile``: to a .qlf beside it first); errors come back as data."""
         path = Path(path)
         if not path.is_file():
             return ConsultReport(str(path), False, (Diagnostic("file not found", str(path)),))
-        raw = self._run(self._consult, str(path.resolve()), module)
+        pred = self._qcompile_pred if compile else self._consult_pred
+        raw = self._run(self._consult, pred, str(path.resolve()), module)
         report = ConsultReport(
             str(path), bool(raw["ok"]),
             tuple(Diagnostic(d["message"], d.get("file"), d.get("line"), d.get("column"))
@@ -287,9 +291,15 @@ class PrologEngine:
         return report
 
     def load_facts(self, module: str, facts: dict[str, Iterable[Sequence[object]]],
-                   *, header: str = "") -> ConsultReport:
-        """Replace the clauses of a fact module: ``{predicate_name: rows}``, all quoted here."""
-        path = self._facts_dir / f"{module}.pl"
+                   *, header: str = "", path: Path | None = None,
+                   compile: bool = False) -> ConsultReport:
+        """Replace the clauses of a fact module: ``{predicate_name: rows}``, all quoted here.
+
+        The module file goes to ``path`` (default: the engine's own temporary folder); with
+        ``compile`` a quick-load ``.qlf`` is written beside it, for later processes to load.
+        """
+        path = path or self._facts_dir / f"{module}.pl"
+        self._unload_module_source(module)
         with path.open("w", encoding="utf-8") as fh:
             if header:
                 fh.writelines(f"% {line}\n" for line in header.splitlines())
@@ -301,10 +311,26 @@ class PrologEngine:
                 fh.write(f":- discontiguous({terms.atom(name)}/{arity}).\n")
             for name, rows in facts.items():
                 fh.writelines(terms.fact_lines(name, rows))
-        report = self.consult(path)
+        report = self.consult(path, compile=compile)
         if not report.ok:
             raise PrologError(f"cannot load facts: {report.errors[0].message}", where=str(path))
+        self._module_sources[module] = path
         return report
+
+    def load_compiled_facts(self, module: str, compiled: Path) -> bool:
+        """Load a fact module from a ``.qlf`` written by ``load_facts(compile=True)``."""
+        self._unload_module_source(module)
+        if not self.consult(compiled).ok:
+            return False
+        self._module_sources[module] = compiled.with_suffix(".pl")  # the source it records
+        return True
+
+    def _unload_module_source(self, module: str) -> None:
+        # Reloading a large fact file over its previous version makes SWI-Prolog match old and
+        # new clauses one by one (minutes for 10^5 facts); unloading first makes it a fresh load.
+        old = self._module_sources.pop(module, None)
+        if old is not None:
+            self.ask(terms.goal("unload_file", str(old)), time_limit=None)
 
     def _shutdown(self) -> None:
         # Stop the watchdog thread before pyswip's own exit handler runs PL_cleanup, which
@@ -383,14 +409,14 @@ class PrologEngine:
         finally:
             ffi.discard_frame(fid)
 
-    def _consult(self, path: str, module: str) -> dict[str, Any]:
+    def _consult(self, pred, path: str, module: str) -> dict[str, Any]:
         ffi = self._ffi
         fid = ffi.open_frame()
         try:
             t = ffi.new_term_refs(3)
             ffi.put_atom_chars(t, path.encode())
             ffi.put_atom_chars(t + 1, module.encode())
-            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._consult_pred, t):
+            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, pred, t):
                 raise PrologError("the engine bridge failed to consult", where=path)
             return json.loads(self._text(t + 2))
         finally:

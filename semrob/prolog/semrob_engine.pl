@@ -8,6 +8,7 @@
           [ ask_json/3,        % +GoalText, +opts(Module, Limit, TimeLimit, Safe), -Json
             ask_batch_json/4,  % +GoalsText, +Module, +Safe, -Json
             consult_json/3,    % +File, +Module, -Json
+            qcompile_json/3,   % +File, +Module, -Json
             stop_watchdog/0,
             term_json/2        % +Term, -JsonTerm
           ]).
@@ -264,10 +265,20 @@ json_classic(X, X).
 %   Load File in the context of Module (a module file's exports go there) and report errors and warnings as
 %   data: {"ok":Bool,"errors":[{"file","line","column","message"}],"warnings":[...]}.
 consult_json(File, Module, Json) :-
+    collecting_json(Module:load_files(File, [if(true)]), Json).
+
+%!  qcompile_json(+File, +Module, -Json) is det.
+%
+%   Compile File to File.qlf (SWI-Prolog's quick-load format) and load it, reporting as
+%   consult_json/3 does. Loading the .qlf later is some thirty times faster than the source.
+qcompile_json(File, Module, Json) :-
+    collecting_json(Module:qcompile(File), Json).
+
+collecting_json(Goal, Json) :-
     retractall(collected(_, _, _)),
     setup_call_cleanup(
         assertz(collecting),
-        catch(Module:load_files(File, [if(true)]), E, record_exception(E)),
+        catch(Goal, E, record_exception(E)),
         retractall(collecting)),
     findall(D, collected(error, D, _), Errors),
     findall(D, collected(warning, D, _), Warnings),

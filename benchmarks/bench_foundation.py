@@ -26,6 +26,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUME
 
 import argparse
 import datetime as _dt
+import functools
 import json
 import platform
 import re
@@ -122,6 +123,24 @@ def run_child(cmd: list[str], *, timeout: float, mem_cap_gb: float | None = None
                        err.read().decode("utf-8", "replace"), timed_out.is_set())
 
 
+def vmhwm_mb() -> float | None:
+    """This process's peak RSS (VmHWM). Unlike ru_maxrss it does not inherit the RSS the parent
+    had when it forked us (Linux carries that over exec into ru_maxrss, for self and wait4)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return None
+
+
+def peak(**extra) -> dict:
+    return {"vmhwm_mb": vmhwm_mb(),
+            "ru_maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, **extra}
+
+
 def worker_cmd(name: str, **kwargs) -> list[str]:
     return [sys.executable, str(Path(__file__).resolve()), "--worker", name,
             "--worker-args", json.dumps(kwargs)]
@@ -143,6 +162,12 @@ def log(msg: str) -> None:
 # ================================================================================================
 # Workers (each runs in its own fresh process)
 # ================================================================================================
+def cache_state(kb) -> str:
+    """Whether semrob's on-disk taxonomy cache is there (so kb.taxonomy loads, not builds)."""
+    cache = getattr(kb, "_taxonomy_cache", lambda: None)()
+    return "none" if cache is None or not cache.exists() else "present"
+
+
 def w_semrob_load(file: str, kb_dir: str) -> dict:
     from semrob.kb.knowledge_base import KnowledgeBase
     t0 = time.perf_counter()
@@ -153,8 +178,7 @@ def w_semrob_load(file: str, kb_dir: str) -> dict:
     kb.close()
     t3 = time.perf_counter()
     return {"seconds": t3 - t0, "open_s": t1 - t0, "load_s": t2 - t1, "close_s": t3 - t2,
-            "triples": report.quads,
-            "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+            "triples": report.quads, **peak()}
 
 
 def w_rdflib_load(file: str) -> dict:
@@ -163,14 +187,14 @@ def w_rdflib_load(file: str) -> dict:
     g = rdflib.Graph()
     g.parse(file, format="xml")
     t1 = time.perf_counter()
-    return {"seconds": t1 - t0, "triples": len(g),
-            "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    return {"seconds": t1 - t0, "triples": len(g), **peak()}
 
 
 def w_semrob_subsumption(kb_dir: str, pairs: str, answers: str, repeats: int,
                          batch_pairs: int, batch_repeats: int, seed: int) -> dict:
     from semrob.kb.knowledge_base import KnowledgeBase
     kb = KnowledgeBase.open(kb_dir)
+    cache_before = cache_state(kb)
     t0 = time.perf_counter()
     tax = kb.taxonomy
     build_s = time.perf_counter() - t0
@@ -208,13 +232,14 @@ def w_semrob_subsumption(kb_dir: str, pairs: str, answers: str, repeats: int,
         btimes.append(time.perf_counter() - t0)
     big_mismatch = int((res != expected).sum())
     return {"pairs": n, "true": int(single.sum()), "taxonomy_build_s": build_s,
+            "taxonomy_cache_before": cache_before,
             "single_cold_s": cold_s, "single_s": times,
             "single_qps": n / med(times), "ids_s": ids_s, "batch_first_call_s": batch_build_s,
             "batch_pairs": batch_pairs, "batch_s": btimes, "batch_pps": batch_pairs / med(btimes),
             "batch_vs_single_mismatch_base": base_mismatch,
             "batch_vs_single_mismatch_big": big_mismatch,
             "classes": len(tax), "batch_dense": bool(tax._batch.dense) if tax._batch else None,
-            "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+            **peak()}
 
 
 def w_pyswip_subsumption(file: str, pairs: str, answers: str, n_ask: int, n_plain: int,
@@ -256,8 +281,7 @@ def w_pyswip_subsumption(file: str, pairs: str, answers: str, n_ask: int, n_plai
             "ask_mismatch_vs_batch": sum(a != b for a, b in zip(ans, batch_ans)),
             "batch_pairs": len(goals), "batch_s": bt, "batch_qps": len(goals) / med(bt),
             "plain_pairs": len(plain), "plain_s": plain_s, "plain_qps": len(plain) / plain_s,
-            "plain_mismatch_vs_batch": sum(a != b for a, b in zip(pans, batch_ans)),
-            "maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+            "plain_mismatch_vs_batch": sum(a != b for a, b in zip(pans, batch_ans)), **peak()}
 
 
 def w_semrob_instances(kb_dir: str, classes: str, members: str, repeats: int) -> dict:
@@ -267,6 +291,7 @@ def w_semrob_instances(kb_dir: str, classes: str, members: str, repeats: int) ->
     try:
         kb = KnowledgeBase.open(kb_dir)
         out["stage"] = "taxonomy"
+        out["taxonomy_cache_before"] = cache_state(kb)
         t0 = time.perf_counter()
         tax = kb.taxonomy
         out["taxonomy_build_s"] = time.perf_counter() - t0
@@ -292,23 +317,30 @@ def w_semrob_instances(kb_dir: str, classes: str, members: str, repeats: int) ->
     except MemoryError:
         out["error"] = f"MemoryError during {out['stage']}"
     out["elapsed_s"] = time.perf_counter() - t_start
-    out["maxrss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out.update(peak())
     return out
 
 
-def w_semrob_memory(kb_dir: str, cls: str) -> dict:
+def w_semrob_memory(kb_dir: str, cls: str, cold: bool) -> dict:
     out: dict = {"stage": "import"}
     t_start = time.perf_counter()
     try:
         from semrob.kb.knowledge_base import KnowledgeBase
         out["stage"] = "open"
         kb = KnowledgeBase.open(kb_dir)
-        out["after_open_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        cache = getattr(kb, "_taxonomy_cache", lambda: None)()
+        out["taxonomy_cache"] = "none" if cache is None or not cache.exists() else "present"
+        if cold and cache is not None and cache.exists():
+            cache.unlink()  # cold: the taxonomy is built from the store, as on first use
+            out["taxonomy_cache"] = "removed"
+        out["after_open_mb"] = vmhwm_mb()
         out["stage"] = "taxonomy"
         t0 = time.perf_counter()
         kb.taxonomy
         out["taxonomy_build_s"] = time.perf_counter() - t0
-        out["after_taxonomy_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        out["after_taxonomy_mb"] = vmhwm_mb()
+        if cache is not None and cache.exists():
+            out["cache_file_mb"] = cache.stat().st_size / 2**20
         out["stage"] = "instances"
         t0 = time.perf_counter()
         out["instances"] = len(kb.instances(cls))
@@ -317,7 +349,7 @@ def w_semrob_memory(kb_dir: str, cls: str) -> dict:
     except MemoryError:
         out["error"] = f"MemoryError during {out['stage']}"
     out["elapsed_s"] = time.perf_counter() - t_start
-    out["maxrss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    out.update(peak())
     return out
 
 
@@ -331,38 +363,37 @@ def w_prolog(calls: int, batch_goals: int, batch_repeats: int, plain_calls: int)
     missing = terms.goal("kb_bench_fact", "zz", 1)
     assert engine.ask(goals[1]) and not engine.ask(missing)
     clock = time.perf_counter_ns
-    res = {}
-    for label, kwargs in (("ask", {}), ("ask_no_time_limit", {"time_limit": None})):
-        ask = engine.ask
-        for g in goals[:1000]:
-            ask(g, **kwargs)
-        per = []
-        ok = 0
-        t_all = clock()
-        for g in goals:
-            t0 = clock()
-            a = ask(g, **kwargs)
-            per.append(clock() - t0)
-            ok += bool(a)
-        total = clock() - t_all
-        res[label] = {"calls": len(goals), "true": ok, "median_us": statistics.median(per) / 1e3,
-                      "mean_us": total / len(goals) / 1e3,
-                      "p90_us": float(np.percentile(per, 90)) / 1e3}
     from pyswip import Prolog
-    pgoals = goals[:plain_calls]
-    for g in pgoals[:500]:
-        list(Prolog.query(g))
-    per, ok = [], 0
-    t_all = clock()
-    for g in pgoals:
-        t0 = clock()
-        a = list(Prolog.query(g))
-        per.append(clock() - t0)
-        ok += bool(a)
-    total = clock() - t_all
-    res["pyswip"] = {"calls": len(pgoals), "true": ok, "median_us": statistics.median(per) / 1e3,
-                     "mean_us": total / len(pgoals) / 1e3,
-                     "p90_us": float(np.percentile(per, 90)) / 1e3}
+
+    def plain(g):
+        return list(Prolog.query(g))
+    ask = engine.ask
+    variants = {"ask": ask, "ask_no_time_limit": functools.partial(ask, time_limit=None),
+                "pyswip": plain}
+    counts = {"ask": calls, "ask_no_time_limit": calls, "pyswip": plain_calls}
+    for fn in variants.values():  # warm-up
+        for g in goals[:500]:
+            fn(g)
+    # Interleaved blocks, so a burst of load on the shared machine hits every variant alike.
+    blocks = 10
+    per = {k: [] for k in variants}
+    ok = {k: 0 for k in variants}
+    total = {k: 0 for k in variants}
+    for b in range(blocks):
+        for key, fn in variants.items():
+            n = counts[key] // blocks
+            chunk = goals[b * n:(b + 1) * n]
+            t_all = clock()
+            for g in chunk:
+                t0 = clock()
+                a = fn(g)
+                per[key].append(clock() - t0)
+                ok[key] += bool(a)
+            total[key] += clock() - t_all
+    res = {key: {"calls": len(per[key]), "true": ok[key],
+                 "median_us": statistics.median(per[key]) / 1e3,
+                 "mean_us": total[key] / len(per[key]) / 1e3,
+                 "p90_us": float(np.percentile(per[key], 90)) / 1e3} for key in variants}
     bgoals = goals[:batch_goals]
     engine.ask_batch(bgoals)
     bt = []
@@ -563,14 +594,17 @@ def bench_load(name: str, file: Path, reps: dict[str, int], work: Path, timeout:
             continue
         j = r.json()
         seconds = j["load_ms"] / 1000 if tool == "swi" else j["seconds"]
-        entry = {"seconds": seconds, "process_s": r.wall, "process_cpu_s": r.cpu,
-                 "maxrss_mb": r.maxrss_kb / 1024, "triples": j["triples"]}
+        wall = r.wall - (j.get("save_ms", 0) / 1000 if tool == "swi" else 0)
+        entry = {"seconds": seconds, "process_s": wall, "process_cpu_s": r.cpu,
+                 "peak_rss_mb": (j["vmhwm_kb"] / 1024 if tool == "swi" else j["vmhwm_mb"]),
+                 "triples": j["triples"]}
         if tool == "semrob":
             entry.update({k: j[k] for k in ("open_s", "load_s", "close_s")})
         if tool == "swi":
             entry["load_cpu_s"] = j["cpu_ms"] / 1000
+            entry["snapshot_save_s"] = j.get("save_ms", 0) / 1000
         res[tool].append(entry)
-        log(f"  load {name} {tool}: {seconds:.2f} s (process {r.wall:.2f} s, "
+        log(f"  load {name} {tool}: {seconds:.2f} s (process {wall:.2f} s, "
             f"cpu {r.cpu:.2f} s, {j['triples']:,} triples)")
     for tool in ("semrob", "swi", "rdflib"):
         res[f"{tool}_median_s"] = med([e["seconds"] for e in res[tool]])
@@ -580,6 +614,7 @@ def bench_load(name: str, file: Path, reps: dict[str, int], work: Path, timeout:
 
 def bench_subsumption(name: str, file: Path, kb_dir: Path, work: Path, cfg: dict,
                       seed: int) -> dict:
+    cfg = {**cfg, **cfg.get("per_dataset", {}).get(name, {})}
     pairs = make_pairs(file, cfg["pairs"], seed, work, name)
     log(f"  subsumption {name}: {pairs['pairs']:,} pairs over {pairs['classes']:,} classes "
         f"(closure ~{pairs['closure']['closure_pairs_estimate']:,} pairs)")
@@ -592,7 +627,6 @@ def bench_subsumption(name: str, file: Path, kb_dir: Path, work: Path, cfg: dict
                   timeout=cfg["timeout"], mem_cap_gb=cfg["mem_cap_gb"])
     if r.ok:
         res["semrob"] = r.json()
-        res["semrob"]["process_maxrss_mb"] = r.maxrss_kb / 1024
         ans["semrob"] = np.load(work / f"ans_semrob_{name}.npy")
         log(f"  semrob single {res['semrob']['single_qps']:,.0f} q/s, "
             f"batch {res['semrob']['batch_pps']:,.0f} pairs/s")
@@ -615,7 +649,7 @@ def bench_subsumption(name: str, file: Path, kb_dir: Path, work: Path, cfg: dict
         log(f"  SWI subsumption FAILED: {r.failure()}")
     r = run_child(worker_cmd("pyswip-subsumption", file=str(file), pairs=pairs["tsv"],
                              answers=str(work / f"ans_pyswip_{name}.npy"), n_ask=cfg["pyswip_ask"],
-                             n_plain=cfg["pyswip_plain"], batch_repeats=cfg["swi_repeats"]),
+                             n_plain=cfg["pyswip_plain"], batch_repeats=cfg["pyswip_batch_repeats"]),
                   timeout=cfg["timeout"])
     if r.ok:
         res["pyswip"] = r.json()
@@ -666,22 +700,22 @@ def bench_instances(name: str, onto, kb_dir: Path, swi_source: Path, work: Path,
             res["errors"].append(f"semrob: {j['error']} after {j['elapsed_s']:.0f} s "
                                  f"(cap {cfg['mem_cap_gb']} GB address space)")
     else:
-        res["semrob"] = {"error": r.failure(), "elapsed_s": r.wall,
-                         "maxrss_mb": r.maxrss_kb / 1024}
+        res["semrob"] = {"error": r.failure(), "elapsed_s": r.wall}
         res["errors"].append(f"semrob: {r.failure()} (cap {cfg['mem_cap_gb']} GB address space)")
-    res["semrob"]["process_maxrss_mb"] = r.maxrss_kb / 1024
-    log(f"  semrob instances: " + (f"{sum(med(c['s']) for c in res['semrob']['per_class']):.4f} s total"
+    log("  semrob instances: " + (f"{sum(med(c['s']) for c in res['semrob']['per_class']):.4f} s total"
                                     if "per_class" in res["semrob"] else res["errors"][-1]))
     r = run_child(swipl_cmd("swi_instances.pl", swi_source, picked["pl"], mem_swi, cfg["repeats"]),
                   timeout=cfg["timeout"])
     if r.ok:
-        per = []
+        per, hwm = [], None
         for line in r.stdout.splitlines():
             parts = line.split()
+            if parts and parts[0] == "vmhwm_kb":
+                hwm = int(parts[1]) / 1024
             if parts and parts[0] == "cls":
                 per.append({"k": int(parts[1]), "length": int(parts[2]), "n": int(parts[3]),
                             "s": [float(x) for x in parts[4:]]})
-        res["swi"] = {"per_class": per, "process_s": r.wall, "process_maxrss_mb": r.maxrss_kb / 1024}
+        res["swi"] = {"per_class": per, "process_s": r.wall, "peak_rss_mb": hwm}
         log(f"  SWI instances: {sum(med(c['s']) for c in per):.4f} s total")
     else:
         res["errors"].append(f"swi: {r.failure()}")
@@ -692,6 +726,8 @@ def bench_instances(name: str, onto, kb_dir: Path, swi_source: Path, work: Path,
             "set_mismatch_classes": sum(a.get(k, set()) != b.get(k, set()) for k in ks),
             "count_mismatch_vs_generator": sum(len(a.get(k, ())) != picked["expected"][k]
                                                for k in ks),
+            "swi_count_mismatch_vs_generator": sum(len(b.get(k, ())) != picked["expected"][k]
+                                                   for k in ks),
             "swi_duplicates": sum(c["length"] - c["n"] for c in res["swi"]["per_class"]),
             "members_total": sum(len(v) for v in a.values())}
         ts = [med(c["s"]) for c in res["semrob"]["per_class"]]
@@ -704,17 +740,20 @@ def bench_instances(name: str, onto, kb_dir: Path, swi_source: Path, work: Path,
         log(f"  instances checks: {res['checks']}, ratio {res['ratio_total']:.1f}x")
     elif "swi" in res:
         res["swi_total_s"] = sum(med(c["s"]) for c in res["swi"]["per_class"])
+        b = read_members(mem_swi)
+        res["checks"] = {"swi_count_mismatch_vs_generator": sum(
+            len(b.get(k, ())) != picked["expected"][k] for k in range(len(picked["classes"])))}
     for f in (mem_semrob, mem_swi):
         f.unlink(missing_ok=True)
     return res
 
 
-def bench_memory(name: str, kb_dir: Path, cls: str, cfg: dict) -> dict:
-    cmd = worker_cmd("semrob-memory", kb_dir=str(kb_dir), cls=cls)
+def bench_memory(name: str, kb_dir: Path, cls: str, cfg: dict, cold: bool) -> dict:
+    cmd = worker_cmd("semrob-memory", kb_dir=str(kb_dir), cls=cls, cold=cold)
     if TIME_V:
         cmd = [TIME_V, "-v"] + cmd
     r = run_child(cmd, timeout=cfg["timeout"], mem_cap_gb=cfg["mem_cap_gb"])
-    out: dict = {"process_s": r.wall, "wait4_maxrss_mb": r.maxrss_kb / 1024}
+    out: dict = {"process_s": r.wall}
     m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", r.stderr)
     if m:
         out["time_v_maxrss_mb"] = int(m.group(1)) / 1024
@@ -726,8 +765,10 @@ def bench_memory(name: str, kb_dir: Path, cls: str, cfg: dict) -> dict:
         out["error"] = r.failure()
     if "error" in out:
         out["error"] += f" (cap {cfg['mem_cap_gb']} GB address space)"
-    out["peak_mb"] = out.get("time_v_maxrss_mb", out.get("maxrss_mb", out["wait4_maxrss_mb"]))
-    log(f"  memory {name}: peak {out['peak_mb']:.0f} MB" +
+    # /usr/bin/time is small, so its child's ru_maxrss is clean; VmHWM is clean anyway.
+    out["peak_mb"] = out.get("time_v_maxrss_mb") or out.get("vmhwm_mb")
+    log(f"  memory {name} ({'cold' if cold else 'warm'}; cache {out.get('taxonomy_cache')}): "
+        f"peak {out['peak_mb']:.0f} MB" +
         (f" — {out['error']}" if "error" in out else ""))
     return out
 
@@ -747,6 +788,25 @@ def bench_prolog(cfg: dict) -> dict:
 # ================================================================================================
 # Reporting
 # ================================================================================================
+def source_fingerprint() -> dict:
+    """A hash of semrob's sources: other people edit the tree, and a run must say if it moved."""
+    import hashlib
+    import importlib.util
+    spec = importlib.util.find_spec("semrob")
+    root = Path(spec.origin).parent if spec and spec.origin else None
+    if root is None:
+        return {}
+    h = hashlib.sha256()
+    newest = 0.0
+    for f in sorted(root.rglob("*")):
+        if f.suffix in (".py", ".pl") and "__pycache__" not in f.parts:
+            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes())
+            newest = max(newest, f.stat().st_mtime)
+    return {"root": str(root), "sha256": h.hexdigest()[:16],
+            "newest_mtime": _dt.datetime.fromtimestamp(newest).astimezone().isoformat(
+                timespec="seconds")}
+
+
 def machine_info() -> dict:
     def version(cmd):
         try:
@@ -812,8 +872,11 @@ def build_rows(R: dict) -> list[list[str]]:
                 target = "semrob ≤ ½ SWI (ratio ≥ 2×)"
                 met = "n/a" if ratio is None else ("yes" if ratio >= 2 else "**no**")
             n = f"n={len(L['semrob'])}/{len(L[alt])}"
-            rows.append([f"Load {label} ({name}) vs {alt_name} [{n}, in-process]", fmt_s(s),
-                         fmt_s(a), fmt_ratio(ratio), target, met])
+            ps, pa = L.get("semrob_process_median_s"), L.get(f"{alt}_process_median_s")
+            rows.append([f"Load {label} ({name}) vs {alt_name} [{n}]",
+                         f"{fmt_s(s)} (process {fmt_s(ps)})", f"{fmt_s(a)} (process {fmt_s(pa)})",
+                         fmt_ratio(ratio) + (f" (process {fmt_ratio(pa / ps)})" if pa and ps else ""),
+                         target, met])
     for name, S in R.get("subsumption", {}).items():
         sem, swi, py = S.get("semrob", {}), S.get("swi", {}), S.get("pyswip", {})
         q = sem.get("single_qps")
@@ -844,15 +907,18 @@ def build_rows(R: dict) -> list[list[str]]:
         rows.append([f"Instances {name}: kb.instances for {len(I['classes'])} classes (sum of "
                      f"medians) vs SWI findall/rdfs_individual_of", sem_txt,
                      fmt_s(I.get("swi_total_s")), fmt_ratio(ratio) + extra, target, met])
-    for name, M in R.get("memory", {}).items():
-        swi_mb = R.get("instances", {}).get(name, {}).get("swi", {}).get("process_maxrss_mb")
+    for key, M in R.get("memory", {}).items():
+        name, mode = key.split()
+        swi_mb = R.get("instances", {}).get(name, {}).get("swi", {}).get("peak_rss_mb")
         peak = M.get("peak_mb")
         sem_txt = (f"{peak:.0f} MB" if "error" not in M else
                    f"failed at {peak:.0f} MB: {M['error']}")
         ok = "error" not in M and peak is not None and peak < 500
         target = "< 500 MB" if name == "1e6" else "— (10^6 is the target size)"
         met = ("yes" if ok else "**no**") if name == "1e6" else f"({'<' if ok else '≥'} 500 MB)"
-        rows.append([f"Memory {name}: fresh process, open + taxonomy + one instances() "
+        how = ("taxonomy built from the store (cache removed)" if mode == "cold" else
+               f"taxonomy from semrob's on-disk cache ({M.get('taxonomy_cache')})")
+        rows.append([f"Memory {name}: fresh process, open + taxonomy + one instances(), {how} "
                      f"(peak RSS) vs SWI process holding the graph", sem_txt,
                      f"{swi_mb:.0f} MB" if swi_mb else "n/a",
                      fmt_ratio(peak / swi_mb if (peak and swi_mb and "error" not in M) else None)
@@ -886,7 +952,8 @@ def render_section(R: dict) -> str:
              f"Load average {m['loadavg_start'][0]:.2f} at start, {R['loadavg_end'][0]:.2f} at end.",
              "",
              "Every ratio is alternative ÷ semrob for times (or semrob ÷ alternative for rates), "
-             "measured in this run; >1× means semrob is faster. Medians of repeats; "
+             "measured in this run; >1× means semrob is faster. Medians of repeats; load times "
+             "are in-process (interpreter start-up excluded), whole-process times in parentheses; "
              "raw figures in `benchmarks/results/foundation.json`.", "",
              "| benchmark | semrob | alternative | ratio | target | met? |",
              "|---|---|---|---|---|---|"]
@@ -935,6 +1002,14 @@ def write_results_md(section: str) -> None:
 
 def auto_notes(R: dict) -> list[str]:
     notes = []
+    a, b = R.get("semrob_source_start", {}), R.get("semrob_source_end", {})
+    if a.get("sha256") != b.get("sha256"):
+        notes.append(f"**semrob's source changed during this run** (sources hash {a.get('sha256')} "
+                     f"at start, {b.get('sha256')} at end, newest file {b.get('newest_mtime')}): "
+                     "rows measured after the change used the new code; re-run for a clean table")
+    else:
+        notes.append(f"semrob sources hash {a.get('sha256')} (unchanged during the run; newest "
+                     f"file {a.get('newest_mtime')})")
     for name, S in R.get("subsumption", {}).items():
         c = S.get("pairs", {}).get("closure", {})
         if c:
@@ -945,6 +1020,12 @@ def auto_notes(R: dict) -> list[str]:
         notes.append(f"{name}: taxonomy closure ≈ {c['closure_pairs_estimate']:,} (sub, super) "
                      f"pairs ({c['mean_ancestors_sampled']:.0f} named ancestors per class on "
                      f"average, sampled)")
+    for name, L in R.get("load", {}).items():
+        counts = {t: L[t][0]["triples"] for t in ("semrob", "swi", "rdflib") if L.get(t)}
+        if len(set(counts.values())) > 1:
+            notes.append(f"{name}: triple counts differ: " + ", ".join(
+                f"{t} {n:,}" for t, n in counts.items()) + " (SWI's RDF/XML parser adds an "
+                "rdf:type rdf:List triple for every parseType=\"Collection\" node)")
     L = R.get("load", {}).get("1e6")
     if L and L.get("semrob"):
         e = L["semrob"][0]
@@ -992,6 +1073,7 @@ def main() -> int:
     cap = args.mem_cap_gb
 
     R: dict = {"mode": "quick" if quick else "full", "machine": machine_info(),
+               "semrob_source_start": source_fingerprint(),
                "config": {"seed": args.seed, "mem_cap_gb": cap}}
     log(f"semrob foundation benchmarks ({R['mode']}), work dir {run_dir}")
 
@@ -1023,10 +1105,16 @@ def main() -> int:
     R["loadavg_after_load"] = os.getloadavg()
 
     # ---- 2. subsumption ------------------------------------------------------------------------
+    # SWI answers ~300 k q/s on knowrob but only ~6 k q/s on the deep 10^5 taxonomy, so the
+    # slow paths (semweb through Python) run over a prefix of the pairs there.
     scfg = {"pairs": 20_000 if quick else 100_000, "single_repeats": 5 if quick else 10,
             "batch_pairs": 10_000_000, "batch_repeats": 3 if quick else 5,
             "swi_repeats": 1 if quick else 3, "pyswip_ask": 10_000 if quick else 100_000,
-            "pyswip_plain": 2_000 if quick else 10_000, "timeout": 1800, "mem_cap_gb": cap}
+            "pyswip_plain": 2_000 if quick else 10_000, "pyswip_batch_repeats": 1 if quick else 3,
+            "per_dataset": {"1e5": {"pyswip_ask": 10_000 if quick else 30_000,
+                                    "pyswip_plain": 2_000 if quick else 5_000,
+                                    "pyswip_batch_repeats": 1}},
+            "timeout": 1800, "mem_cap_gb": cap}
     R["config"]["subsumption"] = scfg
     R["subsumption"] = {}
     for name in ("knowrob", "1e5"):
@@ -1054,7 +1142,9 @@ def main() -> int:
     R["memory"] = {}
     for name in sizes:
         log(f"memory {name}")
-        R["memory"][name] = bench_memory(name, kb_dirs[name], ontos[name].classes[0], mcfg)
+        for cold in (True, False):
+            R["memory"][f"{name} {'cold' if cold else 'warm'}"] = bench_memory(
+                name, kb_dirs[name], ontos[name].classes[0], mcfg, cold)
 
     # ---- 5. Prolog -----------------------------------------------------------------------------
     pcfg = {"calls": 20_000 if quick else 50_000, "batch_goals": 10_000,
@@ -1065,6 +1155,7 @@ def main() -> int:
     R["prolog"] = bench_prolog(pcfg)
 
     R["loadavg_end"] = os.getloadavg()
+    R["semrob_source_end"] = source_fingerprint()
     R["total_runtime_s"] = time.perf_counter() - t_start
     R["notes"] = auto_notes(R)
     out_json.parent.mkdir(parents=True, exist_ok=True)

@@ -9,7 +9,8 @@
         findall(I, rdfs_individual_of(I, Class), L)
     is timed Repeats times (get_time/1, microsecond resolution). Members (deduplicated) are
     written to MembersOut as "Index<TAB>IRI" lines, outside the timed calls. Prints one line per
-    class:  cls Index Length Unique Seconds1 Seconds2 ...   and then "done".
+    class:  cls Index Length Unique Seconds1 Seconds2 ...   then "vmhwm_kb K" (peak RSS of this
+    process, from /proc/self/status) and "done".
 */
 :- use_module(library(semweb/rdf_db)).
 :- use_module(library(semweb/rdfs)).
@@ -27,6 +28,8 @@ main :-
         open(Out, write, St),
         forall(cls(K, C), one_class(St, K, C, Repeats)),
         close(St)),
+    vmhwm_kb(Kb),
+    format("vmhwm_kb ~w~n", [Kb]),
     format("done~n").
 
 one_class(St, K, C, Repeats) :-
@@ -46,3 +49,18 @@ timed(C, T, Len) :-
     get_time(T1),
     T is T1 - T0,
     length(L, Len).
+
+%   Peak resident set of this process (kB), from /proc/self/status; -1 where unavailable.
+%   (wait4()'s ru_maxrss would include the parent's RSS at fork time, so the script reports
+%   its own high-water mark.)
+vmhwm_kb(K) :-
+    catch(( read_file_to_string('/proc/self/status', S, []),
+            split_string(S, "\n", "", Lines),
+            member(L, Lines),
+            string_concat("VmHWM:", Rest, L),
+            split_string(Rest, " \t", " \t", Parts),
+            member(P, Parts),
+            catch(number_string(K, P), _, fail)
+          ), _, fail),
+    !.
+vmhwm_kb(-1).

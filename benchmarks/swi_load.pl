@@ -4,9 +4,10 @@
 
     Times only rdf_load/2 (statistics(walltime) and cputime around the call, swipl start-up
     excluded) and prints one JSON line:
-        {"load_ms": W, "cpu_ms": C, "triples": N}
-    When DbSnapshot is given, the loaded graph is then saved with rdf_save_db/1 (untimed), so
-    later benchmarks can reload exactly the same graph quickly with rdf_load_db/1.
+        {"load_ms": W, "cpu_ms": C, "triples": N, "save_ms": S, "vmhwm_kb": K}
+    When DbSnapshot is given, the loaded graph is then saved with rdf_save_db/1 (timed apart as
+    save_ms, which is not part of load_ms), so later benchmarks can reload exactly the same graph
+    quickly with rdf_load_db/1.
     The RDF cache is switched off, so every run really parses the file.
 */
 :- use_module(library(semweb/rdf_db)).
@@ -30,8 +31,28 @@ main :-
     rdf_statistics(triples(N)),
     Ms is W1 - W0,
     Cpu is (C1 - C0) * 1000,
-    format("{\"load_ms\": ~w, \"cpu_ms\": ~1f, \"triples\": ~w}~n", [Ms, Cpu, N]),
     (   Db == none
-    ->  true
-    ;   rdf_save_db(Db)
-    ).
+    ->  SaveMs = 0
+    ;   statistics(walltime, [S0, _]),
+        rdf_save_db(Db),
+        statistics(walltime, [S1, _]),
+        SaveMs is S1 - S0
+    ),
+    vmhwm_kb(Kb),
+    format("{\"load_ms\": ~w, \"cpu_ms\": ~1f, \"triples\": ~w, \"save_ms\": ~w, \"vmhwm_kb\": ~w}~n",
+           [Ms, Cpu, N, SaveMs, Kb]).
+
+%   Peak resident set of this process (kB), from /proc/self/status; -1 where unavailable.
+%   (wait4()'s ru_maxrss would include the parent's RSS at fork time, so the script reports
+%   its own high-water mark.)
+vmhwm_kb(K) :-
+    catch(( read_file_to_string('/proc/self/status', S, []),
+            split_string(S, "\n", "", Lines),
+            member(L, Lines),
+            string_concat("VmHWM:", Rest, L),
+            split_string(Rest, " \t", " \t", Parts),
+            member(P, Parts),
+            catch(number_string(K, P), _, fail)
+          ), _, fail),
+    !.
+vmhwm_kb(-1).

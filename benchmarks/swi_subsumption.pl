@@ -8,7 +8,7 @@
         forall(pair(_, S, P), (rdfs_subclass_of(S, P) -> true ; true))
     is timed Repeats times with statistics(walltime). Answers (1/0, one line per pair in
     index order) are written to AnswersOut outside the timed loops. Prints one JSON line:
-        {"pairs": N, "true": T, "loop_ms": [..], "load_ms": L}
+        {"pairs": N, "true": T, "loop_ms": [..], "load_ms": L, "vmhwm_kb": K}
 */
 :- use_module(library(semweb/rdf_db)).
 :- use_module(library(semweb/rdfs)).
@@ -27,8 +27,9 @@ main :-
     findall(Ms, (between(1, Repeats, _), timed_loop(Ms)), Times),
     write_answers(Out, True),
     atomic_list_concat(Times, ', ', TimesText),
-    format("{\"pairs\": ~w, \"true\": ~w, \"loop_ms\": [~w], \"load_ms\": ~w}~n",
-           [N, True, TimesText, LoadMs]).
+    vmhwm_kb(Kb),
+    format("{\"pairs\": ~w, \"true\": ~w, \"loop_ms\": [~w], \"load_ms\": ~w, \"vmhwm_kb\": ~w}~n",
+           [N, True, TimesText, LoadMs, Kb]).
 
 timed_loop(Ms) :-
     garbage_collect,
@@ -47,3 +48,18 @@ write_answers(Out, True) :-
                )),
         close(St)),
     aggregate_all(count, (pair(_, S, P), once(rdfs_subclass_of(S, P))), True).
+
+%   Peak resident set of this process (kB), from /proc/self/status; -1 where unavailable.
+%   (wait4()'s ru_maxrss would include the parent's RSS at fork time, so the script reports
+%   its own high-water mark.)
+vmhwm_kb(K) :-
+    catch(( read_file_to_string('/proc/self/status', S, []),
+            split_string(S, "\n", "", Lines),
+            member(L, Lines),
+            string_concat("VmHWM:", Rest, L),
+            split_string(Rest, " \t", " \t", Parts),
+            member(P, Parts),
+            catch(number_string(K, P), _, fail)
+          ), _, fail),
+    !.
+vmhwm_kb(-1).

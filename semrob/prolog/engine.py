@@ -2,7 +2,7 @@
 
 SWI-Prolog lives once in a process, and pyswip allows one open query at a time, so semrob keeps
 a single ``PrologEngine``. In the default *inline* mode it belongs to the thread that created it
-and is called directly (no thread hand-off: a ground query costs ~10 µs). In *threaded* mode it
+and is called directly (no thread hand-off: a ground query costs about 16 µs here). In *threaded* mode it
 starts its own thread and every caller's goal is handed to that thread (the server uses this).
 Goals travel as text, are parsed by Prolog itself, are bounded by a solution limit and a time
 limit, and answers come back as one JSON text per call.
@@ -300,16 +300,16 @@ class PrologEngine:
         """
         path = path or self._facts_dir / f"{module}.pl"
         self._unload_module_source(module)
+        tables = {name: list(rows) for name, rows in facts.items()}
+        indicators = [f"{terms.atom(name)}/{len(rows[0]) if rows else 0}"
+                      for name, rows in tables.items()]
         with path.open("w", encoding="utf-8") as fh:
             if header:
                 fh.writelines(f"% {line}\n" for line in header.splitlines())
-            exports = ", ".join(f"{terms.atom(name)}/{arity}"
-                                for name, arity in _arities(facts))
-            fh.write(f":- module({terms.atom(module)}, [{exports}]).\n")
+            fh.write(f":- module({terms.atom(module)}, [{', '.join(indicators)}]).\n")
             fh.write(":- set_prolog_flag(generate_debug_info, false).\n")
-            for name, arity in _arities(facts):
-                fh.write(f":- discontiguous({terms.atom(name)}/{arity}).\n")
-            for name, rows in facts.items():
+            fh.writelines(f":- discontiguous({pi}).\n" for pi in indicators)
+            for name, rows in tables.items():
                 fh.writelines(terms.fact_lines(name, rows))
         report = self.consult(path, compile=compile)
         if not report.ok:
@@ -434,16 +434,6 @@ _GROUND_ANSWERS = {
     '{"status":"ok","answers":[],"truncated":false}': 0,
     '{"status":"ok","answers":[{}],"truncated":false}': 1,
 }
-
-
-def _arities(facts: dict[str, Iterable[Sequence[object]]]) -> list[tuple[str, int]]:
-    out = []
-    for name, rows in facts.items():
-        rows = rows if isinstance(rows, list) else list(rows)
-        facts[name] = rows
-        arity = len(rows[0]) if rows else 0
-        out.append((name, arity))
-    return out
 
 
 def _answer_error(result: dict[str, Any], goal: str) -> PrologError:

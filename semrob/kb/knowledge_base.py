@@ -45,6 +45,7 @@ class KnowledgeBase:
         self._lock = lock
         self._taxonomy: Taxonomy | None = None
         self._changes = 0  # writes made through this object, for the Prolog facts' freshness
+        self._saved_tag: str | None = None  # the generation the taxonomy cache on disk is of
         self._generation, self._last_generation = self._read_generation()
 
     # --- opening -------------------------------------------------------------------------------
@@ -85,7 +86,8 @@ class KnowledgeBase:
         return cls(OxigraphStore(None))
 
     def close(self) -> None:
-        """Flush the store and release the lock."""
+        """Save the taxonomy if it moved on, flush the store and release the lock."""
+        self._save_taxonomy()
         self.store.close()
         if self._lock is not None:
             self._lock.close()
@@ -233,12 +235,21 @@ class KnowledgeBase:
             tag = f"generation {self._generation}"
             if cache is not None and self._generation is not None:
                 self._taxonomy = Taxonomy.load(cache, tag=tag)
+                self._saved_tag = tag if self._taxonomy is not None else None
             if self._taxonomy is None:
                 self._taxonomy = Taxonomy.from_store(self.store)
-                if cache is not None and self._generation is not None:
-                    cache.parent.mkdir(exist_ok=True)
-                    self._taxonomy.save(cache, tag=tag)
+                self._save_taxonomy()
         return self._taxonomy
+
+    def _save_taxonomy(self) -> None:
+        cache = self._taxonomy_cache()
+        if cache is None or self._taxonomy is None or self._generation is None:
+            return
+        tag = f"generation {self._generation}"
+        if self._saved_tag != tag:
+            cache.parent.mkdir(exist_ok=True)
+            self._taxonomy.save(cache, tag=tag)
+            self._saved_tag = tag
 
     def subsumes(self, sub: str, sup: str) -> bool:
         """True when class ``sub`` is ``sup`` or below it (names may be prefixed)."""

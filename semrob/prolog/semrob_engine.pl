@@ -178,6 +178,8 @@ stop_watchdog :-
     ).
 
 error_dict(time_limit_exceeded, _{status: timeout, message: "time limit exceeded"}) :- !.
+error_dict(error(syntax_error(What), Context), Dict) :- !,
+    syntax_dict(What, Context, "", Dict).
 error_dict(E, _{status: error, message: Msg, error: J}) :-
     message_text(E, Msg),
     term_json(E, J).
@@ -220,11 +222,17 @@ term_json(T, _{functor: Name, args: Args}) :-
 %   bindings of its first solution, false, or an {"status": ...} object for an error.
 ask_batch_json(GoalsText, Module, Safe, Json) :-
     split_string(GoalsText, "\u0000", "", Texts),
-    maplist(batch_one(Module, Safe), Texts, Pieces),
+    batch_all(Texts, Module, Safe, Pieces),
     atomic_list_concat(Pieces, ',', Inner),
     atomic_list_concat(['[', Inner, ']'], Json).
 
-% Each piece is JSON text: false and {} (the common answers) are written as constants.
+% Each piece is JSON text: false and {} (the common answers) are written as constants, and the
+% common path (a goal that parses, in unsafe mode) avoids every step it does not need.
+batch_all([], _, _, []).
+batch_all([Text|Texts], Module, Safe, [Piece|Pieces]) :-
+    batch_one(Module, Safe, Text, Piece),
+    batch_all(Texts, Module, Safe, Pieces).
+
 batch_one(Module, Safe, Text, Piece) :-
     catch(batch_goal(Module, Safe, Text, Result), E, (error_dict(E, D), dict_json(D, Result))),
     (   atom(Result) -> Piece = Result
@@ -232,6 +240,14 @@ batch_one(Module, Safe, Text, Piece) :-
         with_output_to(string(Piece), json_write(current_output, Result, [width(0)|Opts]))
     ).
 
+batch_goal(Module, false, Text, Result) :-
+    term_string(Goal, Text, [variable_names(Bindings), module(Module)]),  % errors: error_dict
+    nonvar(Goal),
+    !,
+    (   Module:Goal
+    ->  batch_bindings(Bindings, Result)
+    ;   Result = false
+    ).
 batch_goal(Module, Safe, Text, Result) :-
     (   parse_goal(Text, Module, Goal, Bindings, SyntaxError)
     ->  (   nonvar(SyntaxError)
@@ -247,6 +263,7 @@ batch_goal(Module, Safe, Text, Result) :-
     ;   Result = json([status=syntax_error, message="empty goal"])
     ).
 
+batch_bindings([], '{}') :- !.
 batch_bindings(Bindings, Result) :-
     findall(Name=J, (member(Name=Value, Bindings), \+ sub_atom(Name, 0, _, _, '_'),
                      term_json(Value, J0), json_classic(J0, J)), Pairs),

@@ -44,12 +44,16 @@ class Taxonomy:
     def __init__(self) -> None:
         self.classes_: list[str] = []
         self.index_: dict[str, int] = {}
-        self._parents: list[set[int]] = []
-        self._children: list[set[int]] = []
+        # Direct edges as short lists (1.1 entries on average in KnowRob-like ontologies): a
+        # list costs a third of a set, which matters at 10^5 classes.
+        self._parents: list[list[int]] = []
+        self._children: list[list[int]] = []
         self._ancestors: list[frozenset[int]] = []
         self._ancestor_iris: dict[str, frozenset[str]] = {}
         self._instances: dict[int, list[str]] = defaultdict(list)
-        self._descendants: list[frozenset[int]] | None = None
+        # Descendant sets are found by walking child edges on demand (an index of all of them
+        # would cost as much memory as the ancestors); the most recent ones are kept.
+        self._descendants: dict[int, frozenset[int]] = {}
         self._batch: _BatchIndex | None = None
 
     # --- building ------------------------------------------------------------------------------
@@ -75,8 +79,8 @@ class Taxonomy:
             idx = len(self.classes_)
             self.index_[key] = idx
             self.classes_.append(key)
-            self._parents.append(set())
-            self._children.append(set())
+            self._parents.append([])
+            self._children.append([])
         return idx
 
     def _build(self, edges: list[tuple[str, str]], classes: set[str],
@@ -99,9 +103,9 @@ class Taxonomy:
                 self._instances[idx].append(individual)
 
     def _link(self, sub: int, sup: int) -> None:
-        if sub != sup:
-            self._parents[sub].add(sup)
-            self._children[sup].add(sub)
+        if sub != sup and sup not in self._parents[sub]:
+            self._parents[sub].append(sup)
+            self._children[sup].append(sub)
 
     def _close_all(self) -> None:
         components = _strongly_connected(self._parents)
@@ -118,7 +122,7 @@ class Taxonomy:
 
     def _invalidate(self) -> None:
         self._ancestor_iris.clear()
-        self._descendants = None
+        self._descendants = {}
         self._batch = None
 
     def add_edges(self, edges: Iterable[tuple[str, str]], classes: Iterable[str] = ()) -> None:
@@ -163,7 +167,7 @@ class Taxonomy:
                 self._instances[idx].append(individual)
 
     @staticmethod
-    def _reach(start: int, adjacency: list[set[int]]) -> set[int]:
+    def _reach(start: int, adjacency: list[list[int]]) -> set[int]:
         seen, stack = {start}, [start]
         while stack:
             for nxt in adjacency[stack.pop()]:
@@ -201,11 +205,11 @@ class Taxonomy:
             tax.classes_ = _unblob(data["classes"])
             tax.index_ = {k: i for i, k in enumerate(tax.classes_)}
             tax._ancestors = _uncsr(data["anc_ptr"], data["anc_idx"], frozenset)
-            tax._parents = _uncsr(data["par_ptr"], data["par_idx"], set)
-            tax._children = [set() for _ in tax.classes_]
+            tax._parents = _uncsr(data["par_ptr"], data["par_idx"], list)
+            tax._children = [[] for _ in tax.classes_]
             for sub, parents in enumerate(tax._parents):
                 for sup in parents:
-                    tax._children[sup].add(sub)
+                    tax._children[sup].append(sub)
             for name, c in zip(_unblob(data["inst_names"]), data["inst_classes"].tolist()):
                 tax._instances[c].append(name)
         return tax
@@ -251,13 +255,12 @@ class Taxonomy:
                       if _named(self.classes_[d]) and not (strict and d == idx))
 
     def _descendant_ids(self, idx: int) -> frozenset[int]:
-        if self._descendants is None:
-            below: list[list[int]] = [[] for _ in self.classes_]
-            for d, ancestors in enumerate(self._ancestors):
-                for a in ancestors:
-                    below[a].append(d)
-            self._descendants = [frozenset(b) for b in below]
-        return self._descendants[idx]
+        found = self._descendants.get(idx)
+        if found is None:
+            if len(self._descendants) >= 256:
+                self._descendants.clear()
+            found = self._descendants[idx] = frozenset(self._reach(idx, self._children))
+        return found
 
     def instances(self, iri: str) -> list[str]:
         """Individuals typed with the class or any subclass of it (each once, in index order)."""
@@ -361,7 +364,7 @@ class _BatchIndex:
         return (self.keys[pos] == q) & valid
 
 
-def _strongly_connected(parents: list[set[int]]) -> list[list[int]]:
+def _strongly_connected(parents: list[list[int]]) -> list[list[int]]:
     """Tarjan's algorithm, iterative (taxonomies are deep enough to break recursion)."""
     index: dict[int, int] = {}
     low: dict[int, int] = {}

@@ -798,13 +798,19 @@ def source_fingerprint() -> dict:
         return {}
     h = hashlib.sha256()
     newest = 0.0
+    files = {}
     for f in sorted(root.rglob("*")):
         if f.suffix in (".py", ".pl") and "__pycache__" not in f.parts:
-            h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes())
-            newest = max(newest, f.stat().st_mtime)
+            data = f.read_bytes()
+            rel = str(f.relative_to(root.parent))
+            h.update(rel.encode() + b"\0" + data)
+            mtime = f.stat().st_mtime
+            newest = max(newest, mtime)
+            files[rel] = [hashlib.sha256(data).hexdigest()[:12], _dt.datetime.fromtimestamp(
+                mtime).astimezone().isoformat(timespec="seconds")]
     return {"root": str(root), "sha256": h.hexdigest()[:16],
             "newest_mtime": _dt.datetime.fromtimestamp(newest).astimezone().isoformat(
-                timespec="seconds")}
+                timespec="seconds"), "files": files}
 
 
 def machine_info() -> dict:
@@ -1004,9 +1010,18 @@ def auto_notes(R: dict) -> list[str]:
     notes = []
     a, b = R.get("semrob_source_start", {}), R.get("semrob_source_end", {})
     if a.get("sha256") != b.get("sha256"):
+        moved = [sec for sec, fp in R.get("semrob_source_by_section", {}).items()
+                 if fp.get("sha256") != a.get("sha256")]
+        fa, fb = a.get("files", {}), b.get("files", {})
+        changed = [f"{f} ({fb[f][1] if f in fb else 'removed'})" for f in sorted(set(fa) | set(fb))
+                   if fa.get(f, [None])[0] != fb.get(f, [None])[0]]
         notes.append(f"**semrob's source changed during this run** (sources hash {a.get('sha256')} "
-                     f"at start, {b.get('sha256')} at end, newest file {b.get('newest_mtime')}): "
-                     "rows measured after the change used the new code; re-run for a clean table")
+                     f"at start, {b.get('sha256')} at end"
+                     + (f"; files: {', '.join(changed)}" if changed else
+                        f", newest file {b.get('newest_mtime')}")
+                     + "); sections that started on changed code: " + (", ".join(moved) or "none")
+                     + " (a section's own workers may straddle a change); each row reflects the "
+                     "code its workers imported, so re-run for a table of one version")
     else:
         notes.append(f"semrob sources hash {a.get('sha256')} (unchanged during the run; newest "
                      f"file {a.get('newest_mtime')})")
@@ -1029,9 +1044,10 @@ def auto_notes(R: dict) -> list[str]:
     L = R.get("load", {}).get("1e6")
     if L and L.get("semrob"):
         e = L["semrob"][0]
-        notes.append(f"semrob 10^6 load uses {e['process_cpu_s']:.0f} s CPU for "
-                     f"{e['process_s']:.0f} s wall (pyoxigraph's bulk loader is multi-threaded); "
-                     "SWI and rdflib load on one thread")
+        par = e["process_cpu_s"] / e["process_s"] if e["process_s"] else 0
+        notes.append(f"semrob 10^6 load: {e['process_cpu_s']:.0f} s CPU for {e['process_s']:.0f} s "
+                     "wall" + (" (more than one core busy; SWI and rdflib load on one thread)"
+                               if par > 1.2 else " (one core in effect, like SWI and rdflib)"))
     return notes
 
 
@@ -1052,6 +1068,8 @@ def main() -> int:
                     help="update RESULTS.md (default: on for full runs, off for --quick)")
     ap.add_argument("--no-results-md", dest="results_md", action="store_false")
     ap.add_argument("--keep-work", action="store_true", help="keep generated files afterwards")
+    ap.add_argument("--render", type=Path, metavar="JSON",
+                    help="only re-render the RESULTS.md section from a results JSON")
     ap.add_argument("--worker", help=argparse.SUPPRESS)
     ap.add_argument("--worker-args", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -1059,6 +1077,15 @@ def main() -> int:
     if args.worker:
         result = WORKERS[args.worker](**json.loads(args.worker_args or "{}"))
         print(json.dumps(result), flush=True)
+        return 0
+
+    if args.render:
+        R = json.loads(args.render.read_text(encoding="utf-8"))
+        R["notes"] = auto_notes(R)
+        section = render_section(R)
+        if args.results_md is not False:
+            write_results_md(section)
+        print(section)
         return 0
 
     t_start = time.perf_counter()
@@ -1083,6 +1110,7 @@ def main() -> int:
     R["datasets"] = datasets
 
     # ---- 1. load ------------------------------------------------------------------------------
+    R.setdefault("semrob_source_by_section", {})["load"] = source_fingerprint()
     if quick:
         reps = {"knowrob": {"semrob": 3, "swi": 3, "rdflib": 3},
                 "1e5": {"semrob": 2, "swi": 2, "rdflib": 1}}
@@ -1105,8 +1133,9 @@ def main() -> int:
     R["loadavg_after_load"] = os.getloadavg()
 
     # ---- 2. subsumption ------------------------------------------------------------------------
-    # SWI answers ~300 k q/s on knowrob but only ~6 k q/s on the deep 10^5 taxonomy, so the
-    # slow paths (semweb through Python) run over a prefix of the pairs there.
+    R.setdefault("semrob_source_by_section", {})["subsumption"] = source_fingerprint()
+    # semweb's cost grows with the depth of the hierarchy (earlier generator versions made the
+    # 10^5 one thousands of levels deep), so the slow paths run over a prefix of the pairs there.
     scfg = {"pairs": 20_000 if quick else 100_000, "single_repeats": 5 if quick else 10,
             "batch_pairs": 10_000_000, "batch_repeats": 3 if quick else 5,
             "swi_repeats": 1 if quick else 3, "pyswip_ask": 10_000 if quick else 100_000,
@@ -1123,6 +1152,7 @@ def main() -> int:
                                                    kb_dirs[name], run_dir, scfg, args.seed)
 
     # ---- 3. instances --------------------------------------------------------------------------
+    R.setdefault("semrob_source_by_section", {})["instances"] = source_fingerprint()
     icfg = {"classes": 50, "repeats": 3 if quick else 5, "timeout": 1800, "mem_cap_gb": cap}
     R["config"]["instances"] = icfg
     R["instances"] = {}
@@ -1138,6 +1168,7 @@ def main() -> int:
                                                 np.random.default_rng(args.seed))}
 
     # ---- 4. memory -----------------------------------------------------------------------------
+    R.setdefault("semrob_source_by_section", {})["memory"] = source_fingerprint()
     mcfg = {"timeout": 1800, "mem_cap_gb": cap}
     R["memory"] = {}
     for name in sizes:
@@ -1147,6 +1178,7 @@ def main() -> int:
                 name, kb_dirs[name], ontos[name].classes[0], mcfg, cold)
 
     # ---- 5. Prolog -----------------------------------------------------------------------------
+    R.setdefault("semrob_source_by_section", {})["prolog"] = source_fingerprint()
     pcfg = {"calls": 20_000 if quick else 50_000, "batch_goals": 10_000,
             "batch_repeats": 5 if quick else 10, "plain_calls": 5_000 if quick else 20_000,
             "timeout": 900}

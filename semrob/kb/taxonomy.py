@@ -55,6 +55,7 @@ class Taxonomy:
         # would cost as much memory as the ancestors); the most recent ones are kept.
         self._descendants: dict[int, frozenset[int]] = {}
         self._batch: _BatchIndex | None = None
+        self._members: _MemberIndex | None = None
 
     # --- building ------------------------------------------------------------------------------
     @classmethod
@@ -101,6 +102,7 @@ class Taxonomy:
             idx = self.index_.get(cls)
             if idx is not None:
                 self._instances[idx].append(individual)
+        self._members = None
 
     def _link(self, sub: int, sup: int) -> None:
         if sub != sup and sup not in self._parents[sub]:
@@ -124,6 +126,7 @@ class Taxonomy:
         self._ancestor_iris.clear()
         self._descendants = {}
         self._batch = None
+        self._members = None
 
     def add_edges(self, edges: Iterable[tuple[str, str]], classes: Iterable[str] = ()) -> None:
         """Add subclass edges (and classes) without recomputing the whole closure."""
@@ -165,6 +168,7 @@ class Taxonomy:
             idx = self.index_.get(cls)
             if idx is not None:
                 self._instances[idx].append(individual)
+        self._members = None
 
     @staticmethod
     def _reach(start: int, adjacency: list[list[int]]) -> set[int]:
@@ -251,26 +255,28 @@ class Taxonomy:
         idx = self.index_.get(iri)
         if idx is None:
             return []
-        return sorted(self.classes_[d] for d in self._descendant_ids(idx)
+        return sorted(self.classes_[d] for d in self._descendant_ids(idx).tolist()
                       if _named(self.classes_[d]) and not (strict and d == idx))
 
-    def _descendant_ids(self, idx: int) -> frozenset[int]:
+    def _descendant_ids(self, idx: int) -> np.ndarray:
+        """Sorted ids of a class and everything below it (cached for recent classes)."""
         found = self._descendants.get(idx)
         if found is None:
             if len(self._descendants) >= 256:
                 self._descendants.clear()
-            found = self._descendants[idx] = frozenset(self._reach(idx, self._children))
+            found = np.fromiter(self._reach(idx, self._children), dtype=np.int64)
+            found.sort()
+            self._descendants[idx] = found
         return found
 
     def instances(self, iri: str) -> list[str]:
-        """Individuals typed with the class or any subclass of it (each once, in index order)."""
+        """Individuals typed with the class or any subclass of it (each once)."""
         idx = self.index_.get(iri)
         if idx is None:
             return []
-        out: list[str] = []
-        for d in sorted(self._descendant_ids(idx)):
-            out.extend(self._instances.get(d, ()))
-        return list(dict.fromkeys(out)) if len(out) > 1 else out
+        if self._members is None:
+            self._members = _MemberIndex(self._instances, len(self.classes_))
+        return self._members.gather(self._descendant_ids(idx))
 
     def types_of(self, individual: str) -> list[str]:
         """Every named class an individual belongs to, through subsumption."""
@@ -306,6 +312,32 @@ class Taxonomy:
             self._batch = _BatchIndex(self._ancestors)
         return self._batch.lookup(np.asarray(sub_ids, dtype=np.int64),
                                   np.asarray(sup_ids, dtype=np.int64))
+
+
+class _MemberIndex:
+    """Direct members of every class as arrays, so a subtree's members gather in one step."""
+
+    def __init__(self, instances: dict[int, list[str]], n_classes: int) -> None:
+        names: dict[str, int] = {}
+        per_class = [[names.setdefault(m, len(names)) for m in instances.get(c, ())]
+                     for c in range(n_classes)]
+        self.names = np.array(list(names), dtype=object)  # gathered by C loops, not Python
+        self.ptr, self.idx = _csr(per_class)
+        # De-duplication is needed only when some individual has two asserted types.
+        self.multi_typed = len(self.idx) > len(self.names)
+
+    def gather(self, classes: np.ndarray) -> list[str]:
+        starts, ends = self.ptr[classes], self.ptr[classes + 1]
+        sizes = ends - starts
+        total = int(sizes.sum())
+        if total == 0:
+            return []
+        # positions start_i, start_i+1, ..., end_i-1 for every class, without a Python loop
+        offsets = np.repeat(starts - np.concatenate(([0], np.cumsum(sizes)[:-1])), sizes)
+        members = self.idx[np.arange(total) + offsets]
+        if self.multi_typed:
+            members = np.unique(members)
+        return self.names[members].tolist()
 
 
 CACHE_FORMAT = "semrob-taxonomy-1"

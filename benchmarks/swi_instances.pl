@@ -13,6 +13,7 @@
     process, from /proc/self/status) and "done".
 */
 :- use_module(library(semweb/rdf_db)).
+:- use_module(swi_common).
 :- use_module(library(semweb/rdfs)).
 :- initialization(main, main).
 
@@ -49,18 +50,3 @@ timed(C, T, Len) :-
     get_time(T1),
     T is T1 - T0,
     length(L, Len).
-
-%   Peak resident set of this process (kB), from /proc/self/status; -1 where unavailable.
-%   (wait4()'s ru_maxrss would include the parent's RSS at fork time, so the script reports
-%   its own high-water mark.)
-vmhwm_kb(K) :-
-    catch(( read_file_to_string('/proc/self/status', S, []),
-            split_string(S, "\n", "", Lines),
-            member(L, Lines),
-            string_concat("VmHWM:", Rest, L),
-            split_string(Rest, " \t", " \t", Parts),
-            member(P, Parts),
-            catch(number_string(K, P), _, fail)
-          ), _, fail),
-    !.
-vmhwm_kb(-1).

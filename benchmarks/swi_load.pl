@@ -11,6 +11,7 @@
     The RDF cache is switched off, so every run really parses the file.
 */
 :- use_module(library(semweb/rdf_db)).
+:- use_module(swi_common).
 :- initialization(main, main).
 
 main :-
@@ -41,18 +42,3 @@ main :-
     vmhwm_kb(Kb),
     format("{\"load_ms\": ~w, \"cpu_ms\": ~1f, \"triples\": ~w, \"save_ms\": ~w, \"vmhwm_kb\": ~w}~n",
            [Ms, Cpu, N, SaveMs, Kb]).
-
-%   Peak resident set of this process (kB), from /proc/self/status; -1 where unavailable.
-%   (wait4()'s ru_maxrss would include the parent's RSS at fork time, so the script reports
-%   its own high-water mark.)
-vmhwm_kb(K) :-
-    catch(( read_file_to_string('/proc/self/status', S, []),
-            split_string(S, "\n", "", Lines),
-            member(L, Lines),
-            string_concat("VmHWM:", Rest, L),
-            split_string(Rest, " \t", " \t", Parts),
-            member(P, Parts),
-            catch(number_string(K, P), _, fail)
-          ), _, fail),
-    !.
-vmhwm_kb(-1).

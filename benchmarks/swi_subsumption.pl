@@ -11,6 +11,7 @@
         {"pairs": N, "true": T, "loop_ms": [..], "load_ms": L, "vmhwm_kb": K}
 */
 :- use_module(library(semweb/rdf_db)).
+:- use_module(swi_common).
 :- use_module(library(semweb/rdfs)).
 :- use_module(library(aggregate)).
 :- initialization(main, main).
@@ -48,18 +49,3 @@ write_answers(Out, True) :-
                )),
         close(St)),
     aggregate_all(count, (pair(_, S, P), once(rdfs_subclass_of(S, P))), True).
-
-%   Peak resident set of this process (kB), from /proc/self/status; -1 where unavailable.
-%   (wait4()'s ru_maxrss would include the parent's RSS at fork time, so the script reports
-%   its own high-water mark.)
-vmhwm_kb(K) :-
-    catch(( read_file_to_string('/proc/self/status', S, []),
-            split_string(S, "\n", "", Lines),
-            member(L, Lines),
-            string_concat("VmHWM:", Rest, L),
-            split_string(Rest, " \t", " \t", Parts),
-            member(P, Parts),
-            catch(number_string(K, P), _, fail)
-          ), _, fail),
-    !.
-vmhwm_kb(-1).

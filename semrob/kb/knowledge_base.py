@@ -145,9 +145,7 @@ class KnowledgeBase:
         if quads is None:
             self._taxonomy = None
             return
-        edges, classes, types = _taxonomy_delta(quads)
-        self._taxonomy.add_edges(edges, classes)
-        self._taxonomy.add_instances(types)
+        self._taxonomy.add_quads(quads)
 
     def load(self, paths: Iterable[Path | str], *, catalog: Path | str | Catalog | None = None,
              graph: str = vocab.GRAPH_ASSERTED,
@@ -376,30 +374,6 @@ def _prolog_object(term):
             return compound("literal", term.value)
         return compound("literal", compound("type", term.datatype.value, term.value))
     return _prolog_node(term)
-
-
-def _taxonomy_delta(quads: Sequence[ox.Quad]):
-    sub_of, equivalent, rdf_type = vocab.RDFS_SUBCLASS_OF, vocab.OWL_EQUIVALENT_CLASS, vocab.RDF_TYPE
-    edges, classes, types = [], [], []
-    for q in quads:
-        p = q.predicate.value
-        if isinstance(q.object, ox.Literal):
-            continue
-        if p == sub_of:
-            edges.append((_prolog_node(q.subject), _prolog_node(q.object)))
-        elif p == equivalent:
-            a, b = _prolog_node(q.subject), _prolog_node(q.object)
-            edges += [(a, b), (b, a)]
-        elif p == rdf_type and isinstance(q.subject, ox.NamedNode):
-            cls = q.object.value
-            if cls in (vocab.OWL_CLASS, vocab.RDFS_CLASS):
-                classes.append(q.subject.value)
-            elif not cls.startswith((vocab.OWL, vocab.RDF, vocab.RDFS)):
-                types.append((q.subject.value, cls))
-    # Blank-node classes only matter with superclasses of their own (see taxonomy.py).
-    edges = [(a, b) for a, b in edges if not b.startswith("_:") or
-             any(x == b for x, _ in edges)]
-    return edges, classes, types
 
 
 def _acquire_lock(path: Path) -> IO:

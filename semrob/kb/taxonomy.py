@@ -13,6 +13,7 @@ single ``subsumes`` (one dict lookup and one set probe), and integer arrays for 
 
 from __future__ import annotations
 
+import itertools
 from collections import defaultdict
 from collections.abc import Iterable
 from graphlib import TopologicalSorter
@@ -169,6 +170,14 @@ class Taxonomy:
             if idx is not None:
                 self._instances[idx].append(individual)
         self._members = None
+
+    def add_quads(self, quads: Iterable[ox.Quad]) -> None:
+        """Extend the taxonomy with whatever classes, edges and typings the quads add."""
+        edges, classes, types = taxonomy_triples(quads)
+        # As in a full build: blank-node classes count only with superclasses of their own.
+        with_parents = {sub for sub, _ in edges}
+        self.add_edges([(a, b) for a, b in edges if _named(b) or b in with_parents], classes)
+        self.add_instances(types)
 
     @staticmethod
     def _reach(start: int, adjacency: list[list[int]]) -> set[int]:
@@ -444,29 +453,37 @@ def _strongly_connected(parents: list[list[int]]) -> list[list[int]]:
     return components
 
 
+def taxonomy_triples(quads: Iterable[ox.Quad]) -> tuple[list[tuple[str, str]], set[str],
+                                                        list[tuple[str, str]]]:
+    """Subclass edges (equivalence both ways), declared classes and instance typings in quads."""
+    sub_of, equivalent, rdf_type = vocab.RDFS_SUBCLASS_OF, vocab.OWL_EQUIVALENT_CLASS, vocab.RDF_TYPE
+    class_types = {vocab.OWL_CLASS, vocab.RDFS_CLASS}
+    edges: list[tuple[str, str]] = []
+    classes: set[str] = set()
+    types: list[tuple[str, str]] = []
+    for q in quads:
+        if isinstance(q.object, ox.Literal):
+            continue
+        p = q.predicate.value
+        if p == sub_of:
+            edges.append((_key(q.subject), _key(q.object)))
+        elif p == equivalent:
+            a, b = _key(q.subject), _key(q.object)
+            edges += [(a, b), (b, a)]
+        elif p == rdf_type and isinstance(q.subject, ox.NamedNode) and \
+                isinstance(q.object, ox.NamedNode):
+            cls = q.object.value
+            if cls in class_types:
+                classes.add(q.subject.value)
+            elif not cls.startswith(_META_NAMESPACES):
+                types.append((q.subject.value, cls))
+    return list(dict.fromkeys(edges)), classes, list(dict.fromkeys(types))
+
+
 def read_taxonomy_triples(store: Store) -> tuple[list[tuple[str, str]], set[str],
                                                  list[tuple[str, str]]]:
     """Subclass edges, declared classes and instance typings, read from every graph."""
-    sub_of = ox.NamedNode(vocab.RDFS_SUBCLASS_OF)
-    equivalent = ox.NamedNode(vocab.OWL_EQUIVALENT_CLASS)
-    rdf_type = ox.NamedNode(vocab.RDF_TYPE)
-    edges: list[tuple[str, str]] = []
-    for q in store.quads(None, sub_of, None, None):
-        if not isinstance(q.object, ox.Literal):
-            edges.append((_key(q.subject), _key(q.object)))
-    for q in store.quads(None, equivalent, None, None):
-        if not isinstance(q.object, ox.Literal):
-            a, b = _key(q.subject), _key(q.object)
-            edges += [(a, b), (b, a)]
-    classes: set[str] = set()
-    types: list[tuple[str, str]] = []
-    class_types = {vocab.OWL_CLASS, vocab.RDFS_CLASS}
-    for q in store.quads(None, rdf_type, None, None):
-        if not isinstance(q.subject, ox.NamedNode) or not isinstance(q.object, ox.NamedNode):
-            continue
-        cls = q.object.value
-        if cls in class_types:
-            classes.add(q.subject.value)
-        elif not cls.startswith(_META_NAMESPACES):
-            types.append((q.subject.value, cls))
-    return list(dict.fromkeys(edges)), classes, list(dict.fromkeys(types))
+    return taxonomy_triples(itertools.chain(
+        store.quads(None, ox.NamedNode(vocab.RDFS_SUBCLASS_OF), None, None),
+        store.quads(None, ox.NamedNode(vocab.OWL_EQUIVALENT_CLASS), None, None),
+        store.quads(None, ox.NamedNode(vocab.RDF_TYPE), None, None)))

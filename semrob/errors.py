@@ -74,6 +74,10 @@ class UnknownTermError(ValidationError):
     """A name is well formed but the knowledge base has no such term."""
 
 
+class DatasetError(ValidationError):
+    """Input data (a feature file, a sensor log, a demonstration) is missing or unusable."""
+
+
 # --- Prolog ----------------------------------------------------------------------------------
 class PrologError(SemrobError):
     """The Prolog engine reported an error (an exception inside a goal, a failed consult)."""

@@ -19,6 +19,7 @@ SKOS = "http://www.w3.org/2004/02/skos/core#"
 SEMROB = "http://semrob.org/ontology/semrob.owl#"
 KNOWROB = "http://knowrob.org/kb/knowrob.owl#"
 GRAPH = "http://semrob.org/graph/"
+CY101 = "http://semrob.org/data/cy101#"
 
 SEMROB_ONTOLOGY = "http://semrob.org/ontology/semrob.owl"
 SEMROB_ALIGNMENT = "http://semrob.org/ontology/semrob-knowrob.owl"
@@ -33,6 +34,7 @@ PREFIXES: dict[str, str] = {
     "semrob": SEMROB,
     "knowrob": KNOWROB,
     "graph": GRAPH,
+    "cy101": CY101,
 }
 
 # Terms used by code (not by the ontology files, which spell them out themselves).
@@ -51,6 +53,11 @@ OWL_DISJOINT_WITH = OWL + "disjointWith"
 OWL_NAMED_INDIVIDUAL = OWL + "NamedIndividual"
 
 SOMETHING = SEMROB + "Something"
+CY101_CATEGORY = SEMROB + "cy101Category"
+HEAVIER_THAN = SEMROB + "heavierThan"
+TALLER_THAN = SEMROB + "tallerThan"
+RECOGNITION_CONFIDENCE = SEMROB + "recognitionConfidence"
+RECOGNISED_BY = SEMROB + "recognisedBy"
 
 # Named graphs of a knowledge base.
 GRAPH_ASSERTED = GRAPH + "asserted"

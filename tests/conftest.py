@@ -28,6 +28,11 @@ def knowrob_owl() -> Path:
 
 
 @pytest.fixture(scope="session")
+def cy101_dir() -> Path:
+    return shared_file("datasets", "cy101")
+
+
+@pytest.fixture(scope="session")
 def subsumption_rows() -> list[tuple[str, str, bool]]:
     path = shared_file("knowrob", "knowrob_subsumption.tsv")
     rows = []

@@ -21,7 +21,7 @@ import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, StoreError,
-                           UnknownTermError)
+                           UnknownTermError, ValidationError)
 from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
@@ -199,6 +199,19 @@ class KnowledgeBase:
             tx.update(f"DROP SILENT GRAPH <{vocab.expand(graph)}>")
         self._changed(None)
 
+    def replace_graph(self, graph: str, quads: Iterable[ox.Quad]) -> None:
+        """Make one named graph hold exactly ``quads`` (given in that graph), in one transaction."""
+        iri = vocab.expand(graph)
+        quads = list(quads)
+        stray = next((q for q in quads if str(q.graph_name.value) != iri), None)
+        if stray is not None:
+            raise ValidationError(f"quad is in graph {stray.graph_name}, not <{iri}>",
+                                  where=str(stray.subject))
+        with self._writing(), self.store.transaction() as tx:
+            tx.update(f"DROP SILENT GRAPH <{iri}>")
+            tx.add(quads)
+        self._changed(None)
+
     # --- asking --------------------------------------------------------------------------------
     def query(self, sparql: str) -> QueryResult:
         """Evaluate a SPARQL query (the default graph is the union of all graphs)."""
@@ -214,6 +227,16 @@ class KnowledgeBase:
             self.update(text)
             return None
         return self.query(text)
+
+    def annotated(self, prop: str) -> dict[str, list[str]]:
+        """Literal value → the IRIs that carry it for one (annotation) property, sorted."""
+        iri = vocab.expand(prop)
+        out: dict[str, list[str]] = {}
+        for row in self.store.query(
+                f"SELECT DISTINCT ?s ?v WHERE {{ ?s <{iri}> ?v FILTER(isIRI(?s) && isLiteral(?v)) }}"
+        ).bindings():
+            out.setdefault(row["v"].value, []).append(row["s"].value)
+        return {k: sorted(v) for k, v in sorted(out.items())}
 
     def ontologies(self) -> list[str]:
         """IRIs of the ontologies loaded."""

@@ -1,0 +1,1 @@
+"""Learners: scikit-learn-style estimators that turn labelled observations into models."""

@@ -77,11 +77,10 @@ def _grid(title: str, per_context: dict[str, float]) -> None:
 
 def _store(ctx: click.Context, evaluation) -> None:
     from semrob.workflows import behaviour as wf
-    from semrob import vocab
     with _open(ctx) as kb:
         stored = wf.store(kb, evaluation)
     for graph, n in stored.graphs.items():
-        click.echo(f"stored {n} quads in {vocab.compact(graph)}", err=True)
+        click.echo(f"stored {n} quads in <{graph}>", err=True)
 
 
 @click.group()
@@ -137,8 +136,6 @@ def group(data_dir, fmt, behaviours, modalities, seed, show_quirks) -> None:
 def categorise(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, store_kb) -> None:
     """Category recognition of objects never seen in training (object-based 5-fold CV)."""
     evaluation = _run(data_dir, ["categorise"], behaviours, modalities, seed)
-    if store_kb:
-        _store(ctx, evaluation)
 
     def table(ev):
         c = ev.categorisation
@@ -147,6 +144,8 @@ def categorise(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, st
             click.echo(f"f_measure {category} {f:.3f}")
         click.echo(f"accuracy={100 * c.accuracy:.2f}")
     _emit(evaluation, fmt, show_quirks, table)
+    if store_kb:
+        _store(ctx, evaluation)
 
 
 @behaviour.command()
@@ -162,8 +161,6 @@ def order(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, propert
     """Pairwise ordering by weight and height (SVM per context, accuracy-weighted vote)."""
     evaluation = _run(data_dir, ["order"], behaviours, modalities, seed,
                       properties=properties or ("weight", "height"))
-    if store_kb:
-        _store(ctx, evaluation)
 
     def table(ev):
         for prop, o in ev.orderings.items():
@@ -171,6 +168,8 @@ def order(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, propert
             click.echo(f"{prop}_accuracy={100 * o.accuracy:.2f} pairs={o.pairs} "
                        f"sets={len(o.sets)}")
     _emit(evaluation, fmt, show_quirks, table)
+    if store_kb:
+        _store(ctx, evaluation)
 
 
 @behaviour.command()

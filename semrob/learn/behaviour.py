@@ -11,6 +11,11 @@ training rows *among a subset of labels* (a pair of categories); :func:`neighbou
 each test row its whole sorted neighbour list once, from scikit-learn, and
 :func:`votes_among` cuts it to any label subset, which is exactly the k-NN fitted on that subset
 (up to ties in distance) at a fraction of the cost.
+
+Distances are computed exactly (``scipy.spatial.distance.cdist``) and handed to scikit-learn as
+a precomputed metric: its own Euclidean shortcut (‖a‖² + ‖b‖² − 2a·b through BLAS) loses digits
+to cancellation on these features, so near neighbours swapped places with the number of BLAS
+threads and the recognition accuracy moved by 0.6 points from one machine setting to another.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
+from scipy.spatial.distance import cdist
 from sklearn.neighbors import KNeighborsClassifier, NearestNeighbors
 
 from semrob.errors import ValidationError
@@ -46,14 +52,17 @@ class MultiContextKNN:
         self.classes_ = np.unique(y)
         self.contexts_ = sorted(X)
         self.models_: dict[str, KNeighborsClassifier] = {}
+        self.train_: dict[str, np.ndarray] = {}
         for name in self.contexts_:
             features = _checked_rows(X[name], len(y), name)
             rows = observed(features)
             if rows.sum() < self.k:
                 raise ValidationError(f"context {name} has {int(rows.sum())} observed rows, "
                                       f"fewer than k = {self.k}", where="MultiContextKNN.fit")
-            model = KNeighborsClassifier(n_neighbors=self.k, algorithm="brute")
-            self.models_[name] = model.fit(features[rows], y[rows])
+            model = KNeighborsClassifier(n_neighbors=self.k, metric="precomputed")
+            train = features[rows]
+            self.models_[name] = model.fit(exact_distances(train, train), y[rows])
+            self.train_[name] = train
         return self
 
     def context_proba(self, X: ContextData) -> dict[str, np.ndarray]:
@@ -69,7 +78,8 @@ class MultiContextKNN:
             if rows.any():
                 model = self.models_[name]
                 cols = np.searchsorted(self.classes_, model.classes_)
-                proba[np.ix_(rows, cols)] = model.predict_proba(features[rows])
+                distances = exact_distances(features[rows], self.train_[name])
+                proba[np.ix_(rows, cols)] = model.predict_proba(distances)
             out[name] = proba
         return out
 
@@ -103,10 +113,16 @@ def _checked_rows(features: np.ndarray, n: int, name: str) -> np.ndarray:
     return features
 
 
+def exact_distances(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Euclidean distances between the rows of A and B, without cancellation."""
+    return cdist(A, B, "euclidean")
+
+
 def neighbour_order(train: np.ndarray, test: np.ndarray) -> np.ndarray:
     """For each test row, every training row's index sorted by distance (scikit-learn k-NN)."""
-    nn = NearestNeighbors(algorithm="brute").fit(train)
-    return nn.kneighbors(test, n_neighbors=len(train), return_distance=False)
+    nn = NearestNeighbors(metric="precomputed").fit(exact_distances(train, train))
+    return nn.kneighbors(exact_distances(test, train), n_neighbors=len(train),
+                         return_distance=False)
 
 
 def votes_among(neighbour_labels: np.ndarray, allowed: np.ndarray, k: int = DEFAULT_K

@@ -1,0 +1,1 @@
+"""Perception: sensors in, per-hand symbolic states out."""

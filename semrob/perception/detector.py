@@ -1,0 +1,444 @@
+"""The atomic property detector: per hand and frame, the state (motion, acted-on, in-hand).
+
+METHODS.md §1. Velocities and distances are smoothed by a second-order low-pass Butterworth
+filter — zero-phase (``filtfilt``) offline, causal (``lfilter``) online. Then, per frame:
+
+- ``motion`` is ``move`` when the filtered speed exceeds ``speed_threshold``, else ``not_move``,
+  and ``tool_use`` when the hand moves holding a tool while acting on another object;
+- ``in_hand`` is the object within ``in_hand_distance`` of the hand; with palm skin sensors, an
+  object that was in hand and is no longer seen stays in hand while the mean of proximity and
+  force stays above ``skin_threshold`` (occlusion by the hand);
+- ``acted_on`` is the nearest object that the hand approached (distance falling faster than
+  ``approach_speed``) while moving and that is within ``acted_on_distance``; it stays acted on
+  while it remains that close (a knife sawing at bread no longer approaches it);
+- segments shorter than ``min_duration`` are merged: offline into the segment before; in the
+  causal form a new state is only accepted once it has lasted ``min_duration`` (so the online
+  form, :class:`OnlineDetector`, can give exactly what the causal offline form gives).
+
+Frames where the hand's position is unknown get the state ``unknown``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.signal import butter, filtfilt, lfilter, lfilter_zi
+
+from semrob.errors import ValidationError
+
+NOT_MOVE, MOVE, TOOL_USE, UNKNOWN = 0, 1, 2, -1
+MOTION_NAMES = {NOT_MOVE: "not_move", MOVE: "move", TOOL_USE: "tool_use", UNKNOWN: "unknown"}
+NONE = -1  # no object
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """Thresholds of the detector; the defaults are those of METHODS.md §1."""
+
+    cutoff_hz: float = 5.0  # Butterworth cut-off; normalised by the Nyquist rate of the data
+    order: int = 2
+    speed_threshold: float = 0.04  # m/s
+    acted_on_distance: float = 0.15  # m (squared: 0.0225 m²)
+    in_hand_distance: float = 0.05  # m: "distance ≈ 0" for a tracked object's centre
+    approach_speed: float = 0.02  # m/s the distance must fall by to count as approaching
+    skin_threshold: float = 0.5  # mean of palm proximity and force, each in [0, 1]
+    min_duration: float = 0.05  # s
+
+    def checked(self, rate: float) -> "DetectorConfig":
+        """Raise ValidationError unless the thresholds make sense at ``rate`` Hz."""
+        if rate <= 0:
+            raise ValidationError(f"rate must be positive, not {rate}", where="detector")
+        if not 0 < self.cutoff_hz < rate / 2:
+            raise ValidationError(f"cut-off {self.cutoff_hz} Hz must lie below the Nyquist "
+                                  f"rate {rate / 2:g} Hz", where="cutoff_hz")
+        for name in ("speed_threshold", "acted_on_distance", "in_hand_distance",
+                     "approach_speed", "min_duration"):
+            if getattr(self, name) < 0:
+                raise ValidationError(f"{name} must not be negative", where=name)
+        if self.in_hand_distance >= self.acted_on_distance:
+            raise ValidationError("in_hand_distance must be below acted_on_distance",
+                                  where="in_hand_distance")
+        return self
+
+    def with_values(self, **values) -> "DetectorConfig":
+        """A copy with some thresholds changed (unknown names refused)."""
+        unknown = [k for k in values if k not in self.__dataclass_fields__]
+        if unknown:
+            raise ValidationError(f"unknown detector setting {unknown[0]!r}", where="detector")
+        return replace(self, **values)
+
+
+@dataclass
+class States:
+    """One hand's states, one row per frame; object indices refer to ``objects``."""
+
+    times: np.ndarray
+    motion: np.ndarray  # int8 codes: NOT_MOVE, MOVE, TOOL_USE, UNKNOWN
+    acted_on: np.ndarray  # int16 object index or NONE
+    in_hand: np.ndarray  # int16 object index or NONE
+    objects: list[str]
+    speed: np.ndarray = field(repr=False)  # filtered speed, m/s (NaN when unknown)
+    distances: np.ndarray = field(repr=False)  # (frames, objects) filtered distances, m
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+    def names(self, i: int) -> tuple[str, str, str]:
+        """Frame ``i`` as (motion, acted_on, in_hand) names ("none" for no object)."""
+        return (MOTION_NAMES[int(self.motion[i])], self._name(self.acted_on[i]),
+                self._name(self.in_hand[i]))
+
+    def _name(self, index) -> str:
+        return "none" if index < 0 else self.objects[int(index)]
+
+    def codes(self) -> np.ndarray:
+        """One integer per frame encoding the whole state (for comparisons and runs)."""
+        k = len(self.objects) + 1
+        return ((self.motion.astype(np.int64) + 1) * k + (self.acted_on + 1)) * k + (
+            self.in_hand + 1)
+
+
+@dataclass
+class Frames:
+    """What the detector reads for one hand: its track, the objects', and optional skin."""
+
+    times: np.ndarray  # (n,) regular, seconds
+    hand: np.ndarray  # (n, 3) metres, NaN unknown
+    objects: np.ndarray  # (n, k, 3) metres, NaN when not seen
+    names: list[str]
+    tools: np.ndarray  # (k,) bool: which objects are tools (from the ontology)
+    skin: np.ndarray | None = None  # (n,) mean of proximity and force in [0, 1], NaN unknown
+
+    def __post_init__(self) -> None:
+        n = len(self.times)
+        if self.hand.shape != (n, 3) or self.objects.shape[:1] != (n,) or (
+                self.objects.ndim != 3 or self.objects.shape[2] != 3):
+            raise ValidationError(f"frames need hand (n, 3) and objects (n, k, 3); got "
+                                  f"{self.hand.shape} and {self.objects.shape}", where="frames")
+        if len(self.names) != self.objects.shape[1] or len(self.tools) != len(self.names):
+            raise ValidationError("one name and one tool flag per object", where="frames")
+
+
+def rate_of(times: np.ndarray) -> float:
+    """The sampling rate of a regular time column."""
+    if len(times) < 2:
+        raise ValidationError("need at least two frames", where="times")
+    return float(1.0 / np.median(np.diff(times)))
+
+
+class AtomicPropertyDetector:
+    """Offline detection over whole arrays, zero-phase or causal."""
+
+    def __init__(self, config: DetectorConfig | None = None, *, zero_phase: bool = True) -> None:
+        self.config = config or DetectorConfig()
+        self.zero_phase = zero_phase
+
+    def detect(self, frames: Frames) -> States:
+        """The states of one hand for every frame."""
+        rate = rate_of(frames.times)
+        cfg = self.config.checked(rate)
+        b, a = butter(cfg.order, cfg.cutoff_hz / (rate / 2))
+        smooth = _zero_phase if self.zero_phase else _causal
+        hand = frames.hand
+        unknown = np.isnan(hand).any(axis=1)
+        velocity = np.column_stack([smooth(b, a, _derivative(hand[:, d], rate, self.zero_phase))
+                                    for d in range(3)])
+        speed = np.sqrt(_sum_squares(velocity[:, 0], velocity[:, 1], velocity[:, 2]))
+        k = len(frames.names)
+        raw = np.empty((len(hand), k))
+        for j in range(k):
+            delta = hand - frames.objects[:, j]
+            raw[:, j] = np.sqrt(_sum_squares(delta[:, 0], delta[:, 1], delta[:, 2]))
+        distances = np.column_stack([smooth(b, a, raw[:, j]) for j in range(k)]) if k else raw
+        approach = np.column_stack([_derivative(distances[:, j], rate, self.zero_phase)
+                                    for j in range(k)]) if k else raw
+        seen = ~np.isnan(frames.objects).any(axis=2)
+        skin = frames.skin if frames.skin is not None else np.full(len(hand), np.nan)
+        motion, acted_on, in_hand = _classify(cfg, speed, distances, approach, seen,
+                                              skin, frames.tools, unknown)
+        states = States(frames.times, motion, acted_on, in_hand, list(frames.names), speed,
+                        distances)
+        m = max(1, int(round(cfg.min_duration * rate)))
+        return _merge(states, m) if self.zero_phase else _debounce(states, m)
+
+
+def _sum_squares(x, y, z):
+    # Written out in one order so the online form (plain floats) rounds identically.
+    return x * x + y * y + z * z
+
+
+def _derivative(values: np.ndarray, rate: float, central: bool) -> np.ndarray:
+    """d/dt per sample: central differences offline, backward differences causally.
+
+    The first sample of every known run has derivative 0 in the causal form.
+    """
+    out = np.full(len(values), np.nan)
+    for start, stop in _runs(np.isfinite(values)):
+        run = values[start:stop]
+        if central and len(run) > 1:
+            out[start:stop] = np.gradient(run) * rate
+        else:
+            d = np.empty(len(run))
+            d[0] = 0.0
+            d[1:] = (run[1:] - run[:-1]) * rate
+            out[start:stop] = d
+    return out
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) of every run of True."""
+    padded = np.concatenate([[False], mask, [False]])
+    edges = np.flatnonzero(padded[1:] != padded[:-1])
+    return list(zip(edges[::2], edges[1::2]))
+
+
+def _causal(b, a, values: np.ndarray) -> np.ndarray:
+    """lfilter over each known run, started in steady state at the run's first value."""
+    out = np.full(len(values), np.nan)
+    zi = lfilter_zi(b, a)
+    for start, stop in _runs(np.isfinite(values)):
+        run = values[start:stop]
+        out[start:stop], _ = lfilter(b, a, run, zi=zi * run[0])
+    return out
+
+
+def _zero_phase(b, a, values: np.ndarray) -> np.ndarray:
+    """filtfilt over each known run (runs too short to pad are left unfiltered)."""
+    out = np.full(len(values), np.nan)
+    pad = 3 * max(len(a), len(b))
+    for start, stop in _runs(np.isfinite(values)):
+        run = values[start:stop]
+        out[start:stop] = filtfilt(b, a, run) if len(run) > pad else run
+    return out
+
+
+def _latch(set_: np.ndarray, reset: np.ndarray) -> np.ndarray:
+    """True from a frame where ``set_`` holds until the next frame where ``reset`` holds."""
+    idx = np.arange(len(set_))[:, None] if set_.ndim == 2 else np.arange(len(set_))
+    last_set = np.maximum.accumulate(np.where(set_, idx, -1), axis=0)
+    last_reset = np.maximum.accumulate(np.where(reset & ~set_, idx, -1), axis=0)
+    return last_set > last_reset
+
+
+def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown):
+    n, k = distances.shape
+    moving = speed > cfg.speed_threshold
+    near = seen & (distances < cfg.in_hand_distance)
+    held_by_skin = skin > cfg.skin_threshold
+    # In hand: near; kept through occlusion while the palm still feels it.
+    holding = _latch(near, (seen & ~near) | (~seen & ~held_by_skin[:, None]))
+    in_hand = _nearest(holding, distances)
+    close = seen & (distances < cfg.acted_on_distance)
+    acquire = close & (approach < -cfg.approach_speed) & moving[:, None]
+    engaged = _latch(acquire, ~close)
+    if k:
+        engaged[np.arange(n), np.maximum(in_hand, 0)] &= in_hand < 0
+    acted_on = _nearest(engaged, distances)
+    motion = np.where(moving, MOVE, NOT_MOVE).astype(np.int8)
+    tool_in_hand = (in_hand >= 0) & tools[np.maximum(in_hand, 0)] if k else np.zeros(n, bool)
+    motion[moving & tool_in_hand & (acted_on >= 0)] = TOOL_USE
+    motion[unknown] = UNKNOWN
+    acted_on[unknown] = NONE
+    in_hand[unknown] = NONE
+    return motion, acted_on, in_hand
+
+
+OCCLUDED = 1e300  # the "distance" of an object held out of sight: after every seen one
+
+
+def _nearest(mask: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """Per row, the index of the nearest object where ``mask`` holds, else NONE."""
+    if mask.shape[1] == 0:
+        return np.full(len(mask), NONE, dtype=np.int16)
+    masked = np.where(mask, np.where(np.isnan(distances), OCCLUDED, distances), np.inf)
+    best = np.argmin(masked, axis=1).astype(np.int16)
+    best[~mask.any(axis=1)] = NONE
+    return best
+
+
+def _run_starts(codes: np.ndarray) -> np.ndarray:
+    return np.flatnonzero(np.concatenate([[True], codes[1:] != codes[:-1]]))
+
+
+def _take(states: States, source: np.ndarray) -> States:
+    return replace(states, motion=states.motion[source], acted_on=states.acted_on[source],
+                   in_hand=states.in_hand[source])
+
+
+def _merge(states: States, m: int) -> States:
+    """Offline: runs shorter than ``m`` frames take the state of the long run before them."""
+    codes = states.codes()
+    starts = _run_starts(codes)
+    lengths = np.diff(np.append(starts, len(codes)))
+    long_run = lengths >= m
+    if not long_run.any() or long_run.all():
+        return states
+    run_of_frame = np.repeat(np.arange(len(starts)), lengths)
+    # The long run at or before each run; leading short runs take the first long run.
+    owner = np.maximum.accumulate(np.where(long_run, np.arange(len(starts)), -1))
+    owner[owner < 0] = int(np.flatnonzero(long_run)[0])
+    return _take(states, starts[owner[run_of_frame]])
+
+
+def _debounce(states: States, m: int) -> States:
+    """Causal: a new state is accepted once it has lasted ``m`` frames (the first at once)."""
+    if m <= 1:
+        return states
+    codes = states.codes()
+    starts = _run_starts(codes)
+    lengths = np.diff(np.append(starts, len(codes)))
+    accepted_at = np.where(lengths >= m, starts + m - 1, -1)
+    accepted_at[0] = 0
+    mark = np.full(len(codes), -1)
+    ok = accepted_at >= 0
+    mark[accepted_at[ok]] = starts[ok]
+    source = np.maximum.accumulate(mark)
+    return _take(states, source)
+
+
+class OnlineDetector:
+    """Push one frame, get that frame's state: exactly the causal offline result, frame by frame.
+
+    The arithmetic mirrors the offline causal path operation for operation (scipy's ``lfilter``
+    is direct form II transposed), so the two agree bit for bit, not just approximately.
+    """
+
+    def __init__(self, objects: Sequence[str], tools: Sequence[bool], rate: float,
+                 config: DetectorConfig | None = None) -> None:
+        self.config = (config or DetectorConfig()).checked(rate)
+        cfg = self.config
+        self.rate = float(rate)
+        self.objects = list(objects)
+        self.tools = [bool(t) for t in tools]
+        if len(self.tools) != len(self.objects):
+            raise ValidationError("one tool flag per object", where="OnlineDetector")
+        b, a = butter(cfg.order, cfg.cutoff_hz / (rate / 2))
+        # lfilter normalises by a[0]; butter already returns a[0] == 1.
+        self._b = [float(x) for x in b / a[0]]
+        self._a = [float(x) for x in a / a[0]]
+        self._zi = [float(x) for x in lfilter_zi(b, a)]
+        k = len(self.objects)
+        self._vel = [_Channel() for _ in range(3)]
+        self._dist = [_Channel() for _ in range(k)]
+        self._last_hand: list[float] | None = None
+        self._last_dist: list[float | None] = [None] * k
+        self._holding = [False] * k
+        self._engaged = [False] * k
+        self._m = max(1, int(round(cfg.min_duration * rate)))
+        self._accepted: tuple[int, int, int] | None = None
+        self._candidate: tuple[int, int, int] | None = None
+        self._candidate_len = 0
+
+    def push(self, hand: Sequence[float], objects: Sequence[Sequence[float]],
+             skin: float = math.nan) -> tuple[int, int, int]:
+        """The state (motion code, acted-on index, in-hand index) after one more frame."""
+        raw = self._raw_state(hand, objects, skin)
+        return self._debounced(raw)
+
+    def push_named(self, hand, objects, skin: float = math.nan) -> tuple[str, str, str]:
+        """:meth:`push`, with names ("move", "bread_1", "none")."""
+        motion, acted, held = self.push(hand, objects, skin)
+        return (MOTION_NAMES[motion], "none" if acted < 0 else self.objects[acted],
+                "none" if held < 0 else self.objects[held])
+
+    def _filter(self, channel: "_Channel", x: float) -> float:
+        if x != x:  # NaN: the run ends, the filter restarts at the next value
+            channel.z = None
+            return math.nan
+        b0, b1, b2 = self._b
+        _, a1, a2 = self._a
+        z = channel.z
+        if z is None:
+            z = [self._zi[0] * x, self._zi[1] * x]
+        y = z[0] + b0 * x
+        channel.z = [z[1] + x * b1 - y * a1, x * b2 - y * a2]
+        return y
+
+    def _raw_state(self, hand, objects, skin) -> tuple[int, int, int]:
+        cfg, rate = self.config, self.rate
+        hx, hy, hz = (float(v) for v in hand)
+        known = hx == hx and hy == hy and hz == hz
+        last = self._last_hand
+        if known:
+            if last is None:
+                vx = vy = vz = 0.0
+            else:
+                vx, vy, vz = (hx - last[0]) * rate, (hy - last[1]) * rate, (hz - last[2]) * rate
+            self._last_hand = [hx, hy, hz]
+        else:
+            vx = vy = vz = math.nan
+            self._last_hand = None
+        fx, fy, fz = (self._filter(c, v) for c, v in zip(self._vel, (vx, vy, vz)))
+        speed = math.sqrt(fx * fx + fy * fy + fz * fz) if known else math.nan
+        moving = speed > cfg.speed_threshold
+        held_by_skin = skin > cfg.skin_threshold
+        distances, near, close, acquire, seen_list = [], [], [], [], []
+        for j, position in enumerate(objects):
+            ox, oy, oz = (float(v) for v in position)
+            seen = ox == ox and oy == oy and oz == oz
+            if known and seen:
+                dx, dy, dz = hx - ox, hy - oy, hz - oz
+                d = self._filter(self._dist[j], math.sqrt(dx * dx + dy * dy + dz * dz))
+                previous = self._last_dist[j]
+                slope = 0.0 if previous is None else (d - previous) * rate
+                self._last_dist[j] = d
+            else:
+                d = self._filter(self._dist[j], math.nan)
+                slope = math.nan
+                self._last_dist[j] = None
+            distances.append(d)
+            seen_list.append(seen)
+            is_near = seen and d < cfg.in_hand_distance
+            is_close = seen and d < cfg.acted_on_distance
+            near.append(is_near)
+            close.append(is_close)
+            acquire.append(is_close and slope < -cfg.approach_speed and moving)
+        for j in range(len(objects)):
+            if near[j]:
+                self._holding[j] = True
+            elif (seen_list[j] and not near[j]) or (not seen_list[j] and not held_by_skin):
+                self._holding[j] = False
+        in_hand = self._nearest(self._holding, distances)
+        for j in range(len(objects)):
+            if acquire[j]:
+                self._engaged[j] = True
+            elif not close[j]:
+                self._engaged[j] = False
+        engaged = [e and not (j == in_hand) for j, e in enumerate(self._engaged)]
+        acted_on = self._nearest(engaged, distances)
+        if not known:
+            return (UNKNOWN, NONE, NONE)
+        motion = MOVE if moving else NOT_MOVE
+        if moving and in_hand >= 0 and self.tools[in_hand] and acted_on >= 0:
+            motion = TOOL_USE
+        return (motion, acted_on, in_hand)
+
+    @staticmethod
+    def _nearest(mask: list[bool], distances: list[float]) -> int:
+        # The same choice as np.argmin in the offline form: first of the smallest.
+        best, best_d = NONE, math.inf
+        for j, (m, d) in enumerate(zip(mask, distances)):
+            if m:
+                value = d if d == d else OCCLUDED
+                if value < best_d:
+                    best, best_d = j, value
+        return best
+
+    def _debounced(self, raw: tuple[int, int, int]) -> tuple[int, int, int]:
+        if self._accepted is None:
+            self._accepted = raw
+        if raw == self._candidate:
+            self._candidate_len += 1
+        else:
+            self._candidate, self._candidate_len = raw, 1
+        if self._candidate_len >= self._m:
+            self._accepted = raw
+        return self._accepted
+
+
+@dataclass
+class _Channel:
+    z: list[float] | None = None

@@ -1,0 +1,115 @@
+"""Sensor streams put on one timeline (METHODS.md §1: sensors at different rates, clock offsets).
+
+Each sensor has its own clock (``times`` plus a ``clock_offset`` to reach the common clock) and
+its own rate. :func:`align` resamples every channel onto one regular timeline by linear
+interpolation between valid samples; a dropout (NaN run) shorter than ``max_gap`` is bridged,
+a longer one — and anything before a channel's first or after its last sample — is marked
+unknown and left NaN, never invented.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from semrob.errors import DatasetError
+
+DEFAULT_MAX_GAP = 0.2  # seconds
+
+
+@dataclass
+class SensorStream:
+    """One sensor's samples: a time column and named channels of shape (n,) or (n, d)."""
+
+    name: str
+    times: np.ndarray
+    channels: dict[str, np.ndarray]
+    clock_offset: float = 0.0  # seconds to add to ``times`` to reach the common clock
+    source: str | None = None  # the file it came from, for messages
+
+    def checked(self) -> "SensorStream":
+        """Raise DatasetError unless time runs forward and every channel has values."""
+        where = self.source or self.name
+        times = np.asarray(self.times, dtype=np.float64)
+        if times.ndim != 1 or len(times) == 0:
+            raise DatasetError("no samples", where=where)
+        if not np.isfinite(times).all():
+            row = int(np.flatnonzero(~np.isfinite(times))[0])
+            raise DatasetError(f"time is not a number at row {row + 2}", where=where)
+        back = np.flatnonzero(np.diff(times) <= 0)
+        if len(back):
+            i = int(back[0]) + 1
+            raise DatasetError(f"time goes backwards (or repeats) at row {i + 2}: "
+                               f"{times[i]:g} after {times[i - 1]:g}", where=where)
+        for name, values in self.channels.items():
+            values = np.asarray(values, dtype=np.float64)
+            if len(values) != len(times):
+                raise DatasetError(f"channel {name} has {len(values)} samples for "
+                                   f"{len(times)} times", where=where)
+            if not np.isfinite(values).any():
+                raise DatasetError(f"channel {name} has no values (all NaN)", where=where)
+        return self
+
+
+@dataclass
+class Timeline:
+    """Channels on one regular clock; NaN (and ``unknown``) where no sensor says anything."""
+
+    times: np.ndarray
+    rate: float
+    channels: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def unknown(self, name: str) -> np.ndarray:
+        """Frames where a channel has no value."""
+        values = self.channels[name]
+        return np.isnan(values) if values.ndim == 1 else np.isnan(values).any(axis=1)
+
+    def __len__(self) -> int:
+        return len(self.times)
+
+
+def align(streams: Iterable[SensorStream], rate: float, *, max_gap: float = DEFAULT_MAX_GAP,
+          start: float | None = None, end: float | None = None) -> Timeline:
+    """Resample every channel of every stream onto one clock at ``rate`` Hz."""
+    streams = [s.checked() for s in streams]
+    if not streams:
+        raise DatasetError("no sensor streams to align", where="align")
+    if rate <= 0:
+        raise DatasetError(f"rate must be positive, not {rate}", where="align")
+    t0 = min(s.times[0] + s.clock_offset for s in streams) if start is None else start
+    t1 = max(s.times[-1] + s.clock_offset for s in streams) if end is None else end
+    n = int(np.floor((t1 - t0) * rate + 1e-9)) + 1
+    grid = t0 + np.arange(n) / rate
+    timeline = Timeline(times=grid, rate=rate)
+    for stream in streams:
+        common = np.asarray(stream.times, dtype=np.float64) + stream.clock_offset
+        # A gap counts as a dropout only if it is clearly longer than the sensor's own period.
+        period = float(np.median(np.diff(common))) if len(common) > 1 else 0.0
+        limit = max(max_gap, 1.5 * period)
+        for name, values in stream.channels.items():
+            if name in timeline.channels:
+                raise DatasetError(f"channel {name} comes from two sensors", where=stream.name)
+            values = np.asarray(values, dtype=np.float64)
+            timeline.channels[name] = _resample(common, values, grid, limit)
+    return timeline
+
+
+def _resample(times: np.ndarray, values: np.ndarray, grid: np.ndarray, limit: float
+              ) -> np.ndarray:
+    flat = values.reshape(len(values), -1)
+    valid = np.isfinite(flat).all(axis=1)
+    t = times[valid]
+    v = flat[valid]
+    out = np.empty((len(grid), flat.shape[1]))
+    for d in range(flat.shape[1]):
+        out[:, d] = np.interp(grid, t, v[:, d])
+    after = np.searchsorted(t, grid, side="left")
+    exact = (after < len(t)) & (t[np.minimum(after, len(t) - 1)] == grid)
+    before = after - 1
+    inside = (before >= 0) & (after < len(t))
+    gap = np.where(inside, t[np.minimum(after, len(t) - 1)] - t[np.maximum(before, 0)], np.inf)
+    unknown = ~exact & ((gap > limit) | ~inside)
+    out[unknown] = np.nan
+    return out.reshape((len(grid),) + values.shape[1:])

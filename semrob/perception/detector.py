@@ -38,7 +38,10 @@ NONE = -1  # no object
 class DetectorConfig:
     """Thresholds of the detector; the defaults are those of METHODS.md §1."""
 
-    cutoff_hz: float = 5.0  # Butterworth cut-off; normalised by the Nyquist rate of the data
+    # Butterworth cut-off, normalised by the Nyquist rate of the data. Under 5 mm of tracking
+    # noise at 100 Hz, 5 Hz lets a hand held still "move" (noise alone exceeds 0.04 m/s); on the
+    # stand-in sets 2.0, 2.5 and 3.0 Hz gave 93.9, 95.1 and 88.2% worst-case agreement.
+    cutoff_hz: float = 2.5
     order: int = 2
     speed_threshold: float = 0.04  # m/s
     acted_on_distance: float = 0.15  # m (squared: 0.0225 m²)
@@ -132,20 +135,30 @@ def rate_of(times: np.ndarray) -> float:
 class AtomicPropertyDetector:
     """Offline detection over whole arrays, zero-phase or causal."""
 
-    def __init__(self, config: DetectorConfig | None = None, *, zero_phase: bool = True) -> None:
+    def __init__(self, config: DetectorConfig | None = None, *, zero_phase: bool = True,
+                 smoothing: bool = True) -> None:
         self.config = config or DetectorConfig()
         self.zero_phase = zero_phase
+        # Without smoothing the definitions apply to the signals as they are: that is how the
+        # stand-in generator computes ground truth from noise-free kinematics.
+        self.smoothing = smoothing
 
     def detect(self, frames: Frames) -> States:
         """The states of one hand for every frame."""
         rate = rate_of(frames.times)
         cfg = self.config.checked(rate)
         b, a = butter(cfg.order, cfg.cutoff_hz / (rate / 2))
-        smooth = _zero_phase if self.zero_phase else _causal
+        smooth = (_zero_phase if self.zero_phase else _causal) if self.smoothing else _as_is
         hand = frames.hand
         unknown = np.isnan(hand).any(axis=1)
-        velocity = np.column_stack([smooth(b, a, _derivative(hand[:, d], rate, self.zero_phase))
-                                    for d in range(3)])
+        if self.zero_phase:
+            # Offline, smooth the positions and differentiate after: the same filter (both are
+            # linear), without filtfilt's edge transients on a noisy derivative.
+            velocity = np.column_stack([_derivative(smooth(b, a, hand[:, d]), rate, True)
+                                        for d in range(3)])
+        else:
+            velocity = np.column_stack([smooth(b, a, _derivative(hand[:, d], rate, False))
+                                        for d in range(3)])
         speed = np.sqrt(_sum_squares(velocity[:, 0], velocity[:, 1], velocity[:, 2]))
         k = len(frames.names)
         raw = np.empty((len(hand), k))
@@ -211,8 +224,13 @@ def _zero_phase(b, a, values: np.ndarray) -> np.ndarray:
     pad = 3 * max(len(a), len(b))
     for start, stop in _runs(np.isfinite(values)):
         run = values[start:stop]
-        out[start:stop] = filtfilt(b, a, run) if len(run) > pad else run
+        # Gustafsson's initial conditions: no padding transient at the ends of a recording.
+        out[start:stop] = filtfilt(b, a, run, method="gust") if len(run) > pad else run
     return out
+
+
+def _as_is(b, a, values: np.ndarray) -> np.ndarray:
+    return values
 
 
 def _latch(set_: np.ndarray, reset: np.ndarray) -> np.ndarray:
@@ -233,7 +251,9 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
     in_hand = _nearest(holding, distances)
     close = seen & (distances < cfg.acted_on_distance)
     acquire = close & (approach < -cfg.approach_speed) & moving[:, None]
-    engaged = _latch(acquire, ~close)
+    # Acted on from an approach until the object is out of reach, or reached: once it is at
+    # the hand it is held (or just let go), not moved towards.
+    engaged = _latch(acquire, ~close | near)
     if k:
         engaged[np.arange(n), np.maximum(in_hand, 0)] &= in_hand < 0
     acted_on = _nearest(engaged, distances)
@@ -405,7 +425,7 @@ class OnlineDetector:
         for j in range(len(objects)):
             if acquire[j]:
                 self._engaged[j] = True
-            elif not close[j]:
+            elif not close[j] or near[j]:
                 self._engaged[j] = False
         engaged = [e and not (j == in_hand) for j, e in enumerate(self._engaged)]
         acted_on = self._nearest(engaged, distances)

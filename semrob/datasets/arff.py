@@ -1,0 +1,489 @@
+"""Weka's ARFF format, read and written, so semrob's C4.5 and Weka's J48 can share one file.
+
+A file is a header (``@relation``, one ``@attribute`` per column, ``@data``) and then one row per
+line, comma separated. Keywords and type names are case-insensitive; ``%`` starts a comment
+anywhere outside quotes. Attribute types: ``numeric``/``real``/``integer`` (all read as float),
+nominal ``{a, b, 'c d'}``, ``string`` and ``date [format]`` (values kept as the text written).
+Names and values may be quoted with ``'`` or ``"``, with backslash escapes inside quotes
+(``\\'``, ``\\"``, ``\\\\``, ``\\t``, ``\\n``, ``\\r``, ``\\%``). ``?`` unquoted is a missing value
+(None); quoted ``'?'`` is the text ``?``.
+
+Quirks of the format this reader follows as Weka does: whitespace separates values as well as
+commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index value`` pairs with
+0-based indices in increasing order, and every attribute left out is 0 when numeric or the first
+declared value when nominal. A string or date attribute left out of a sparse row has no defined
+value (Weka stores an index into a string table that the file does not show), so that is an error
+here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
+supported and are refused with a clear error.
+
+Every error is one :class:`~semrob.errors.DatasetError` whose ``where`` is ``file:line`` or
+``file:line:attribute`` (lines are 1-based lines of the file). The writer quotes exactly when
+needed, so ``parse_arff(format_arff(d)) == d`` for every valid ``d``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from semrob.errors import DatasetError
+
+KINDS = ("numeric", "nominal", "string", "date")
+_NUMERIC_TYPES = {"numeric", "real", "integer"}
+# Python's float() also takes "1_000" and " nan "; ARFF numbers are plain decimals.
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|infinity)", re.I)
+_ESCAPES = {"n": "\n", "r": "\r", "t": "\t"}
+_QUOTE_ESCAPES = {"\\": "\\\\", "'": "\\'", "\t": "\\t", "\n": "\\n", "\r": "\\r"}
+_SPECIAL = set("'\"\\%,{}")
+
+
+@dataclass(frozen=True)
+class Attribute:
+    """One ARFF column: its name, kind, nominal values and date format."""
+
+    name: str
+    kind: str  # one of KINDS
+    values: tuple[str, ...] = ()  # the declared values of a nominal attribute, in order
+    date_format: str | None = None  # the format written after ``date``, if any
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise DatasetError(f"attribute kind must be one of {', '.join(KINDS)}, "
+                               f"not {self.kind!r}", where=f"attribute {self.name!r}")
+        if self.kind == "nominal" and not self.values:
+            raise DatasetError("a nominal attribute needs at least one value",
+                               where=f"attribute {self.name!r}")
+        if self.kind != "nominal" and self.values:
+            raise DatasetError(f"only nominal attributes have values, not {self.kind}",
+                               where=f"attribute {self.name!r}")
+        if self.date_format is not None and self.kind != "date":
+            raise DatasetError("only date attributes have a date format",
+                               where=f"attribute {self.name!r}")
+
+
+@dataclass
+class ArffData:
+    """A relation: its name, its attributes, and its rows (float, str or None per cell)."""
+
+    relation: str
+    attributes: list[Attribute]
+    rows: list[list] = field(default_factory=list)
+
+    @property
+    def names(self) -> list[str]:
+        """The attribute names, in column order."""
+        return [a.name for a in self.attributes]
+
+    def index_of(self, name: str) -> int:
+        """The column index of the named attribute."""
+        for i, attribute in enumerate(self.attributes):
+            if attribute.name == name:
+                return i
+        raise DatasetError(f"no attribute {name!r}; the relation has: "
+                           + ", ".join(repr(n) for n in self.names), where=self.relation)
+
+    def attribute(self, name: str) -> Attribute:
+        """The named attribute."""
+        return self.attributes[self.index_of(name)]
+
+    def column(self, name: str) -> list:
+        """The values of the named attribute, one per row."""
+        i = self.index_of(name)
+        return [row[i] for row in self.rows]
+
+
+# --- reading ---------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Token:
+    text: str
+    quoted: bool = False
+    symbol: bool = False  # one of , { }
+
+    def is_symbol(self, char: str) -> bool:
+        return self.symbol and self.text == char
+
+
+def _tokenise(line: str, where: str) -> list[_Token]:
+    # Weka's tokenizer: characters up to ' ' are whitespace, ',' separates, '{' and '}' are
+    # tokens of their own, '%' outside quotes starts a comment, and quotes may hold anything.
+    tokens: list[_Token] = []
+    word: list[str] = []
+    i, n = 0, len(line)
+
+    def end_word() -> None:
+        if word:
+            tokens.append(_Token("".join(word)))
+            word.clear()
+
+    while i < n:
+        ch = line[i]
+        if ch <= " ":
+            end_word()
+        elif ch in ",{}":
+            end_word()
+            tokens.append(_Token(ch, symbol=True))
+        elif ch == "%":
+            break
+        elif ch in "'\"":
+            end_word()
+            text, i = _quoted(line, i, where)
+            tokens.append(_Token(text, quoted=True))
+            continue
+        else:
+            word.append(ch)
+        i += 1
+    end_word()
+    return tokens
+
+
+def _quoted(line: str, start: int, where: str) -> tuple[str, int]:
+    quote = line[start]
+    out: list[str] = []
+    i = start + 1
+    while i < len(line):
+        ch = line[i]
+        if ch == "\\" and i + 1 < len(line):
+            nxt = line[i + 1]
+            out.append(_ESCAPES.get(nxt, nxt))
+            i += 2
+            continue
+        if ch == quote:
+            return "".join(out), i + 1
+        out.append(ch)
+        i += 1
+    raise DatasetError(f"unterminated {quote} quote", where=where)
+
+
+def read_arff(path: Path | str) -> ArffData:
+    """Read an ARFF file."""
+    path = Path(path)
+    if not path.is_file():
+        raise DatasetError("missing file", where=str(path))
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise DatasetError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
+                           where=str(path)) from None
+    return parse_arff(text, name=str(path))
+
+
+def parse_arff(text: str, name: str = "<string>") -> ArffData:
+    """Parse ARFF text; ``name`` is the file name errors report."""
+    relation: str | None = None
+    attributes: list[Attribute] = []
+    declared_at: dict[str, int] = {}
+    rows: list[list] = []
+    in_data = False
+    # split("\n"), not splitlines(): a quoted value may hold \x0b, \x1c or \u2028.
+    for lineno, line in enumerate(text.replace("\r\n", "\n").split("\n"), 1):
+        where = f"{name}:{lineno}"
+        tokens = _tokenise(line, where)
+        if not tokens:
+            continue
+        if in_data:
+            rows.append(_parse_row(tokens, attributes, name, lineno))
+            continue
+        keyword = tokens[0].text.lower() if not tokens[0].quoted else ""
+        if keyword == "@relation":
+            if relation is not None:
+                raise DatasetError("a second @relation", where=where)
+            if len(tokens) != 2 or tokens[1].symbol:
+                raise DatasetError("@relation takes one name (quote it if it has spaces)",
+                                   where=where)
+            relation = tokens[1].text
+        elif keyword == "@attribute":
+            if relation is None:
+                raise DatasetError("@attribute before @relation", where=where)
+            attribute = _parse_attribute(tokens[1:], where)
+            if attribute.name in declared_at:
+                raise DatasetError(f"duplicate attribute name {attribute.name!r} (first declared "
+                                   f"at line {declared_at[attribute.name]})", where=where)
+            declared_at[attribute.name] = lineno
+            attributes.append(attribute)
+        elif keyword == "@data":
+            if relation is None:
+                raise DatasetError("@data before @relation", where=where)
+            if not attributes:
+                raise DatasetError("@data before any @attribute", where=where)
+            if len(tokens) > 1:
+                raise DatasetError("@data must stand on its own line", where=where)
+            in_data = True
+        elif attributes and not tokens[0].text.startswith("@"):
+            raise DatasetError(f"missing @data before the first row (found {tokens[0].text!r} "
+                               "where @attribute or @data was expected)", where=where)
+        else:
+            raise DatasetError(f"expected @relation, @attribute or @data, not "
+                               f"{tokens[0].text!r}", where=where)
+    if relation is None:
+        raise DatasetError("no @relation: not an ARFF file", where=name)
+    if not in_data:
+        raise DatasetError("missing @data section", where=name)
+    return ArffData(relation=relation, attributes=attributes, rows=rows)
+
+
+def _parse_attribute(tokens: list[_Token], where: str) -> Attribute:
+    if not tokens or tokens[0].symbol:
+        raise DatasetError("@attribute needs a name", where=where)
+    name = tokens[0].text
+    rest = tokens[1:]
+    if not rest:
+        raise DatasetError(f"attribute {name!r} has no type", where=where)
+    if rest[0].is_symbol("{"):
+        return Attribute(name, "nominal", _parse_nominal(name, rest, where))
+    kind = rest[0].text.lower() if not rest[0].quoted and not rest[0].symbol else rest[0].text
+    if kind in _NUMERIC_TYPES or kind == "string":
+        if len(rest) > 1:
+            raise DatasetError(f"unexpected {rest[1].text!r} after the type of attribute "
+                               f"{name!r}", where=where)
+        return Attribute(name, "string" if kind == "string" else "numeric")
+    if kind == "date":
+        if len(rest) > 2 or (len(rest) == 2 and rest[1].symbol):
+            raise DatasetError(f"date attribute {name!r} takes at most one format (quote it)",
+                               where=where)
+        return Attribute(name, "date", date_format=rest[1].text if len(rest) == 2 else None)
+    if kind == "relational":
+        raise DatasetError(f"relational attribute {name!r} is not supported", where=where)
+    raise DatasetError(f"unknown type {rest[0].text!r} for attribute {name!r} (expected numeric, "
+                       "real, integer, string, date or {nominal values})", where=where)
+
+
+def _parse_nominal(name: str, tokens: list[_Token], where: str) -> tuple[str, ...]:
+    if not tokens[-1].is_symbol("}"):
+        raise DatasetError(f"nominal values of attribute {name!r} must end with '}}'",
+                           where=where)
+    values: list[str] = []
+    expect_value = True
+    for token in tokens[1:-1]:
+        if token.is_symbol(","):
+            if expect_value:
+                raise DatasetError(f"empty nominal value in attribute {name!r}", where=where)
+            expect_value = True
+        elif token.symbol:
+            raise DatasetError(f"unexpected {token.text!r} in the values of attribute {name!r}",
+                               where=where)
+        else:
+            if token.text in values:
+                raise DatasetError(f"nominal value {token.text!r} declared twice in attribute "
+                                   f"{name!r}", where=where)
+            values.append(token.text)
+            expect_value = False
+    if not values:
+        raise DatasetError(f"nominal attribute {name!r} declares no values", where=where)
+    if expect_value:
+        raise DatasetError(f"empty nominal value in attribute {name!r}", where=where)
+    return tuple(values)
+
+
+def _parse_row(tokens: list[_Token], attributes: list[Attribute], name: str,
+               lineno: int) -> list:
+    where = f"{name}:{lineno}"
+    if tokens[0].is_symbol("{"):
+        return _parse_sparse_row(tokens, attributes, name, lineno)
+    if any(t.is_symbol("{") for t in tokens):
+        raise DatasetError("instance weights ({weight} after a row) are not supported",
+                           where=where)
+    if any(t.is_symbol("}") for t in tokens):
+        raise DatasetError("unexpected '}' in a row", where=where)
+    cells: list[_Token] = []
+    expect_value = True
+    for token in tokens:
+        if token.is_symbol(","):
+            if expect_value:
+                raise DatasetError(f"empty value after {len(cells)} values (write ? for a "
+                                   "missing value)", where=where)
+            expect_value = True
+        else:
+            cells.append(token)
+            expect_value = False
+    if expect_value:
+        raise DatasetError("the row ends with a comma", where=where)
+    if len(cells) != len(attributes):
+        raise DatasetError(f"{len(cells)} values, but the header declares {len(attributes)} "
+                           "attributes", where=where)
+    return [_value(cell, attribute, i, name, lineno)
+            for i, (cell, attribute) in enumerate(zip(cells, attributes))]
+
+
+def _parse_sparse_row(tokens: list[_Token], attributes: list[Attribute], name: str,
+                      lineno: int) -> list:
+    where = f"{name}:{lineno}"
+    try:
+        close = next(i for i, t in enumerate(tokens) if t.is_symbol("}"))
+    except StopIteration:
+        raise DatasetError("sparse row has no closing '}'", where=where) from None
+    if close != len(tokens) - 1:
+        raise DatasetError("instance weights ({weight} after a row) are not supported",
+                           where=where)
+    given: dict[int, _Token] = {}
+    entries: list[list[_Token]] = [[]]
+    for token in tokens[1:close]:
+        if token.is_symbol(","):
+            entries.append([])
+        elif token.symbol:
+            raise DatasetError(f"unexpected {token.text!r} in a sparse row", where=where)
+        else:
+            entries[-1].append(token)
+    if entries == [[]]:
+        entries = []
+    last = -1
+    for entry in entries:
+        if len(entry) != 2 or entry[0].quoted or not entry[0].text.isdigit():
+            shown = " ".join(t.text for t in entry)
+            raise DatasetError(f"sparse entry {shown!r} is not '<index> <value>'", where=where)
+        index = int(entry[0].text)
+        if index >= len(attributes):
+            raise DatasetError(f"sparse index {index} is past the last attribute "
+                               f"({len(attributes) - 1})", where=where)
+        if index <= last:
+            raise DatasetError(f"sparse indices must increase ({index} after {last})",
+                               where=where)
+        last = index
+        given[index] = entry[1]
+    row: list = []
+    for i, attribute in enumerate(attributes):
+        if i in given:
+            row.append(_value(given[i], attribute, i, name, lineno))
+        elif attribute.kind == "numeric":
+            row.append(0.0)
+        elif attribute.kind == "nominal":
+            row.append(attribute.values[0])
+        else:
+            raise DatasetError(f"sparse row leaves out {attribute.kind} attribute "
+                               f"{attribute.name!r}, whose value is then undefined",
+                               where=f"{where}:{attribute.name}")
+    return row
+
+
+def _value(token: _Token, attribute: Attribute, index: int, name: str, lineno: int):
+    if token.text == "?" and not token.quoted:
+        return None
+    where = f"{name}:{lineno}:{attribute.name}"
+    column = f"column {index + 1}, attribute {attribute.name!r}"
+    if attribute.kind == "numeric":
+        if not _NUMBER.fullmatch(token.text):
+            raise DatasetError(f"{token.text!r} is not a number ({column})", where=where)
+        return float(token.text)
+    if attribute.kind == "nominal" and token.text not in attribute.values:
+        raise DatasetError(f"{token.text!r} is not one of the values "
+                           f"{{{', '.join(attribute.values)}}} ({column})", where=where)
+    return token.text
+
+
+# --- writing ---------------------------------------------------------------------------------
+
+def quote(text: str) -> str:
+    """``text`` as an ARFF token: quoted (with escapes) exactly when it would not read back."""
+    if text and text != "?" and not any(ch <= " " or ch in _SPECIAL for ch in text):
+        return text
+    return "'" + "".join(_QUOTE_ESCAPES.get(ch, ch) for ch in text) + "'"
+
+
+def _format_number(value: float) -> str:
+    if value.is_integer() and abs(value) < 2 ** 53 and math.copysign(1.0, value) > 0:
+        return str(int(value))  # "3", as Weka writes it, not "3.0"
+    return repr(value)  # shortest text that reads back to the same float
+
+
+def format_arff(data: ArffData) -> str:
+    """The ARFF text of a relation (rows checked against the attributes)."""
+    names = [a.name for a in data.attributes]
+    if not names:
+        raise DatasetError("a relation needs at least one attribute", where=data.relation)
+    if len(set(names)) != len(names):
+        duplicate = next(n for n in names if names.count(n) > 1)
+        raise DatasetError(f"duplicate attribute name {duplicate!r}", where=data.relation)
+    lines = [f"@relation {quote(data.relation)}", ""]
+    for attribute in data.attributes:
+        if attribute.kind == "nominal":
+            kind = "{" + ",".join(quote(v) for v in attribute.values) + "}"
+        elif attribute.kind == "date" and attribute.date_format is not None:
+            kind = f"date {quote(attribute.date_format)}"
+        else:
+            kind = attribute.kind
+        lines.append(f"@attribute {quote(attribute.name)} {kind}")
+    lines += ["", "@data"]
+    for r, row in enumerate(data.rows):
+        if len(row) != len(data.attributes):
+            raise DatasetError(f"{len(row)} values for {len(data.attributes)} attributes",
+                               where=f"{data.relation} row {r}")
+        lines.append(",".join(_format_value(v, a, f"{data.relation} row {r}")
+                              for v, a in zip(row, data.attributes)))
+    return "\n".join(lines) + "\n"
+
+
+def _format_value(value, attribute: Attribute, where: str) -> str:
+    if value is None:
+        return "?"
+    if attribute.kind == "numeric":
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise DatasetError(f"{value!r} is not a number (attribute {attribute.name!r})",
+                               where=where)
+        value = float(value)
+        if math.isnan(value):
+            raise DatasetError(f"NaN in numeric attribute {attribute.name!r}; use None for a "
+                               "missing value", where=where)
+        return _format_number(value)
+    if not isinstance(value, str):
+        raise DatasetError(f"{value!r} is not text (attribute {attribute.name!r})", where=where)
+    if attribute.kind == "nominal" and value not in attribute.values:
+        raise DatasetError(f"{value!r} is not a value of nominal attribute {attribute.name!r}",
+                           where=where)
+    return quote(value)
+
+
+def write_arff(data: ArffData, path: Path | str) -> None:
+    """Write a relation as an ARFF file (UTF-8, ``\\n`` line ends)."""
+    text = format_arff(data)
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(text)
+
+
+# --- arrays ----------------------------------------------------------------------------------
+
+def to_arrays(data: ArffData, attributes: Sequence[str] | None = None
+              ) -> tuple[np.ndarray, list[str]]:
+    """Rows as a float matrix: numeric as is, nominal as the value's index, NaN where missing.
+
+    ``attributes`` selects columns by name (default: every numeric and nominal attribute; string
+    and date attributes have no float form and are refused when named). Weka's convention is
+    that the class is the last attribute, ``class_index=-1``; :func:`to_xy` splits it off.
+    """
+    if attributes is None:
+        chosen = [a.name for a in data.attributes if a.kind in ("numeric", "nominal")]
+    else:
+        chosen = list(attributes)
+    indices = [data.index_of(n) for n in chosen]
+    X = np.full((len(data.rows), len(indices)), np.nan)
+    for j, i in enumerate(indices):
+        attribute = data.attributes[i]
+        if attribute.kind == "numeric":
+            codes = None
+        elif attribute.kind == "nominal":
+            codes = {v: float(k) for k, v in enumerate(attribute.values)}
+        else:
+            raise DatasetError(f"{attribute.kind} attribute {attribute.name!r} has no numeric "
+                               "form", where=data.relation)
+        for r, row in enumerate(data.rows):
+            value = row[i]
+            if value is not None:
+                X[r, j] = float(value) if codes is None else codes[value]
+    return X, chosen
+
+
+def to_xy(data: ArffData, class_index: int = -1) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Features, class codes and feature names; the class is ``class_index`` (Weka: the last)."""
+    if not -len(data.attributes) <= class_index < len(data.attributes):
+        raise DatasetError(f"class index {class_index} is out of range for "
+                           f"{len(data.attributes)} attributes", where=data.relation)
+    target = data.attributes[class_index]
+    features = [a.name for a in data.attributes
+                if a is not target and a.kind in ("numeric", "nominal")]
+    X, names = to_arrays(data, features)
+    y, _ = to_arrays(data, [target.name])
+    return X, y[:, 0], names

@@ -1,0 +1,251 @@
+"""semrob's own demonstration format: a folder with a manifest, sensor CSVs and a truth sidecar.
+
+```
+demo/
+  demonstration.json     manifest (below)
+  mocap.csv              time,<entity>_x,<entity>_y,<entity>_z,...   (metres; empty cell = no sample)
+  skin.csv               time,<hand>_proximity,<hand>_force,...      (optional; each in [0, 1])
+  truth/states.csv       time,hand,motion,acted_on,in_hand           (ground truth; loaders never need it)
+  truth/activities.csv   hand,start,end,activity                     (annotator 1)
+  truth/activities_annotator2.csv                                    (annotator 2, other boundaries)
+  video.avi, video.json  (optional) a rendering and its colour configuration
+```
+
+The manifest:
+
+```json
+{"format": "semrob-demonstration", "version": 1, "scenario": "sandwich", "name": "...",
+ "variation": {"subject": "s1", "speed": "normal", "style": "common", "handedness": "right"},
+ "hands": ["left_hand", "right_hand"], "objects": {"bread_1": "semrob:Bread", ...},
+ "sensors": [{"name": "mocap", "file": "mocap.csv", "kind": "positions", "rate_hz": 100,
+              "clock_offset_s": 0.0}, ...],
+ "truth_rate_hz": 100, "seed": 1}
+```
+
+Columns are found by name. Every problem is one :class:`DatasetError` naming the file, and the
+row or column, and no value is ever filled in: an empty cell stays missing.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from semrob.errors import DatasetError
+from semrob.perception.tracks import SensorStream
+
+FORMAT = "semrob-demonstration"
+VERSION = 1
+MANIFEST = "demonstration.json"
+TRUTH_DIR = "truth"
+SENSOR_KINDS = ("positions", "skin")
+AXES = ("x", "y", "z")
+
+
+@dataclass
+class Demonstration:
+    """A demonstration as read: its manifest and its sensor streams (truth not included)."""
+
+    root: Path
+    manifest: dict[str, Any]
+    streams: list[SensorStream]
+
+    @property
+    def hands(self) -> list[str]:
+        """The hands (or end effectors) whose states are wanted."""
+        return list(self.manifest["hands"])
+
+    @property
+    def objects(self) -> dict[str, str]:
+        """Object name → ontology class (prefixed name or IRI)."""
+        return dict(self.manifest["objects"])
+
+    @property
+    def rate(self) -> float:
+        """The rate of the common timeline: the fastest positions sensor's."""
+        return max(float(s["rate_hz"]) for s in self.manifest["sensors"]
+                   if s["kind"] == "positions")
+
+
+@dataclass
+class Truth:
+    """Ground truth states per hand and frame, and two annotators' activity segments."""
+
+    times: np.ndarray
+    states: dict[str, list[tuple[str, str, str]]]  # hand → per frame (motion, acted_on, in_hand)
+    activities: dict[str, list[tuple[str, float, float, str]]] = field(default_factory=dict)
+
+
+def _manifest(root: Path) -> dict[str, Any]:
+    path = root / MANIFEST
+    if not root.is_dir():
+        raise DatasetError("no such demonstration folder", where=str(root))
+    if not path.is_file():
+        raise DatasetError(f"not a demonstration folder (no {MANIFEST})", where=str(root))
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise DatasetError(f"not JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
+    if manifest.get("format") != FORMAT:
+        raise DatasetError(f"format must be {FORMAT!r}", where=f"{path} key format")
+    if manifest.get("version") != VERSION:
+        raise DatasetError(f"version {manifest.get('version')!r} is not {VERSION}",
+                           where=f"{path} key version")
+    for key, kind in (("hands", list), ("objects", dict), ("sensors", list)):
+        if not isinstance(manifest.get(key), kind) or not manifest[key]:
+            raise DatasetError(f"key {key} must be a non-empty {kind.__name__}",
+                               where=f"{path} key {key}")
+    for i, sensor in enumerate(manifest["sensors"]):
+        for key in ("name", "file", "kind", "rate_hz"):
+            if key not in sensor:
+                raise DatasetError(f"sensor {i} has no {key!r}", where=f"{path} key sensors")
+        if sensor["kind"] not in SENSOR_KINDS:
+            raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
+                               where=f"{path} key sensors")
+    if not any(s["kind"] == "positions" for s in manifest["sensors"]):
+        raise DatasetError("no positions sensor", where=f"{path} key sensors")
+    return manifest
+
+
+def read_demonstration(root: Path | str) -> Demonstration:
+    """Read a demonstration folder: manifest and sensor streams, every column by name."""
+    root = Path(root)
+    manifest = _manifest(root)
+    entities = list(manifest["hands"]) + list(manifest["objects"])
+    streams = []
+    for sensor in manifest["sensors"]:
+        path = root / sensor["file"]
+        header, times, table = read_table(path)
+        channels: dict[str, np.ndarray] = {}
+        if sensor["kind"] == "positions":
+            for entity in entities:
+                cols = [f"{entity}_{a}" for a in AXES]
+                present = [c in header for c in cols]
+                if any(present) and not all(present):
+                    missing = cols[present.index(False)]
+                    raise DatasetError(f"column {missing} missing (the others of {entity} are "
+                                       "there)", where=str(path))
+                if all(present):
+                    channels[entity] = np.column_stack([table[:, header[c]] for c in cols])
+            unknown = [h for h in header if h != "time"
+                       and h.rsplit("_", 1)[0] not in entities]
+            if unknown:
+                raise DatasetError(f"column {unknown[0]} names no hand or object of the "
+                                   "manifest", where=str(path))
+        else:
+            for hand in manifest["hands"]:
+                cols = (f"{hand}_proximity", f"{hand}_force")
+                if all(c in header for c in cols):
+                    channels[f"{hand}.skin"] = (table[:, header[cols[0]]]
+                                                + table[:, header[cols[1]]]) / 2.0
+        if not channels:
+            raise DatasetError(f"no columns for the manifest's hands or objects in sensor "
+                               f"{sensor['name']!r}", where=str(path))
+        streams.append(SensorStream(name=sensor["name"], times=times, channels=channels,
+                                    clock_offset=float(sensor.get("clock_offset_s", 0.0)),
+                                    source=str(path)).checked())
+    seen = {name for s in streams for name in s.channels}
+    for hand in manifest["hands"]:
+        if hand not in seen:
+            raise DatasetError(f"no positions of hand {hand!r} in any sensor", where=str(root))
+    return Demonstration(root=root, manifest=manifest, streams=streams)
+
+
+def read_table(path: Path) -> tuple[dict[str, int], np.ndarray, np.ndarray]:
+    """A numeric CSV with a ``time`` column: (header → column, times, values); empty = NaN."""
+    if not path.is_file():
+        raise DatasetError("missing file", where=str(path))
+    with path.open(encoding="utf-8", newline="") as fh:
+        reader = csv.reader(fh)
+        header_row = next(reader, None)
+        if not header_row:
+            raise DatasetError("empty file", where=str(path))
+        header = {name.strip(): i for i, name in enumerate(header_row)}
+        if len(header) != len(header_row):
+            raise DatasetError("a column name appears twice", where=f"{path}:1")
+        if "time" not in header:
+            raise DatasetError("no time column", where=f"{path}:1")
+        rows = []
+        for line, cells in enumerate(reader, 2):
+            if not cells:
+                continue
+            if len(cells) != len(header_row):
+                raise DatasetError(f"{len(cells)} values for {len(header_row)} columns",
+                                   where=f"{path}:{line}")
+            row = []
+            for name, cell in zip(header_row, cells):
+                cell = cell.strip()
+                if cell == "":
+                    row.append(np.nan)
+                    continue
+                try:
+                    row.append(float(cell))
+                except ValueError:
+                    raise DatasetError(f"{cell!r} is not a number", where=f"{path}:{line} "
+                                       f"column {name.strip()}") from None
+            rows.append(row)
+    if not rows:
+        raise DatasetError("no data rows", where=str(path))
+    table = np.array(rows, dtype=np.float64)
+    return header, table[:, header["time"]], table
+
+
+def write_table(path: Path, columns: dict[str, np.ndarray]) -> None:
+    """Write a numeric CSV (NaN as an empty cell), columns in the order given."""
+    names = list(columns)
+    data = np.column_stack([np.asarray(columns[n], dtype=np.float64) for n in names])
+    with path.open("w", encoding="utf-8", newline="") as fh:
+        fh.write(",".join(names) + "\n")
+        for row in data:
+            fh.write(",".join("" if v != v else f"{v:.6g}" for v in row) + "\n")
+
+
+def write_manifest(root: Path, manifest: dict[str, Any]) -> None:
+    """Write ``demonstration.json``."""
+    full = {"format": FORMAT, "version": VERSION, **manifest}
+    (root / MANIFEST).write_text(json.dumps(full, indent=2) + "\n", encoding="utf-8")
+
+
+def write_truth(root: Path, truth: Truth) -> None:
+    """Write the ground-truth sidecar (states per frame, each annotator's segments)."""
+    folder = root / TRUTH_DIR
+    folder.mkdir(exist_ok=True)
+    with (folder / "states.csv").open("w", encoding="utf-8", newline="") as fh:
+        fh.write("time,hand,motion,acted_on,in_hand\n")
+        for hand, states in truth.states.items():
+            for t, (m, oa, oh) in zip(truth.times, states):
+                fh.write(f"{t:.6g},{hand},{m},{oa},{oh}\n")
+    for annotator, segments in truth.activities.items():
+        name = "activities.csv" if annotator == "annotator1" else f"activities_{annotator}.csv"
+        with (folder / name).open("w", encoding="utf-8", newline="") as fh:
+            fh.write("hand,start,end,activity\n")
+            for hand, start, end, activity in segments:
+                fh.write(f"{hand},{start:.6g},{end:.6g},{activity}\n")
+
+
+def read_truth(root: Path | str) -> Truth:
+    """Read the ground-truth sidecar of a generated demonstration."""
+    folder = Path(root) / TRUTH_DIR
+    path = folder / "states.csv"
+    if not path.is_file():
+        raise DatasetError("no ground truth (truth/states.csv)", where=str(root))
+    states: dict[str, list[tuple[str, str, str]]] = {}
+    times: dict[str, list[float]] = {}
+    with path.open(encoding="utf-8", newline="") as fh:
+        for row in csv.DictReader(fh):
+            states.setdefault(row["hand"], []).append((row["motion"], row["acted_on"],
+                                                       row["in_hand"]))
+            times.setdefault(row["hand"], []).append(float(row["time"]))
+    activities = {}
+    for file in sorted(folder.glob("activities*.csv")):
+        annotator = "annotator1" if file.stem == "activities" else file.stem.split("_", 1)[1]
+        with file.open(encoding="utf-8", newline="") as fh:
+            activities[annotator] = [(r["hand"], float(r["start"]), float(r["end"]),
+                                      r["activity"]) for r in csv.DictReader(fh)]
+    first = next(iter(times.values()))
+    return Truth(times=np.array(first), states=states, activities=activities)

@@ -1,0 +1,131 @@
+"""From a demonstration folder to per-hand states: read, align, ask the ontology, detect.
+
+The only knowledge the detector needs from the knowledge base is which objects are tools; it is
+asked of the taxonomy (``subsumes(class, semrob:Tool)``), never of a hard-coded list, and an
+object whose class the ontology does not know is refused by name.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from semrob.datasets.demonstration import Demonstration, Truth, read_demonstration
+from semrob.errors import UnknownTermError
+from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
+                                        Frames, OnlineDetector, States)
+from semrob.perception.tracks import DEFAULT_MAX_GAP, align
+
+TOOL_CLASS = "semrob:Tool"
+
+
+@dataclass
+class Perceived:
+    """Per-hand states of one demonstration."""
+
+    demonstration: Demonstration
+    states: dict[str, States]
+
+
+def tool_flags(kb, objects: dict[str, str]) -> dict[str, bool]:
+    """Object name → whether its class is a kind of Tool in the knowledge base."""
+    flags = {}
+    for name, cls in objects.items():
+        try:
+            iri = kb.require_class(cls)
+        except UnknownTermError:
+            raise UnknownTermError(f"object {name} has class {cls}, which the ontology does "
+                                   "not know", where=name) from None
+        flags[name] = kb.subsumes(iri, TOOL_CLASS)
+    return flags
+
+
+def frames_of(demo: Demonstration, tools: dict[str, bool], *,
+              max_gap: float = DEFAULT_MAX_GAP) -> dict[str, Frames]:
+    """Each hand's detector input on the demonstration's common timeline."""
+    timeline = align(demo.streams, demo.rate, max_gap=max_gap)
+    names = list(demo.objects)
+    n = len(timeline)
+    stacked = np.full((n, len(names), 3), np.nan)
+    for j, name in enumerate(names):
+        if name in timeline.channels:
+            stacked[:, j] = timeline.channels[name]
+    flags = np.array([tools[name] for name in names], dtype=bool)
+    frames = {}
+    for hand in demo.hands:
+        skin = timeline.channels.get(f"{hand}.skin")
+        frames[hand] = Frames(timeline.times, timeline.channels[hand], stacked, names, flags,
+                              skin=None if skin is None else skin.reshape(-1))
+    return frames
+
+
+def perceive(path: Path | str, kb, *, config: DetectorConfig | None = None,
+             online: bool = False, max_gap: float = DEFAULT_MAX_GAP) -> Perceived:
+    """States per hand: zero-phase offline, or frame by frame through the online detector."""
+    demo = read_demonstration(path)
+    frames = frames_of(demo, tool_flags(kb, demo.objects), max_gap=max_gap)
+    states = {}
+    for hand, f in frames.items():
+        if online:
+            states[hand] = run_online(f, config)
+        else:
+            states[hand] = AtomicPropertyDetector(config, zero_phase=True).detect(f)
+    return Perceived(demo, states)
+
+
+def run_online(frames: Frames, config: DetectorConfig | None = None) -> States:
+    """Push every frame through an :class:`OnlineDetector` and collect its answers."""
+    rate = float(1.0 / np.median(np.diff(frames.times)))
+    detector = OnlineDetector(frames.names, frames.tools, rate, config)
+    skin = frames.skin if frames.skin is not None else np.full(len(frames.times), np.nan)
+    hand, objects = frames.hand.tolist(), frames.objects.tolist()
+    out = np.array([detector.push(h, o, s) for h, o, s in zip(hand, objects, skin.tolist())],
+                   dtype=np.int64).reshape(-1, 3)
+    n = len(frames.times)
+    return States(frames.times, out[:, 0].astype(np.int8), out[:, 1].astype(np.int16),
+                  out[:, 2].astype(np.int16), list(frames.names), np.full(n, np.nan),
+                  np.full((n, len(frames.names)), np.nan))
+
+
+def write_states(path: Path | str, states: dict[str, States]) -> None:
+    """``time,hand,motion,acted_on,in_hand`` per hand and frame (the truth sidecar's format)."""
+    with Path(path).open("w", encoding="utf-8", newline="") as fh:
+        out = csv.writer(fh)
+        out.writerow(["time", "hand", "motion", "acted_on", "in_hand"])
+        for hand, s in states.items():
+            for i in range(len(s)):
+                out.writerow([f"{s.times[i]:.6g}", hand, *s.names(i)])
+
+
+@dataclass
+class Agreement:
+    """How often detected states equal the ground truth, per hand and overall."""
+
+    per_hand: dict[str, float]
+    frames: int
+    unknown: int
+
+    @property
+    def overall(self) -> float:
+        """Agreement over all hands' frames."""
+        return float(np.mean(list(self.per_hand.values()))) if self.per_hand else 0.0
+
+
+def agreement(perceived: Perceived, truth: Truth) -> Agreement:
+    """Frame-by-frame agreement on the common frames (times matched to the nearest frame)."""
+    per_hand, frames, unknown = {}, 0, 0
+    for hand, s in perceived.states.items():
+        if hand not in truth.states:
+            continue
+        expected = truth.states[hand]
+        idx = np.clip(np.searchsorted(truth.times, s.times - 0.5 / 100.0), 0,
+                      len(expected) - 1)
+        got = [s.names(i) for i in range(len(s))]
+        same = [g == expected[j] for g, j in zip(got, idx)]
+        per_hand[hand] = float(np.mean(same))
+        frames += len(same)
+        unknown += sum(g[0] == MOTION_NAMES[-1] for g in got)
+    return Agreement(per_hand, frames, unknown)

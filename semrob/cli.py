@@ -16,6 +16,7 @@ import click
 from semrob import vocab
 from semrob.errors import ValidationError
 from semrob.cli_behaviour import behaviour
+from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, _fail_cleanly, _kb_path, _open,
                                _progress_bar, _stderr_console)
 
@@ -303,6 +304,8 @@ def demo(keep: Path | None) -> None:
 
 
 cli.add_command(behaviour)
+cli.add_command(perceive)
+cli.add_command(datasets)
 
 
 def main() -> None:

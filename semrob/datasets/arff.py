@@ -166,7 +166,7 @@ def read_arff(path: Path | str) -> ArffData:
     if not path.is_file():
         raise DatasetError("missing file", where=str(path))
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as exc:
         raise DatasetError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
                            where=str(path)) from None
@@ -471,8 +471,12 @@ def to_arrays(data: ArffData, attributes: Sequence[str] | None = None
                                "form", where=data.relation)
         for r, row in enumerate(data.rows):
             value = row[i]
-            if value is not None:
-                X[r, j] = float(value) if codes is None else codes[value]
+            if value is None:
+                continue
+            if codes is not None and value not in codes:
+                raise DatasetError(f"{value!r} is not a value of nominal attribute "
+                                   f"{attribute.name!r}", where=f"{data.relation} row {r}")
+            X[r, j] = float(value) if codes is None else codes[value]
     return X, chosen
 
 

@@ -99,8 +99,12 @@ def read_motion_log(path: Path | str) -> list[MotionSegment]:
     path = Path(path)
     if not path.is_file():
         raise DatasetError("missing file", where=str(path))
-    lines = [(row, line) for row, line in
-             enumerate(path.read_text(encoding="utf-8").splitlines(), 1) if line.strip()]
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise DatasetError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
+                           where=str(path)) from None
+    lines = [(row, line) for row, line in enumerate(text.splitlines(), 1) if line.strip()]
     if not lines:
         raise DatasetError("empty file: no header", where=f"{path}:1")
     header_row, header_line = lines[0]

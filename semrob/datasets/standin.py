@@ -130,14 +130,16 @@ def _packing(style: str) -> Scene:
 
 
 def _table_setting(style: str) -> Scene:
-    objects = {"cup_1": ("semrob:Cup", (0.5, 0.4, 0.05)), "plate_1": ("semrob:Plate", (0.45, 0.2, 0.01)),
+    # Cupboard things on each hand's own side, so the hands' paths never cross.
+    objects = {"cup_1": ("semrob:Cup", (0.5, 0.4, 0.05)),
+               "plate_1": ("semrob:Plate", (-0.5, 0.35, 0.01)),
                "spoon_1": ("semrob:Spoon", (0.55, 0.0, 0.01))}
     right = [Phase("idle", 0.8), Phase("reach", 1.5, "cup_1"), Phase("take", 0.6, "cup_1"),
-             Phase("carry", 1.8, to=(-0.1, 0.2, 0.05)), Phase("release", 0.8),
+             Phase("carry", 1.8, to=(0.1, 0.3, 0.05)), Phase("release", 0.8),
              Phase("reach", 1.4, "spoon_1"), Phase("take", 0.6, "spoon_1"),
-             Phase("carry", 1.6, to=(-0.2, 0.05, 0.01)), Phase("release", 0.8), Phase("idle", 1.0)]
+             Phase("carry", 1.6, to=(0.2, 0.1, 0.01)), Phase("release", 0.8), Phase("idle", 1.0)]
     left = [Phase("idle", 1.6), Phase("reach", 1.6, "plate_1"), Phase("take", 0.6, "plate_1"),
-            Phase("carry", 1.8, to=(-0.3, 0.2, 0.01)), Phase("release", 0.8), Phase("idle", 4.0)]
+            Phase("carry", 1.8, to=(-0.15, 0.25, 0.01)), Phase("release", 0.8), Phase("idle", 4.0)]
     return Scene(objects, {"left_hand": left, "right_hand": right})
 
 
@@ -159,15 +161,16 @@ def _kth(style: str) -> Scene:
     elif action == "Hammer":
         objects["nail_1"] = ("semrob:Something", (-0.1, 0.25, 0.01))
         target = "nail_1"
-    script = [Phase("idle", 0.8), Phase("reach", 1.3, f"{obj}_1"), Phase("take", 0.6, f"{obj}_1")]
+    # KTH clips are short single actions: a still start and end around one long action.
+    script = [Phase("idle", 1.2), Phase("reach", 1.3, f"{obj}_1"), Phase("take", 0.6, f"{obj}_1")]
     if action == "Open":
-        script += [Phase("tool", 2.0, f"{obj}_1", label="Open", stroke="lift")]
+        script += [Phase("tool", 3.0, f"{obj}_1", label="Open", stroke="lift")]
     else:
-        script += [Phase("carry", 1.3, target, to=(-0.08, 0.25, 0.14)),
-                   Phase("tool", 2.0, target, label=action,
+        script += [Phase("carry", 1.3, target, to=(-0.08, 0.25, 0.09)),
+                   Phase("tool", 3.0, target, label=action,
                          stroke="lift" if action == "Pour" else "saw")]
     script += [Phase("carry", 1.2, to=(0.2, 0.15, 0.03)), Phase("release", 0.8),
-               Phase("idle", 0.8)]
+               Phase("idle", 1.2)]
     return Scene(objects, {"right_hand": script})
 
 
@@ -183,13 +186,13 @@ def _object_pairs(style: str) -> Scene:
     first, first_class, second, second_class, action = OBJECT_PAIRS[index]
     objects = {f"{first}_1": (first_class, (0.25, 0.1, 0.03)),
                f"{second}_1": (second_class, (-0.1, 0.25, 0.04))}
-    script = [Phase("idle", 0.8), Phase("reach", 1.3, f"{first}_1"),
+    script = [Phase("idle", 1.2), Phase("reach", 1.3, f"{first}_1"),
               Phase("take", 0.6, f"{first}_1"),
-              Phase("carry", 1.4, f"{second}_1", to=(-0.07, 0.25, 0.12)),
-              Phase("tool", 2.0, f"{second}_1", label=action,
+              Phase("carry", 1.4, f"{second}_1", to=(-0.07, 0.25, 0.09)),
+              Phase("tool", 3.0, f"{second}_1", label=action,
                     stroke="circle" if action in ("Stir", "Screw") else "lift"),
               Phase("carry", 1.2, to=(0.25, 0.1, 0.03)), Phase("release", 0.8),
-              Phase("idle", 0.8)]
+              Phase("idle", 1.2)]
     return Scene(objects, {"right_hand": script})
 
 
@@ -271,9 +274,11 @@ def play(scene: Scene, subject: Subject, *, speed: float = 1.0, mirror: bool = F
                     offset = np.column_stack([0.025 * np.sin(omega * tt), 0 * tt,
                                               0.025 * (1 - np.cos(omega * tt))])
                 elif phase.stroke == "lift":
-                    slow = omega / 2
-                    offset = np.column_stack([0.02 * np.sin(slow * tt), 0.015 * np.sin(2 * slow * tt),
-                                              0.025 * (1 - np.cos(slow * tt))])
+                    slow = omega * 0.75
+                    # Slow, but well above the speed threshold all the way round.
+                    offset = np.column_stack([0.035 * np.sin(slow * tt),
+                                              0.03 * np.sin(2 * slow * tt),
+                                              0.03 * (1 - np.cos(slow * tt))])
                 else:
                     offset = np.column_stack([0.04 * np.sin(omega * tt),
                                               0.02 * np.sin(2 * omega * tt), 0 * tt])
@@ -438,8 +443,9 @@ def _write_sensors(root: Path, scene: Scene, played: Played, hands: list[str],
 def variations(scenario: str) -> list[tuple[str, Variation]]:
     """The standard set of variations generated for a scenario (name, variation)."""
     out = []
+    first = STYLES[scenario][0]
     for subject in SUBJECTS:
-        out.append((f"{subject.name}-normal", Variation(subject)))
+        out.append((f"{subject.name}-normal", Variation(subject, style=first)))
     if scenario in ("sandwich", "pancake"):
         out.append(("s1-fast", Variation(SUBJECTS[0], speed="fast")))
         out.append(("s2-left", Variation(SUBJECTS[1], handedness="left")))

@@ -122,8 +122,18 @@ class TumKitchen:
 def _read_table(path: Path) -> tuple[list[str], list[tuple[int, list[str]]]]:
     if not path.is_file():
         raise DatasetError("missing file", where=str(path))
-    with path.open(encoding="utf-8", newline="") as fh:
-        lines = list(enumerate(csv.reader(fh), 1))
+    lines: list[tuple[int, list[str]]] = []
+    with path.open(encoding="utf-8-sig", newline="") as fh:
+        reader = csv.reader(fh, strict=True)  # a stray quote is an error, not a mangled cell
+        try:
+            for cells in reader:
+                lines.append((reader.line_num, cells))
+        except csv.Error as exc:
+            raise DatasetError(f"not readable as CSV: {exc}",
+                               where=f"{path}:{reader.line_num}") from None
+        except UnicodeDecodeError as exc:
+            raise DatasetError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
+                               where=str(path)) from None
     lines = [(row, cells) for row, cells in lines if any(c.strip() for c in cells)]
     if not lines:
         raise DatasetError("empty file: no header", where=f"{path}:1")
@@ -221,8 +231,8 @@ def read_poses(path: Path | str, parts: Sequence[str] | None = None) -> Poses:
         instances[k] = _instance(cells[i_instance], path, row)
         time[k] = _number(cells[i_time], path, row, TIME, allow_empty=False)
         if k and time[k] < time[k - 1]:
-            raise DatasetError(f"time goes backwards: {cells[i_time]} after {time[k - 1]!r}",
-                               where=f"{path}:{row}:{TIME}")
+            raise DatasetError(f"time goes backwards: {cells[i_time]} after "
+                               f"{float(time[k - 1])!r}", where=f"{path}:{row}:{TIME}")
         for j, part_columns in enumerate(columns):
             for a, c in enumerate(part_columns):
                 positions[k, j, a] = _number(cells[c], path, row, header[c], allow_empty=True)

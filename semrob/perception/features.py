@@ -35,8 +35,9 @@ def _gray(window: np.ndarray, where: str) -> np.ndarray:
     return np.ascontiguousarray(window, dtype=np.float32)
 
 
-def gradient_orientation_pyramid(window: np.ndarray, *, bins: int = 4, levels: int = 4) -> np.ndarray:
-    """The HOG-like pyramid of METHODS.md §2: per-cell orientation histograms, level 1 to L, concatenated.
+def gradient_orientation_pyramid(window: np.ndarray, *, bins: int = 4,
+                                 levels: int = 4) -> np.ndarray:
+    """The HOG-like pyramid of METHODS.md §2: per-cell orientation histograms, levels 1..L.
 
     The gradient comes from 3×3 Sobel filters (mirrored borders); its orientation
     Φ = arctan(∂W/∂y / ∂W/∂x) is folded into [0, π), so a dark-to-light and a light-to-dark edge
@@ -84,14 +85,15 @@ def gradient_orientation_pyramid(window: np.ndarray, *, bins: int = 4, levels: i
 def colour_histogram(image_bgr: np.ndarray, *, bins: tuple[int, int, int] = (8, 8, 8),
                      mask: np.ndarray | None = None,
                      space: Literal["hsv", "bgr"] = "hsv") -> np.ndarray:
-    """The joint 3-D colour histogram of a BGR uint8 image (under ``mask``), flattened, summing to 1."""
+    """The joint 3-D colour histogram of a BGR uint8 image (under ``mask``), flattened, sum 1."""
     where = "colour_histogram"
     image = np.asarray(image_bgr)
     if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
-        raise DatasetError(f"expected an (H, W, 3) uint8 BGR image, got {image.shape} {image.dtype}",
-                           where=where)
+        raise DatasetError(f"expected an (H, W, 3) uint8 BGR image, got {image.shape} "
+                           f"{image.dtype}", where=where)
     if space not in _HIST_RANGES:
-        raise DatasetError(f"space must be one of {sorted(_HIST_RANGES)}, got {space!r}", where=where)
+        raise DatasetError(f"space must be one of {sorted(_HIST_RANGES)}, got {space!r}",
+                           where=where)
     if len(bins) != 3 or any(isinstance(b, bool) or not isinstance(b, int) or b < 1 for b in bins):
         raise DatasetError(f"bins must be three positive integers, got {bins!r}", where=where)
     if mask is not None:

@@ -1,4 +1,4 @@
-"""Colour-blob tracking of objects and skin-colour tracking of hands, from a video file to pixel tracks.
+"""Colour-blob tracking of objects and skin-colour tracking of hands: a video file to pixel tracks.
 
 The perception of Ramirez-Amaro et al. (METHODS.md §1) and of Sun et al. (§3) is colour based:
 each object class has a colour, the hands are skin coloured, and what the reasoning needs is
@@ -8,14 +8,21 @@ from the tracks (:func:`pixels_to_metres` puts them in metres on the table plane
 
 Per frame: one HSV conversion, one ``cv2.inRange`` per colour, a morphological opening that drops
 specks and the thin rims of blended colour that JPEG compression leaves around every edge, and
-``cv2.connectedComponentsWithStats`` over the box around the mask's set pixels. The largest ``counts[class]`` blobs of each class (the
-largest ``hands`` skin blobs) are matched to that class's tracks by minimum total distance
-(``scipy.optimize.linear_sum_assignment``), each pair gated: a blob farther from a track's last
-position than ``max_jump`` pixels per frame elapsed since the track was last seen is never given
-to it. Matching is within a class only, so a hand that holds (and hides part of) an object cannot
-take the object's identity, and the gate keeps two hands, or two objects of one class, from
-trading names when their blobs touch and part again. A position is the centroid of the *visible*
-part of a blob: an object partly covered by the hand holding it reads a little off its centre.
+``cv2.connectedComponentsWithStats`` over the box around the mask's set pixels. The largest
+``counts[class]`` blobs of each class (the largest ``hands`` skin blobs) are matched to that
+class's tracks by minimum total distance (``scipy.optimize.linear_sum_assignment``), each pair
+gated: a blob farther from a track's last position than ``max_jump`` pixels per frame elapsed since
+the track was last seen is never given to it. Matching is within a class only, so a hand that holds
+(and hides part of) an object cannot take the object's identity, and the gate keeps two hands, or
+two objects of one class, from trading names when their blobs touch and part again. A position is
+the centroid of the *visible* part of a blob: an object partly covered by the hand holding it reads
+a little off its centre.
+
+Names: ``<class>_<k>`` for objects, k from 1 in order of first appearance (left to right within
+a frame); every configured name is in the result, all NaN if never seen. New identities are made
+only until a class has its count, so a track that loses its object (out of frame, hidden) keeps
+its name and takes the next blob within its widened gate. Hands are ``left_hand`` (smaller x in
+the first frame both are seen) and ``right_hand``; a single configured hand is ``right_hand``.
 
 For speed the frame is reduced by ``downscale`` (nearest neighbour, so no colour is blended)
 before any colour work; centroids and areas are scaled back to full-resolution pixels.
@@ -65,7 +72,8 @@ class ColourRange:
                 raise DatasetError(f"ColourRange.{name} {(h, s, v)} is outside H 0-179, S/V 0-255")
             object.__setattr__(self, name, (h, s, v))
         if self.lower[1] > self.upper[1] or self.lower[2] > self.upper[2]:
-            raise DatasetError(f"ColourRange lower {self.lower} exceeds upper {self.upper} in S or V")
+            raise DatasetError(f"ColourRange lower {self.lower} exceeds upper {self.upper} "
+                               "in S or V")
 
     @property
     def wraps(self) -> bool:
@@ -102,17 +110,13 @@ PALETTE: dict[str, tuple[ColourRange, tuple[int, int, int]]] = {
 }
 
 
-def _default_skin() -> ColourRange:
-    return DEFAULT_SKIN
-
-
 @dataclass
 class VideoConfig:
-    """What to track: colour per object class, how many of each, the hands, and the tracker's gates."""
+    """What to track: a colour per object class, how many of each, the hands, and the gates."""
 
     objects: dict[str, ColourRange]
     counts: dict[str, int] = field(default_factory=dict)  # a class left out counts 1
-    skin: ColourRange = field(default_factory=_default_skin)
+    skin: ColourRange = DEFAULT_SKIN
     hands: int = 2
     min_area: int = 30  # full-resolution pixels
     max_jump: float = 80.0  # pixels per frame elapsed since a track was last seen
@@ -141,6 +145,8 @@ class VideoConfig:
             raise DatasetError("'skin' is not a ColourRange", where=where)
         if isinstance(self.hands, bool) or self.hands not in (0, 1, 2):
             raise DatasetError("'hands' must be 0, 1 or 2", where=where)
+        if not self.objects and not self.hands:
+            raise DatasetError("nothing to track: no 'objects' and 'hands' is 0", where=where)
         for name, low in (("min_area", 0), ("downscale", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
@@ -165,7 +171,7 @@ class VideoConfig:
 
     @classmethod
     def from_json(cls, data: dict, *, where: str | None = None) -> "VideoConfig":
-        """A config from the dict :meth:`to_json` writes; any bad or missing key is a DatasetError."""
+        """A config from the dict :meth:`to_json` writes; a bad or missing key is a DatasetError."""
         if not isinstance(data, dict):
             raise DatasetError("a video config must be a JSON object", where=where)
         known = {"objects", "counts", "skin", "hands", "min_area", "max_jump",
@@ -176,8 +182,8 @@ class VideoConfig:
                                    where=where)
         if "objects" not in data:
             raise DatasetError("missing key 'objects'", where=where)
-        if not isinstance(data["objects"], dict) or not data["objects"]:
-            raise DatasetError("'objects' must be a non-empty object of colour ranges", where=where)
+        if not isinstance(data["objects"], dict):
+            raise DatasetError("'objects' must be an object of class -> colour range", where=where)
         kwargs = {k: data[k] for k in known - {"objects", "counts", "skin"} if k in data}
         kwargs["objects"] = {label: _colour_from_json(value, f"objects.{label}", where)
                              for label, value in data["objects"].items()}
@@ -197,7 +203,8 @@ class VideoConfig:
 
 def _colour_from_json(value, key: str, where: str | None) -> ColourRange:
     if not isinstance(value, dict) or set(value) != {"lower", "upper"}:
-        raise DatasetError(f"'{key}' must be an object with exactly 'lower' and 'upper'", where=where)
+        raise DatasetError(f"'{key}' must be an object with exactly 'lower' and 'upper'",
+                           where=where)
     try:
         return ColourRange(tuple(value["lower"]), tuple(value["upper"]))
     except (DatasetError, TypeError) as error:
@@ -373,7 +380,7 @@ def _frames(path: Path) -> tuple[Iterator[np.ndarray], float, tuple[int, int]]:
 
 def track_video(path: Path | str, config: VideoConfig, *,
                 progress: Callable[[int], None] | None = None) -> VideoTracks:
-    """Track ``config``'s objects and hands through a video file; ``progress(frames_done)`` per frame."""
+    """Track ``config``'s objects and hands through a video; ``progress(frames_done)`` per frame."""
     return _track(Path(path), config, make_detector(config), progress)
 
 
@@ -446,8 +453,9 @@ class RenderEntity:
 _SHIFT = 4  # sub-pixel bits for cv2 drawing, so paths are drawn where they are, not rounded
 
 
-def render_video(path: Path | str, *, entities: list[RenderEntity], size: tuple[int, int] = (640, 480),
-                 fps: float = 30.0, background: tuple[int, int, int] = (235, 235, 235)) -> Path:
+def render_video(path: Path | str, *, entities: list[RenderEntity],
+                 size: tuple[int, int] = (640, 480), fps: float = 30.0,
+                 background: tuple[int, int, int] = (235, 235, 235)) -> Path:
     """Draw entities (objects as discs, then hands as ellipses over them) into an MJPG .avi."""
     path = Path(path)
     if not entities:
@@ -474,7 +482,8 @@ def render_video(path: Path | str, *, entities: list[RenderEntity], size: tuple[
     ordered = sorted(entities, key=lambda e: e.kind == "hand")
     one = 1 << _SHIFT
     paths = [np.clip(np.asarray(e.positions, dtype=float), -1e4, 1e4) * one for e in ordered]
-    shown = [np.ones(n, bool) if e.visible is None else np.asarray(e.visible, bool) for e in ordered]
+    shown = [np.ones(n, bool) if e.visible is None else np.asarray(e.visible, bool)
+             for e in ordered]
     canvas = np.empty((int(height), int(width), 3), np.uint8)
     try:
         for i in range(n):

@@ -76,6 +76,72 @@ def perceive(path: Path | str, kb, *, config: DetectorConfig | None = None,
     return Perceived(demo, states)
 
 
+VIDEO_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv")
+
+
+def perceive_any(path: Path | str, kb, *, config: DetectorConfig | None = None,
+                 online: bool = False) -> Perceived:
+    """A demonstration folder, or a video file with its colour configuration beside it."""
+    path = Path(path)
+    if path.suffix.lower() in VIDEO_SUFFIXES:
+        return perceive_video(path, kb, config=config, online=online)
+    return perceive(path, kb, config=config, online=online)
+
+
+def video_config_path(video: Path) -> Path:
+    """Where a video's colour configuration lives: the same name with ``.json``."""
+    return video.with_suffix(".json")
+
+
+def video_frames(video: Path, kb, *, progress=None) -> dict[str, Frames]:
+    """Track a video's hands and objects and turn them into detector frames (metres, z = 0)."""
+    from semrob.perception import video as vid
+    config = vid.load_video_config(video_config_path(video))
+    tracks = vid.track_video(video, config, progress=progress)
+    metres = vid.pixels_to_metres(tracks, config.metres_per_pixel)
+    objects = {name: cls for name, cls in tracks.classes.items() if cls != "hand"}
+    ontology = {name: (cls if ":" in cls else f"semrob:{cls[:1].upper()}{cls[1:]}")
+                for name, cls in objects.items()}
+    tools = tool_flags(kb, ontology)
+    names = sorted(objects)
+    stacked = np.stack([metres[n] for n in names], axis=1) if names else np.empty(
+        (len(tracks.times), 0, 3))
+    flags = np.array([tools[n] for n in names], dtype=bool)
+    return {hand: Frames(tracks.times, metres[hand], stacked, names, flags)
+            for hand in sorted(tracks.classes) if tracks.classes[hand] == "hand"}
+
+
+def perceive_video(video: Path, kb, *, config: DetectorConfig | None = None,
+                   online: bool = False) -> Perceived:
+    """States per hand from a video: colour-blob and skin tracking, then the detector."""
+    frames = video_frames(video, kb)
+    states = {hand: (run_online(f, config) if online else
+                     AtomicPropertyDetector(config, zero_phase=True).detect(f))
+              for hand, f in frames.items()}
+    return Perceived(None, states)
+
+
+def validate_tree(root: Path, kb) -> dict:
+    """Read every demonstration under ``root``; perceive it and compare with its truth."""
+    from semrob.datasets.demonstration import MANIFEST, read_truth
+    folders = sorted(p.parent for p in Path(root).rglob(MANIFEST))
+    if not folders:
+        from semrob.errors import DatasetError
+        raise DatasetError(f"no demonstrations ({MANIFEST}) under this folder", where=str(root))
+    rows, worst = [], 1.0
+    for folder in folders:
+        perceived = perceive(folder, kb)
+        manifest = perceived.demonstration.manifest
+        row = {"path": str(folder), "scenario": manifest.get("scenario"),
+               "variation": manifest.get("variation"), "agreement": {}}
+        if (folder / "truth" / "states.csv").is_file():
+            a = agreement(perceived, read_truth(folder))
+            row["agreement"] = a.per_hand
+            worst = min([worst, *a.per_hand.values()])
+        rows.append(row)
+    return {"demonstrations": rows, "worst_agreement": worst}
+
+
 def run_online(frames: Frames, config: DetectorConfig | None = None) -> States:
     """Push every frame through an :class:`OnlineDetector` and collect its answers."""
     rate = float(1.0 / np.median(np.diff(frames.times)))

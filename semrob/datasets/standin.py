@@ -23,13 +23,18 @@ from pathlib import Path
 
 import numpy as np
 
+import json
+
 from semrob.datasets import demonstration as fmt
 from semrob.errors import ValidationError
 from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
                                         Frames)
 
 RATE = 100.0
-GRASP_OFFSET = np.array([0.0, 0.0, 0.02])  # a held object's centre sits 2 cm below the hand
+# Where a held object's centre sits relative to the hand marker: below it, and towards the
+# hand's own side (so the two hands stay apart when both work on one object).
+GRASP_OFFSETS = {"left_hand": np.array([-0.025, 0.0, 0.02]),
+                 "right_hand": np.array([0.025, 0.0, 0.02])}
 REST = {"left_hand": np.array([-0.35, -0.25, 0.25]), "right_hand": np.array([0.35, -0.25, 0.25])}
 TOOLS = {"semrob:Knife", "semrob:Spoon", "semrob:Spatula", "semrob:HammerTool"}
 
@@ -85,7 +90,7 @@ def _sandwich(style: str) -> Scene:
                "plate_1": ("semrob:Plate", (-0.25, 0.2, 0.01))}
     hold = Phase("hold", 5.0, "bread_1")
     right = [Phase("idle", 1.0), Phase("reach", 1.2, "knife_1"), Phase("take", 0.6, "knife_1"),
-             Phase("carry", 1.2, "bread_1", to=(0.06, 0.05, 0.08))]
+             Phase("carry", 1.2, "bread_1", to=(0.04, 0.05, 0.06))]
     if style == "presliced":
         objects["jam_1"] = ("semrob:Jam", (0.2, 0.3, 0.03))
         right += [Phase("tool", 3.0, "bread_1", label="Spread", stroke="saw")]
@@ -245,6 +250,7 @@ def play(scene: Scene, subject: Subject, *, speed: float = 1.0, mirror: bool = F
     # reaches for it.
     for hand in sorted(scripts):
         start = REST[hand] * np.array([1.0, 1.0, 1.0])
+        grasp = GRASP_OFFSETS[hand]
         hand_pos = np.tile(start, (n, 1))
         current = start.copy()
         carrying: str | None = None
@@ -257,9 +263,9 @@ def play(scene: Scene, subject: Subject, *, speed: float = 1.0, mirror: bool = F
             s = (span + 1) / steps
             if phase.kind in ("reach", "carry", "release"):
                 if phase.kind == "reach":
-                    goal = objects[phase.target][t_index] + GRASP_OFFSET
+                    goal = objects[phase.target][t_index] + grasp
                 elif phase.kind == "carry":
-                    goal = place(phase.to) + GRASP_OFFSET
+                    goal = place(phase.to) + grasp
                 else:
                     goal = current + np.array([0.0, -0.12, 0.2])
                 warped = _min_jerk(s ** subject.warp)
@@ -280,7 +286,7 @@ def play(scene: Scene, subject: Subject, *, speed: float = 1.0, mirror: bool = F
                                               0.03 * np.sin(2 * slow * tt),
                                               0.03 * (1 - np.cos(slow * tt))])
                 else:
-                    offset = np.column_stack([0.04 * np.sin(omega * tt),
+                    offset = np.column_stack([0.03 * np.sin(omega * tt),
                                               0.02 * np.sin(2 * omega * tt), 0 * tt])
                 hand_pos[t_index:stop] = current + offset
             else:
@@ -290,8 +296,8 @@ def play(scene: Scene, subject: Subject, *, speed: float = 1.0, mirror: bool = F
             if phase.kind == "release":
                 carrying = None
             if carrying is not None:
-                objects[carrying][t_index:] = hand_pos[t_index:stop][-1] - GRASP_OFFSET
-                objects[carrying][t_index:stop] = hand_pos[t_index:stop] - GRASP_OFFSET
+                objects[carrying][t_index:] = hand_pos[t_index:stop][-1] - grasp
+                objects[carrying][t_index:stop] = hand_pos[t_index:stop] - grasp
                 held[carrying][t_index:stop] = hand
             current = hand_pos[stop - 1].copy()
             segs.append((times[t_index], times[stop - 1] + 1 / RATE, phase.activity))
@@ -340,8 +346,13 @@ class Variation:
 
 
 def generate(scenario: str, out: Path | str, *, seed: int = 1, variation: Variation | None = None,
-             name: str | None = None) -> Path:
-    """Write one seeded demonstration of a scenario to ``out`` and return its folder."""
+             name: str | None = None, video: bool = False) -> Path:
+    """Write one seeded demonstration of a scenario to ``out`` and return its folder.
+
+    With ``video``, the scene is also rendered top-down as ``video.avi`` (30 fps, 640×480)
+    with its colour configuration ``video.json`` and the truth of what it shows
+    (``truth/video_states.csv``: the definitions on the drawn, flat positions).
+    """
     if scenario not in SCENARIOS:
         raise ValidationError(f"unknown scenario {scenario!r}; known: {', '.join(SCENARIOS)}",
                               where="scenario")
@@ -366,7 +377,74 @@ def generate(scenario: str, out: Path | str, *, seed: int = 1, variation: Variat
                       activities={"annotator1": _segments(played),
                                   "annotator2": _segments(played, rng, jitter=0.15)})
     fmt.write_truth(root, truth)
+    if video:
+        render(root, scene, played)
+        manifest["video"] = {"file": "video.avi", "config": "video.json"}
+        fmt.write_manifest(root, manifest)
     return root
+
+
+# ================================================================================================
+# Rendering a demonstration as video
+# ================================================================================================
+VIDEO_FPS = 30.0
+VIDEO_SIZE = (640, 480)
+METRES_PER_PIXEL = 0.002
+VIDEO_ORIGIN = (-0.64, -0.45)  # table point at the bottom-left pixel
+VIDEO_COLOURS = ("yellow", "blue", "green", "purple", "cyan", "red")
+
+
+def _class_label(name: str) -> str:
+    return name.rsplit("_", 1)[0]
+
+
+def render(root: Path, scene: Scene, played: Played) -> Path:
+    """Draw the scene top-down (objects as discs, hands in skin colour) and write its config."""
+    from semrob.perception import video as vid
+    times = np.arange(0.0, played.times[-1], 1.0 / VIDEO_FPS)
+    labels = sorted({_class_label(o) for o in scene.objects})
+    if len(labels) > len(VIDEO_COLOURS):
+        raise ValidationError(f"{len(labels)} object classes, only {len(VIDEO_COLOURS)} colours",
+                              where="render")
+    colour_of = {label: vid.PALETTE[c] for label, c in zip(labels, VIDEO_COLOURS)}
+
+    def pixels(entity: str) -> np.ndarray:
+        xyz = played.positions[entity]
+        x = np.interp(times, played.times, xyz[:, 0])
+        y = np.interp(times, played.times, xyz[:, 1])
+        return np.column_stack([(x - VIDEO_ORIGIN[0]) / METRES_PER_PIXEL,
+                                (VIDEO_SIZE[1] - 1) - (y - VIDEO_ORIGIN[1]) / METRES_PER_PIXEL])
+
+    # Tools are drawn small, so a knife at work covers little of the bread it cuts.
+    entities = [vid.RenderEntity(o, "object", colour_of[_class_label(o)][1],
+                                 9 if scene.objects[o][0] in TOOLS else 20, pixels(o))
+                for o in scene.objects]
+    entities += [vid.RenderEntity(h, "hand", vid.SKIN_BGR, 12, pixels(h))
+                 for h in sorted(played.segments)]
+    vid.render_video(root / "video.avi", entities=entities, size=VIDEO_SIZE, fps=VIDEO_FPS)
+    counts = {}
+    for o in scene.objects:
+        counts[_class_label(o)] = counts.get(_class_label(o), 0) + 1
+    config = vid.VideoConfig(objects={label: colour_of[label][0] for label in labels},
+                             counts=counts, hands=len(played.segments),
+                             metres_per_pixel=METRES_PER_PIXEL)
+    (root / "video.json").write_text(json.dumps(config.to_json(), indent=2) + "\n",
+                                     encoding="utf-8")
+    # What the video shows is flat: truth on the drawn positions (metres from the bottom-left).
+    flat = {}
+    for entity in played.positions:
+        px = pixels(entity)
+        flat[entity] = np.column_stack([px[:, 0] * METRES_PER_PIXEL,
+                                        ((VIDEO_SIZE[1] - 1) - px[:, 1]) * METRES_PER_PIXEL,
+                                        np.zeros(len(times))])
+    shown = Played(times=times, positions=flat, segments=played.segments, held=played.held)
+    states = truth_states(shown, scene)
+    with (root / fmt.TRUTH_DIR / "video_states.csv").open("w", encoding="utf-8") as fh:
+        fh.write("time,hand,motion,acted_on,in_hand\n")
+        for hand, rows in states.items():
+            for t, (m, oa, oh) in zip(times, rows):
+                fh.write(f"{t:.6g},{hand},{m},{oa},{oh}\n")
+    return root / "video.avi"
 
 
 def _segments(played: Played, rng: np.random.Generator | None = None, jitter: float = 0.0):

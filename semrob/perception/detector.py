@@ -248,7 +248,7 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
     held_by_skin = skin > cfg.skin_threshold
     # In hand: near; kept through occlusion while the palm still feels it.
     holding = _latch(near, (seen & ~near) | (~seen & ~held_by_skin[:, None]))
-    in_hand = _nearest(holding, distances)
+    in_hand = _held_longest(holding, distances)
     close = seen & (distances < cfg.acted_on_distance)
     acquire = close & (approach < -cfg.approach_speed) & moving[:, None]
     # Acted on from an approach until the object is out of reach, or reached: once it is at
@@ -267,6 +267,24 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
 
 
 OCCLUDED = 1e300  # the "distance" of an object held out of sight: after every seen one
+
+
+def _held_longest(holding: np.ndarray, distances: np.ndarray) -> np.ndarray:
+    """Per row, the object held since the earliest frame (ties: the nearest), else NONE.
+
+    A hand keeps what it holds: another object passing close (the knife in the other hand)
+    does not take its place.
+    """
+    n, k = holding.shape
+    if k == 0:
+        return np.full(n, NONE, dtype=np.int16)
+    idx = np.arange(n)[:, None]
+    began = np.concatenate([holding[:1], holding[1:] & ~holding[:-1]])
+    start = np.maximum.accumulate(np.where(began, idx, -1), axis=0).astype(np.float64)
+    key = np.where(holding, start + np.where(np.isnan(distances), 0.5, distances / 10.0), np.inf)
+    best = np.argmin(key, axis=1).astype(np.int16)
+    best[~holding.any(axis=1)] = NONE
+    return best
 
 
 def _nearest(mask: np.ndarray, distances: np.ndarray) -> np.ndarray:
@@ -346,6 +364,8 @@ class OnlineDetector:
         self._last_hand: list[float] | None = None
         self._last_dist: list[float | None] = [None] * k
         self._holding = [False] * k
+        self._hold_start = [0] * k
+        self._frame = 0
         self._engaged = [False] * k
         self._m = max(1, int(round(cfg.min_duration * rate)))
         self._accepted: tuple[int, int, int] | None = None
@@ -416,12 +436,22 @@ class OnlineDetector:
             near.append(is_near)
             close.append(is_close)
             acquire.append(is_close and slope < -cfg.approach_speed and moving)
+        t = self._frame
+        self._frame += 1
         for j in range(len(objects)):
             if near[j]:
+                if not self._holding[j]:
+                    self._hold_start[j] = t
                 self._holding[j] = True
             elif (seen_list[j] and not near[j]) or (not seen_list[j] and not held_by_skin):
                 self._holding[j] = False
-        in_hand = self._nearest(self._holding, distances)
+        in_hand, best_key = NONE, math.inf
+        for j in range(len(objects)):
+            if self._holding[j]:
+                d = distances[j]
+                key = float(self._hold_start[j]) + (0.5 if d != d else d / 10.0)
+                if key < best_key:
+                    in_hand, best_key = j, key
         for j in range(len(objects)):
             if acquire[j]:
                 self._engaged[j] = True

@@ -452,7 +452,14 @@ def _segments(played: Played, rng: np.random.Generator | None = None, jitter: fl
     for hand, segs in played.segments.items():
         bounds = [s for s, _, _ in segs[1:]]
         if rng is not None and jitter:
-            bounds = [b + rng.uniform(-jitter, jitter) for b in bounds]
+            # A second annotator moves each boundary, but never past 40% of a neighbour.
+            moved = []
+            for i, b in enumerate(bounds):
+                before = segs[i][1] - segs[i][0]
+                after = segs[i + 1][1] - segs[i + 1][0]
+                limit = min(jitter, 0.4 * before, 0.4 * after)
+                moved.append(b + rng.uniform(-limit, limit))
+            bounds = moved
         starts = [segs[0][0]] + bounds
         ends = bounds + [segs[-1][1]]
         for (_, _, activity), start, end in zip(segs, starts, ends):

@@ -247,3 +247,13 @@ def test_cli_refuses_unknown_objects_and_corrupt_video(tmp_path):
     result = semrob_cli("perceive", str(video), "--out", str(tmp_path / "v.csv"))
     assert result.returncode == 1 and "broken.avi" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_the_shipped_stand_in_sets_validate(kb):
+    root = Path(__file__).resolve().parent.parent / "datasets"
+    report = pw.validate_tree(root, kb)
+    scenarios = {row["scenario"] for row in report["demonstrations"]}
+    assert scenarios == set(standin.SCENARIOS)
+    assert report["worst_agreement"] >= 0.94
+    assert sum(f.stat().st_size for f in root.rglob("*") if f.is_file()) < 10 * 2**20
+    assert (root / "sandwich-video" / "s1-normal" / "video.avi").is_file()

@@ -154,7 +154,8 @@ class AtomicPropertyDetector:
         if self.zero_phase:
             # Offline, smooth the positions and differentiate after: the same filter (both are
             # linear), without filtfilt's edge transients on a noisy derivative.
-            velocity = np.column_stack([_derivative(smooth(b, a, hand[:, d]), rate, True)
+            positions = smooth(b, a, hand) if self.smoothing else hand
+            velocity = np.column_stack([_derivative(positions[:, d], rate, True)
                                         for d in range(3)])
         else:
             velocity = np.column_stack([smooth(b, a, _derivative(hand[:, d], rate, False))
@@ -165,7 +166,10 @@ class AtomicPropertyDetector:
         for j in range(k):
             delta = hand - frames.objects[:, j]
             raw[:, j] = np.sqrt(_sum_squares(delta[:, 0], delta[:, 1], delta[:, 2]))
-        distances = np.column_stack([smooth(b, a, raw[:, j]) for j in range(k)]) if k else raw
+        if self.zero_phase and self.smoothing:
+            distances = _zero_phase(b, a, raw) if k else raw
+        else:
+            distances = np.column_stack([smooth(b, a, raw[:, j]) for j in range(k)]) if k else raw
         approach = np.column_stack([_derivative(distances[:, j], rate, self.zero_phase)
                                     for j in range(k)]) if k else raw
         seen = ~np.isnan(frames.objects).any(axis=2)
@@ -218,15 +222,41 @@ def _causal(b, a, values: np.ndarray) -> np.ndarray:
     return out
 
 
+EDGE_WINDOW = 200  # samples refiltered with Gustafsson's method at each end of a run
+
+
 def _zero_phase(b, a, values: np.ndarray) -> np.ndarray:
-    """filtfilt over each known run (runs too short to pad are left unfiltered)."""
-    out = np.full(len(values), np.nan)
+    """filtfilt over each known run of a signal, or of the columns of a matrix.
+
+    Columns with the same missing samples are filtered together. Runs too short to pad are
+    left as they are. Gustafsson's initial conditions keep the ends of a run free of start-up
+    transients that would read as motion, but cost about ten times plain filtfilt; so a long
+    run is filtered plainly and only its two ends are refiltered with Gustafsson's method on a
+    short window, spliced in where the two agree (the filter forgets its start within a few
+    dozen samples).
+    """
+    matrix = values[:, None] if values.ndim == 1 else values
+    out = np.full(matrix.shape, np.nan)
+    finite = np.isfinite(matrix)
+    groups: dict[bytes, list[int]] = {}
+    for c in range(matrix.shape[1]):
+        groups.setdefault(np.packbits(finite[:, c]).tobytes(), []).append(c)
     pad = 3 * max(len(a), len(b))
-    for start, stop in _runs(np.isfinite(values)):
-        run = values[start:stop]
-        # Gustafsson's initial conditions: no padding transient at the ends of a recording.
-        out[start:stop] = filtfilt(b, a, run, method="gust") if len(run) > pad else run
-    return out
+    half = EDGE_WINDOW // 2
+    for cols in groups.values():
+        for start, stop in _runs(finite[:, cols[0]]):
+            run = matrix[start:stop][:, cols]
+            if len(run) <= pad:
+                smooth = run
+            elif len(run) <= 2 * EDGE_WINDOW:
+                smooth = filtfilt(b, a, run, axis=0, method="gust")
+            else:
+                smooth = filtfilt(b, a, run, axis=0)
+                smooth[:half] = filtfilt(b, a, run[:EDGE_WINDOW], axis=0, method="gust")[:half]
+                smooth[-half:] = filtfilt(b, a, run[-EDGE_WINDOW:], axis=0,
+                                          method="gust")[-half:]
+            out[start:stop, cols] = smooth
+    return out[:, 0] if values.ndim == 1 else out
 
 
 def _as_is(b, a, values: np.ndarray) -> np.ndarray:

@@ -32,6 +32,9 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(HERE))
+
+from results_md import replace_section  # noqa: E402
 
 
 def naive_grouping_seconds(rows, n_pairs: int) -> tuple[float, int]:
@@ -167,13 +170,7 @@ def write_section(r: dict) -> None:
         f"{100 * acc['weight']:.1f}% (≥ 93.8%), by height {100 * acc['height']:.1f}% "
         f"(≥ 87.6%); {acc['grouping_perfect']} of 190 category pairs split perfectly.", "",
         "Steps (s): " + ", ".join(f"{k} {v:.2f}" for k, v in r["steps_s"].items()) + ".", ""]
-    path = HERE / "RESULTS.md"
-    text = path.read_text() if path.exists() else "# Benchmark results\n\n"
-    start = text.find("## CY101")
-    if start >= 0:
-        end = text.find("\n## ", start + 1)
-        text = text[:start] + text[end + 1:] if end >= 0 else text[:start]
-    path.write_text(text.rstrip("\n") + "\n\n" + "\n".join(lines))
+    replace_section("CY101", lines)
 
 
 if __name__ == "__main__":

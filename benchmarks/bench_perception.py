@@ -31,6 +31,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+from results_md import replace_section  # noqa: E402
 
 
 def recording(n: int, k: int = 5, seed: int = 1):
@@ -164,13 +167,7 @@ def write_section(r: dict) -> None:
         f"{r['naive_push_median_us'] / r['push_median_us']:.1f}× | ≤ 20 µs | "
         f"{'yes' if r['push_median_us'] <= 20 else '**no**'} |",
         *_video_rows(r.get("video", {})), ""]
-    path = HERE / "RESULTS.md"
-    text = path.read_text() if path.exists() else "# Benchmark results\n\n"
-    start = text.find("## Perception")
-    if start >= 0:
-        end = text.find("\n## ", start + 1)
-        text = text[:start] + text[end + 1:] if end >= 0 else text[:start]
-    path.write_text(text.rstrip("\n") + "\n\n" + "\n".join(lines))
+    replace_section("Perception", lines)
 
 
 if __name__ == "__main__":

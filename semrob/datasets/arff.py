@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from semrob.datasets.files import read_text
 from semrob.errors import DatasetError
 
 KINDS = ("numeric", "nominal", "string", "date")
@@ -163,13 +164,7 @@ def _quoted(line: str, start: int, where: str) -> tuple[str, int]:
 def read_arff(path: Path | str) -> ArffData:
     """Read an ARFF file."""
     path = Path(path)
-    if not path.is_file():
-        raise DatasetError("missing file", where=str(path))
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DatasetError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
-                           where=str(path)) from None
+    text = read_text(path)
     return parse_arff(text, name=str(path))
 
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from semrob.datasets.labels import canonical_activity
+from semrob.datasets.files import read_text
 from semrob.errors import DatasetError
 
 COLUMNS = ("effector_name", "start_time", "end_time", "moving", "tool_use", "obj_acted_on",
@@ -97,13 +98,7 @@ def _object(text: str, where: str) -> str | None:
 def read_motion_log(path: Path | str) -> list[MotionSegment]:
     """Read a motion log, checking every row, into segments in file order."""
     path = Path(path)
-    if not path.is_file():
-        raise DatasetError("missing file", where=str(path))
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise DatasetError(f"not UTF-8 text ({exc.reason} at byte {exc.start})",
-                           where=str(path)) from None
+    text = read_text(path)
     lines = [(row, line) for row, line in enumerate(text.splitlines(), 1) if line.strip()]
     if not lines:
         raise DatasetError("empty file: no header", where=f"{path}:1")

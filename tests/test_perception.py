@@ -257,3 +257,18 @@ def test_the_shipped_stand_in_sets_validate(kb):
     assert report["worst_agreement"] >= 0.94
     assert sum(f.stat().st_size for f in root.rglob("*") if f.is_file()) < 10 * 2**20
     assert (root / "sandwich-video" / "s1-normal" / "video.avi").is_file()
+
+
+def test_table_setting_is_also_written_in_the_tum_kitchen_format(tmp_path):
+    from semrob.datasets import tum_kitchen
+    folder = standin.generate("table-setting", tmp_path / "ts", seed=2)
+    data = tum_kitchen.load_tum_kitchen(folder / "tum")
+    assert data.poses.parts == ["BEC", "HAL", "HAR"] and not data.quirks
+    raw = set(data.labels.raw["righthand"])
+    assert {"Reaching", "TakingSomething", "TakingSomeThing"} <= raw
+    assert set(data.labels.righthand) == {"Idle", "Reach", "Take", "PutSomethingSomewhere",
+                                          "Release"}
+    mocap = read_demonstration(folder)
+    hand = mocap.streams[0].channels["right_hand"]
+    np.testing.assert_allclose(np.nanmean(data.poses.part("HAR"), axis=0),
+                               np.nanmean(hand, axis=0), atol=0.01)

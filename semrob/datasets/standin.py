@@ -377,11 +377,52 @@ def generate(scenario: str, out: Path | str, *, seed: int = 1, variation: Variat
                       activities={"annotator1": _segments(played),
                                   "annotator2": _segments(played, rng, jitter=0.15)})
     fmt.write_truth(root, truth)
+    if scenario == "table-setting":
+        write_tum_kitchen(root / "tum", played, rng, noise=variation.noise)
     if video:
         render(root, scene, played)
         manifest["video"] = {"file": "video.avi", "config": "video.json"}
         fmt.write_manifest(root, manifest)
     return root
+
+
+# ================================================================================================
+# The TUM Kitchen format (table setting)
+# ================================================================================================
+# KnowRob's spellings, as the TUM Kitchen labels use them (both TakingSomething spellings occur).
+TUM_LABELS = {"Reach": "Reaching", "Take": ("TakingSomething", "TakingSomeThing"),
+              "PutSomethingSomewhere": "CarryingWhileLocomoting",
+              "Release": "ReleasingGraspOfSomething", "Idle": "IdleMotion"}
+TUM_PARTS = {"left_hand": "HAL", "right_hand": "HAR"}
+
+
+def write_tum_kitchen(folder: Path, played: Played, rng: np.random.Generator, *,
+                      noise: float) -> Path:
+    """``poses.csv`` (hands and the trunk, millimetres) and ``labels.csv`` of a played scene."""
+    from semrob.datasets import tum_kitchen as tum
+    folder.mkdir(parents=True, exist_ok=True)
+    n = len(played.times)
+    trunk = np.tile([0.0, -0.45, 1.0], (n, 1))  # the trunk stands before the table
+    parts = ["BEC"] + [TUM_PARTS[h] for h in sorted(played.segments)]
+    positions = np.stack([trunk] + [played.positions[h] for h in sorted(played.segments)], axis=1)
+    positions = positions + rng.normal(0.0, noise, positions.shape)
+    instances = np.arange(n, dtype=np.int64)
+    tum.write_poses(tum.Poses(instances, played.times.copy(), parts, positions), folder /
+                    tum.POSES_FILE)
+    columns = {"trunk": ["IdleMotion"] * n}
+    for hand, column in (("left_hand", "lefthand"), ("right_hand", "righthand")):
+        labels = ["IdleMotion"] * n
+        alternate = 0
+        for start, end, activity in played.segments.get(hand, []):
+            spelling = TUM_LABELS.get(activity, activity)
+            if isinstance(spelling, tuple):
+                spelling, alternate = spelling[alternate % 2], alternate + 1
+            first, stop = (int(i) for i in np.searchsorted(played.times, [start, end - 1e-9]))
+            stop = min(stop + 1, n)
+            labels[first:stop] = [spelling] * (stop - first)
+        columns[column] = labels
+    tum.write_labels(tum.labels_from_raw(instances, columns), folder / tum.LABELS_FILE)
+    return folder
 
 
 # ================================================================================================

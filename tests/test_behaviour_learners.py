@@ -127,6 +127,7 @@ def test_weighted_vote_counts_each_context_by_its_weight():
     np.testing.assert_array_equal(weighted_vote(answers, {"a": 0.5, "b": 1.0}), [0, 0, 1, 1])
     assert be.vote_weight(0.5) == 0.0 and be.vote_weight(0.4) == 0.0
     assert be.vote_weight(0.9) > be.vote_weight(0.7) > 0
+    assert be.vote_weight(0.9) == pytest.approx(be.vote_weight(0.9, "log-odds") ** 2)
     assert be.vote_weight(0.7, "accuracy") == 0.7
     with pytest.raises(ValidationError, match="weighting"):
         be.vote_weight(0.7, "cubic")

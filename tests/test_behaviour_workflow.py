@@ -41,9 +41,7 @@ def test_category_recognition_of_unseen_objects_reaches_the_published_891(evalua
 
 def test_orderings_reach_the_published_figures(evaluation):
     weight, height = evaluation.orderings["weight"], evaluation.orderings["height"]
-    # Published 93.8%. semrob averages 93.4% over seeds 1-6 (91.4-95.1%), short of it; the
-    # benchmark reports the figure against the target, this only guards against regressions.
-    assert weight.accuracy >= 0.90
+    assert weight.accuracy >= 0.938
     assert height.accuracy >= 0.876
     for o in (weight, height):
         assert len(o.sets) == 20 and all(len(m) == 5 for m in o.sets.values())

@@ -1,0 +1,623 @@
+"""C4.5 decision trees, faithful to Weka's J48 (Weka 3.6, J48 revision 8).
+
+What J48 does, and so what this does, step for step (DESIGN.md: semrob's own C4.5, checked
+against Weka itself):
+
+- a node becomes a leaf when it holds fewer than ``2 * min_leaf`` instances (by weight) or one
+  class only;
+- every attribute proposes a split: nominal attributes a multiway split (valid when at least
+  two branches hold ``min_leaf``), numeric ones the best binary split ``<= t`` whose sides each
+  hold ``minSplit = clip(0.1 * known / classes, min_leaf, 25)``, with the MDL correction
+  ``log2(candidates) / N`` taken off its information gain; gains are scaled by the known share;
+- among the splits whose gain reaches the average gain (less 1e-3), the best gain ratio wins;
+- instances whose value is missing go down every branch with fractional weights;
+- a numeric threshold is moved down to the largest training value not above it;
+- after growing: collapse (a subtree no better on training data than its root becomes a
+  leaf), then confidence-factor pruning with subtree raising (pessimistic error by the upper
+  confidence limit of the binomial, C4.5's ``addErrs``);
+- prediction sums the leaves' class distributions, missing values splitting the weight.
+
+Comparisons use Weka's tolerance (``Utils.eq``: 1e-6), ties break as Weka's do, and the
+confidence factor is rounded to a float as J48 stores it. The tree prints in J48's text format.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.special import ndtri
+
+from semrob.errors import ValidationError
+
+EPS = 1e-6
+LOG2 = math.log(2)
+
+
+def _eq(a: float, b: float) -> bool:
+    return a - b < EPS and b - a < EPS
+
+
+def _gr(a: float, b: float) -> bool:
+    return a - b > EPS
+
+
+def _sm(a: float, b: float) -> bool:
+    return b - a > EPS
+
+
+def _log_func(x: np.ndarray | float):
+    x = np.asarray(x, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(x < 1e-6, 0.0, x * np.log(np.where(x < 1e-6, 1.0, x)) / LOG2)
+    return out
+
+
+# ================================================================================================
+# Distributions (Weka's weka.classifiers.trees.j48.Distribution)
+# ================================================================================================
+class Dist:
+    """Class weights per bag (branch)."""
+
+    __slots__ = ("m",)
+
+    def __init__(self, m: np.ndarray) -> None:
+        self.m = m  # (bags, classes)
+
+    @property
+    def per_bag(self) -> np.ndarray:
+        return self.m.sum(axis=1)
+
+    @property
+    def per_class(self) -> np.ndarray:
+        return self.m.sum(axis=0)
+
+    @property
+    def total(self) -> float:
+        return float(self.m.sum())
+
+    def max_class(self, bag: int | None = None) -> int:
+        """Weka's maxClass: the first class with the most weight (strictly greater wins)."""
+        if bag is not None and not _gr(self.m[bag].sum(), 0):
+            bag = None  # an empty bag answers with the whole distribution's class
+        values = self.per_class if bag is None else self.m[bag]
+        best, best_value = 0, 0.0
+        for i, v in enumerate(values):
+            if _gr(v, best_value):
+                best, best_value = i, v
+        return best
+
+    def max_bag(self) -> int:
+        """Weka's maxBag: the *last* bag with the most weight (greater or equal wins)."""
+        best, best_value = -1, 0.0
+        for i, v in enumerate(self.per_bag):
+            if v - best_value > -EPS:
+                best, best_value = i, v
+        return best
+
+    def num_incorrect(self, bag: int | None = None) -> float:
+        values = self.per_class if bag is None else self.m[bag]
+        return float(values.sum() - values[self.max_class(bag)])
+
+    def check(self, min_leaf: float) -> bool:
+        """At least two bags hold ``min_leaf`` or more."""
+        return int(sum(1 for v in self.per_bag if v - min_leaf > -EPS)) > 1
+
+    def prob(self, cls: int, bag: int | None = None) -> float:
+        if bag is not None:
+            pb = self.m[bag].sum()
+            if _gr(pb, 0):
+                return float(self.m[bag, cls] / pb)
+        total = self.total
+        return float(self.per_class[cls] / total) if not _eq(total, 0) else 0.0
+
+
+def _old_ent(d: Dist) -> float:
+    return float(_log_func(d.total) - _log_func(d.per_class).sum())
+
+
+def _new_ent(d: Dist) -> float:
+    return float(-(_log_func(d.m).sum() - _log_func(d.per_bag).sum()))
+
+
+def _split_ent(d: Dist, total_with_unknown: float) -> float:
+    total = d.total
+    if not _gr(total, 0):
+        return 0.0
+    unknown = total_with_unknown - total
+    return float(-_log_func(d.per_bag).sum() - _log_func(unknown) + _log_func(total_with_unknown))
+
+
+def _info_gain(d: Dist, total_with_unknown: float, old_ent: float | None = None) -> float:
+    unknown_rate = (total_with_unknown - d.total) / total_with_unknown
+    numerator = ((_old_ent(d) if old_ent is None else old_ent) - _new_ent(d))
+    numerator = (1 - unknown_rate) * numerator
+    if _eq(numerator, 0):
+        return 0.0
+    return numerator / d.total
+
+
+def _gain_ratio(d: Dist, total_with_unknown: float, info_gain: float) -> float:
+    denominator = _split_ent(d, total_with_unknown)
+    if _eq(denominator, 0):
+        return 0.0
+    return info_gain / (denominator / total_with_unknown)
+
+
+def add_errs(N: float, e: float, CF: float) -> float:
+    """C4.5's pessimistic extra errors for ``e`` errors among ``N`` (Weka's Stats.addErrs)."""
+    if CF > 0.5:
+        return 0.0
+    if e < 1:
+        base = N * (1 - math.pow(CF, 1 / N))
+        if e == 0:
+            return base
+        return base + e * (add_errs(N, 1, CF) - base)
+    if e + 0.5 >= N:
+        return max(N - e, 0.0)
+    z = float(ndtri(1 - CF))
+    f = (e + 0.5) / N
+    r = (f + (z * z) / (2 * N) + z * math.sqrt((f / N) - (f * f / N) + (z * z / (4 * N * N)))) / (
+        1 + (z * z) / N)
+    return (r * N) - e
+
+
+# ================================================================================================
+# Splits
+# ================================================================================================
+@dataclass
+class _Split:
+    att: int
+    numeric: bool
+    dist: Dist
+    info_gain: float = 0.0
+    gain_ratio: float = 0.0
+    point: float = math.inf
+    n_subsets: int = 0
+
+    def which(self, values: np.ndarray) -> np.ndarray:
+        """Branch per value; -1 where missing."""
+        out = np.full(len(values), -1, dtype=np.int64)
+        known = ~np.isnan(values)
+        if self.numeric:
+            out[known] = np.where(values[known] <= self.point, 0, 1)
+        else:
+            out[known] = values[known].astype(np.int64)
+        return out
+
+    def weights(self) -> np.ndarray:
+        return self.dist.per_bag / self.dist.total
+
+
+@dataclass
+class _Data:
+    """A node's instances: row indices into the training arrays and their weights."""
+
+    rows: np.ndarray
+    w: np.ndarray
+
+    @property
+    def total(self) -> float:
+        return float(self.w.sum())
+
+
+class _Tree:
+    """The training arrays and the settings, shared by every node while a tree is built."""
+
+    def __init__(self, X, y, kinds, n_values, n_classes, min_leaf, all_rows) -> None:
+        self.X, self.y, self.kinds = X, y, kinds
+        self.n_values, self.n_classes, self.min_leaf = n_values, n_classes, min_leaf
+        self.all_rows = all_rows
+        n_all = len(all_rows)
+        self.multi_val = all(kinds[a] == "nominal" and not _sm(n_values[a], 0.3 * n_all)
+                             for a in range(X.shape[1])) if X.shape[1] else True
+        self.n_all = n_all
+
+    def class_dist(self, data: _Data, bags: np.ndarray | None = None, n_bags: int = 1) -> Dist:
+        m = np.zeros((n_bags, self.n_classes))
+        if len(data.rows):
+            b = np.zeros(len(data.rows), dtype=np.int64) if bags is None else bags
+            np.add.at(m, (b, self.y[data.rows]), data.w)
+        return Dist(m)
+
+    # --- candidate splits ------------------------------------------------------------------
+    def nominal_split(self, att: int, data: _Data, total: float) -> _Split:
+        values = self.X[data.rows, att]
+        known = ~np.isnan(values)
+        k = int(self.n_values[att])
+        d = self.class_dist(_Data(data.rows[known], data.w[known]),
+                            values[known].astype(np.int64), k)
+        split = _Split(att, False, d)
+        if d.check(self.min_leaf):
+            split.n_subsets = k
+            split.info_gain = _info_gain(d, total)
+            split.gain_ratio = _gain_ratio(d, total, split.info_gain)
+        return split
+
+    def numeric_split(self, att: int, data: _Data, total: float) -> _Split:
+        values = self.X[data.rows, att]
+        known = ~np.isnan(values)
+        order = np.argsort(values[known], kind="stable")
+        rows = data.rows[known][order]
+        w = data.w[known][order]
+        v = values[known][order]
+        split = _Split(att, True, Dist(np.zeros((2, self.n_classes))))
+        n_known = len(rows)
+        all_known = self.class_dist(_Data(rows, w))
+        known_total = all_known.total
+        min_split = 0.1 * known_total / self.n_classes
+        if not _gr(min_split, self.min_leaf):
+            min_split = self.min_leaf
+        elif _gr(min_split, 25):
+            min_split = 25
+        if _sm(float(n_known), 2 * min_split):
+            return split
+        default_ent = _old_ent(all_known)
+        # Candidate split after position i (between v[i] and v[i+1]) where the values differ.
+        boundaries = np.flatnonzero(v[:-1] + 1e-5 < v[1:])
+        if len(boundaries) == 0:
+            return split
+        onehot = np.zeros((n_known, self.n_classes))
+        onehot[np.arange(n_known), self.y[rows]] = w
+        cum = np.cumsum(onehot, axis=0)
+        left = cum[boundaries]
+        right = all_known.per_class[None, :] - left
+        left_n, right_n = left.sum(axis=1), right.sum(axis=1)
+        ok = (left_n - min_split > -EPS) & (right_n - min_split > -EPS)
+        index = int(ok.sum())
+        best_gain, best_at = 0.0, -1
+        if index:
+            unknown_rate = (total - known_total) / total
+            new_ent = -(_log_func(left).sum(axis=1) + _log_func(right).sum(axis=1)
+                        - _log_func(left_n) - _log_func(right_n))
+            for b, ne in zip(boundaries[ok], new_ent[ok]):
+                numerator = (1 - unknown_rate) * (default_ent - ne)
+                gain = 0.0 if _eq(numerator, 0) else numerator / known_total
+                if _gr(gain, best_gain):
+                    best_gain, best_at = gain, int(b)
+        if index == 0:
+            return split
+        gain = best_gain - math.log2(index) / total  # MDL correction
+        if not _gr(gain, 0):
+            return split
+        point = (v[best_at + 1] + v[best_at]) / 2
+        if point == v[best_at + 1]:
+            point = v[best_at]
+        m = np.zeros((2, self.n_classes))
+        m[0] = cum[best_at]
+        m[1] = all_known.per_class - cum[best_at]
+        split.dist = Dist(m)
+        split.n_subsets = 2
+        split.point = float(point)
+        split.info_gain = gain
+        split.gain_ratio = _gain_ratio(split.dist, total, gain)
+        return split
+
+    def select(self, data: _Data) -> _Split | None:
+        """C45ModelSelection.selectModel: the split to make at a node, or None for a leaf."""
+        d = self.class_dist(data)
+        total = d.total
+        if _sm(total, 2 * self.min_leaf) or _eq(total, d.per_class[d.max_class()]):
+            return None
+        candidates: list[_Split | None] = []
+        average, valid = 0.0, 0
+        for att in range(self.X.shape[1]):
+            s = (self.numeric_split if self.kinds[att] == "numeric" else self.nominal_split)(
+                att, data, total)
+            if s.n_subsets > 0:
+                if (self.kinds[att] == "numeric" or self.multi_val
+                        or _sm(self.n_values[att], 0.3 * self.n_all)):
+                    average += s.info_gain
+                    valid += 1
+                candidates.append(s)
+            else:
+                candidates.append(None)
+        if valid == 0:
+            return None
+        average /= valid
+        best, min_result = None, 0.0
+        for s in candidates:
+            if s is not None and s.info_gain >= average - 1e-3 and _gr(s.gain_ratio, min_result):
+                best, min_result = s, s.gain_ratio
+        if best is None or _eq(min_result, 0):
+            return None
+        self.add_unknown(best, data)
+        if best.numeric:
+            known = self.X[self.all_rows, best.att]
+            known = known[~np.isnan(known)]
+            below = known[known <= best.point + EPS]  # Weka: Utils.smOrEq
+            best.point = float(below.max()) if len(below) else -math.inf
+        return best
+
+    def add_unknown(self, split: _Split, data: _Data) -> None:
+        """Distribution.addInstWithUnknown: missing values spread over the bags."""
+        missing = np.isnan(self.X[data.rows, split.att])
+        if not missing.any():
+            return
+        d = split.dist
+        total = d.total
+        bags = d.m.shape[0]
+        probs = np.full(bags, 1.0 / bags) if _eq(total, 0) else d.per_bag / total
+        extra = np.zeros(self.n_classes)
+        np.add.at(extra, self.y[data.rows[missing]], data.w[missing])
+        d.m = d.m + probs[:, None] * extra[None, :]
+
+    def split_data(self, split: _Split, data: _Data) -> list[_Data]:
+        """ClassifierSplitModel.split: known values to their branch, missing to all."""
+        which = split.which(self.X[data.rows, split.att])
+        weights = split.weights()
+        out = []
+        missing = which < 0
+        for j in range(split.n_subsets):
+            here = which == j
+            rows = [data.rows[here]]
+            w = [data.w[here]]
+            if missing.any() and _gr(weights[j], 0):
+                rows.append(data.rows[missing])
+                w.append(data.w[missing] * weights[j])
+            out.append(_Data(np.concatenate(rows), np.concatenate(w)))
+        return out
+
+    def reset_dist(self, split: _Split, data: _Data) -> Dist:
+        """C45Split.resetDistribution: known values by branch, then the unknowns spread."""
+        which = split.which(self.X[data.rows, split.att])
+        known = which >= 0
+        d = self.class_dist(_Data(data.rows[known], data.w[known]), which[known],
+                            split.n_subsets)
+        tmp = _Split(split.att, split.numeric, d, point=split.point, n_subsets=split.n_subsets)
+        self.add_unknown(tmp, data)
+        return tmp.dist
+
+
+@dataclass
+class Node:
+    """A node of the tree: a leaf, or a split with one child per branch."""
+
+    dist: Dist  # the local model's distribution (one bag for a leaf)
+    split: _Split | None = None
+    children: list["Node"] = field(default_factory=list)
+    data: _Data | None = None
+    empty: bool = False
+
+    @property
+    def is_leaf(self) -> bool:
+        return self.split is None
+
+
+# ================================================================================================
+# The estimator
+# ================================================================================================
+class C45:
+    """J48's C4.5 (gain ratio, multiway nominal, binary numeric, fractional missing values,
+    collapse, confidence-factor pruning with subtree raising)."""
+
+    def __init__(self, confidence: float = 0.25, min_leaf: int = 2, unpruned: bool = False,
+                 subtree_raising: bool = True) -> None:
+        self.confidence = confidence
+        self.min_leaf = min_leaf
+        self.unpruned = unpruned
+        self.subtree_raising = subtree_raising
+
+    def fit(self, X: np.ndarray, y: np.ndarray, *, kinds: Sequence[str],
+            n_values: Sequence[int], classes: Sequence[str], names: Sequence[str],
+            weights: np.ndarray | None = None) -> "C45":
+        """Grow, collapse and prune a tree on X (nominal as value indices, NaN missing)."""
+        X = np.asarray(X, dtype=np.float64)
+        y = np.asarray(y, dtype=np.float64)
+        if not 0 < self.confidence <= 0.5 and not self.unpruned:
+            raise ValidationError(f"confidence factor must lie in (0, 0.5], not "
+                                  f"{self.confidence}", where="-C")
+        if self.min_leaf < 1:
+            raise ValidationError("minimum instances per leaf must be at least 1", where="-M")
+        self.CF_ = float(np.float32(self.confidence))  # J48 keeps it as a Java float
+        self.kinds_, self.n_values_ = list(kinds), np.asarray(n_values, dtype=np.float64)
+        self.classes_, self.names_ = list(classes), list(names)
+        all_rows = np.arange(len(y))
+        keep = ~np.isnan(y)
+        if not keep.any():
+            raise ValidationError("no instance has a class value", where="fit")
+        w = np.ones(len(y)) if weights is None else np.asarray(weights, dtype=np.float64)
+        yi = np.where(keep, y, 0).astype(np.int64)
+        self._tree = _Tree(X, yi, self.kinds_, self.n_values_, len(self.classes_),
+                           self.min_leaf, all_rows)
+        root_data = _Data(all_rows[keep], w[keep])
+        self.root_ = self._grow(root_data)
+        self._collapse(self.root_)
+        if not self.unpruned:
+            self._prune(self.root_)
+        return self
+
+    # --- growing, collapsing, pruning --------------------------------------------------------
+    def _grow(self, data: _Data) -> Node:
+        split = self._tree.select(data)
+        if split is None or split.n_subsets <= 1:
+            return Node(self._tree.class_dist(data), data=data, empty=_eq(data.total, 0))
+        node = Node(split.dist, split=split, data=data)
+        node.children = [self._grow(part) for part in self._tree.split_data(split, data)]
+        return node
+
+    def _to_leaf(self, node: Node) -> None:
+        node.dist = Dist(node.dist.per_class[None, :].copy())
+        node.split = None
+        node.children = []
+
+    def _training_errors(self, node: Node) -> float:
+        if node.is_leaf:
+            return node.dist.num_incorrect()
+        return sum(self._training_errors(c) for c in node.children)
+
+    def _collapse(self, node: Node) -> None:
+        if node.is_leaf:
+            return
+        if self._training_errors(node) >= node.dist.num_incorrect() - 1e-3:
+            self._to_leaf(node)
+        else:
+            for c in node.children:
+                self._collapse(c)
+
+    def _errors_for_dist(self, d: Dist) -> float:
+        total = d.total
+        if _eq(total, 0):
+            return 0.0
+        wrong = d.num_incorrect()
+        return wrong + add_errs(total, wrong, self.CF_)
+
+    def _estimated_errors(self, node: Node) -> float:
+        if node.is_leaf:
+            return self._errors_for_dist(node.dist)
+        return sum(self._estimated_errors(c) for c in node.children)
+
+    def _errors_for_branch(self, node: Node, data: _Data) -> float:
+        if node.is_leaf:
+            return self._errors_for_dist(self._tree.class_dist(data))
+        saved = node.split.dist
+        node.split.dist = self._tree.reset_dist(node.split, data)
+        parts = self._tree.split_data(node.split, data)
+        node.split.dist = saved
+        return sum(self._errors_for_branch(c, p) for c, p in zip(node.children, parts))
+
+    def _new_distribution(self, node: Node, data: _Data) -> None:
+        node.data = data
+        if node.is_leaf:
+            node.dist = self._tree.class_dist(data)
+            if not _eq(data.total, 0):
+                node.empty = False
+            return
+        node.split.dist = self._tree.reset_dist(node.split, data)
+        node.dist = node.split.dist
+        for c, p in zip(node.children, self._tree.split_data(node.split, data)):
+            self._new_distribution(c, p)
+
+    def _prune(self, node: Node) -> None:
+        if node.is_leaf:
+            return
+        for c in node.children:
+            self._prune(c)
+        largest = node.dist.max_bag()
+        if self.subtree_raising:
+            errors_largest = self._errors_for_branch(node.children[largest], node.data)
+        else:
+            errors_largest = math.inf
+        errors_leaf = self._errors_for_dist(node.dist)
+        errors_tree = self._estimated_errors(node)
+        if errors_leaf <= errors_tree + 0.1 + EPS and errors_leaf <= errors_largest + 0.1 + EPS:
+            self._to_leaf(node)
+            return
+        if errors_largest <= errors_tree + 0.1 + EPS:
+            branch = node.children[largest]
+            node.split, node.children = branch.split, branch.children
+            node.dist = branch.dist
+            node.empty = branch.empty
+            self._new_distribution(node, node.data)
+            self._prune(node)
+
+    # --- prediction ---------------------------------------------------------------------------
+    def predict_proba(self, X: np.ndarray) -> np.ndarray:
+        """Class probabilities per row, J48's getProbs (missing values split the weight)."""
+        X = np.asarray(X, dtype=np.float64)
+        out = np.zeros((len(X), len(self.classes_)))
+        self._probs(self.root_, X, np.arange(len(X)), np.ones(len(X)), out)
+        return out
+
+    def _probs(self, node: Node, X, rows, weight, out) -> None:
+        if len(rows) == 0:
+            return
+        if node.is_leaf:
+            d = node.dist
+            total = d.total
+            p = d.per_class / total if not _eq(total, 0) else np.zeros(len(self.classes_))
+            out[rows] += weight[:, None] * p[None, :]
+            return
+        which = node.split.which(X[rows, node.split.att])
+        missing = which < 0
+        if missing.any():
+            weights = node.split.weights()
+            for j, child in enumerate(node.children):
+                if not child.empty:
+                    self._probs(child, X, rows[missing], weight[missing] * weights[j], out)
+        for j, child in enumerate(node.children):
+            here = which == j
+            if not here.any():
+                continue
+            if child.empty:
+                probs = np.array([node.dist.prob(c, j) for c in range(len(self.classes_))])
+                out[rows[here]] += weight[here][:, None] * probs[None, :]
+            else:
+                self._probs(child, X, rows[here], weight[here], out)
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """Class index per row (the first of the most probable; -1 when none has weight)."""
+        proba = self.predict_proba(X)
+        best = np.argmax(proba, axis=1)
+        best[proba.max(axis=1) <= 0] = -1
+        return best
+
+    # --- J48's text ---------------------------------------------------------------------------
+    def num_leaves(self, node: Node | None = None) -> int:
+        """Leaves of the tree."""
+        node = node or self.root_
+        return 1 if node.is_leaf else sum(self.num_leaves(c) for c in node.children)
+
+    def num_nodes(self, node: Node | None = None) -> int:
+        """Nodes of the tree, leaves included."""
+        node = node or self.root_
+        return 1 if node.is_leaf else 1 + sum(self.num_nodes(c) for c in node.children)
+
+    def to_text(self, values: Sequence[Sequence[str]]) -> str:
+        """The tree in J48's format (``values``: the nominal values of each attribute)."""
+        title = "J48 unpruned tree" if self.unpruned else "J48 pruned tree"
+        if self.root_.is_leaf:
+            body = ": " + self._leaf_label(self.root_.dist, None)
+        else:
+            body = self._dump(self.root_, 0, values)
+        text = f"{title}\n{'-' * 18}\n{body}"
+        return (text + "\n\nNumber of Leaves  : \t" + str(self.num_leaves()) +
+                "\n\nSize of the tree : \t" + str(self.num_nodes()) + "\n")
+
+    def _leaf_label(self, d: Dist, bag: int | None) -> str:
+        cls = self.classes_[d.max_class(bag)]
+        total = d.per_bag[bag] if bag is not None else d.total
+        wrong = d.num_incorrect(bag)
+        text = f"{cls} ({_java_double(round_double(total))}"
+        if _gr(wrong, 0):
+            text += f"/{_java_double(round_double(wrong))}"
+        return text + ")"
+
+    def _dump(self, node: Node, depth: int, values) -> str:
+        out = []
+        s = node.split
+        for i, child in enumerate(node.children):
+            line = "\n" + "|   " * depth + self.names_[s.att]
+            if s.numeric:
+                line += (" <= " if i == 0 else " > ") + _double_to_string(s.point, 6)
+            else:
+                line += " = " + values[s.att][i]
+            if child.is_leaf:
+                line += ": " + self._leaf_label(s.dist, i)
+                out.append(line)
+            else:
+                out.append(line + self._dump(child, depth + 1, values))
+        return "".join(out)
+
+
+def round_double(value: float, places: int = 2) -> float:
+    """Weka's Utils.roundDouble: Math.round(value * 10^places) / 10^places."""
+    scale = 10.0 ** places
+    return math.floor(value * scale + 0.5) / scale
+
+
+def _java_double(value: float) -> str:
+    text = repr(float(value))
+    return text if "e" not in text else f"{value:.1f}"
+
+
+def _double_to_string(value: float, places: int) -> str:
+    """Weka's Utils.doubleToString(value, afterDecimalPoint): rounded, trailing zeros dropped."""
+    temp = value * 10.0 ** places
+    precision = int(temp + 0.5) if temp > 0 else -int(abs(temp) + 0.5)
+    digits = str(abs(precision)).rjust(places + 1, "0")
+    whole, frac = digits[:-places], digits[-places:].rstrip("0")
+    text = whole + ("." + frac if frac else "")
+    return ("-" + text) if precision < 0 else text

@@ -1,0 +1,150 @@
+"""C4.5 on Weka ARFF data: the class is the last attribute, as in Weka."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from semrob.datasets.arff import ArffData
+from semrob.errors import DatasetError, ValidationError
+from semrob.learn.c45 import C45
+
+
+@dataclass
+class Table:
+    """ARFF rows as C4.5 reads them."""
+
+    X: np.ndarray
+    y: np.ndarray
+    kinds: list[str]
+    n_values: list[int]
+    values: list[tuple[str, ...]]
+    names: list[str]
+    classes: tuple[str, ...]
+    class_name: str
+
+
+def table(data: ArffData, class_index: int = -1) -> Table:
+    """Features (nominal as value indices, NaN missing) and class codes of an ARFF relation."""
+    if not data.attributes:
+        raise DatasetError("no attributes", where=data.relation)
+    target = data.attributes[class_index]
+    if target.kind != "nominal":
+        raise ValidationError(f"the class attribute {target.name!r} must be nominal, not "
+                              f"{target.kind}", where=data.relation)
+    features = [a for a in data.attributes if a is not target]
+    unusable = [a for a in features if a.kind not in ("numeric", "nominal")]
+    if unusable:
+        raise ValidationError(f"attribute {unusable[0].name!r} is {unusable[0].kind}; C4.5 reads "
+                              "numeric and nominal attributes", where=data.relation)
+    if not data.rows:
+        raise DatasetError("the data section is empty", where=data.relation)
+    index = [data.attributes.index(a) for a in features]
+    t_index = data.attributes.index(target)
+    X = np.full((len(data.rows), len(features)), np.nan)
+    for j, (a, i) in enumerate(zip(features, index)):
+        lookup = {v: k for k, v in enumerate(a.values)}
+        for r, row in enumerate(data.rows):
+            value = row[i]
+            if value is not None:
+                X[r, j] = lookup[value] if a.kind == "nominal" else float(value)
+    classes = {v: k for k, v in enumerate(target.values)}
+    y = np.array([np.nan if row[t_index] is None else classes[row[t_index]]
+                  for row in data.rows], dtype=np.float64)
+    return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
+                 [a.values for a in features], [a.name for a in features], target.values,
+                 target.name)
+
+
+def check_compatible(train: Table, test: Table) -> None:
+    """The test relation must have the training relation's attributes, kinds and values."""
+    if train.names != test.names or train.kinds != test.kinds:
+        raise ValidationError("test attributes differ from the training attributes",
+                              where="--test")
+    for name, a, b in zip(train.names, train.values, test.values):
+        extra = [v for v in b if v not in a]
+        if extra:
+            raise ValidationError(f"attribute {name!r} has value {extra[0]!r}, which training "
+                                  "never declared", where="--test")
+    if tuple(train.classes) != tuple(test.classes):
+        raise ValidationError("test class values differ from training", where="--test")
+
+
+def fit(t: Table, **params) -> C45:
+    """A C4.5 tree fitted on a table."""
+    return C45(**params).fit(t.X, t.y, kinds=t.kinds, n_values=t.n_values, classes=t.classes,
+                             names=t.names)
+
+
+# ================================================================================================
+# Weka's cross-validation: java.util.Random, Instances.randomize, stratify, trainCV / testCV
+# ================================================================================================
+class JavaRandom:
+    """java.util.Random, bit for bit."""
+
+    MULT, ADD, MASK = 0x5DEECE66D, 0xB, (1 << 48) - 1
+
+    def __init__(self, seed: int) -> None:
+        self.seed = (seed ^ self.MULT) & self.MASK
+
+    def _next(self, bits: int) -> int:
+        self.seed = (self.seed * self.MULT + self.ADD) & self.MASK
+        value = self.seed >> (48 - bits)
+        return value - (1 << bits) if value >= 1 << (bits - 1) else value
+
+    def next_int(self, bound: int) -> int:
+        """Random.nextInt(bound)."""
+        if bound & -bound == bound:
+            return (bound * self._next(31)) >> 31
+        while True:
+            bits = self._next(31)
+            value = bits % bound
+            if bits - value + (bound - 1) < (1 << 31):
+                return value
+
+
+def weka_folds(y: np.ndarray, folds: int, seed: int) -> list[np.ndarray]:
+    """The test rows of each fold, as Weka's Evaluation.crossValidateModel makes them."""
+    order = list(range(len(y)))
+    random = JavaRandom(seed)
+    for j in range(len(order) - 1, 0, -1):  # Instances.randomize
+        k = random.next_int(j + 1)
+        order[j], order[k] = order[k], order[j]
+    # Instances.stratify: group by class (a stable selection sort of Weka's own), then deal.
+    index = 1
+    while index < len(order):
+        first = y[order[index - 1]]
+        for j in range(index, len(order)):
+            other = y[order[j]]
+            if first == other or (np.isnan(first) and np.isnan(other)):
+                order[index], order[j] = order[j], order[index]
+                index += 1
+        index += 1
+    dealt = []
+    for start in range(folds):
+        dealt.extend(order[start::folds])
+    n = len(dealt)
+    out = []
+    for fold in range(folds):
+        size = n // folds + (1 if fold < n % folds else 0)
+        offset = fold if fold < n % folds else n % folds
+        first = fold * (n // folds) + offset
+        out.append(np.array(dealt[first:first + size], dtype=np.int64))
+    return out
+
+
+def cross_validate(t: Table, folds: int = 10, seed: int = 1, **params) -> float:
+    """Accuracy over Weka's stratified folds (rows with a missing class left out)."""
+    if folds < 2 or folds > len(t.y):
+        raise ValidationError(f"folds must lie in 2..{len(t.y)}", where="--folds")
+    right = total = 0
+    for test in weka_folds(t.y, folds, seed):
+        train = np.setdiff1d(np.arange(len(t.y)), test)
+        model = C45(**params).fit(t.X[train], t.y[train], kinds=t.kinds, n_values=t.n_values,
+                                  classes=t.classes, names=t.names)
+        known = ~np.isnan(t.y[test])
+        predicted = model.predict(t.X[test[known]])
+        right += int((predicted == t.y[test[known]]).sum())
+        total += int(known.sum())
+    return right / total if total else 0.0

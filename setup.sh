@@ -10,7 +10,7 @@ VENV=${SEMROB_VENV:-.venv}
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
 install() {
-    packages="swi-prolog-nox openjdk-17-jre-headless python3 python3-venv python3-pip"
+    packages="swi-prolog-nox openjdk-17-jre-headless weka python3 python3-venv python3-pip"
     missing=""
     for p in $packages; do
         dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing="$missing $p"

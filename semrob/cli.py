@@ -16,6 +16,7 @@ import click
 from semrob import vocab
 from semrob.errors import ValidationError
 from semrob.cli_behaviour import behaviour
+from semrob.cli_learn import c45
 from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, _fail_cleanly, _kb_path, _open,
                                _progress_bar, _stderr_console)
@@ -306,6 +307,7 @@ def demo(keep: Path | None) -> None:
 cli.add_command(behaviour)
 cli.add_command(perceive)
 cli.add_command(datasets)
+cli.add_command(c45)
 
 
 def main() -> None:

@@ -91,7 +91,7 @@ class JavaRandom:
     def _next(self, bits: int) -> int:
         self.seed = (self.seed * self.MULT + self.ADD) & self.MASK
         value = self.seed >> (48 - bits)
-        return value - (1 << bits) if value >= 1 << (bits - 1) else value
+        return value - (1 << 32) if value >= 1 << 31 else value  # Java's (int) cast
 
     def next_int(self, bound: int) -> int:
         """Random.nextInt(bound)."""

@@ -1,0 +1,70 @@
+"""``semrob c45``: Weka-compatible C4.5 on ARFF files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from semrob.cli_common import _fail_cleanly
+
+
+def _tree_options(fn):
+    fn = click.option("-U", "unpruned", is_flag=True, help="Do not prune (J48 -U).")(fn)
+    fn = click.option("-M", "min_leaf", type=click.IntRange(min=1), default=2, show_default=True,
+                      help="Minimum instances per leaf (J48 -M).")(fn)
+    fn = click.option("-C", "confidence", type=click.FloatRange(0.0, 0.5, min_open=True),
+                      default=0.25, show_default=True,
+                      help="Confidence factor for pruning (J48 -C).")(fn)
+    return fn
+
+
+@click.group()
+def c45() -> None:
+    """C4.5 decision trees, faithful to Weka's J48 (the class is the last attribute)."""
+
+
+@c45.command()
+@click.argument("train", type=click.Path(path_type=Path))
+@click.option("--test", type=click.Path(path_type=Path), help="Evaluate on this ARFF file.")
+@click.option("--predictions", is_flag=True, help="Print predicted=LABEL per test row.")
+@_tree_options
+@_fail_cleanly
+def train(train: Path, test: Path | None, predictions: bool, confidence: float, min_leaf: int,
+          unpruned: bool) -> None:
+    """Print the tree, then (with --predictions) one prediction per row, then accuracy=NN.NN."""
+    from semrob.datasets.arff import read_arff
+    from semrob.learn import c45_arff as ca
+    data = ca.table(read_arff(train))
+    model = ca.fit(data, confidence=confidence, min_leaf=min_leaf, unpruned=unpruned)
+    click.echo(model.to_text(data.values))
+    target = data
+    if test is not None:
+        target = ca.table(read_arff(test))
+        ca.check_compatible(data, target)
+    predicted = model.predict(target.X)
+    if predictions:
+        for p in predicted:
+            click.echo(f"predicted={target.classes[p] if p >= 0 else '?'}")
+    known = ~np.isnan(target.y)
+    accuracy = float((predicted[known] == target.y[known]).mean()) if known.any() else 0.0
+    click.echo(f"accuracy={100 * accuracy:.2f}")
+
+
+@c45.command()
+@click.argument("data_file", metavar="FILE", type=click.Path(path_type=Path))
+@click.option("--folds", type=click.IntRange(min=2), default=10, show_default=True)
+@click.option("--seed", type=int, default=1, show_default=True)
+@_tree_options
+@_fail_cleanly
+def cv(data_file: Path, folds: int, seed: int, confidence: float, min_leaf: int,
+       unpruned: bool) -> None:
+    """Cross-validated accuracy on Weka's own stratified, seeded folds (accuracy=NN.NN last)."""
+    from semrob.datasets.arff import read_arff
+    from semrob.learn import c45_arff as ca
+    data = ca.table(read_arff(data_file))
+    accuracy = ca.cross_validate(data, folds, seed, confidence=confidence, min_leaf=min_leaf,
+                                 unpruned=unpruned)
+    click.echo(f"folds={folds} seed={seed} rows={int((~np.isnan(data.y)).sum())}")
+    click.echo(f"accuracy={100 * accuracy:.2f}")

@@ -142,10 +142,8 @@ def test_every_variation_of_every_scenario_agrees_with_its_ground_truth(standin_
             report[f"{scenario}/{folder.name}"] = a.per_hand
     worst = min(v for hands in report.values() for v in hands.values())
     below = {k: v for k, v in report.items() if min(v.values()) < 0.95}
-    # Published target: 95% per variation at 5 mm noise. Two KTH clips sit just under it
-    # (about 94.3% and 94.9%), reported in benchmarks/RESULTS.md; everything else meets it.
-    assert worst >= 0.94, report
-    assert set(below) <= {"kth/s1-1", "kth/s1-3", "table-setting/s2-normal"}, below
+    # Target: 95% of frames per variation at 5 mm of position noise.
+    assert worst >= 0.95 and not below, below
 
 
 def test_generation_is_seeded_and_reproducible(tmp_path):
@@ -254,7 +252,7 @@ def test_the_shipped_stand_in_sets_validate(kb):
     report = pw.validate_tree(root, kb)
     scenarios = {row["scenario"] for row in report["demonstrations"]}
     assert scenarios == set(standin.SCENARIOS)
-    assert report["worst_agreement"] >= 0.94
+    assert report["worst_agreement"] >= 0.95
     assert sum(f.stat().st_size for f in root.rglob("*") if f.is_file()) < 10 * 2**20
     assert (root / "sandwich-video" / "s1-normal" / "video.avi").is_file()
 

@@ -111,5 +111,26 @@ def _resample(times: np.ndarray, values: np.ndarray, grid: np.ndarray, limit: fl
     inside = (before >= 0) & (after < len(t))
     gap = np.where(inside, t[np.minimum(after, len(t) - 1)] - t[np.maximum(before, 0)], np.inf)
     unknown = ~exact & ((gap > limit) | ~inside)
+    # A bridged dropout runs between anchors averaged over the samples on either side, not
+    # between two single noisy samples: those would draw a slope across the gap that reads as
+    # motion (5 mm of noise over 0.1 s is 0.05 m/s, above the speed threshold).
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    bridged = ~exact & ~unknown & inside & (gap > 1.5 * period)
+    if bridged.any():
+        a, b = before[bridged], after[bridged]
+        anchor_a = _anchor(v, a, -1)
+        anchor_b = _anchor(v, b, +1)
+        share = ((grid[bridged] - t[a]) / (t[b] - t[a]))[:, None]
+        out[bridged] = anchor_a + (anchor_b - anchor_a) * share
     out[unknown] = np.nan
     return out.reshape((len(grid),) + values.shape[1:])
+
+
+ANCHOR = 4  # valid samples averaged on each side of a bridged dropout
+
+
+def _anchor(v: np.ndarray, index: np.ndarray, direction: int) -> np.ndarray:
+    """The mean of the ``ANCHOR`` valid samples from ``index`` away from the gap."""
+    steps = np.arange(ANCHOR) * direction
+    picks = np.clip(index[:, None] + steps[None, :], 0, len(v) - 1)
+    return v[picks].mean(axis=1)

@@ -1,0 +1,97 @@
+"""A learned activity model as a Prolog module file that plain ``swipl`` loads without semrob.
+
+One clause per rule, in the model's order; object tests are ``subclass_of(Object, Class)``
+against the knowledge base's facts (``user:subclass_of/2``, declared dynamic here so the file
+loads and answers even where no facts are loaded); the rules' training support is kept as
+facts; a header says where the model came from. All Prolog text is built by
+:mod:`semrob.prolog.terms`, the one place semrob quotes atoms.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from datetime import datetime, timezone
+
+from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser, Rule
+from semrob.prolog import terms
+
+MODULE = "semrob_activity_model"
+
+
+def _object_test(variable: str, values: Sequence[str]) -> str:
+    return f"object_in({variable}, {terms.term(list(values))})"
+
+
+def _clause(head: str, index: int, rule: Rule, variables: dict[str, str]) -> str:
+    tests = []
+    # Arguments the rule does not test are anonymous, so swipl warns of no singletons.
+    variables = {a: (v if a in rule.conditions else "_" + v) for a, v in variables.items()}
+    for attribute, values in rule.conditions.items():
+        var = variables[attribute]
+        if attribute == "motion":
+            tests.append(f"memberchk({var}, {terms.term(list(values))})")
+        else:
+            tests.append(_object_test(var, values))
+    args = ", ".join([str(index)] + [variables[a] for a in variables] + [terms.atom(rule.activity)])
+    body = ",\n    ".join(tests) if tests else "true"
+    return f"{head}({args}) :-\n    {body}."
+
+
+def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
+    """The module text: ``activity/4``, ``basic_activity/5``, ``granular_activity/4``,
+    ``rule_support/3``."""
+    when = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    lines = [
+        f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
+        f"-M {model.min_leaf}) at {when}.",
+        f"% Source: {model.source_ or 'unspecified'}. Objects generalised to {model.level}.",
+        "% Object tests use user:subclass_of/2, the knowledge base's subsumption closure.",
+        f":- module({terms.atom(module)}, [activity/4, basic_activity/5, granular_activity/4,",
+        "                                  rule_support/3]).",
+        "",
+        "%!  activity(+Motion, +ActedOn, +InHand, -Activity) is semidet.",
+        "%   The basic activity; when it is GranularActivity, the granular one if a rule fits.",
+        "activity(Motion, ActedOn, InHand, Activity) :-",
+        "    basic_activity(_, Motion, ActedOn, InHand, Basic),",
+        "    !,",
+        f"    (   Basic == {terms.atom(GRANULAR)},",
+        "        granular_activity(_, ActedOn, InHand, Granular)",
+        "    ->  Activity = Granular",
+        "    ;   Activity = Basic",
+        "    ).",
+        "activity(_, _, _, unknown).",
+        "",
+        f"object_in({terms.atom(NONE)}, Values) :- !, memberchk({terms.atom(NONE)}, Values).",
+        "object_in(Object, Values) :-",
+        "    member(Class, Values),",
+        f"    Class \\== {terms.atom(NONE)},",
+        "    kb_subclass_of(Object, Class),",
+        "    !.",
+        "",
+        "% The knowledge base's subsumption, where one is loaded; without it nothing is a kind of",
+        "% anything (the file still loads and answers in a plain swipl).",
+        "kb_subclass_of(Object, Class) :-",
+        "    catch(user:subclass_of(Object, Class), error(existence_error(_, _), _), fail).",
+        ""]
+    basic_vars = {"motion": "Motion", "acted_on": "ActedOn", "in_hand": "InHand"}
+    granular_vars = {"acted_on": "ActedOn", "in_hand": "InHand"}
+    support = []
+    for index, rule in enumerate(model.rules_):
+        if rule.step == "basic":
+            lines.append(_clause("basic_activity", index, _complete(rule, basic_vars),
+                                 basic_vars))
+        else:
+            lines.append(_clause("granular_activity", index, _complete(rule, granular_vars),
+                                 granular_vars))
+        support.append(terms.term(terms.compound("rule_support", index, rule.support,
+                                                 rule.errors)) + ".")
+    if not any(r.step == "granular" for r in model.rules_):
+        lines.append("granular_activity(_, _, _, _) :- fail.")
+    lines += ["", *support, ""]
+    return "\n".join(lines)
+
+
+def _complete(rule: Rule, variables: dict[str, str]) -> Rule:
+    """The rule with its conditions in the head's argument order (absent = no test)."""
+    ordered = {a: rule.conditions[a] for a in variables if a in rule.conditions}
+    return Rule(rule.step, ordered, rule.activity, rule.support, rule.errors)

@@ -1,0 +1,1 @@
+"""Inference: recognising activities from states, batch and online, with explanations."""

@@ -1,0 +1,176 @@
+"""The activity recogniser of METHODS.md §1: two C4.5 steps over per-hand symbolic states.
+
+Step one learns the basic activity (Reach, Take, Release, PutSomethingSomewhere, Idle, or
+GranularActivity) from (motion, acted-on, in-hand) with the objects generalised to one
+ontology level (default ``semrob:Something``); step two learns which granular activity (Cut,
+Pour, Flip...) from the objects themselves. The learner knows nothing of the store: the caller
+passes the generalisation and the granular test as functions (the knowledge base's taxonomy).
+
+A fitted recogniser is a list of :class:`Rule` — one per tree path, sibling leaves with the same
+conclusion merged — which the exporters write as Prolog and RDF and the inference part runs.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from semrob.errors import ValidationError
+from semrob.learn.c45 import C45, Node
+
+MOTIONS = ("not_move", "move", "tool_use")
+NONE = "none"
+GRANULAR = "GranularActivity"
+ATTRIBUTES = ("motion", "acted_on", "in_hand")
+MODEL_FORMAT = "semrob-activity-model"
+MODEL_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Rule:
+    """If every attribute's value is one of ``conditions[attribute]``, conclude ``activity``.
+
+    Object values are class IRIs (an object matches when its class is subsumed by one) or
+    ``"none"``; ``step`` is "basic" or "granular"; ``support`` and ``errors`` are the leaf's
+    training weight and misclassified weight.
+    """
+
+    step: str
+    conditions: dict[str, tuple[str, ...]]
+    activity: str
+    support: float
+    errors: float
+
+
+@dataclass
+class ActivityRecogniser:
+    """Two-step C4.5 activity recogniser (scikit-learn style: ``fit`` returns self)."""
+
+    level: str = "http://semrob.org/ontology/semrob.owl#Something"
+    confidence: float = 0.25
+    min_leaf: int = 2
+    rules_: list[Rule] = field(default_factory=list)
+    source_: str = ""
+
+    def fit(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
+            labels: Sequence[str], *, generalise: Callable[[str], str],
+            is_granular: Callable[[str], bool], source: str = "") -> "ActivityRecogniser":
+        """Learn both steps from states (object class IRIs or "none") and activity labels."""
+        motion, acted_on, in_hand, labels = (np.asarray(a, dtype=object) for a in
+                                             (motion, acted_on, in_hand, labels))
+        if not (len(motion) == len(acted_on) == len(in_hand) == len(labels)) or not len(labels):
+            raise ValidationError("states and labels must be non-empty and of one length",
+                                  where="ActivityRecogniser.fit")
+        bad = sorted({m for m in motion if m not in MOTIONS})
+        if bad:
+            raise ValidationError(f"unknown motion {bad[0]!r}; known: {', '.join(MOTIONS)}",
+                                  where="motion")
+        cache: dict[str, str] = {}
+
+        def gen(value: str) -> str:
+            if value == NONE:
+                return NONE
+            if value not in cache:
+                cache[value] = generalise(value)
+            return cache[value]
+
+        granular = np.array([is_granular(str(label)) for label in labels])
+        basic_labels = np.where(granular, GRANULAR, labels)
+        basic = {"motion": motion, "acted_on": np.array([gen(v) for v in acted_on], dtype=object),
+                 "in_hand": np.array([gen(v) for v in in_hand], dtype=object)}
+        self.rules_ = self._learn("basic", basic, basic_labels)
+        if granular.any():
+            context = {"acted_on": acted_on[granular], "in_hand": in_hand[granular]}
+            self.rules_ += self._learn("granular", context, labels[granular])
+        self.source_ = source
+        return self
+
+    def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray
+               ) -> list[Rule]:
+        names = list(columns)
+        values = [tuple(sorted({str(v) for v in columns[n]})) for n in names]
+        classes = tuple(sorted({str(v) for v in labels}))
+        X = np.column_stack([np.searchsorted(vals, columns[n].astype(str)).astype(float)
+                             for n, vals in zip(names, values)])
+        y = np.searchsorted(classes, labels.astype(str)).astype(float)
+        tree = C45(confidence=self.confidence, min_leaf=self.min_leaf).fit(
+            X, y, kinds=["nominal"] * len(names), n_values=[len(v) for v in values],
+            classes=classes, names=names)
+        self.trees_ = getattr(self, "trees_", {})
+        self.trees_[step] = (tree, values)
+        rules: list[Rule] = []
+        _paths(tree.root_, {}, names, values, classes, step, rules)
+        return rules
+
+    # --- the versioned model file (no pickle) -------------------------------------------------
+    def save(self, path: Path | str) -> Path:
+        """Write the model as JSON: format, version, settings, rules."""
+        doc = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "level": self.level,
+               "confidence": self.confidence, "min_leaf": self.min_leaf, "source": self.source_,
+               "rules": [asdict(r) for r in self.rules_]}
+        path = Path(path)
+        tmp = path.with_name(path.name + ".part")
+        tmp.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: Path | str) -> "ActivityRecogniser":
+        """Read a model file written by :meth:`save` (other formats and versions refused)."""
+        path = Path(path)
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValidationError(f"not a model file ({exc})", where=str(path)) from None
+        if doc.get("format") != MODEL_FORMAT:
+            raise ValidationError(f"not a {MODEL_FORMAT} file", where=str(path))
+        if doc.get("version") != MODEL_VERSION:
+            raise ValidationError(f"model format version {doc.get('version')!r}; this semrob "
+                                  f"reads version {MODEL_VERSION}", where=str(path))
+        model = cls(level=doc["level"], confidence=doc["confidence"], min_leaf=doc["min_leaf"])
+        model.source_ = doc.get("source", "")
+        model.rules_ = [Rule(step=r["step"], conditions={k: tuple(v) for k, v in
+                                                         r["conditions"].items()},
+                             activity=r["activity"], support=r["support"], errors=r["errors"])
+                        for r in doc["rules"]]
+        return model
+
+
+def _paths(node: Node, conditions: dict, names, values, classes, step: str,
+           out: list[Rule]) -> None:
+    """One rule per path; sibling leaves with the same conclusion become one rule."""
+    if node.is_leaf:
+        d = node.dist
+        out.append(Rule(step, {k: tuple(v) for k, v in conditions.items()},
+                        classes[d.max_class()], round(d.total, 6), round(d.num_incorrect(), 6)))
+        return
+    att = node.split.att
+    name = names[att]
+    merged: dict[str, list[int]] = {}
+    order: list[str] = []
+    for i, child in enumerate(node.children):
+        if child.is_leaf and child.dist.total > 0:
+            label = classes[node.split.dist.max_class(i)]
+            if label not in merged:
+                order.append(label)
+            merged.setdefault(label, []).append(i)
+    done: set[int] = set()
+    for i, child in enumerate(node.children):
+        if i in done:
+            continue
+        if child.is_leaf and child.dist.total > 0:
+            label = classes[node.split.dist.max_class(i)]
+            group = merged[label]
+            done.update(group)
+            support = sum(node.split.dist.per_bag[j] for j in group)
+            errors = sum(node.split.dist.num_incorrect(j) for j in group)
+            out.append(Rule(step, {**{k: tuple(v) for k, v in conditions.items()},
+                                   name: tuple(values[att][j] for j in group)},
+                            label, round(float(support), 6), round(float(errors), 6)))
+        elif not child.is_leaf:
+            _paths(child, {**conditions, name: (values[att][i],)}, names, values, classes, step,
+                   out)

@@ -1,0 +1,112 @@
+"""The two-step activity recogniser: rules, the Prolog module, compiled and Prolog inference."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+from semrob.datasets import standin
+from semrob.datasets.demonstration import read_demonstration, read_truth
+from semrob.errors import ValidationError
+from semrob.export.prolog_rules import MODULE, to_prolog
+from semrob.infer.recognise import UNKNOWN, CompiledRecogniser, recognise_prolog
+from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.learn.activity import ActivityRecogniser
+
+S = "http://semrob.org/ontology/semrob.owl#"
+
+
+@pytest.fixture(scope="module")
+def kb():
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    yield kb
+    kb.close()
+
+
+def _states(kb, folder):
+    demo, truth = read_demonstration(folder), read_truth(folder)
+    classes = {o: kb.require_class(c) for o, c in demo.objects.items()}
+    rows = []
+    for hand, states in truth.states.items():
+        segments = [s for s in truth.activities["annotator1"] if s[0] == hand]
+        for t, (m, acted, held) in zip(truth.times, states):
+            label = next((s[3] for s in segments if s[1] <= t < s[2]), "Idle")
+            rows.append((m, classes.get(acted, "none"), classes.get(held, "none"), label))
+    return [np.array(c, dtype=object) for c in zip(*rows)]
+
+
+@pytest.fixture(scope="module")
+def model(kb, tmp_path_factory):
+    folder = standin.generate("sandwich", tmp_path_factory.mktemp("act") / "s1", seed=1)
+    motion, acted, held, labels = _states(kb, folder)
+    something = S + "Something"
+    return ActivityRecogniser().fit(
+        motion, acted, held, labels,
+        generalise=lambda c: something if kb.subsumes(c, something) else c,
+        is_granular=lambda a: kb.subsumes(S + a, S + "GranularActivity"), source=str(folder))
+
+
+def test_rules_read_like_the_published_tree(model):
+    basic = {(r.conditions.get("motion"), r.conditions.get("in_hand")): r.activity
+             for r in model.rules_ if r.step == "basic"}
+    assert basic[(("move",), ("none",))] == "Reach"
+    assert basic[(("not_move",), ("none",))] == "Idle"
+    assert basic[(("tool_use",), (S + "Something",))] == "GranularActivity"
+    assert [r.activity for r in model.rules_ if r.step == "granular"] == ["Cut"]
+
+
+def test_model_file_round_trips_and_refuses_other_versions(model, tmp_path):
+    path = model.save(tmp_path / "model.json")
+    again = ActivityRecogniser.load(path)
+    assert again.rules_ == model.rules_
+    doc = json.loads(path.read_text())
+    doc["version"] = 99
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValidationError, match="version 99"):
+        ActivityRecogniser.load(path)
+
+
+def test_the_exported_module_loads_in_plain_swipl(model, tmp_path):
+    path = tmp_path / "rules.pl"
+    path.write_text(to_prolog(model))
+    goal = ("consult('%s'), activity(move, none, none, A), writeln(A), "
+            "activity(tool_use, x, y, B), writeln(B), halt" % path)
+    out = subprocess.run(["swipl", "-q", "-g", goal], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0 and out.stderr == "", out.stderr
+    # Without a knowledge base nothing is a kind of Something: the first answer still fits.
+    assert out.stdout.split() == ["Reach", "unknown"]
+
+
+def test_unseen_objects_are_recognised_through_the_taxonomy(model, kb):
+    compiled = CompiledRecogniser(model, kb.taxonomy)
+    # Trained on bread and a knife; an orange and a spoon were never seen.
+    got = compiled.recognise(["move", "not_move", "tool_use", "move"],
+                             [S + "Orange", "none", S + "Apple", "none"],
+                             ["none", S + "Orange", S + "Spoon", "none"])
+    assert list(got.activity) == ["Reach", "Take", "Cut", "Reach"]
+    outside = compiled.recognise(["not_move"], ["none"], [S + "Table"])  # a place, not Something
+    assert outside.activity[0] == UNKNOWN
+
+
+def test_compiled_and_prolog_paths_agree_on_100000_random_states(model, kb, tmp_path):
+    rng = np.random.default_rng(7)
+    classes = [c for c in kb.taxonomy.classes_ if c.startswith(S)]
+    pool = np.array(classes + ["none"] * 40 + ["http://example.org/Unheard"], dtype=object)
+    n = 100_000
+    motion = rng.choice(["move", "not_move", "tool_use"], n).astype(object)
+    acted = rng.choice(pool, n)
+    held = rng.choice(pool, n)
+    compiled = CompiledRecogniser(model, kb.taxonomy).recognise(motion, acted, held).activity
+    path = tmp_path / "rules.pl"
+    path.write_text(to_prolog(model))
+    engine = kb.prolog
+    report = engine.consult(path)
+    assert report.ok and not report.warnings, report
+    prolog = recognise_prolog(engine, MODULE, motion, acted, held)
+    assert (compiled == prolog).all()
+    assert len(set(compiled)) >= 5 and (compiled == UNKNOWN).any()

@@ -27,74 +27,99 @@ class Recognised:
     granular_rule: np.ndarray
 
 
+MOTION_CODES = {"not_move": 0, "move": 1, "tool_use": 2}
+NONE_ID = -2  # "none" among taxonomy ids; -1 is a class the taxonomy does not know
+
+
 class CompiledRecogniser:
-    """The model's rules against a taxonomy, vectorised over states."""
+    """The model's rules against a taxonomy, as lookup tables over class ids.
+
+    For every rule and object attribute, one boolean per taxonomy class says whether an object
+    of that class passes the rule's test (the closure answers it once, at compile time); a
+    state then costs a few table lookups per rule, with no per-state call into anything.
+    """
 
     def __init__(self, model: ActivityRecogniser, taxonomy) -> None:
         self.model = model
         self.taxonomy = taxonomy
         self.rules = model.rules_
+        k = len(taxonomy.classes_)
+        all_ids = np.arange(k)
+        self._tables = []
+        for rule in self.rules:
+            motion = np.ones(3, dtype=bool)
+            objects = {}
+            for attribute, values in rule.conditions.items():
+                if attribute == "motion":
+                    motion = np.isin(np.arange(3), [MOTION_CODES[v] for v in values])
+                    continue
+                # Index k + 1 stands for "none", k for a class the taxonomy does not know.
+                table = np.zeros(k + 2, dtype=bool)
+                for value in values:
+                    if value == NONE:
+                        table[k + 1] = True
+                        continue
+                    sup = taxonomy.ids([value])[0]
+                    if sup >= 0:
+                        table[:k] |= taxonomy.subsumes_batch(all_ids, np.full(k, sup))
+                objects[attribute] = table
+            self._tables.append((motion, objects))
+        self._k = k
 
-    def _object_match(self, ids: np.ndarray, is_none: np.ndarray, values) -> np.ndarray:
-        ok = np.zeros(len(ids), dtype=bool)
-        for value in values:
-            if value == NONE:
-                ok |= is_none
-            else:
-                sup = self.taxonomy.ids([value])[0]
-                if sup >= 0:
-                    ok |= ~is_none & self.taxonomy.subsumes_batch(ids, np.full(len(ids), sup))
-        return ok
+    def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """States as arrays: motion codes and taxonomy ids (NONE_ID for "none", -1 unknown)."""
+        try:
+            codes = np.array([MOTION_CODES[m] for m in motion], dtype=np.int64)
+        except KeyError as exc:
+            from semrob.errors import ValidationError
+            raise ValidationError(f"unknown motion {exc.args[0]!r}", where="states") from None
+
+        def ids(values):
+            values = list(values)
+            out = self.taxonomy.ids(values)
+            out[np.array([v == NONE for v in values], dtype=bool)] = NONE_ID
+            return out
+        return codes, ids(acted_on), ids(in_hand)
+
+    def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray
+                      ) -> Recognised:
+        """The compiled path proper: arrays in (see :meth:`encode`), activity per state out."""
+        k = self._k
+        columns = {"acted_on": np.where(acted_on == NONE_ID, k + 1,
+                                        np.where(acted_on < 0, k, acted_on)),
+                   "in_hand": np.where(in_hand == NONE_ID, k + 1,
+                                       np.where(in_hand < 0, k, in_hand))}
+        n = len(motion)
+        basic = np.full(n, -1)
+        granular = np.full(n, -1)
+        for index, (rule, (motion_ok, objects)) in enumerate(zip(self.rules, self._tables)):
+            target = basic if rule.step == "basic" else granular
+            ok = target < 0
+            if rule.step == "basic":
+                ok &= motion_ok[motion]
+            for attribute, table in objects.items():
+                ok &= table[columns[attribute]]
+            target[ok] = index
+        conclusions = np.array([r.activity for r in self.rules] + [UNKNOWN], dtype=object)
+        activity = conclusions[basic]  # -1 picks UNKNOWN
+        refine = (activity == GRANULAR) & (granular >= 0)
+        activity[refine] = conclusions[granular[refine]]
+        granular[~refine] = -1
+        return Recognised(activity, basic, granular)
 
     def recognise(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                   ) -> Recognised:
-        """The activity of every state (object class IRIs or "none")."""
-        motion = np.asarray(motion, dtype=object)
-        objects = {"acted_on": np.asarray(acted_on, dtype=object),
-                   "in_hand": np.asarray(in_hand, dtype=object)}
-        n = len(motion)
-        # Work on the distinct states only: demonstrations repeat a handful of them.
-        keys = np.array([f"{m}\x00{a}\x00{h}" for m, a, h in
-                         zip(motion, objects["acted_on"], objects["in_hand"])], dtype=object)
-        unique, inverse = np.unique(keys, return_inverse=True)
-        parts = [k.split("\x00") for k in unique]
-        u_motion = np.array([p[0] for p in parts], dtype=object)
-        u_objects = {"acted_on": np.array([p[1] for p in parts], dtype=object),
-                     "in_hand": np.array([p[2] for p in parts], dtype=object)}
-        ids = {k: self.taxonomy.ids(list(v)) for k, v in u_objects.items()}
-        nones = {k: v == NONE for k, v in u_objects.items()}
-        m = len(unique)
-        basic = np.full(m, -1)
-        granular = np.full(m, -1)
-        for index, rule in enumerate(self.rules):
-            target = basic if rule.step == "basic" else granular
-            todo = target < 0
-            if not todo.any():
-                continue
-            ok = todo.copy()
-            for attribute, values in rule.conditions.items():
-                if attribute == "motion":
-                    ok &= np.isin(u_motion, list(values))
-                else:
-                    ok &= self._object_match(ids[attribute], nones[attribute], values)
-            target[ok] = index
-        activity = np.array([UNKNOWN] * m, dtype=object)
-        for i in range(m):
-            if basic[i] >= 0:
-                conclusion = self.rules[basic[i]].activity
-                if conclusion == GRANULAR and granular[i] >= 0:
-                    conclusion = self.rules[granular[i]].activity
-                activity[i] = conclusion
-        used = np.array([b >= 0 and self.rules[b].activity == GRANULAR for b in basic])
-        granular[~used] = -1
-        return Recognised(activity[inverse], basic[inverse], granular[inverse])
+        """The activity of every state given by names (object class IRIs or "none")."""
+        return self.recognise_ids(*self.encode(motion, acted_on, in_hand))
 
 
 def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Sequence[str],
                      in_hand: Sequence[str]) -> np.ndarray:
-    """The same answers through Prolog: one ``activity/4`` goal per state, in one batch call."""
+    """The same answers through Prolog: ``activity_batch/2`` over all states in one call."""
     from semrob.prolog import terms
-    goals = [terms.goal("activity", m, a, h, terms.Var("A"))
-             for m, a, h in zip(motion, acted_on, in_hand)]
-    answers = engine.ask_batch(goals, module=module)
-    return np.array([a["A"] if a else UNKNOWN for a in answers], dtype=object)
+    lines = "\n".join(f"{m} {a} {h}" for m, a, h in zip(motion, acted_on, in_hand))
+    answer = engine.ask(terms.goal("activity_batch", terms.Str(lines), terms.Var("Out")),
+                        module=module, limit=1, time_limit=None)
+    text = answer.solutions[0]["Out"] if answer.solutions else ""
+    return np.array(text.split("\n") if text else [], dtype=object)

@@ -117,9 +117,6 @@ class CompiledRecogniser:
 def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Sequence[str],
                      in_hand: Sequence[str]) -> np.ndarray:
     """The same answers through Prolog: ``activity_batch/2`` over all states in one call."""
-    from semrob.prolog import terms
-    lines = "\n".join(f"{m} {a} {h}" for m, a, h in zip(motion, acted_on, in_hand))
-    answer = engine.ask(terms.goal("activity_batch", terms.Str(lines), terms.Var("Out")),
-                        module=module, limit=1, time_limit=None)
-    text = answer.solutions[0]["Out"] if answer.solutions else ""
+    lines = "\n".join(map(" ".join, zip(motion, acted_on, in_hand)))
+    text = engine.call_text(module, "activity_batch", lines)
     return np.array(text.split("\n") if text else [], dtype=object)

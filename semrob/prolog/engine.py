@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import re
 import queue
 import shutil
 import tempfile
@@ -273,6 +274,31 @@ class PrologEngine:
             else:
                 out.append(r)
         return out
+
+    def call_text(self, module: str, name: str, text: str) -> str:
+        """Call ``module:name(+Text, -Result)`` with a string in and a string (or atom) out.
+
+        For bulk data: the text crosses the foreign interface as one string term, with no
+        goal to parse and no JSON to write, so a predicate can take a million lines at once.
+        """
+        for part, what in ((module, "module"), (name, "predicate")):
+            if not re.fullmatch(r"[a-z][A-Za-z0-9_]*", part):
+                raise PrologError(f"{what} name {part!r} must be a plain atom", where=part)
+        return self._run(self._call_text, module, name, text)
+
+    def _call_text(self, module: str, name: str, text: str) -> str:
+        ffi = self._ffi
+        pred = ffi.predicate(name.encode(), 2, module.encode())
+        fid = ffi.open_frame()
+        try:
+            t = ffi.new_term_refs(2)
+            data = text.encode("utf-8")
+            ffi.put_chars(t, ffi.STRING_UTF8, len(data), data)
+            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, pred, t):
+                raise PrologError(f"{module}:{name}/2 failed or raised", where=name)
+            return self._text(t + 1)
+        finally:
+            ffi.discard_frame(fid)
 
     def consult(self, path: Path | str, *, module: str = "user",
                 compile: bool = False) -> ConsultReport:

@@ -53,15 +53,16 @@ class CompiledRecogniser:
                 if attribute == "motion":
                     motion = np.isin(np.arange(3), [MOTION_CODES[v] for v in values])
                     continue
-                # Index k + 1 stands for "none", k for a class the taxonomy does not know.
+                # Indexed by id + 2: 0 is "none" (NONE_ID), 1 a class the taxonomy does not
+                # know (-1), then the taxonomy's classes.
                 table = np.zeros(k + 2, dtype=bool)
                 for value in values:
                     if value == NONE:
-                        table[k + 1] = True
+                        table[0] = True
                         continue
                     sup = taxonomy.ids([value])[0]
                     if sup >= 0:
-                        table[:k] |= taxonomy.subsumes_batch(all_ids, np.full(k, sup))
+                        table[2:] |= taxonomy.subsumes_batch(all_ids, np.full(k, sup))
                 objects[attribute] = table
             self._tables.append((motion, objects))
         self._k = k
@@ -85,11 +86,7 @@ class CompiledRecogniser:
     def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray
                       ) -> Recognised:
         """The compiled path proper: arrays in (see :meth:`encode`), activity per state out."""
-        k = self._k
-        columns = {"acted_on": np.where(acted_on == NONE_ID, k + 1,
-                                        np.where(acted_on < 0, k, acted_on)),
-                   "in_hand": np.where(in_hand == NONE_ID, k + 1,
-                                       np.where(in_hand < 0, k, in_hand))}
+        columns = {"acted_on": np.asarray(acted_on) + 2, "in_hand": np.asarray(in_hand) + 2}
         n = len(motion)
         basic = np.full(n, -1)
         granular = np.full(n, -1)

@@ -110,3 +110,31 @@ def test_compiled_and_prolog_paths_agree_on_100000_random_states(model, kb, tmp_
     prolog = recognise_prolog(engine, MODULE, motion, acted, held)
     assert (compiled == prolog).all()
     assert len(set(compiled)) >= 5 and (compiled == UNKNOWN).any()
+
+
+def test_online_push_gives_the_batch_answers_and_segments_merge_short_runs(model, kb):
+    from semrob.infer.online import OnlineRecogniser, segments
+    compiled = CompiledRecogniser(model, kb.taxonomy)
+    rng = np.random.default_rng(2)
+    pool = np.array([S + "Bread", S + "Knife", S + "Orange", "none", "none"], dtype=object)
+    motion = rng.choice(["move", "not_move", "tool_use"], 2000).astype(object)
+    acted, held = rng.choice(pool, 2000), rng.choice(pool, 2000)
+    online = OnlineRecogniser(compiled)
+    pushed = [online.push(m, a, h) for m, a, h in zip(motion, acted, held)]
+    assert pushed == list(compiled.recognise(motion, acted, held).activity)
+    times = np.arange(10) / 10
+    acts = ["Reach"] * 4 + ["Take"] + ["Reach"] * 2 + ["Take"] * 3
+    got = segments(times, acts, min_duration=0.15)
+    assert [(s.activity, round(s.start, 2), round(s.end, 2)) for s in got] == [
+        ("Reach", 0.0, 0.7), ("Take", 0.7, 1.0)]
+
+
+def test_every_answer_is_explained_with_its_rule_and_subsumption_chain(model, kb):
+    from semrob.infer.online import explain
+    compiled = CompiledRecogniser(model, kb.taxonomy)
+    why = explain(compiled, "not_move", "none", S + "Bread")
+    assert why.activity == "Take"
+    assert why.chains["in_hand"][0] == S + "Bread" and why.chains["in_hand"][-1] == S + "Something"
+    assert "Bread ⊑ " in why.text() and "Something" in why.text()
+    # A place is not Something: no rule fits, and generalising a Table never reaches one.
+    assert explain(compiled, "not_move", "none", S + "Table").activity == UNKNOWN

@@ -251,6 +251,34 @@ class Taxonomy:
         self._ancestor_iris[iri] = names
         return names
 
+    def parents(self, iri: str) -> list[str]:
+        """The direct superclasses of a class, in the order the ontology gave them."""
+        idx = self.index_.get(iri)
+        return [] if idx is None else [self.classes_[p] for p in self._parents[idx]]
+
+    def chain(self, sub: str, sup: str) -> list[str]:
+        """A shortest path of direct subclass steps from ``sub`` up to ``sup`` ([] if none)."""
+        start, goal = self.index_.get(sub), self.index_.get(sup)
+        if start is None or goal is None or not self.subsumes(sub, sup):
+            return []
+        previous = {start: -1}
+        frontier = [start]
+        while frontier and goal not in previous:
+            following = []
+            for node in frontier:
+                for parent in self._parents[node]:
+                    if parent not in previous:
+                        previous[parent] = node
+                        following.append(parent)
+            frontier = following
+        if goal not in previous:
+            return [sub, sup]  # reached through an equivalence, not a chain of steps
+        path, node = [], goal
+        while node != -1:
+            path.append(self.classes_[node])
+            node = previous[node]
+        return path[::-1]
+
     def ancestors(self, iri: str, *, strict: bool = True) -> list[str]:
         """Named superclasses of a class, sorted (``strict`` leaves the class itself out)."""
         idx = self.index_.get(iri)

@@ -138,3 +138,24 @@ def test_every_answer_is_explained_with_its_rule_and_subsumption_chain(model, kb
     assert "Bread ⊑ " in why.text() and "Something" in why.text()
     # A place is not Something: no rule fits, and generalising a Table never reaches one.
     assert explain(compiled, "not_move", "none", S + "Table").activity == UNKNOWN
+
+
+def test_the_model_goes_into_its_own_graph_and_sparql_asks_what_it_concludes(model, tmp_path):
+    from semrob.export.activity_rdf import model_quads
+    with KnowledgeBase.open(tmp_path / "kb", create=True) as kb:
+        kb.load_semrob_ontology()
+        from semrob import vocab
+        graph = vocab.model_graph("sandwich-activity")
+        kb.replace_graph(graph, model_quads(model, "sandwich-activity"))
+        rows = kb.query(
+            "PREFIX semrob: <http://semrob.org/ontology/semrob.owl#> "
+            f"SELECT ?act (COUNT(?r) AS ?n) WHERE {{ GRAPH <{graph}> {{ ?r a semrob:ActivityRule ;"
+            " semrob:concludes ?act } } GROUP BY ?act").bindings()
+        concluded = {r["act"].value.rsplit("#", 1)[1] for r in rows}
+        assert {"Reach", "Take", "Idle", "Cut"} <= concluded
+        # Concluded activities are ontology classes: ask which rules conclude a BasicActivity.
+        basic = kb.query(
+            "PREFIX semrob: <http://semrob.org/ontology/semrob.owl#> "
+            "SELECT DISTINCT ?act WHERE { ?r semrob:concludes ?act . "
+            "?act rdfs:subClassOf+ semrob:BasicActivity }").bindings()
+        assert {r["act"].value.rsplit("#", 1)[1] for r in basic} >= {"Reach", "Take", "Idle"}

@@ -159,3 +159,17 @@ def test_the_model_goes_into_its_own_graph_and_sparql_asks_what_it_concludes(mod
             "SELECT DISTINCT ?act WHERE { ?r semrob:concludes ?act . "
             "?act rdfs:subClassOf+ semrob:BasicActivity }").bindings()
         assert {r["act"].value.rsplit("#", 1)[1] for r in basic} >= {"Reach", "Take", "Idle"}
+
+
+def test_learning_from_demonstrations_and_recognising_others_end_to_end(kb, tmp_path):
+    from semrob.workflows import activity as wa
+    train = standin.generate("sandwich", tmp_path / "train", seed=11)
+    test = standin.generate("sandwich", tmp_path / "test", seed=12,
+                            variation=standin.Variation(standin.SUBJECTS[1]))
+    model = wa.learn(kb, [train])
+    offline = wa.recognise(kb, model, test, perceived=False)
+    online = wa.recognise(kb, model, test, perceived=True, online=True)
+    for result in (offline, online):
+        assert set(result.accuracy) == {"left_hand", "right_hand"}
+        assert min(result.accuracy.values()) > 0.7
+    assert any(s.activity == "Cut" for s in online.segments["right_hand"])

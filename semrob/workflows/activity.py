@@ -1,0 +1,139 @@
+"""Learning activities from demonstrations and recognising them: the activity job end to end.
+
+Demonstration folders → per-hand states (their ground truth, or perceived) labelled with an
+annotator's activities → the two-step recogniser → rules (Prolog module, RDF graph) → batch or
+online recognition of other demonstrations, with the accuracy against their annotations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from semrob import vocab
+from semrob.datasets.demonstration import read_demonstration, read_truth
+from semrob.errors import DatasetError, UnknownTermError
+from semrob.infer.online import OnlineRecogniser, Segment, segments
+from semrob.infer.recognise import CompiledRecogniser
+from semrob.learn.activity import NONE, ActivityRecogniser
+from semrob.workflows import perceive as pw
+
+SOMETHING = vocab.SOMETHING
+GRANULAR_CLASS = vocab.SEMROB + "GranularActivity"
+
+
+@dataclass
+class LabelledStates:
+    """States of every hand of some demonstrations, frame by frame, with their labels."""
+
+    motion: np.ndarray
+    acted_on: np.ndarray  # object class IRIs or "none"
+    in_hand: np.ndarray
+    labels: np.ndarray
+    times: np.ndarray
+    hands: np.ndarray
+    sources: np.ndarray
+
+
+def _label_at(segments_of_hand, times: np.ndarray) -> np.ndarray:
+    labels = np.full(len(times), "Idle", dtype=object)
+    for _, start, end, activity in segments_of_hand:
+        labels[(times >= start) & (times < end)] = activity
+    return labels
+
+
+def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = False,
+                    annotator: str = "annotator1") -> LabelledStates:
+    """Each demonstration's states (truth, or ``perceived``) with the annotator's labels."""
+    parts = {k: [] for k in ("motion", "acted_on", "in_hand", "labels", "times", "hands",
+                             "sources")}
+    for folder in folders:
+        folder = Path(folder)
+        demo, truth = read_demonstration(folder), read_truth(folder)
+        if annotator not in truth.activities:
+            raise DatasetError(f"no activities by {annotator}", where=str(folder))
+        classes = {}
+        for name, cls in demo.objects.items():
+            try:
+                classes[name] = kb.require_class(cls)
+            except UnknownTermError:
+                raise UnknownTermError(f"object {name} has class {cls}, which the ontology does "
+                                       "not know", where=str(folder)) from None
+        if perceived:
+            states = pw.perceive(folder, kb).states
+            per_hand = {h: (s.times, [s.names(i) for i in range(len(s))])
+                        for h, s in states.items()}
+        else:
+            per_hand = {h: (truth.times, rows) for h, rows in truth.states.items()}
+        for hand, (times, rows) in per_hand.items():
+            times = np.asarray(times, dtype=np.float64)
+            segs = [s for s in truth.activities[annotator] if s[0] == hand]
+            parts["motion"].append(np.array([r[0] for r in rows], dtype=object))
+            parts["acted_on"].append(np.array([classes.get(r[1], NONE) for r in rows],
+                                              dtype=object))
+            parts["in_hand"].append(np.array([classes.get(r[2], NONE) for r in rows],
+                                             dtype=object))
+            parts["labels"].append(_label_at(segs, times))
+            parts["times"].append(times)
+            parts["hands"].append(np.full(len(times), hand, dtype=object))
+            parts["sources"].append(np.full(len(times), str(folder), dtype=object))
+    if not parts["motion"]:
+        raise DatasetError("no demonstrations given", where="learn")
+    joined = {k: np.concatenate(v) for k, v in parts.items()}
+    # Unknown frames carry no activity evidence: they are neither learned from nor scored.
+    keep = joined["motion"] != "unknown"
+    return LabelledStates(**{k: v[keep] for k, v in joined.items()})
+
+
+def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceived: bool = False,
+          annotator: str = "annotator1", confidence: float = 0.25, min_leaf: int = 2
+          ) -> ActivityRecogniser:
+    """The two-step recogniser learned from demonstrations, objects generalised to ``level``."""
+    folders = [Path(f) for f in folders]
+    data = labelled_states(kb, folders, perceived=perceived, annotator=annotator)
+    level = kb.require_class(level)
+
+    def generalise(cls: str) -> str:
+        return level if kb.subsumes(cls, level) else cls
+
+    def is_granular(activity: str) -> bool:
+        return kb.subsumes(vocab.expand(activity), GRANULAR_CLASS)
+
+    return ActivityRecogniser(level=level, confidence=confidence, min_leaf=min_leaf).fit(
+        data.motion, data.acted_on, data.in_hand, data.labels, generalise=generalise,
+        is_granular=is_granular, source=", ".join(str(f) for f in folders))
+
+
+@dataclass
+class Recognition:
+    """One demonstration recognised: activities per frame and hand, segments, accuracy."""
+
+    activities: dict[str, np.ndarray]
+    segments: dict[str, list[Segment]]
+    accuracy: dict[str, float]
+
+
+def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: bool = True,
+              online: bool = False, annotator: str = "annotator1",
+              min_duration: float = 0.1) -> Recognition:
+    """Recognise a demonstration (perceived states by default) and score it against labels."""
+    data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
+    compiled = CompiledRecogniser(model, kb.taxonomy)
+    activities, segs, accuracy = {}, {}, {}
+    for hand in sorted(set(data.hands)):
+        rows = data.hands == hand
+        if online:
+            recogniser = OnlineRecogniser(compiled)
+            answer = np.array([recogniser.push(m, a, h) for m, a, h in
+                               zip(data.motion[rows], data.acted_on[rows],
+                                   data.in_hand[rows])], dtype=object)
+        else:
+            answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
+                                        data.in_hand[rows]).activity
+        activities[hand] = answer
+        segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
+        accuracy[hand] = float(np.mean(answer == data.labels[rows]))
+    return Recognition(activities, segs, accuracy)

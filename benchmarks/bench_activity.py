@@ -93,24 +93,11 @@ def bench_recognition(n: int, work: Path) -> dict:
     from semrob.export.prolog_rules import MODULE, to_prolog
     from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
     from semrob.kb.knowledge_base import KnowledgeBase
-    from semrob.learn.activity import ActivityRecogniser
-    from semrob.datasets.demonstration import read_demonstration, read_truth
     kb = KnowledgeBase.in_memory()
     kb.load_semrob_ontology()
+    from semrob.workflows import activity as wa
     folder = standin.generate("sandwich", work / "sandwich", seed=1)
-    demo, truth = read_demonstration(folder), read_truth(folder)
-    classes = {o: kb.require_class(c) for o, c in demo.objects.items()}
-    rows = []
-    for hand, states in truth.states.items():
-        segs = [s for s in truth.activities["annotator1"] if s[0] == hand]
-        for t, (m, a, h) in zip(truth.times, states):
-            lab = next((s[3] for s in segs if s[1] <= t < s[2]), "Idle")
-            rows.append((m, classes.get(a, "none"), classes.get(h, "none"), lab))
-    motion, acted, held, labels = (np.array(c, dtype=object) for c in zip(*rows))
-    model = ActivityRecogniser().fit(
-        motion, acted, held, labels,
-        generalise=lambda c: S + "Something" if kb.subsumes(c, S + "Something") else c,
-        is_granular=lambda a: kb.subsumes(S + a, S + "GranularActivity"))
+    model = wa.learn(kb, [folder])
     rng = np.random.default_rng(3)
     pool = np.array([c for c in kb.taxonomy.classes_ if c.startswith(S)] + ["none"] * 40,
                     dtype=object)

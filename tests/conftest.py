@@ -55,6 +55,16 @@ def semrob_cli(*args: str, kb: Path | None = None, input: str | None = None,
                           timeout=300)
 
 
+@pytest.fixture(scope="module")
+def memory_kb():
+    """An in-memory knowledge base holding semrob's ontology, shared by a test module."""
+    from semrob.kb.knowledge_base import KnowledgeBase
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    yield kb
+    kb.close()
+
+
 @pytest.fixture()
 def kb_dir(tmp_path: Path) -> Path:
     """A fresh on-disk knowledge base holding semrob's ontology, created through the CLI."""

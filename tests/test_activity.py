@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from semrob.datasets import standin
-from semrob.datasets.demonstration import read_demonstration, read_truth
 from semrob.errors import ValidationError
 from semrob.export.prolog_rules import MODULE, to_prolog
 from semrob.infer.recognise import UNKNOWN, CompiledRecogniser, recognise_prolog
@@ -20,34 +19,15 @@ S = "http://semrob.org/ontology/semrob.owl#"
 
 
 @pytest.fixture(scope="module")
-def kb():
-    kb = KnowledgeBase.in_memory()
-    kb.load_semrob_ontology()
-    yield kb
-    kb.close()
-
-
-def _states(kb, folder):
-    demo, truth = read_demonstration(folder), read_truth(folder)
-    classes = {o: kb.require_class(c) for o, c in demo.objects.items()}
-    rows = []
-    for hand, states in truth.states.items():
-        segments = [s for s in truth.activities["annotator1"] if s[0] == hand]
-        for t, (m, acted, held) in zip(truth.times, states):
-            label = next((s[3] for s in segments if s[1] <= t < s[2]), "Idle")
-            rows.append((m, classes.get(acted, "none"), classes.get(held, "none"), label))
-    return [np.array(c, dtype=object) for c in zip(*rows)]
+def kb(memory_kb):
+    return memory_kb
 
 
 @pytest.fixture(scope="module")
 def model(kb, tmp_path_factory):
+    from semrob.workflows import activity as wa
     folder = standin.generate("sandwich", tmp_path_factory.mktemp("act") / "s1", seed=1)
-    motion, acted, held, labels = _states(kb, folder)
-    something = S + "Something"
-    return ActivityRecogniser().fit(
-        motion, acted, held, labels,
-        generalise=lambda c: something if kb.subsumes(c, something) else c,
-        is_granular=lambda a: kb.subsumes(S + a, S + "GranularActivity"), source=str(folder))
+    return wa.learn(kb, [folder])
 
 
 def test_rules_read_like_the_published_tree(model):

@@ -11,7 +11,6 @@ import pytest
 from semrob.datasets import standin
 from semrob.datasets.demonstration import read_demonstration, read_truth
 from semrob.errors import DatasetError, UnknownTermError, ValidationError
-from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.perception.detector import (AtomicPropertyDetector, DetectorConfig, Frames,
                                         OnlineDetector)
 from semrob.perception.tracks import SensorStream, align
@@ -21,11 +20,8 @@ from conftest import semrob_cli
 
 
 @pytest.fixture(scope="module")
-def kb():
-    kb = KnowledgeBase.in_memory()
-    kb.load_semrob_ontology()
-    yield kb
-    kb.close()
+def kb(memory_kb):
+    return memory_kb
 
 
 @pytest.fixture(scope="module")

@@ -153,3 +153,24 @@ def test_learning_from_demonstrations_and_recognising_others_end_to_end(kb, tmp_
         assert set(result.accuracy) == {"left_hand", "right_hand"}
         assert min(result.accuracy.values()) > 0.7
     assert any(s.activity == "Cut" for s in online.segments["right_hand"])
+
+
+def test_the_dependency_table_orders_steps_and_keeps_the_hands_constraints(tmp_path):
+    from semrob.infer.comanipulation import DependencyDisplay, dependency_table
+    from semrob.infer.online import Segment
+    left = [Segment(0.0, 1.0, "Reach"), Segment(1.0, 2.0, "Take"), Segment(2.0, 6.0, "Take"),
+            Segment(6.0, 7.0, "Idle")]
+    right = [Segment(0.0, 1.5, "Idle"), Segment(1.5, 2.5, "Reach"), Segment(2.5, 5.5, "Cut"),
+             Segment(5.5, 6.5, "Release")]
+    table = dependency_table({"left_hand": left, "right_hand": right})
+    assert [(s.hand, s.activity) for s in table.steps][:3] == [
+        ("left_hand", "Reach"), ("left_hand", "Take"), ("right_hand", "Reach")]
+    index = {(s.hand, s.activity, s.start): s.index for s in table.steps}
+    cut = index[("right_hand", "Cut", 2.5)]
+    holding = index[("left_hand", "Take", 2.0)]
+    take = index[("left_hand", "Take", 1.0)]
+    kinds = {(c.kind, c.a, c.b) for c in table.constraints}
+    assert ("together", holding, cut) in kinds  # the bread is held while it is cut
+    assert ("before", take, cut) in kinds  # ... and taken before the cut begins
+    png = DependencyDisplay.from_table(table).savefig(tmp_path / "deps.png")
+    assert png.read_bytes()[:4] == b"\x89PNG"

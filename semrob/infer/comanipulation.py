@@ -1,0 +1,118 @@
+"""The dependency table of a two-hand demonstration and the execution constraints it implies.
+
+METHODS.md §1: the table records, in order, each recognised activity and the hand that did it;
+from it come the constraints a robot must keep — which steps run together on both hands
+(their intervals overlap by at least ``overlap``) and which step of one hand must finish before
+a step of the other starts (so it never, say, cuts before the bread is held).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from semrob.infer.online import Segment
+
+IDLE = "Idle"
+
+
+@dataclass(frozen=True)
+class Step:
+    """One row of the dependency table."""
+
+    index: int
+    hand: str
+    activity: str
+    start: float
+    end: float
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """``kind`` is "together" (steps a and b at once) or "before" (a ends before b starts)."""
+
+    kind: str
+    a: int
+    b: int
+
+
+@dataclass
+class DependencyTable:
+    """Steps in start order, and the constraints between the hands' steps."""
+
+    steps: list[Step]
+    constraints: list[Constraint]
+
+    def rows(self) -> list[tuple[int, str, str, float, float]]:
+        """The table as plain rows (index, hand, activity, start, end)."""
+        return [(s.index, s.hand, s.activity, s.start, s.end) for s in self.steps]
+
+
+def dependency_table(per_hand: Mapping[str, Sequence[Segment]], *, overlap: float = 0.2,
+                     skip: Sequence[str] = (IDLE,)) -> DependencyTable:
+    """Order both hands' segments by start time and derive the cross-hand constraints."""
+    segments = sorted(((seg.start, hand, seg) for hand, segs in per_hand.items() for seg in segs
+                       if seg.activity not in skip), key=lambda x: (x[0], x[1]))
+    steps = [Step(i, hand, seg.activity, seg.start, seg.end)
+             for i, (_, hand, seg) in enumerate(segments)]
+    constraints = []
+    for a in steps:
+        for b in steps:
+            if a.index >= b.index or a.hand == b.hand:
+                continue
+            shared = min(a.end, b.end) - max(a.start, b.start)
+            if shared >= overlap * min(a.end - a.start, b.end - b.start):
+                constraints.append(Constraint("together", a.index, b.index))
+            elif a.end <= b.start:
+                # Only the nearest predecessor on the other hand: the rest follow by order.
+                later = [c for c in steps if c.hand == a.hand and a.end <= c.end <= b.start
+                         and c.index != a.index]
+                if not later:
+                    constraints.append(Constraint("before", a.index, b.index))
+    return DependencyTable(steps, constraints)
+
+
+class DependencyDisplay:
+    """The two hands' steps as bars on one time axis, constraints as links (a figure)."""
+
+    def __init__(self, table: DependencyTable) -> None:
+        self.table = table
+
+    @classmethod
+    def from_table(cls, table: DependencyTable) -> "DependencyDisplay":
+        """A display of a dependency table, drawn."""
+        return cls(table).plot()
+
+    def plot(self) -> "DependencyDisplay":
+        """Draw the figure (``figure_``)."""
+        from matplotlib.figure import Figure
+        hands = sorted({s.hand for s in self.table.steps})
+        self.figure_ = Figure(figsize=(9, 1.2 + 0.9 * len(hands)), dpi=100, layout="constrained")
+        ax = self.figure_.add_subplot()
+        names = sorted({s.activity for s in self.table.steps})
+        colour = {n: f"C{i % 10}" for i, n in enumerate(names)}
+        for s in self.table.steps:
+            y = hands.index(s.hand)
+            ax.barh(y, s.end - s.start, left=s.start, color=colour[s.activity], edgecolor="k")
+            ax.text((s.start + s.end) / 2, y, f"{s.index}:{s.activity}", ha="center",
+                    va="center", fontsize=7)
+        by_index = {s.index: s for s in self.table.steps}
+        for c in self.table.constraints:
+            a, b = by_index[c.a], by_index[c.b]
+            ya, yb = hands.index(a.hand), hands.index(b.hand)
+            xa, xb = (a.end, b.start) if c.kind == "before" else ((a.start + a.end) / 2,
+                                                                    (b.start + b.end) / 2)
+            ax.annotate("", (xb, yb), (xa, ya), arrowprops={
+                "arrowstyle": "->" if c.kind == "before" else "-",
+                "linestyle": "-" if c.kind == "before" else ":", "color": "0.3"})
+        ax.set_yticks(range(len(hands)), hands)
+        ax.set_xlabel("time (s)")
+        ax.set_title("Dependency table: steps per hand; arrows = before, dotted = together")
+        return self
+
+    def savefig(self, path: Path | str) -> Path:
+        """Write the figure (PNG by suffix)."""
+        path = Path(path)
+        self.figure_.savefig(path)
+        return path

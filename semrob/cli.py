@@ -15,6 +15,7 @@ import click
 
 from semrob import vocab
 from semrob.errors import ValidationError
+from semrob.cli_activity import activity
 from semrob.cli_behaviour import behaviour
 from semrob.cli_learn import c45
 from semrob.cli_perception import datasets, perceive
@@ -308,6 +309,7 @@ cli.add_command(behaviour)
 cli.add_command(perceive)
 cli.add_command(datasets)
 cli.add_command(c45)
+cli.add_command(activity)
 
 
 def main() -> None:

@@ -174,3 +174,27 @@ def test_the_dependency_table_orders_steps_and_keeps_the_hands_constraints(tmp_p
     assert ("before", take, cut) in kinds  # ... and taken before the cut begins
     png = DependencyDisplay.from_table(table).savefig(tmp_path / "deps.png")
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
+    from conftest import semrob_cli
+    train = standin.generate("sandwich", tmp_path / "train", seed=21)
+    test = standin.generate("sandwich", tmp_path / "test", seed=22)
+    model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
+    learned = semrob_cli("activity", "learn", str(train), "--out", str(model), "--rules",
+                         str(rules))
+    assert learned.returncode == 0, learned.stderr
+    assert "→ Reach" in learned.stdout and rules.read_text().startswith("% Activity rules")
+    figure = tmp_path / "deps.png"
+    run = semrob_cli("activity", "recognise", str(test), "--model", str(model), "--online",
+                     "--figure", str(figure))
+    assert run.returncode == 0, run.stderr
+    last = run.stdout.strip().splitlines()[-1]
+    assert last.startswith("accuracy=") and float(last.split("=")[1]) > 70
+    assert figure.read_bytes()[:4] == b"\x89PNG"
+    doc = json.loads(model.read_text())
+    doc["version"] = 2
+    model.write_text(json.dumps(doc))
+    bad = semrob_cli("activity", "recognise", str(test), "--model", str(model))
+    assert bad.returncode == 1 and "version 2" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1

@@ -83,7 +83,7 @@ class Explanation:
         """One readable paragraph."""
         if not self.rules:
             return f"{self.activity}: no rule fits, even with the objects generalised"
-        parts = [f"{self.activity}: rule {_rule_text(r)}" for r in self.rules]
+        parts = [f"{self.activity}: rule {rule_text(r)}" for r in self.rules]
         for attribute, chain in self.chains.items():
             parts.append(f"{attribute}: " + " ⊑ ".join(_short(c) for c in chain))
         for attribute, cls in self.generalised.items():
@@ -95,7 +95,7 @@ def _short(iri: str) -> str:
     return iri.rsplit("#", 1)[-1]
 
 
-def _rule_text(rule: Rule) -> str:
+def rule_text(rule: Rule) -> str:
     tests = " ∧ ".join(f"{a} ∈ {{{', '.join(_short(v) for v in vs)}}}"
                        for a, vs in rule.conditions.items())
     return f"{tests or 'true'} → {rule.activity} ({rule.support:g}/{rule.errors:g})"

@@ -1,0 +1,78 @@
+"""``semrob activity``: learn activity rules from demonstrations and recognise others."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from semrob.cli_common import _fail_cleanly
+from semrob.cli_perception import _knowledge
+
+
+@click.group()
+def activity() -> None:
+    """Two-step C4.5 activity recognition from demonstrations (METHODS.md §1)."""
+
+
+@activity.command()
+@click.argument("demos", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("--out", type=click.Path(path_type=Path), required=True,
+              help="Model file to write (versioned JSON).")
+@click.option("--rules", type=click.Path(path_type=Path), help="Also write the Prolog module.")
+@click.option("--store", "store_name", help="Also store the rules as RDF in graph:model/NAME.")
+@click.option("--level", default="semrob:Something", show_default=True,
+              help="Ontology class objects are generalised to before training.")
+@click.option("--perceived", is_flag=True, help="Learn from perceived states, not the truth.")
+@click.option("--annotator", default="annotator1", show_default=True)
+@click.pass_context
+@_fail_cleanly
+def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
+    """Learn from demonstration folders; print the rules."""
+    from semrob import vocab
+    from semrob.export.activity_rdf import model_quads
+    from semrob.export.prolog_rules import to_prolog
+    from semrob.workflows import activity as wa
+    with _knowledge(ctx) as kb:
+        model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
+        if store_name:
+            kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
+    # Written only once learning has succeeded, so a failed run leaves the old files in place.
+    model.save(out)
+    if rules is not None:
+        tmp = rules.with_name(rules.name + ".part")
+        tmp.write_text(to_prolog(model), encoding="utf-8")
+        tmp.replace(rules)
+    from semrob.infer.online import rule_text
+    for rule in model.rules_:
+        click.echo(f"{rule.step}: {rule_text(rule)}")
+    click.echo(str(out))
+
+
+@activity.command()
+@click.argument("demo", type=click.Path(path_type=Path))
+@click.option("--model", "model_path", type=click.Path(path_type=Path), required=True)
+@click.option("--online", is_flag=True, help="Push state by state through the online form.")
+@click.option("--truth", is_flag=True, help="Recognise the ground-truth states, not perceived.")
+@click.option("--figure", type=click.Path(path_type=Path),
+              help="Write the dependency table of both hands as PNG.")
+@click.pass_context
+@_fail_cleanly
+def recognise(ctx, demo, model_path, online, truth, figure) -> None:
+    """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
+    from semrob.infer.comanipulation import DependencyDisplay, dependency_table
+    from semrob.learn.activity import ActivityRecogniser
+    from semrob.workflows import activity as wa
+    model = ActivityRecogniser.load(model_path)
+    with _knowledge(ctx) as kb:
+        result = wa.recognise(kb, model, demo, perceived=not truth, online=online)
+    for hand, segs in result.segments.items():
+        for seg in segs:
+            click.echo(f"{hand} {seg.start:.2f} {seg.end:.2f} {seg.activity}")
+    table = dependency_table(result.segments)
+    if figure is not None:
+        DependencyDisplay.from_table(table).savefig(figure)
+    for hand, acc in result.accuracy.items():
+        click.echo(f"{hand}_accuracy={100 * acc:.2f}")
+    overall = sum(result.accuracy.values()) / len(result.accuracy)
+    click.echo(f"accuracy={100 * overall:.2f}")

@@ -15,7 +15,7 @@ import click
 
 from semrob import vocab
 from semrob.errors import ValidationError
-from semrob.cli_activity import activity
+from semrob.cli_activity import activity, label
 from semrob.cli_behaviour import behaviour
 from semrob.cli_learn import c45
 from semrob.cli_perception import datasets, perceive
@@ -310,6 +310,7 @@ cli.add_command(perceive)
 cli.add_command(datasets)
 cli.add_command(c45)
 cli.add_command(activity)
+cli.add_command(label)
 
 
 def main() -> None:

@@ -76,3 +76,35 @@ def recognise(ctx, demo, model_path, online, truth, figure) -> None:
         click.echo(f"{hand}_accuracy={100 * acc:.2f}")
     overall = sum(result.accuracy.values()) / len(result.accuracy)
     click.echo(f"accuracy={100 * overall:.2f}")
+
+
+@click.command()
+@click.argument("demo", type=click.Path(path_type=Path))
+@click.option("--model", "model_path", type=click.Path(path_type=Path), required=True,
+              help="Model file to extend (rewritten in place when labelling succeeds).")
+@click.option("--hand", required=True)
+@click.option("--from", "start", type=float, required=True, help="Segment start (s).")
+@click.option("--to", "end", type=float, required=True, help="Segment end (s).")
+@click.option("--activity", "name", required=True, help="The activity, e.g. Pour.")
+@click.option("--rules", type=click.Path(path_type=Path), help="Rewrite the Prolog module too.")
+@click.option("--truth", is_flag=True, help="Label ground-truth states, not perceived ones.")
+@click.pass_context
+@_fail_cleanly
+def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
+    """Active learning: name what a hand did in a segment; the model gains that activity."""
+    from semrob.export.prolog_rules import to_prolog
+    from semrob.infer.online import rule_text
+    from semrob.learn.activity import ActivityRecogniser
+    from semrob.workflows import activity as wa
+    model = ActivityRecogniser.load(model_path)
+    with _knowledge(ctx) as kb:
+        model = wa.label(kb, model, demo, hand=hand, start=start, end=end, activity=name,
+                         perceived=not truth)
+    model.save(model_path)
+    if rules is not None:
+        tmp = rules.with_name(rules.name + ".part")
+        tmp.write_text(to_prolog(model), encoding="utf-8")
+        tmp.replace(rules)
+    for rule in model.rules_:
+        if rule.activity == name:
+            click.echo(f"added {rule.step}: {rule_text(rule)}")

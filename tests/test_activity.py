@@ -13,6 +13,7 @@ from semrob.errors import ValidationError
 from semrob.export.prolog_rules import MODULE, to_prolog
 from semrob.infer.recognise import UNKNOWN, CompiledRecogniser, recognise_prolog
 from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.datasets.demonstration import read_truth
 from semrob.learn.activity import ActivityRecogniser
 
 S = "http://semrob.org/ontology/semrob.owl#"
@@ -198,3 +199,28 @@ def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
     bad = semrob_cli("activity", "recognise", str(test), "--model", str(model))
     assert bad.returncode == 1 and "version 2" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_labelling_a_new_activity_adds_a_branch_and_keeps_the_old_accuracy(kb, tmp_path):
+    from conftest import semrob_cli
+    from semrob.workflows import activity as wa
+    sandwich = standin.generate("sandwich", tmp_path / "s", seed=31)
+    other = standin.generate("sandwich", tmp_path / "s2", seed=32,
+                             variation=standin.Variation(standin.SUBJECTS[1]))
+    pancake = standin.generate("pancake", tmp_path / "p", seed=33)
+    model_path = tmp_path / "model.json"
+    assert semrob_cli("activity", "learn", str(sandwich), "--out",
+                      str(model_path)).returncode == 0
+    before = wa.recognise(kb, ActivityRecogniser.load(model_path), other).accuracy
+    pour = next(s for s in read_truth(pancake).activities["annotator1"] if s[3] == "Pour")
+    result = semrob_cli("label", str(pancake), "--model", str(model_path), "--hand", pour[0],
+                        "--from", str(pour[1]), "--to", str(pour[2]), "--activity", "Pour")
+    assert result.returncode == 0, result.stderr
+    assert "added basic:" in result.stdout and "→ Pour" in result.stdout
+    model = ActivityRecogniser.load(model_path)
+    assert wa.recognise(kb, model, other).accuracy == before
+    recognised = wa.recognise(kb, model, pancake).activities[pour[0]]
+    assert (recognised == "Pour").sum() > 100
+    bad = semrob_cli("label", str(pancake), "--model", str(model_path), "--hand", pour[0],
+                     "--from", "500", "--to", "501", "--activity", "Pour")
+    assert bad.returncode == 1 and "no states" in bad.stderr

@@ -55,6 +55,9 @@ class ActivityRecogniser:
     min_leaf: int = 2
     rules_: list[Rule] = field(default_factory=list)
     source_: str = ""
+    # Distinct training rows (motion, acted-on class, in-hand class, label) and their counts,
+    # kept so that labelling something new retrains on everything seen so far.
+    training_: list[tuple[str, str, str, str, int]] = field(default_factory=list)
 
     def fit(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
             labels: Sequence[str], *, generalise: Callable[[str], str],
@@ -78,6 +81,10 @@ class ActivityRecogniser:
                 cache[value] = generalise(value)
             return cache[value]
 
+        keys, counts = np.unique(np.array([f"{m}\x00{a}\x00{h}\x00{y}" for m, a, h, y in
+                                           zip(motion, acted_on, in_hand, labels)]),
+                                 return_counts=True)
+        self.training_ = [(*k.split("\x00"), int(c)) for k, c in zip(keys, counts)]
         granular = np.array([is_granular(str(label)) for label in labels])
         basic_labels = np.where(granular, GRANULAR, labels)
         basic = {"motion": motion, "acted_on": np.array([gen(v) for v in acted_on], dtype=object),
@@ -87,6 +94,39 @@ class ActivityRecogniser:
             context = {"acted_on": acted_on[granular], "in_hand": in_hand[granular]}
             self.rules_ += self._learn("granular", context, labels[granular])
         self.source_ = source
+        return self
+
+    def add_branch(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
+                   activity: str) -> "ActivityRecogniser":
+        """Active learning: states a person labelled ``activity`` become a branch of their own.
+
+        The labelled states are grouped by their exact objects (not generalised); every group
+        of at least ``min_leaf`` states becomes a rule placed before the learned ones, so the new
+        activity fires for those objects and nothing else changes (METHODS.md §1: a branch is
+        added, the old activities keep their accuracy). The rows join the training rows.
+        """
+        rows = list(zip(motion, acted_on, in_hand))
+        if not rows:
+            raise ValidationError("no labelled states", where="add_branch")
+        bad = sorted({m for m in motion if m not in MOTIONS})
+        if bad:
+            raise ValidationError(f"unknown motion {bad[0]!r}", where="motion")
+        groups: dict[tuple[str, str, str], int] = {}
+        for row in rows:
+            groups[row] = groups.get(row, 0) + 1
+        new = [Rule("basic", {"motion": (m,), "acted_on": (a,), "in_hand": (h,)}, activity,
+                    float(n), 0.0)
+               for (m, a, h), n in sorted(groups.items(), key=lambda kv: -kv[1])
+               if n >= self.min_leaf]
+        if not new:
+            raise ValidationError(f"no state occurs {self.min_leaf} times in the labelled "
+                                  "segment", where="add_branch")
+        self.rules_ = new + self.rules_
+        counts: dict[tuple[str, str, str, str], int] = {tuple(r[:4]): r[4]
+                                                        for r in self.training_}
+        for (m, a, h), n in groups.items():
+            counts[(m, a, h, activity)] = counts.get((m, a, h, activity), 0) + n
+        self.training_ = [(*k, v) for k, v in sorted(counts.items())]
         return self
 
     def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray
@@ -111,7 +151,8 @@ class ActivityRecogniser:
         """Write the model as JSON: format, version, settings, rules."""
         doc = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "level": self.level,
                "confidence": self.confidence, "min_leaf": self.min_leaf, "source": self.source_,
-               "rules": [asdict(r) for r in self.rules_]}
+               "rules": [asdict(r) for r in self.rules_],
+               "training": [list(row) for row in self.training_]}
         path = Path(path)
         tmp = path.with_name(path.name + ".part")
         tmp.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
@@ -133,6 +174,8 @@ class ActivityRecogniser:
                                   f"reads version {MODEL_VERSION}", where=str(path))
         model = cls(level=doc["level"], confidence=doc["confidence"], min_leaf=doc["min_leaf"])
         model.source_ = doc.get("source", "")
+        model.training_ = [(str(m), str(a), str(h), str(y), int(c))
+                           for m, a, h, y, c in doc.get("training", [])]
         model.rules_ = [Rule(step=r["step"], conditions={k: tuple(v) for k, v in
                                                          r["conditions"].items()},
                              activity=r["activity"], support=r["support"], errors=r["errors"])

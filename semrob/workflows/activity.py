@@ -88,12 +88,7 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
     return LabelledStates(**{k: v[keep] for k, v in joined.items()})
 
 
-def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceived: bool = False,
-          annotator: str = "annotator1", confidence: float = 0.25, min_leaf: int = 2
-          ) -> ActivityRecogniser:
-    """The two-step recogniser learned from demonstrations, objects generalised to ``level``."""
-    folders = [Path(f) for f in folders]
-    data = labelled_states(kb, folders, perceived=perceived, annotator=annotator)
+def _taxonomy_functions(kb, level: str):
     level = kb.require_class(level)
 
     def generalise(cls: str) -> str:
@@ -102,6 +97,30 @@ def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceive
     def is_granular(activity: str) -> bool:
         return kb.subsumes(vocab.expand(activity), GRANULAR_CLASS)
 
+    return level, generalise, is_granular
+
+
+def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start: float,
+          end: float, activity: str, perceived: bool = True) -> ActivityRecogniser:
+    """Active learning: the states of ``hand`` in [start, end) are ``activity``; refit."""
+    kb.require_class(activity)
+    data = labelled_states(kb, [folder], perceived=perceived)
+    rows = (data.hands == hand) & (data.times >= start) & (data.times < end)
+    if not rows.any():
+        raise DatasetError(f"no states of {hand} between {start:g} and {end:g} s",
+                           where=str(folder))
+    return model.add_branch(data.motion[rows], data.acted_on[rows], data.in_hand[rows],
+                            vocab.expand(activity)[len(vocab.SEMROB):]
+                            if vocab.expand(activity).startswith(vocab.SEMROB) else activity)
+
+
+def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceived: bool = False,
+          annotator: str = "annotator1", confidence: float = 0.25, min_leaf: int = 2
+          ) -> ActivityRecogniser:
+    """The two-step recogniser learned from demonstrations, objects generalised to ``level``."""
+    folders = [Path(f) for f in folders]
+    data = labelled_states(kb, folders, perceived=perceived, annotator=annotator)
+    level, generalise, is_granular = _taxonomy_functions(kb, level)
     return ActivityRecogniser(level=level, confidence=confidence, min_leaf=min_leaf).fit(
         data.motion, data.acted_on, data.in_hand, data.labels, generalise=generalise,
         is_granular=is_granular, source=", ".join(str(f) for f in folders))

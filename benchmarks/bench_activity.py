@@ -122,6 +122,18 @@ def bench_recognition(n: int, work: Path) -> dict:
     t0 = time.perf_counter()
     prolog = recognise_prolog(engine, MODULE, m[:k], a[:k], h[:k])
     prolog_s = time.perf_counter() - t0
+    # Online push over a demonstration-like stream: states repeat, as they do in real data.
+    from semrob.infer.online import OnlineRecogniser
+    stream = rng.integers(0, 300, 100_000)
+    online = OnlineRecogniser(compiled)
+    clock = time.perf_counter_ns
+    per = []
+    for i in stream:
+        t0 = clock()
+        online.push(m[i], a[i], h[i])
+        per.append(clock() - t0)
+    push_p99 = float(np.percentile(per, 99)) / 1e3
+    push_median = float(np.median(per)) / 1e3
     states = work / "baseline_states.json"
     states.write_text(json.dumps([m[:20_000].tolist(), a[:20_000].tolist(), h[:20_000].tolist()]))
     model.save(work / "model.json")
@@ -136,6 +148,7 @@ def bench_recognition(n: int, work: Path) -> dict:
             "encode_states_per_s": n / encode_s,
             "prolog_states": k, "prolog_states_per_s": k / prolog_s,
             "prolog_agrees": bool((prolog == answers[:k]).all()),
+            "push_p99_us": push_p99, "push_median_us": push_median,
             "baseline": baseline}
 
 
@@ -240,6 +253,9 @@ def write_section(r: dict) -> None:
         f"{base / 1e3:.1f} k states/s | {rec['prolog_states_per_s'] / base:.1f}× | "
         f"≥ 300 k states/s and ≥ 5× | "
         f"{'yes' if rec['prolog_states_per_s'] >= 3e5 and rec['prolog_states_per_s'] >= 5 * base else '**no**'} |",
+        f"| online `push` per state, 99th percentile (median {rec['push_median_us']:.1f} µs), "
+        f"100,000 states of a stream with 300 distinct states | {rec['push_p99_us']:.1f} µs | "
+        f"| | ≤ 50 µs | {'yes' if rec['push_p99_us'] <= 50 else '**no**'} |",
         "", f"The Prolog path's answers equal the compiled path's on all {rec['prolog_states']:,} "
         f"states: {rec['prolog_agrees']}.", ""]
     replace_section("Activity", lines)

@@ -10,6 +10,16 @@ from semrob.cli_common import _fail_cleanly
 from semrob.cli_perception import _knowledge
 
 
+def _write_rules(model, path: Path | None) -> None:
+    """Write the model's Prolog module atomically, if a path was given."""
+    if path is None:
+        return
+    from semrob.export.prolog_rules import to_prolog
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(to_prolog(model), encoding="utf-8")
+    tmp.replace(path)
+
+
 @click.group()
 def activity() -> None:
     """Two-step C4.5 activity recognition from demonstrations (METHODS.md §1)."""
@@ -31,7 +41,6 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
     """Learn from demonstration folders; print the rules."""
     from semrob import vocab
     from semrob.export.activity_rdf import model_quads
-    from semrob.export.prolog_rules import to_prolog
     from semrob.workflows import activity as wa
     with _knowledge(ctx) as kb:
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
@@ -39,10 +48,7 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
             kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
     # Written only once learning has succeeded, so a failed run leaves the old files in place.
     model.save(out)
-    if rules is not None:
-        tmp = rules.with_name(rules.name + ".part")
-        tmp.write_text(to_prolog(model), encoding="utf-8")
-        tmp.replace(rules)
+    _write_rules(model, rules)
     from semrob.infer.online import rule_text
     for rule in model.rules_:
         click.echo(f"{rule.step}: {rule_text(rule)}")
@@ -92,7 +98,6 @@ def recognise(ctx, demo, model_path, online, truth, figure) -> None:
 @_fail_cleanly
 def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
     """Active learning: name what a hand did in a segment; the model gains that activity."""
-    from semrob.export.prolog_rules import to_prolog
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
@@ -101,10 +106,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
         model = wa.label(kb, model, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
     model.save(model_path)
-    if rules is not None:
-        tmp = rules.with_name(rules.name + ".part")
-        tmp.write_text(to_prolog(model), encoding="utf-8")
-        tmp.replace(rules)
+    _write_rules(model, rules)
     for rule in model.rules_:
         if rule.activity == name:
             click.echo(f"added {rule.step}: {rule_text(rule)}")

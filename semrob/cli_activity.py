@@ -110,3 +110,26 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
     for rule in model.rules_:
         if rule.activity == name:
             click.echo(f"added {rule.step}: {rule_text(rule)}")
+
+
+@click.command("eval")
+@click.option("--out", type=click.Path(path_type=Path),
+              help="Keep the generated demonstrations here (default: a temporary folder).")
+@click.option("--seed", type=int, default=1, show_default=True)
+@click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
+@click.pass_context
+@_fail_cleanly
+def evaluate(ctx, out, seed, fmt) -> None:
+    """The protocols of METHODS.md §1 on stand-in demonstrations, beside the published figures."""
+    import json
+    import tempfile
+    from semrob.workflows import activity as wa
+    with _knowledge(ctx) as kb, tempfile.TemporaryDirectory(prefix="semrob-eval-") as tmp:
+        rows = wa.evaluate(kb, out or tmp, seed=seed)
+    if fmt == "json":
+        click.echo(json.dumps([vars(r) for r in rows], indent=2))
+        return
+    for r in rows:
+        paper = "—" if r.published is None else f"{100 * r.published:.2f}"
+        click.echo(f"{r.protocol:<45} {100 * r.accuracy:6.2f}  (published {paper}, "
+                   f"{r.frames} frames)")

@@ -224,3 +224,14 @@ def test_labelling_a_new_activity_adds_a_branch_and_keeps_the_old_accuracy(kb, t
     bad = semrob_cli("label", str(pancake), "--model", str(model_path), "--hand", pour[0],
                      "--from", "500", "--to", "501", "--activity", "Pour")
     assert bad.returncode == 1 and "no states" in bad.stderr
+
+
+def test_cli_eval_runs_every_published_protocol(tmp_path):
+    from conftest import semrob_cli
+    result = semrob_cli("eval", "--format", "json", "--out", str(tmp_path / "sets"))
+    assert result.returncode == 0, result.stderr
+    rows = json.loads(result.stdout)
+    protocols = [r["protocol"] for r in rows]
+    assert protocols[0].startswith("offline") and any("packing" in p for p in protocols)
+    assert any("rolling" in p for p in protocols) and any("left" in p for p in protocols)
+    assert all(0 <= r["accuracy"] <= 1 and r["frames"] > 500 for r in rows)

@@ -156,3 +156,59 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
         segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
         accuracy[hand] = float(np.mean(answer == data.labels[rows]))
     return Recognition(activities, segs, accuracy)
+
+
+# ================================================================================================
+# The published protocols (METHODS.md §1) on the stand-in demonstrations
+# ================================================================================================
+@dataclass
+class EvaluationRow:
+    """One line of the evaluation table."""
+
+    protocol: str
+    accuracy: float
+    published: float | None
+    frames: int
+
+
+def evaluate(kb, root: Path | str, *, seed: int = 1) -> list[EvaluationRow]:
+    """Offline, online per style, pancake, and the packing transfer, as in the papers."""
+    from semrob.datasets import standin
+    root = Path(root)
+    sets = {sc: {f.name: f for f in standin.generate_set(sc, root / sc, seed=seed)}
+            for sc in ("sandwich", "pancake", "packing")}
+    rows: list[EvaluationRow] = []
+    # Offline: the first 60% of one subject's ground-truth frames train, the rest test.
+    subject = [sets["sandwich"][n] for n in ("s1-normal", "s1-fast", "s1-rolling")]
+    data = labelled_states(kb, subject)
+    cut = int(0.6 * len(data.labels))
+    level, generalise, is_granular = _taxonomy_functions(kb, SOMETHING)
+    model = ActivityRecogniser(level=level).fit(
+        data.motion[:cut], data.acted_on[:cut], data.in_hand[:cut], data.labels[:cut],
+        generalise=generalise, is_granular=is_granular)
+    answer = CompiledRecogniser(model, kb.taxonomy).recognise(
+        data.motion[cut:], data.acted_on[cut:], data.in_hand[cut:]).activity
+    rows.append(EvaluationRow("offline, ground-truth states, 60/40", float(np.mean(
+        answer == data.labels[cut:])), 0.9257, len(answer)))
+    # Online: learned from two subjects' common style and one pancake, perceived states.
+    model = learn(kb, [sets["sandwich"]["s1-normal"], sets["sandwich"]["s2-normal"],
+                       sets["pancake"]["s1-normal"]])
+    published = {"s3-normal": 0.9064, "s1-rolling": 0.9432, "s2-left": 0.7541,
+                 "s1-fast": None}
+    for name, paper in published.items():
+        rows.append(_online_row(kb, model, f"online sandwich, {name}", sets["sandwich"][name],
+                                paper))
+    for name in ("s2-normal", "s3-normal"):
+        rows.append(_online_row(kb, model, f"online pancake, {name}", sets["pancake"][name],
+                                0.8442))
+    for name in ("s1-normal", "s2-normal", "s3-normal"):
+        rows.append(_online_row(kb, model, f"packing oranges (transfer), {name}",
+                                sets["packing"][name], 0.8315))
+    return rows
+
+
+def _online_row(kb, model, label: str, folder: Path, published: float | None) -> EvaluationRow:
+    result = recognise(kb, model, folder, perceived=True, online=True)
+    frames = sum(len(a) for a in result.activities.values())
+    correct = sum(result.accuracy[h] * len(a) for h, a in result.activities.items())
+    return EvaluationRow(label, correct / frames, published, frames)

@@ -40,7 +40,7 @@ from results_md import replace_section  # noqa: E402
 def naive_grouping_seconds(rows, n_pairs: int) -> tuple[float, int]:
     """Seconds for ``n_pairs`` category pairs through a fresh scikit-learn k-NN per step."""
     from sklearn.neighbors import KNeighborsClassifier
-    from semrob.learn.behaviour_eval import category_of
+    from semrob.datasets.cy101 import category_of
     categories = sorted({category_of(o) for o in rows.objects})
     pairs = list(itertools.combinations(categories, 2))[:n_pairs]
     t0 = time.perf_counter()

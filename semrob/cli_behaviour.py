@@ -60,16 +60,13 @@ def _emit(evaluation, fmt: str, show_quirks: bool, table) -> None:
 def _grid(title: str, per_context: dict[str, float]) -> None:
     from rich.console import Console
     from rich.table import Table
-    cells = {}
-    for name, acc in per_context.items():
-        behaviour, _, modality = name.rpartition("_")
-        cells[behaviour, modality] = acc
-    modalities = sorted({m for _, m in cells})
+    from semrob.learn.behaviour_eval import context_grid
+    behaviours, modalities, cells = context_grid(per_context)
     table = Table(title=title)
     table.add_column("behaviour")
     for m in modalities:
         table.add_column(m, justify="right")
-    for b in sorted({b for b, _ in cells}):
+    for b in behaviours:
         table.add_row(b, *(f"{100 * cells[b, m]:.1f}" if (b, m) in cells else "—"
                            for m in modalities))
     Console().print(table)

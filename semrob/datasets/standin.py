@@ -27,8 +27,7 @@ import json
 
 from semrob.datasets import demonstration as fmt
 from semrob.errors import ValidationError
-from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
-                                        Frames)
+from semrob.perception.detector import AtomicPropertyDetector, DetectorConfig, Frames
 
 RATE = 100.0
 # Where a held object's centre sits relative to the hand marker: below it, and towards the
@@ -590,4 +589,4 @@ def generate_set(scenario: str, out: Path | str, *, seed: int = 1) -> list[Path]
 
 
 __all__ = ["SCENARIOS", "Variation", "Subject", "generate", "generate_set", "play",
-           "truth_states", "variations", "MOTION_NAMES"]
+           "truth_states", "variations"]

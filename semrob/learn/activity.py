@@ -86,6 +86,7 @@ class ActivityRecogniser:
                                  return_counts=True)
         self.training_ = [(*k.split("\x00"), int(c)) for k, c in zip(keys, counts)]
         granular = np.array([is_granular(str(label)) for label in labels])
+        self.trees_: dict[str, tuple] = {}  # step → (C45 tree, attribute values), refit anew
         basic_labels = np.where(granular, GRANULAR, labels)
         basic = {"motion": motion, "acted_on": np.array([gen(v) for v in acted_on], dtype=object),
                  "in_hand": np.array([gen(v) for v in in_hand], dtype=object)}
@@ -140,7 +141,6 @@ class ActivityRecogniser:
         tree = C45(confidence=self.confidence, min_leaf=self.min_leaf).fit(
             X, y, kinds=["nominal"] * len(names), n_values=[len(v) for v in values],
             classes=classes, names=names)
-        self.trees_ = getattr(self, "trees_", {})
         self.trees_[step] = (tree, values)
         rules: list[Rule] = []
         _paths(tree.root_, {}, names, values, classes, step, rules)

@@ -20,6 +20,7 @@ from typing import Protocol
 import numpy as np
 from sklearn.metrics import precision_recall_fscore_support
 
+from semrob.datasets.cy101 import category_of
 from semrob.errors import ValidationError
 from semrob.learn.behaviour import (DEFAULT_K, MultiContextKNN, count_votes, neighbour_order,
                                     observed, votes_among)
@@ -35,9 +36,14 @@ class InteractionData(Protocol):
     X: dict[str, np.ndarray]
 
 
-def category_of(name: str) -> str:
-    """A CY101 object's category: its name up to the first underscore."""
-    return name.split("_", 1)[0]
+def context_grid(per_context: Mapping[str, float]
+                 ) -> tuple[list[str], list[str], dict[tuple[str, str], float]]:
+    """Behaviours × modalities → value, the shape of the published per-context tables."""
+    cells = {}
+    for name, value in per_context.items():
+        behaviour, _, modality = name.rpartition("_")
+        cells[behaviour, modality] = value
+    return sorted({b for b, _ in cells}), sorted({m for _, m in cells}), cells
 
 
 # ================================================================================================
@@ -111,14 +117,6 @@ class RecognitionResult:
         """Combined accuracy of a subset of contexts, over the rows they observed."""
         return float(_combined_accuracy(np.stack([self.counts[c] for c in contexts]),
                                         self.labels))
-
-    def table(self) -> tuple[list[str], list[str], dict[tuple[str, str], float]]:
-        """Behaviours × modalities → accuracy, the shape of the published tables."""
-        cells = {}
-        for name, acc in self.per_context.items():
-            behaviour, _, modality = name.rpartition("_")
-            cells[behaviour, modality] = acc
-        return (sorted({b for b, _ in cells}), sorted({m for _, m in cells}), cells)
 
 
 def _combined_accuracy(counts: np.ndarray, labels: np.ndarray) -> float:
@@ -229,7 +227,13 @@ def grouping(data: InteractionData | TrialVotes, *, k: int = DEFAULT_K,
     recognition near 98% the hard confusion is almost diagonal and carries no category
     structure for the cut to find; the probabilities keep how close the other objects came.
     """
-    tv = data if isinstance(data, TrialVotes) and tv_has_pairs(data) else trial_votes(data, k=k)
+    if not isinstance(data, TrialVotes):
+        tv = trial_votes(data, k=k)
+    elif data.pair_votes:
+        tv = data
+    else:
+        raise ValidationError("these trial votes were computed without the category-pair "
+                              "restriction: trial_votes(data, pairs=True)", where="grouping")
     cid = {c: i for i, c in enumerate(tv.categories)}
     todo = list(itertools.combinations(tv.categories, 2)) if pairs is None else list(pairs)
     for a, b in todo:
@@ -265,11 +269,6 @@ def grouping(data: InteractionData | TrialVotes, *, k: int = DEFAULT_K,
         results.append(PairGrouping(categories=(a, b), objects=[tv.objects[i] for i in members],
                                     confusion=confusion, split=normalised_cut(W)))
     return GroupingResult(results)
-
-
-def tv_has_pairs(tv: TrialVotes) -> bool:
-    """True when the trial votes were computed with the category-pair restriction."""
-    return bool(tv.pair_votes)
 
 
 # ================================================================================================

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from semrob.learn.behaviour_eval import ContextCurve, PairGrouping, category_of
+from semrob.datasets.cy101 import category_of
+from semrob.learn.behaviour_eval import ContextCurve, PairGrouping
 
 
 class _Display:

@@ -185,12 +185,7 @@ def _pct(x: float) -> str:
 
 def context_table(per_context: dict[str, float]) -> list[str]:
     """Markdown rows: behaviours down, modalities across, accuracy (%) in the cells."""
-    cells = {}
-    for name, acc in per_context.items():
-        behaviour, _, modality = name.rpartition("_")
-        cells[behaviour, modality] = acc
-    behaviours = sorted({b for b, _ in cells})
-    modalities = sorted({m for _, m in cells})
+    behaviours, modalities, cells = be.context_grid(per_context)
     lines = ["| behaviour | " + " | ".join(modalities) + " |",
              "|---|" + "---:|" * len(modalities)]
     for b in behaviours:

@@ -16,7 +16,7 @@ import numpy as np
 from semrob.datasets.demonstration import Demonstration, Truth, read_demonstration
 from semrob.errors import UnknownTermError
 from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
-                                        Frames, OnlineDetector, States)
+                                        Frames, OnlineDetector, States, rate_of)
 from semrob.perception.tracks import DEFAULT_MAX_GAP, align
 
 TOOL_CLASS = "semrob:Tool"
@@ -144,8 +144,7 @@ def validate_tree(root: Path, kb) -> dict:
 
 def run_online(frames: Frames, config: DetectorConfig | None = None) -> States:
     """Push every frame through an :class:`OnlineDetector` and collect its answers."""
-    rate = float(1.0 / np.median(np.diff(frames.times)))
-    detector = OnlineDetector(frames.names, frames.tools, rate, config)
+    detector = OnlineDetector(frames.names, frames.tools, rate_of(frames.times), config)
     skin = frames.skin if frames.skin is not None else np.full(len(frames.times), np.nan)
     hand, objects = frames.hand.tolist(), frames.objects.tolist()
     out = np.array([detector.push(h, o, s) for h, o, s in zip(hand, objects, skin.tolist())],
@@ -187,7 +186,8 @@ def agreement(perceived: Perceived, truth: Truth) -> Agreement:
         if hand not in truth.states:
             continue
         expected = truth.states[hand]
-        idx = np.clip(np.searchsorted(truth.times, s.times - 0.5 / 100.0), 0,
+        half_step = 0.5 / rate_of(truth.times)  # match each frame to the nearest truth frame
+        idx = np.clip(np.searchsorted(truth.times, s.times - half_step), 0,
                       len(expected) - 1)
         got = [s.names(i) for i in range(len(s))]
         same = [g == expected[j] for g, j in zip(got, idx)]

@@ -292,17 +292,18 @@ def doctor() -> None:
 
 
 @cli.command()
-@click.option("--keep", type=click.Path(path_type=Path),
-              help="Build the demo knowledge base here and keep it (default: a temporary one).")
+@click.option("--out", "--keep", "out", type=click.Path(path_type=Path),
+              default=Path("semrob-demo"), show_default=True,
+              help="Folder for the knowledge base, demonstrations, model, rules and figures.")
 @_fail_cleanly
-def demo(keep: Path | None) -> None:
+def demo(out: Path) -> None:
     """Run the main job end to end on a fresh knowledge base and print what it finds."""
     from semrob import demo as demo_module
-    if keep is not None:
-        demo_module.run(keep, click.echo)
-        return
-    with tempfile.TemporaryDirectory(prefix="semrob-demo-") as tmp:
-        demo_module.run(Path(tmp) / "kb", click.echo)
+    if (out / "kb").exists():
+        import shutil
+        # A demo starts from nothing each time; only its own folder is ever removed.
+        shutil.rmtree(out / "kb")
+    demo_module.run(out, click.echo)
 
 
 cli.add_command(behaviour)

@@ -115,21 +115,32 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
 @click.command("eval")
 @click.option("--out", type=click.Path(path_type=Path),
               help="Keep the generated demonstrations here (default: a temporary folder).")
+@click.option("--figures", type=click.Path(path_type=Path), default=Path("eval-figures"),
+              show_default=True, help="Folder for confusion.png and timeline.png.")
 @click.option("--seed", type=int, default=1, show_default=True)
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
 @click.pass_context
 @_fail_cleanly
-def evaluate(ctx, out, seed, fmt) -> None:
+def evaluate(ctx, out, figures, seed, fmt) -> None:
     """The protocols of METHODS.md §1 on stand-in demonstrations, beside the published figures."""
     import json
     import tempfile
     from semrob.workflows import activity as wa
     with _knowledge(ctx) as kb, tempfile.TemporaryDirectory(prefix="semrob-eval-") as tmp:
-        rows = wa.evaluate(kb, out or tmp, seed=seed)
+        result = wa.evaluate(kb, out or tmp, seed=seed)
+    written = wa.write_figures(result, figures)
     if fmt == "json":
-        click.echo(json.dumps([vars(r) for r in rows], indent=2))
+        click.echo(json.dumps({"rows": [vars(r) for r in result.rows],
+                               "figures": [str(p) for p in written]}, indent=2))
         return
+    click.echo(format_evaluation(result.rows))
+    click.echo("figures: " + ", ".join(str(p) for p in written))
+
+
+def format_evaluation(rows) -> str:
+    """The evaluation table as text, our figure beside the published one."""
+    lines = [f"{'protocol':<45} {'semrob':>7}  {'published':>9}  frames"]
     for r in rows:
         paper = "—" if r.published is None else f"{100 * r.published:.2f}"
-        click.echo(f"{r.protocol:<45} {100 * r.accuracy:6.2f}  (published {paper}, "
-                   f"{r.frames} frames)")
+        lines.append(f"{r.protocol:<45} {100 * r.accuracy:7.2f}  {paper:>9}  {r.frames}")
+    return "\n".join(lines)

@@ -1,8 +1,14 @@
 """``semrob demo``: the main job, end to end on a fresh knowledge base.
 
-Today it shows the foundation: create a knowledge base, load semrob's ontology with its KnowRob
-alignment, and answer SPARQL and Prolog questions about it, including the one the whole project
-turns on — an object never seen in training (Bread) is understood through what it is a kind of.
+1. A knowledge base with semrob's ontology and its KnowRob alignment.
+2. Stand-in demonstrations (sandwich, pancake, packing oranges), generated from a seed.
+3. The two-step activity recogniser learned from three of them, objects generalised to
+   Something; its rules exported as a Prolog module and stored as RDF in the knowledge base.
+4. Held-out demonstrations recognised online from perceived states, and the packing-oranges
+   transfer with no retraining; the accuracy table beside the published figures.
+5. The rules, one explanation (an object never seen in training, understood through the
+   taxonomy), the Prolog path agreeing with the compiled one, and the figures.
+6. The packing-oranges tasks recorded, bound (something = orange, somewhere = box) and run.
 """
 
 from __future__ import annotations
@@ -10,62 +16,112 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from semrob import vocab
+from semrob.errors import PrologError
 from semrob.kb.knowledge_base import KnowledgeBase
 
-SPARQL_QUESTIONS = [
-    ("Which granular activities does semrob know?",
-     "SELECT ?activity WHERE { ?activity rdfs:subClassOf semrob:GranularActivity } ORDER BY ?activity"),
-    ("Which KnowRob classes are semrob's basic activities aligned to?",
-     "SELECT ?activity ?knowrob WHERE { ?activity rdfs:subClassOf semrob:BasicActivity ; "
-     "owl:equivalentClass ?knowrob . FILTER(STRSTARTS(STR(?knowrob), STR(knowrob:))) } "
-     "ORDER BY ?activity"),
-    ("Is Bread a kind of Something (asked with a property path)?",
-     "ASK { semrob:Bread rdfs:subClassOf* semrob:Something }"),
-]
-
-PROLOG_QUESTIONS = [
-    ("What is an Orange a kind of, within semrob?",
-     "subclass_of(semrob:'Orange', C), sub_atom(C, 0, _, _, 'http://semrob.org/')"),
-    ("Does KnowRob's Bread fall under semrob's Food (through the alignment)?",
-     "subclass_of(knowrob:'Bread', semrob:'Food')"),
-    ("Which hands are there?", "instance_of(H, semrob:'Hand')"),
-]
+TRAIN = (("sandwich", "s1-normal"), ("sandwich", "s2-normal"), ("pancake", "s1-normal"))
+HELD_OUT = (("sandwich", "s3-normal", 0.9064), ("sandwich", "s1-rolling", 0.9432),
+            ("sandwich", "s2-left", 0.7541), ("pancake", "s2-normal", 0.8442),
+            ("packing", "s1-normal", 0.8315), ("packing", "s2-normal", 0.8315),
+            ("packing", "s3-normal", 0.8315))
+MODEL_NAME = "demo-activities"
 
 
 def run(path: Path, say: Callable[[str], None]) -> None:
-    """Build a knowledge base at ``path`` and print the demo's questions and answers."""
-    with KnowledgeBase.open(path, create=True) as kb:
+    """Build a knowledge base under ``path`` and run the whole job, printing as it goes."""
+    from semrob.datasets import standin
+    from semrob.export.activity_rdf import model_quads
+    from semrob.export.prolog_rules import to_prolog
+    from semrob.infer.comanipulation import DependencyDisplay, dependency_table
+    from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure
+    from semrob.infer.online import explain, rule_text
+    from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
+    from semrob.workflows import activity as wa
+
+    path.mkdir(parents=True, exist_ok=True)
+    data_dir, figures = path / "demonstrations", path / "figures"
+    with KnowledgeBase.open(path / "kb", create=True) as kb:
         report = kb.load_semrob_ontology()
-        tax = kb.taxonomy
-        say(f"knowledge base: {path}")
-        say(f"loaded {report.quads} triples from {len(report.documents)} files: "
-            + ", ".join(report.ontologies))
-        say(f"taxonomy: {len(tax)} classes; Something has "
-            f"{len(kb.descendants('semrob:Something'))} kinds below it")
-        say("")
-        say("SPARQL")
-        for question, sparql in SPARQL_QUESTIONS:
-            say(f"  ? {question}")
-            result = kb.query(sparql)
-            if result.kind == "ask":
-                say(f"    {str(result.boolean).lower()}")
-            for row in result.bindings():
-                say("    " + "  ".join(vocab.compact(t.value) for t in row.values()))
-        say("")
-        say("Prolog")
-        for question, goal in PROLOG_QUESTIONS:
-            say(f"  ? {question}")
-            say(f"    ?- {goal}.")
-            answers = kb.ask(goal, limit=20)
-            if not answers:
-                say("    false")
-            for solution in answers:
-                say("    " + (", ".join(f"{k} = {vocab.compact(v)}" for k, v in solution.items())
-                              or "true"))
-        say("")
-        # semrob's superclasses of Bread, the most specific first (fewest classes below it)
+        say(f"knowledge base: {path / 'kb'} ({report.quads} triples: "
+            + ", ".join(report.ontologies) + ")")
+        # semrob's superclasses of Bread, the most specific first (fewest classes below it).
         chain = sorted((c for c in kb.ancestors("semrob:Bread") if c.startswith(vocab.SEMROB)),
                        key=lambda c: len(kb.descendants(c)))
-        say("Bread was never seen in training, yet a rule about Something applies to it:")
-        say("  semrob:Bread ⊑ " + " ⊑ ".join(vocab.compact(c) for c in chain))
+        say("what the ontology knows of bread: semrob:Bread ⊑ "
+            + " ⊑ ".join(vocab.compact(c) for c in chain))
+        sets: dict[str, dict[str, Path]] = {}
+        for scenario in sorted({s for s, *_ in TRAIN + HELD_OUT}):
+            sets[scenario] = {f.name: f for f in standin.generate_set(
+                scenario, data_dir / scenario, seed=1)}
+        say(f"demonstrations: {sum(map(len, sets.values()))} stand-in recordings in {data_dir}")
+
+        model = wa.learn(kb, [sets[s][n] for s, n in TRAIN])
+        model.save(path / "model.json")
+        rules_path = path / "rules.pl"
+        rules_path.write_text(to_prolog(model), encoding="utf-8")
+        kb.replace_graph(vocab.model_graph(MODEL_NAME), model_quads(model, MODEL_NAME))
+        say(f"learned from {', '.join(f'{s}/{n}' for s, n in TRAIN)}; rules in {rules_path}, "
+            f"RDF in {vocab.compact(vocab.model_graph(MODEL_NAME))}")
+        say("")
+        say("Rules (objects generalised to Something before training)")
+        for rule in model.rules_:
+            say(f"  {rule.step:<8} {rule_text(rule)}")
+        say("")
+
+        say("Online recognition of held-out demonstrations (perceived states, both hands)")
+        say(f"  {'demonstration':<22} {'semrob':>7}  {'published':>9}")
+        truth, recognised, timeline = [], [], None
+        for scenario, name, paper in HELD_OUT:
+            result = wa.recognise(kb, model, sets[scenario][name], perceived=True, online=True)
+            frames = sum(len(a) for a in result.activities.values())
+            correct = sum(int(np.sum(result.activities[h] == result.labels[h]))
+                          for h in result.activities)
+            note = "  (transfer, no retraining)" if scenario == "packing" else ""
+            say(f"  {scenario + '/' + name:<22} {100 * correct / frames:7.2f}  "
+                f"{100 * paper:9.2f}{note}")
+            for hand in result.activities:
+                truth.append(result.labels[hand])
+                recognised.append(result.activities[hand])
+            timeline = timeline or (f"{scenario}/{name}", result)
+        say("")
+
+        compiled = CompiledRecogniser(model, kb.taxonomy)
+        bread, knife = vocab.SEMROB + "Bread", vocab.SEMROB + "Knife"
+        orange = vocab.SEMROB + "Orange"
+        say("Why? (an orange was never seen in training)")
+        say("  " + explain(compiled, "move", orange, "none").text())
+        say("  " + explain(compiled, "tool_use", bread, knife).text())
+        rows = [("move", orange, "none"), ("not_move", "none", orange),
+                ("move", "none", orange), ("move", "none", "none"),
+                ("tool_use", bread, knife)]
+        engine = kb.prolog
+        loaded = engine.consult(rules_path)
+        if not loaded.ok:
+            raise PrologError(loaded.errors[0].message, where=str(rules_path))
+        by_prolog = recognise_prolog(engine, "semrob_activity_model", *zip(*rows))
+        by_arrays = compiled.recognise(*map(list, zip(*rows))).activity
+        say("  Prolog and compiled paths agree on "
+            f"{int(np.sum(by_prolog == by_arrays))}/{len(rows)} states: "
+            + ", ".join(str(a) for a in by_prolog))
+        say("")
+
+        figures.mkdir(parents=True, exist_ok=True)
+        name, result = timeline
+        written = [
+            RecognitionTimelineDisplay.from_recognition(
+                result.times, result.labels, result.activities,
+                title=f"{name}: annotated against recognised").savefig(figures / "timeline.png"),
+            _save(confusion_figure(np.concatenate(truth), np.concatenate(recognised)),
+                  figures / "confusion.png"),
+            DependencyDisplay.from_table(dependency_table(result.segments)).savefig(
+                figures / "dependencies.png"),
+        ]
+        say("figures: " + ", ".join(str(p) for p in written))
+
+
+def _save(figure, path: Path) -> Path:
+    figure.savefig(path)
+    return path

@@ -123,3 +123,36 @@ class InconsistentOntologyError(ReasonerError):
 
 class ReasonerTimeoutError(ReasonerError):
     """The reasoner ran past its time or memory limit."""
+
+
+# --- tasks -----------------------------------------------------------------------------------
+class TaskError(SemrobError):
+    """A task-store operation was refused."""
+
+
+class UnknownTaskError(TaskError):
+    """No task has that name."""
+
+
+class DuplicateTaskError(TaskError):
+    """A task with that name exists already."""
+
+
+class UnknownRoleError(TaskError):
+    """A step or binding names a role that does not exist."""
+
+
+class BindingError(TaskError):
+    """A binding's object does not fit the role's class."""
+
+
+class PlanNotFoundError(TaskError):
+    """The plan file has no plan with that IRI, or the plan has no steps."""
+
+
+class OrderingCycleError(TaskError):
+    """Ordering constraints between steps form a cycle."""
+
+
+class ExecutionError(TaskError):
+    """A simulated step failed while executing a task."""

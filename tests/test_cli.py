@@ -81,10 +81,20 @@ def test_doctor_lists_versions():
     assert "MISSING" not in result.stdout
 
 
-def test_demo_runs():
-    result = semrob_cli("demo")
+def test_demo_runs_the_main_job(tmp_path):
+    out = tmp_path / "demo"
+    result = semrob_cli("demo", "--out", str(out))
     assert result.returncode == 0, result.stderr
-    assert "semrob:Bread ⊑ semrob:Food" in result.stdout and "semrob:Something" in result.stdout
+    text = result.stdout
+    assert "semrob:Bread ⊑ semrob:Food" in text and "semrob:Something" in text
+    assert "→ Reach" in text and "→ Cut" in text and "packing/s1-normal" in text
+    assert "Orange ⊑ Fruit ⊑ Food ⊑ Something" in text
+    assert "Prolog and compiled paths agree on 5/5" in text
+    for name in ("timeline", "confusion", "dependencies"):
+        assert (out / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+    assert (out / "rules.pl").exists() and (out / "model.json").exists()
+    again = semrob_cli("demo", "--out", str(out))  # a second run starts afresh
+    assert again.returncode == 0, again.stderr
 
 
 def test_kb_from_environment(kb_dir):

@@ -129,6 +129,31 @@ def test_tool_use_is_asked_of_the_ontology(standin_sets, kb):
         pw.tool_flags(kb, {"mystery_1": "semrob:Unobtainium"})
 
 
+def test_the_generator_s_instruments_are_the_ontology_s(kb):
+    # Truth uses the generator's TOOLS, perception asks the ontology: they must agree.
+    for scenario, scene_of in standin.SCENARIOS.items():
+        for style in ("common", "rolling", "presliced"):
+            objects = {name: cls for name, (cls, _) in scene_of(style).objects.items()}
+            flags = pw.tool_flags(kb, objects)
+            assert {n for n, f in flags.items() if f} == \
+                {n for n, c in objects.items() if c in standin.TOOLS}, scenario
+
+
+def test_a_pouring_bottle_is_tool_use_and_a_leaving_hand_acts_on_nothing(standin_sets, kb):
+    folder = standin_sets["pancake"][0]
+    truth = read_truth(folder)
+    poured = {tuple(s) for s in truth.states["right_hand"]}
+    assert ("tool_use", "maker_1", "dough_1") in poured
+    # Reaching from afar already names what the hand reaches for (METHODS.md §1: "the object
+    # the hand is moving towards"), and an empty hand moving off names nothing.
+    states = pw.perceive(folder, kb).states["right_hand"]
+    names = [states.names(i) for i in range(len(states))]
+    reach = [i for i, n in enumerate(names) if n == ("move", "dough_1", "none")]
+    assert reach and min(states.distances[i][list(states.objects).index("dough_1")]
+                         for i in reach) < 0.15 < max(
+        states.distances[i][list(states.objects).index("dough_1")] for i in reach)
+
+
 # --- the stand-in sets -------------------------------------------------------------------------
 def test_every_variation_of_every_scenario_agrees_with_its_ground_truth(standin_sets, kb):
     report = {}

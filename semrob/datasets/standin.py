@@ -35,7 +35,10 @@ RATE = 100.0
 GRASP_OFFSETS = {"left_hand": np.array([-0.025, 0.0, 0.02]),
                  "right_hand": np.array([0.025, 0.0, 0.02])}
 REST = {"left_hand": np.array([-0.35, -0.25, 0.25]), "right_hand": np.array([0.35, -0.25, 0.25])}
-TOOLS = {"semrob:Knife", "semrob:Spoon", "semrob:Spatula", "semrob:HammerTool"}
+# The scenes' instruments (kinds of semrob:Tool or semrob:PouringVessel, as the perception
+# workflow asks the ontology); a test keeps the two in step.
+TOOLS = {"semrob:Knife", "semrob:Spoon", "semrob:Spatula", "semrob:HammerTool", "semrob:Bottle",
+         "semrob:Pitcher", "semrob:Teapot"}
 
 
 # ================================================================================================
@@ -110,11 +113,11 @@ def _pancake(style: str) -> Scene:
                "spatula_1": ("semrob:Spatula", (-0.3, 0.1, 0.01)),
                "maker_1": ("semrob:PancakeMaker", (0.0, 0.25, 0.02))}
     right = [Phase("idle", 0.8), Phase("reach", 1.2, "dough_1"), Phase("take", 0.6, "dough_1"),
-             Phase("carry", 1.3, "maker_1", to=(0.05, 0.25, 0.14)),
+             Phase("carry", 1.3, "maker_1", to=(0.04, 0.25, 0.05)),
              Phase("tool", 2.5, "maker_1", label="Pour", stroke="lift"),
              Phase("carry", 1.2, to=(0.3, 0.15, 0.08)), Phase("release", 0.8), Phase("idle", 4.5)]
     left = [Phase("idle", 7.5), Phase("reach", 1.2, "spatula_1"), Phase("take", 0.6, "spatula_1"),
-            Phase("carry", 1.2, "maker_1", to=(-0.04, 0.25, 0.06)),
+            Phase("carry", 1.2, "maker_1", to=(-0.04, 0.25, 0.04)),
             Phase("tool", 2.0, "maker_1", label="Flip", stroke="lift"),
             Phase("carry", 1.2, to=(-0.3, 0.1, 0.01)), Phase("release", 0.8), Phase("idle", 1.0)]
     return Scene(objects, {"left_hand": left, "right_hand": right})
@@ -281,9 +284,10 @@ def play(scene: Scene, subject: Subject, *, speed: float = 1.0, mirror: bool = F
                 elif phase.stroke == "lift":
                     slow = omega * 0.75
                     # Slow, but well above the speed threshold all the way round.
-                    offset = np.column_stack([0.035 * np.sin(slow * tt),
-                                              0.03 * np.sin(2 * slow * tt),
-                                              0.03 * (1 - np.cos(slow * tt))])
+                    # and small enough to stay within reach of the pan all the way round.
+                    offset = np.column_stack([0.03 * np.sin(slow * tt),
+                                              0.02 * np.sin(2 * slow * tt),
+                                              0.02 * (1 - np.cos(slow * tt))])
                 else:
                     offset = np.column_stack([0.03 * np.sin(omega * tt),
                                               0.02 * np.sin(2 * omega * tt), 0 * tt])

@@ -4,13 +4,21 @@ METHODS.md §1. Velocities and distances are smoothed by a second-order low-pass
 filter — zero-phase (``filtfilt``) offline, causal (``lfilter``) online. Then, per frame:
 
 - ``motion`` is ``move`` when the filtered speed exceeds ``speed_threshold``, else ``not_move``,
-  and ``tool_use`` when the hand moves holding a tool while acting on another object;
-- ``in_hand`` is the object within ``in_hand_distance`` of the hand; with palm skin sensors, an
-  object that was in hand and is no longer seen stays in hand while the mean of proximity and
-  force stays above ``skin_threshold`` (occlusion by the hand);
-- ``acted_on`` is the nearest object that the hand approached (distance falling faster than
-  ``approach_speed``) while moving and that is within ``acted_on_distance``; it stays acted on
-  while it remains that close (a knife sawing at bread no longer approaches it);
+  and ``tool_use`` when the hand moves holding a tool while acting on another object: one in
+  reach that it has stopped approaching (the carry of a knife to the bread is not cutting);
+- ``in_hand`` is the object within ``in_hand_distance`` of the hand that moves with it: it is
+  taken once the distance has settled (changes by less than ``speed_threshold`` per second)
+  and let go when the hand leaves it (the distance grows faster than ``release_speed``), so
+  the last centimetres of a reach and the first of a release are not "holding"; with palm
+  skin sensors, an object that was in hand and is no longer seen stays in hand while the mean
+  of proximity and force stays above ``skin_threshold`` (occlusion by the hand);
+- ``acted_on`` is the object the hand is moving towards. Within ``acted_on_distance`` it is the
+  nearest object that the hand approached (distance falling faster than ``approach_speed``)
+  while moving, and it stays acted on while it remains that close (a knife sawing at bread no
+  longer approaches it) unless an empty hand moves away from it. Further away, for an empty
+  hand (what it reaches for), it is the nearest object whose distance falls, relative to the
+  hand's speed, by at least ``heading_cosine`` (the cosine between the hand's heading and the
+  object's direction). Only a close object makes ``tool_use``;
 - segments shorter than ``min_duration`` are merged: offline into the segment before; in the
   causal form a new state is only accepted once it has lasted ``min_duration`` (so the online
   form, :class:`OnlineDetector`, can give exactly what the causal offline form gives).
@@ -47,6 +55,12 @@ class DetectorConfig:
     acted_on_distance: float = 0.15  # m (squared: 0.0225 m²)
     in_hand_distance: float = 0.05  # m: "distance ≈ 0" for a tracked object's centre
     approach_speed: float = 0.02  # m/s the distance must fall by to count as approaching
+    # "Moving towards" an object further than acted_on_distance: within about 45° of the heading.
+    # Above 1 it never holds, which gives the public implementation's close-only rule.
+    heading_cosine: float = 0.7
+    # An object in hand is let go when its distance grows faster than this: above the jitter
+    # of a held object's distance during brisk tool strokes (0.04 m/s at 5 mm of noise).
+    release_speed: float = 0.06  # m/s
     skin_threshold: float = 0.5  # mean of palm proximity and force, each in [0, 1]
     min_duration: float = 0.05  # s
 
@@ -58,7 +72,7 @@ class DetectorConfig:
             raise ValidationError(f"cut-off {self.cutoff_hz} Hz must lie below the Nyquist "
                                   f"rate {rate / 2:g} Hz", where="cutoff_hz")
         for name in ("speed_threshold", "acted_on_distance", "in_hand_distance",
-                     "approach_speed", "min_duration"):
+                     "approach_speed", "heading_cosine", "release_speed", "min_duration"):
             if getattr(self, name) < 0:
                 raise ValidationError(f"{name} must not be negative", where=name)
         if self.in_hand_distance >= self.acted_on_distance:
@@ -275,25 +289,50 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
     n, k = distances.shape
     moving = speed > cfg.speed_threshold
     near = seen & (distances < cfg.in_hand_distance)
+    settled = near & (np.abs(approach) <= cfg.speed_threshold)
+    leaving = approach > cfg.release_speed
     held_by_skin = skin > cfg.skin_threshold
-    # In hand: near; kept through occlusion while the palm still feels it.
-    holding = _latch(near, (seen & ~near) | (~seen & ~held_by_skin[:, None]))
+    # In hand: near and moving with the hand; kept through occlusion while the palm feels it.
+    holding = _latch(settled, (seen & (~near | leaving)) | (~seen & ~held_by_skin[:, None]))
     in_hand = _held_longest(holding, distances)
     close = seen & (distances < cfg.acted_on_distance)
     acquire = close & (approach < -cfg.approach_speed) & moving[:, None]
-    # Acted on from an approach until the object is out of reach, or reached: once it is at
-    # the hand it is held (or just let go), not moved towards.
-    engaged = _latch(acquire, ~close | near)
+    # Acted on from an approach until the object is out of reach, or reached (once it is at
+    # the hand it is held, or just let go), or an empty hand leaves it: a tool sawing back and
+    # forth keeps its work piece, a hand withdrawing from what it put down does not.
+    leaving_free = (approach > cfg.approach_speed) & (in_hand < 0)[:, None]
+    engaged = _latch(acquire, ~close | near | leaving_free)
+    # Working on it: the approach has ended (the distance stopped falling) and the object is
+    # still in reach. Carrying a knife to the bread is not yet cutting it.
+    working = _latch(engaged & (approach >= 0), ~engaged)
     if k:
         engaged[np.arange(n), np.maximum(in_hand, 0)] &= in_hand < 0
     acted_on = _nearest(engaged, distances)
     motion = np.where(moving, MOVE, NOT_MOVE).astype(np.int8)
     tool_in_hand = (in_hand >= 0) & tools[np.maximum(in_hand, 0)] if k else np.zeros(n, bool)
-    motion[moving & tool_in_hand & (acted_on >= 0)] = TOOL_USE
+    works = working[np.arange(n), np.maximum(acted_on, 0)] & (acted_on >= 0) if k else tool_in_hand
+    motion[moving & tool_in_hand & works] = TOOL_USE
+    if k:
+        acted_on = _headed_for(cfg, acted_on, moving, speed, distances, approach, seen,
+                               in_hand)
     motion[unknown] = UNKNOWN
     acted_on[unknown] = NONE
     in_hand[unknown] = NONE
     return motion, acted_on, in_hand
+
+
+def _headed_for(cfg: DetectorConfig, acted_on, moving, speed, distances, approach, seen,
+                in_hand):
+    """Where no close object is acted on, the far object the moving, empty hand heads for."""
+    n, k = approach.shape
+    with np.errstate(invalid="ignore", divide="ignore"):
+        heading = -approach / speed[:, None]
+    # Only an empty hand reaches for something; where a full hand goes is the close rule's.
+    candidate = seen & (moving & (in_hand < 0))[:, None] & (heading >= cfg.heading_cosine)
+    # Of the objects ahead, the nearest: objects in one direction differ more in distance
+    # than in heading, so the choice is steadier under noise.
+    best = _nearest(candidate, distances)
+    return np.where(acted_on >= 0, acted_on, best).astype(np.int16)
 
 
 OCCLUDED = 1e300  # the "distance" of an object held out of sight: after every seen one
@@ -397,6 +436,7 @@ class OnlineDetector:
         self._hold_start = [0] * k
         self._frame = 0
         self._engaged = [False] * k
+        self._working = [False] * k
         self._m = max(1, int(round(cfg.min_duration * rate)))
         self._accepted: tuple[int, int, int] | None = None
         self._candidate: tuple[int, int, int] | None = None
@@ -445,7 +485,7 @@ class OnlineDetector:
         speed = math.sqrt(fx * fx + fy * fy + fz * fz) if known else math.nan
         moving = speed > cfg.speed_threshold
         held_by_skin = skin > cfg.skin_threshold
-        distances, near, close, acquire, seen_list = [], [], [], [], []
+        distances, near, close, acquire, seen_list, slopes = [], [], [], [], [], []
         for j, position in enumerate(objects):
             ox, oy, oz = (float(v) for v in position)
             seen = ox == ox and oy == oy and oz == oz
@@ -460,6 +500,7 @@ class OnlineDetector:
                 slope = math.nan
                 self._last_dist[j] = None
             distances.append(d)
+            slopes.append(slope)
             seen_list.append(seen)
             is_near = seen and d < cfg.in_hand_distance
             is_close = seen and d < cfg.acted_on_distance
@@ -468,12 +509,14 @@ class OnlineDetector:
             acquire.append(is_close and slope < -cfg.approach_speed and moving)
         t = self._frame
         self._frame += 1
+        limit = cfg.speed_threshold
         for j in range(len(objects)):
-            if near[j]:
+            if near[j] and abs(slopes[j]) <= limit:
                 if not self._holding[j]:
                     self._hold_start[j] = t
                 self._holding[j] = True
-            elif (seen_list[j] and not near[j]) or (not seen_list[j] and not held_by_skin):
+            elif ((seen_list[j] and (not near[j] or slopes[j] > cfg.release_speed))
+                  or (not seen_list[j] and not held_by_skin)):
                 self._holding[j] = False
         in_hand, best_key = NONE, math.inf
         for j in range(len(objects)):
@@ -485,16 +528,29 @@ class OnlineDetector:
         for j in range(len(objects)):
             if acquire[j]:
                 self._engaged[j] = True
-            elif not close[j] or near[j]:
+            elif not close[j] or near[j] or (in_hand < 0 and slopes[j] > cfg.approach_speed):
                 self._engaged[j] = False
+            if self._engaged[j] and slopes[j] >= 0:
+                self._working[j] = True
+            elif not self._engaged[j]:
+                self._working[j] = False
         engaged = [e and not (j == in_hand) for j, e in enumerate(self._engaged)]
         acted_on = self._nearest(engaged, distances)
         if not known:
             return (UNKNOWN, NONE, NONE)
         motion = MOVE if moving else NOT_MOVE
-        if moving and in_hand >= 0 and self.tools[in_hand] and acted_on >= 0:
+        if (moving and in_hand >= 0 and self.tools[in_hand] and acted_on >= 0
+                and self._working[acted_on]):
             motion = TOOL_USE
+        if acted_on < 0 and moving and in_hand < 0:
+            acted_on = self._headed_for(slopes, speed, seen_list, in_hand, distances)
         return (motion, acted_on, in_hand)
+
+    def _headed_for(self, slopes: list[float], speed: float, seen: list[bool],
+                    in_hand: int, distances: list[float]) -> int:
+        ahead = [seen[j] and j != in_hand and -slope / speed >= self.config.heading_cosine
+                 for j, slope in enumerate(slopes)]
+        return self._nearest(ahead, distances)
 
     @staticmethod
     def _nearest(mask: list[bool], distances: list[float]) -> int:

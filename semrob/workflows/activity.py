@@ -133,6 +133,8 @@ class Recognition:
     activities: dict[str, np.ndarray]
     segments: dict[str, list[Segment]]
     accuracy: dict[str, float]
+    times: dict[str, np.ndarray]
+    labels: dict[str, np.ndarray]  # the annotator's activity per frame
 
 
 def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: bool = True,
@@ -141,7 +143,7 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
     """Recognise a demonstration (perceived states by default) and score it against labels."""
     data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
     compiled = CompiledRecogniser(model, kb.taxonomy)
-    activities, segs, accuracy = {}, {}, {}
+    activities, segs, accuracy, times, labels = {}, {}, {}, {}, {}
     for hand in sorted(set(data.hands)):
         rows = data.hands == hand
         if online:
@@ -155,7 +157,8 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
         activities[hand] = answer
         segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
         accuracy[hand] = float(np.mean(answer == data.labels[rows]))
-    return Recognition(activities, segs, accuracy)
+        times[hand], labels[hand] = data.times[rows], data.labels[rows]
+    return Recognition(activities, segs, accuracy, times, labels)
 
 
 # ================================================================================================
@@ -171,7 +174,18 @@ class EvaluationRow:
     frames: int
 
 
-def evaluate(kb, root: Path | str, *, seed: int = 1) -> list[EvaluationRow]:
+@dataclass
+class Evaluation:
+    """The evaluation table, with what its figures need."""
+
+    rows: list[EvaluationRow]
+    truth: np.ndarray  # every online frame's annotated activity, all protocols
+    recognised: np.ndarray
+    timeline: Recognition  # one held-out demonstration, for the timeline figure
+    timeline_name: str
+
+
+def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     """Offline, online per style, pancake, and the packing transfer, as in the papers."""
     from semrob.datasets import standin
     root = Path(root)
@@ -193,22 +207,42 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> list[EvaluationRow]:
     # Online: learned from two subjects' common style and one pancake, perceived states.
     model = learn(kb, [sets["sandwich"]["s1-normal"], sets["sandwich"]["s2-normal"],
                        sets["pancake"]["s1-normal"]])
+    runs: list[tuple[str, Path, float | None]] = []
     published = {"s3-normal": 0.9064, "s1-rolling": 0.9432, "s2-left": 0.7541,
                  "s1-fast": None}
-    for name, paper in published.items():
-        rows.append(_online_row(kb, model, f"online sandwich, {name}", sets["sandwich"][name],
-                                paper))
-    for name in ("s2-normal", "s3-normal"):
-        rows.append(_online_row(kb, model, f"online pancake, {name}", sets["pancake"][name],
-                                0.8442))
-    for name in ("s1-normal", "s2-normal", "s3-normal"):
-        rows.append(_online_row(kb, model, f"packing oranges (transfer), {name}",
-                                sets["packing"][name], 0.8315))
-    return rows
+    runs += [(f"online sandwich, {n}", sets["sandwich"][n], p) for n, p in published.items()]
+    runs += [(f"online pancake, {n}", sets["pancake"][n], 0.8442)
+             for n in ("s2-normal", "s3-normal")]
+    runs += [(f"packing oranges (transfer), {n}", sets["packing"][n], 0.8315)
+             for n in ("s1-normal", "s2-normal", "s3-normal")]
+    truth, recognised, timeline = [], [], None
+    for label, folder, paper in runs:
+        result = recognise(kb, model, folder, perceived=True, online=True)
+        frames = sum(len(a) for a in result.activities.values())
+        correct = sum(int(np.sum(result.activities[h] == result.labels[h]))
+                      for h in result.activities)
+        rows.append(EvaluationRow(label, correct / frames, paper, frames))
+        for hand in result.activities:
+            truth.append(result.labels[hand])
+            recognised.append(result.activities[hand])
+        if timeline is None:
+            timeline, timeline_name = result, label
+    return Evaluation(rows, np.concatenate(truth), np.concatenate(recognised), timeline,
+                      timeline_name)
 
 
-def _online_row(kb, model, label: str, folder: Path, published: float | None) -> EvaluationRow:
-    result = recognise(kb, model, folder, perceived=True, online=True)
-    frames = sum(len(a) for a in result.activities.values())
-    correct = sum(result.accuracy[h] * len(a) for h, a in result.activities.items())
-    return EvaluationRow(label, correct / frames, published, frames)
+
+def write_figures(evaluation: Evaluation, out: Path | str) -> list[Path]:
+    """The confusion matrix of every online frame and one timeline, as PNG files in ``out``."""
+    from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    confusion = out / "confusion.png"
+    confusion_figure(evaluation.truth, evaluation.recognised,
+                     title="Online recognition, all protocols (rows: annotated)"
+                     ).savefig(confusion)
+    r = evaluation.timeline
+    timeline = RecognitionTimelineDisplay.from_recognition(
+        r.times, r.labels, r.activities, title=f"{evaluation.timeline_name}: annotated "
+        "against recognised").savefig(out / "timeline.png")
+    return [confusion, timeline]

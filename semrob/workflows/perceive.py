@@ -19,7 +19,8 @@ from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, De
                                         Frames, OnlineDetector, States, rate_of)
 from semrob.perception.tracks import DEFAULT_MAX_GAP, align
 
-TOOL_CLASS = "semrob:Tool"
+# What a hand can act on another object with: tool_use in the detector (METHODS.md §1).
+INSTRUMENT_CLASSES = ("semrob:Tool", "semrob:PouringVessel")
 
 
 @dataclass
@@ -31,7 +32,7 @@ class Perceived:
 
 
 def tool_flags(kb, objects: dict[str, str]) -> dict[str, bool]:
-    """Object name → whether its class is a kind of Tool in the knowledge base."""
+    """Object name → whether its class is a kind of Tool or PouringVessel in the knowledge base."""
     flags = {}
     for name, cls in objects.items():
         try:
@@ -39,7 +40,7 @@ def tool_flags(kb, objects: dict[str, str]) -> dict[str, bool]:
         except UnknownTermError:
             raise UnknownTermError(f"object {name} has class {cls}, which the ontology does "
                                    "not know", where=name) from None
-        flags[name] = kb.subsumes(iri, TOOL_CLASS)
+        flags[name] = any(kb.subsumes(iri, kb.require_class(c)) for c in INSTRUMENT_CLASSES)
     return flags
 
 

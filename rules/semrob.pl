@@ -19,7 +19,12 @@
             iri/2,                  % +Name, -IRI
             rdfs_subclass_of/2,     % KnowRob-era alias of subclass_of/2
             owl_subclass_of/2,      % KnowRob-era alias of subclass_of/2
-            rdfs_individual_of/2    % KnowRob-era alias of instance_of/2
+            rdfs_individual_of/2,   % KnowRob-era alias of instance_of/2
+            task/1,                 % ?Name
+            task_step/3,            % ?Name, ?Index, ?Activity
+            task_role/4,            % ?Name, ?Index, ?Role, ?Value
+            task_before/3,          % ?Name, ?Before, ?After
+            task_together/3         % ?Name, ?Index, ?Other
           ]).
 :- use_module(library(solution_sequences)).
 
@@ -81,3 +86,66 @@ owl_subclass_of(Sub, Super) :- subclass_of(Sub, Super).
 %!  rdfs_individual_of(?Individual, ?Class) is nondet.
 %   KnowRob-era name of instance_of/2.
 rdfs_individual_of(Individual, Class) :- instance_of(Individual, Class).
+
+%!  task(?Name) is nondet.
+%
+%   Name (an atom) names a task saved in the task store; only its current version counts,
+%   the earlier ones it keeps are marked semrob:supersededBy.
+task(Name) :-
+    current_task(Name, _).
+
+current_task(Name, Task) :-
+    (   atom(Name)
+    ->  semrob_kb:kb_triple(Task, 'http://www.w3.org/2000/01/rdf-schema#label', literal(Name)),
+        semrob_kb:kb_type(Task, 'http://semrob.org/ontology/semrob.owl#Task')
+    ;   semrob_kb:kb_type(Task, 'http://semrob.org/ontology/semrob.owl#Task'),
+        semrob_kb:kb_triple(Task, 'http://www.w3.org/2000/01/rdf-schema#label', literal(Name))
+    ),
+    \+ semrob_kb:kb_triple(Task, 'http://semrob.org/ontology/semrob.owl#supersededBy', _).
+
+%!  task_step(?Name, ?Index, ?Activity) is nondet.
+%
+%   Step Index (from 0) of task Name does Activity (an activity class IRI).
+task_step(Name, Index, Activity) :-
+    task_step_node(Name, Index, Step),
+    semrob_kb:kb_triple(Step, 'http://semrob.org/ontology/semrob.owl#stepActivity', Activity).
+
+task_step_node(Name, Index, Step) :-
+    current_task(Name, Task),
+    semrob_kb:kb_triple(Task, 'http://semrob.org/ontology/semrob.owl#hasStep', Step),
+    semrob_kb:kb_triple(Step, 'http://semrob.org/ontology/semrob.owl#stepIndex',
+                        literal(type(_, Lexical))),
+    atom_number(Lexical, Index).
+
+%!  task_role(?Name, ?Index, ?Role, ?Value) is nondet.
+%
+%   In step Index of task Name, Role (object_in_hand, acted_on, target, tool, hand) is filled
+%   by Value: a class IRI when the role is open, an individual IRI when it is bound.
+task_role(Name, Index, Role, Value) :-
+    task_step_node(Name, Index, Step),
+    role_property(Role, Property),
+    semrob_kb:kb_triple(Step, Property, Value).
+
+role_property(object_in_hand, 'http://semrob.org/ontology/semrob.owl#roleObjectInHand').
+role_property(acted_on, 'http://semrob.org/ontology/semrob.owl#roleObjectActedOn').
+role_property(target, 'http://semrob.org/ontology/semrob.owl#roleTarget').
+role_property(tool, 'http://semrob.org/ontology/semrob.owl#roleTool').
+role_property(hand, 'http://semrob.org/ontology/semrob.owl#roleHand').
+
+%!  task_before(?Name, ?Before, ?After) is nondet.
+%
+%   In task Name, step Before must finish before step After starts.
+task_before(Name, Before, After) :-
+    task_step_node(Name, Before, A),
+    semrob_kb:kb_triple(A, 'http://semrob.org/ontology/semrob.owl#stepBefore', B),
+    task_step_node(Name, After, B).
+
+%!  task_together(?Name, ?Index, ?Other) is nondet.
+%
+%   In task Name, steps Index and Other run at the same time (one on each hand).
+task_together(Name, Index, Other) :-
+    task_step_node(Name, Index, A),
+    (   semrob_kb:kb_triple(A, 'http://semrob.org/ontology/semrob.owl#stepWith', B)
+    ;   semrob_kb:kb_triple(B, 'http://semrob.org/ontology/semrob.owl#stepWith', A)
+    ),
+    task_step_node(Name, Other, B).

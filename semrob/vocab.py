@@ -20,6 +20,7 @@ SEMROB = "http://semrob.org/ontology/semrob.owl#"
 KNOWROB = "http://knowrob.org/kb/knowrob.owl#"
 GRAPH = "http://semrob.org/graph/"
 CY101 = "http://semrob.org/data/cy101#"
+TASK = "http://semrob.org/task/"  # task individuals, one IRI space per saved version
 
 SEMROB_ONTOLOGY = "http://semrob.org/ontology/semrob.owl"
 SEMROB_ALIGNMENT = "http://semrob.org/ontology/semrob-knowrob.owl"
@@ -35,6 +36,7 @@ PREFIXES: dict[str, str] = {
     "knowrob": KNOWROB,
     "graph": GRAPH,
     "cy101": CY101,
+    "task": TASK,
 }
 
 # Terms used by code (not by the ontology files, which spell them out themselves).

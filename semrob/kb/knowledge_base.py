@@ -26,7 +26,7 @@ from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.store import QueryResult, RdfSyntax, ResultFormat, Store
-from semrob.kb.taxonomy import Taxonomy
+from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
 
 MARKER = "semrob-kb.json"
 GENERATION_FILE = "generation"
@@ -211,6 +211,32 @@ class KnowledgeBase:
             tx.update(f"DROP SILENT GRAPH <{iri}>")
             tx.add(quads)
         self._changed(None)
+
+    def apply(self, remove: Iterable[ox.Quad], add: Iterable[ox.Quad]) -> None:
+        """Remove some quads and add others in one transaction (all or nothing).
+
+        When the removed quads hold no class or subclass facts (a task's individuals), the
+        taxonomy is updated in place instead of being rebuilt on next use.
+        """
+        remove, add = list(remove), list(add)
+        with self._writing(), self.store.transaction() as tx:
+            tx.remove(remove)
+            tx.add(add)
+        edges, classes, types = taxonomy_triples(remove)
+        if edges or classes:
+            self._changed(None)
+            return
+        self._changes += 1
+        if self._taxonomy is not None:
+            still = {(q.subject.value, q.object.value) for q in add
+                     if q.predicate.value == vocab.RDF_TYPE}
+            gone = [t for t in types if t not in still and not self._typed_elsewhere(*t)]
+            self._taxonomy.remove_instances(gone)
+            self._taxonomy.add_quads(add)
+
+    def _typed_elsewhere(self, individual: str, cls: str) -> bool:
+        return next(iter(self.store.quads(ox.NamedNode(individual), ox.NamedNode(vocab.RDF_TYPE),
+                                          ox.NamedNode(cls), None)), None) is not None
 
     # --- asking --------------------------------------------------------------------------------
     def query(self, sparql: str) -> QueryResult:

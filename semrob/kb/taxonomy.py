@@ -171,6 +171,15 @@ class Taxonomy:
                 self._instances[idx].append(individual)
         self._members = None
 
+    def remove_instances(self, types: Iterable[tuple[str, str]]) -> None:
+        """Forget (individual, class) typings no longer asserted anywhere."""
+        for individual, cls in types:
+            idx = self.index_.get(cls)
+            members = self._instances.get(idx) if idx is not None else None
+            if members and individual in members:
+                members.remove(individual)
+                self._members = None
+
     def add_quads(self, quads: Iterable[ox.Quad]) -> None:
         """Extend the taxonomy with whatever classes, edges and typings the quads add."""
         edges, classes, types = taxonomy_triples(quads)

@@ -119,9 +119,15 @@ def bench_recognition(n: int, work: Path) -> dict:
     engine = kb.prolog
     engine.consult(rules)
     k = min(n, 200_000)
-    t0 = time.perf_counter()
-    prolog = recognise_prolog(engine, MODULE, m[:k], a[:k], h[:k])
-    prolog_s = time.perf_counter() - t0
+    # Warmed up and best of three, as the compiled path is: the first call also builds
+    # SWI-Prolog's just-in-time clause indexes.
+    recognise_prolog(engine, MODULE, m[:1000], a[:1000], h[:1000])
+    prolog_times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        prolog = recognise_prolog(engine, MODULE, m[:k], a[:k], h[:k])
+        prolog_times.append(time.perf_counter() - t0)
+    prolog_s = min(prolog_times)
     # Online push over a demonstration-like stream: states repeat, as they do in real data.
     from semrob.infer.online import OnlineRecogniser
     stream = rng.integers(0, 300, 100_000)

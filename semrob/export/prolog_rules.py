@@ -1,9 +1,11 @@
 """A learned activity model as a Prolog module file that plain ``swipl`` loads without semrob.
 
 One clause per rule, in the model's order; object tests are ``subclass_of(Object, Class)``
-against the knowledge base's facts (``user:subclass_of/2``, declared dynamic here so the file
-loads and answers even where no facts are loaded); the rules' training support is kept as
-facts; a header says where the model came from. All Prolog text is built by
+against the knowledge base's closure facts (``semrob_kb:kb_subclass/2`` for full IRIs,
+``user:subclass_of/2`` for ``Prefix:Local`` names; where neither is loaded the file still
+loads and answers, with nothing a kind of anything); a single motion value is a constant in
+the clause head, so SWI-Prolog indexes the clauses by it; the rules' training support is kept
+as facts; a header says where the model came from. All Prolog text is built by
 :mod:`semrob.prolog.terms`, the one place semrob quotes atoms.
 """
 
@@ -28,7 +30,10 @@ def _clause(head: str, index: int, rule: Rule, variables: dict[str, str]) -> str
     variables = {a: (v if a in rule.conditions else "_" + v) for a, v in variables.items()}
     for attribute, values in rule.conditions.items():
         var = variables[attribute]
-        if attribute == "motion":
+        if attribute == "motion" and len(values) == 1:
+            # A constant in the head: SWI-Prolog's JIT index then picks the clauses by motion.
+            variables[attribute] = terms.atom(values[0])
+        elif attribute == "motion":
             tests.append(f"memberchk({var}, {terms.term(list(values))})")
         else:
             tests.append(_object_test(var, values))
@@ -45,7 +50,8 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
         f"-M {model.min_leaf}) at {when}.",
         f"% Source: {model.source_ or 'unspecified'}. Objects generalised to {model.level}.",
-        "% Object tests use user:subclass_of/2, the knowledge base's subsumption closure.",
+        "% Object tests use the knowledge base's subsumption closure (semrob_kb:kb_subclass/2,",
+        "% which user:subclass_of/2 reads too).",
         f":- module({terms.atom(module)}, [activity/4, activity_batch/2, basic_activity/5,",
         "                                  granular_activity/4, rule_support/3]).",
         "",
@@ -83,6 +89,11 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "",
         "% The knowledge base's subsumption, where one is loaded; without it nothing is a kind of",
         "% anything (the file still loads and answers in a plain swipl).",
+        "% Full IRIs go straight to the closure facts; Prefix:Local names through subclass_of/2.",
+        "kb_subclass_of(Object, Class) :-",
+        "    atom(Object),",
+        "    !,",
+        "    catch(semrob_kb:kb_subclass(Object, Class), error(existence_error(_, _), _), fail).",
         "kb_subclass_of(Object, Class) :-",
         "    catch(user:subclass_of(Object, Class), error(existence_error(_, _), _), fail).",
         ""]

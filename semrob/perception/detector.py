@@ -184,8 +184,7 @@ class AtomicPropertyDetector:
             distances = _zero_phase(b, a, raw) if k else raw
         else:
             distances = np.column_stack([smooth(b, a, raw[:, j]) for j in range(k)]) if k else raw
-        approach = np.column_stack([_derivative(distances[:, j], rate, self.zero_phase)
-                                    for j in range(k)]) if k else raw
+        approach = _derivative_columns(distances, rate, self.zero_phase) if k else raw
         seen = ~np.isnan(frames.objects).any(axis=2)
         skin = frames.skin if frames.skin is not None else np.full(len(hand), np.nan)
         motion, acted_on, in_hand = _classify(cfg, speed, distances, approach, seen,
@@ -216,6 +215,24 @@ def _derivative(values: np.ndarray, rate: float, central: bool) -> np.ndarray:
             d[0] = 0.0
             d[1:] = (run[1:] - run[:-1]) * rate
             out[start:stop] = d
+    return out
+
+
+def _derivative_columns(matrix: np.ndarray, rate: float, central: bool) -> np.ndarray:
+    """:func:`_derivative` of every column; columns without gaps in one vectorised step."""
+    out = np.empty_like(matrix)
+    whole = np.isfinite(matrix).all(axis=0)
+    if whole.any() and len(matrix) > 1:
+        cols = matrix[:, whole]
+        if central:
+            out[:, whole] = np.gradient(cols, axis=0) * rate
+        else:
+            d = np.empty_like(cols)
+            d[0] = 0.0
+            d[1:] = (cols[1:] - cols[:-1]) * rate
+            out[:, whole] = d
+    for j in np.flatnonzero(~whole if len(matrix) > 1 else np.ones(matrix.shape[1], bool)):
+        out[:, j] = _derivative(matrix[:, j], rate, central)
     return out
 
 
@@ -279,10 +296,15 @@ def _as_is(b, a, values: np.ndarray) -> np.ndarray:
 
 def _latch(set_: np.ndarray, reset: np.ndarray) -> np.ndarray:
     """True from a frame where ``set_`` holds until the next frame where ``reset`` holds."""
-    idx = np.arange(len(set_))[:, None] if set_.ndim == 2 else np.arange(len(set_))
-    last_set = np.maximum.accumulate(np.where(set_, idx, -1), axis=0)
-    last_reset = np.maximum.accumulate(np.where(reset & ~set_, idx, -1), axis=0)
-    return last_set > last_reset
+    # Accumulating along contiguous rows of the transpose, in int32, is 5× faster than down
+    # the strided columns of a (frames, objects) array.
+    set_t, reset_t = np.ascontiguousarray(set_.T), np.ascontiguousarray(reset.T)
+    idx = np.arange(set_t.shape[-1], dtype=np.int32)
+    last_set = np.where(set_t, idx, np.int32(-1))
+    np.maximum.accumulate(last_set, axis=-1, out=last_set)
+    last_reset = np.where(reset_t & ~set_t, idx, np.int32(-1))
+    np.maximum.accumulate(last_reset, axis=-1, out=last_reset)
+    return (last_set > last_reset).T
 
 
 def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown):
@@ -307,32 +329,25 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
     working = _latch(engaged & (approach >= 0), ~engaged)
     if k:
         engaged[np.arange(n), np.maximum(in_hand, 0)] &= in_hand < 0
-    acted_on = _nearest(engaged, distances)
+    ranked = np.where(np.isnan(distances), OCCLUDED, distances)
+    acted_on = _nearest(engaged, ranked)
     motion = np.where(moving, MOVE, NOT_MOVE).astype(np.int8)
     tool_in_hand = (in_hand >= 0) & tools[np.maximum(in_hand, 0)] if k else np.zeros(n, bool)
     works = working[np.arange(n), np.maximum(acted_on, 0)] & (acted_on >= 0) if k else tool_in_hand
     motion[moving & tool_in_hand & works] = TOOL_USE
     if k:
-        acted_on = _headed_for(cfg, acted_on, moving, speed, distances, approach, seen,
-                               in_hand)
+        # Where no close object is acted on, the far one the moving, empty hand heads for
+        # (only an empty hand reaches for something; where a full hand goes is the close
+        # rule's): -approach / speed >= cosine, multiplied out as online (speed > 0 here).
+        free = (acted_on < 0) & moving & (in_hand < 0)
+        ahead = seen & free[:, None] & (-approach >= cfg.heading_cosine * speed[:, None])
+        # Of the objects ahead, the nearest: objects in one direction differ more in distance
+        # than in heading, so the choice is steadier under noise.
+        acted_on = np.where(free, _nearest(ahead, ranked), acted_on).astype(np.int16)
     motion[unknown] = UNKNOWN
     acted_on[unknown] = NONE
     in_hand[unknown] = NONE
     return motion, acted_on, in_hand
-
-
-def _headed_for(cfg: DetectorConfig, acted_on, moving, speed, distances, approach, seen,
-                in_hand):
-    """Where no close object is acted on, the far object the moving, empty hand heads for."""
-    n, k = approach.shape
-    with np.errstate(invalid="ignore", divide="ignore"):
-        heading = -approach / speed[:, None]
-    # Only an empty hand reaches for something; where a full hand goes is the close rule's.
-    candidate = seen & (moving & (in_hand < 0))[:, None] & (heading >= cfg.heading_cosine)
-    # Of the objects ahead, the nearest: objects in one direction differ more in distance
-    # than in heading, so the choice is steadier under noise.
-    best = _nearest(candidate, distances)
-    return np.where(acted_on >= 0, acted_on, best).astype(np.int16)
 
 
 OCCLUDED = 1e300  # the "distance" of an object held out of sight: after every seen one
@@ -347,20 +362,25 @@ def _held_longest(holding: np.ndarray, distances: np.ndarray) -> np.ndarray:
     n, k = holding.shape
     if k == 0:
         return np.full(n, NONE, dtype=np.int16)
-    idx = np.arange(n)[:, None]
-    began = np.concatenate([holding[:1], holding[1:] & ~holding[:-1]])
-    start = np.maximum.accumulate(np.where(began, idx, -1), axis=0).astype(np.float64)
+    began = np.concatenate([holding[:1], holding[1:] & ~holding[:-1]]).T
+    # Along contiguous rows of the transpose: see _latch.
+    start = np.where(began, np.arange(n, dtype=np.int32), np.int32(-1))
+    np.maximum.accumulate(start, axis=-1, out=start)
+    start = start.T.astype(np.float64)
     key = np.where(holding, start + np.where(np.isnan(distances), 0.5, distances / 10.0), np.inf)
     best = np.argmin(key, axis=1).astype(np.int16)
     best[~holding.any(axis=1)] = NONE
     return best
 
 
-def _nearest(mask: np.ndarray, distances: np.ndarray) -> np.ndarray:
-    """Per row, the index of the nearest object where ``mask`` holds, else NONE."""
+def _nearest(mask: np.ndarray, ranked: np.ndarray) -> np.ndarray:
+    """Per row, the index of the nearest object where ``mask`` holds, else NONE.
+
+    ``ranked`` holds the distances with OCCLUDED for objects out of sight.
+    """
     if mask.shape[1] == 0:
         return np.full(len(mask), NONE, dtype=np.int16)
-    masked = np.where(mask, np.where(np.isnan(distances), OCCLUDED, distances), np.inf)
+    masked = np.where(mask, ranked, np.inf)
     best = np.argmin(masked, axis=1).astype(np.int16)
     best[~mask.any(axis=1)] = NONE
     return best
@@ -548,8 +568,8 @@ class OnlineDetector:
 
     def _headed_for(self, slopes: list[float], speed: float, seen: list[bool],
                     in_hand: int, distances: list[float]) -> int:
-        ahead = [seen[j] and j != in_hand and -slope / speed >= self.config.heading_cosine
-                 for j, slope in enumerate(slopes)]
+        limit = self.config.heading_cosine * speed
+        ahead = [seen[j] and j != in_hand and -slope >= limit for j, slope in enumerate(slopes)]
         return self._nearest(ahead, distances)
 
     @staticmethod

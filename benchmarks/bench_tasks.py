@@ -253,12 +253,13 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
     store.involving("semrob:Fruit")
     out["taxonomy_first_involving_s"] = time.perf_counter() - t0
     types = {S + ind: S + cls for ind, cls in INDIVIDUALS.items()}
-    out["involving"] = {}
+    out["involving"], answers = {}, {}
     for cls in ("semrob:Fruit", "semrob:Reach"):
         med, found, times = timed(lambda: store.involving(cls), 5)
         want = expected_involving(current, kb.taxonomy, vocab.expand(cls), types)
         out["involving"][cls] = {"median_s": med, "runs_s": times, "tasks": len(found),
                                  "expected": len(want), "wrong": len(set(found) ^ want)}
+        answers[cls] = found
         log(f"  involving {cls} {med * 1e3:.0f} ms ({len(found):,} tasks, "
             f"{len(set(found) ^ want)} wrong)")
 
@@ -275,6 +276,11 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
     out["save_taxonomy_loaded"] = {"n": len(warm_times), "p50_ms": pct(warm_times, 50) * 1e3,
                                    "p99_ms": pct(warm_times, 99) * 1e3}
     out["store_quads"] = len(kb)
+    # involving again, now that those saves have extended the taxonomy in place.
+    for cls in answers:
+        answers[cls] = store.involving(cls)
+        want = expected_involving(current, kb.taxonomy, vocab.expand(cls), types)
+        out["involving"][cls]["wrong_after_saves"] = len(set(answers[cls]) ^ want)
 
     # The same store's quads for the baseline, and what it must answer.
     t0 = time.perf_counter()
@@ -283,7 +289,7 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
     out["export_s"] = time.perf_counter() - t0
     check = {"names": get_names, "steps": [len(current[n].steps) for n in get_names],
              "list_rows": len(current),
-             "involving": {cls: out["involving"][cls]["tasks"] for cls in out["involving"]}}
+             "involving": answers}
     t0 = time.perf_counter()
     kb.close()
     out["close_s"] = time.perf_counter() - t0
@@ -387,8 +393,9 @@ def knowrob_baseline(work: Path) -> dict:
         iri = S + cls.split(":", 1)[1]
         g = terms.goal("kr_involving", iri, terms.Var("Names"))
         med, got, runs = timed(lambda: list(Prolog.query(g))[0]["Names"], 5)
+        diff = sorted(set(got) ^ set(want))
         out["involving"][cls] = {"median_s": med, "runs_s": runs, "tasks": len(got),
-                                 "wrong_count": abs(len(got) - want)}
+                                 "differ": len(diff), "differ_sample": diff[:10]}
     out["vmhwm_mb"] = _vmhwm_mb()
     return out
 
@@ -511,10 +518,12 @@ def section(r: dict) -> list[str]:
     ]
     wrong = {"get": o["get"]["wrong"], "list": o["list"]["wrong"],
              "involving Fruit": fruit["wrong"], "involving Reach": reach["wrong"],
+             "involving Fruit after the later saves": fruit["wrong_after_saves"],
+             "involving Reach after the later saves": reach["wrong_after_saves"],
              "alternative get": b["get"]["wrong"], "alternative get (native)":
              b["get_native"]["wrong"], "alternative list": b["list"]["wrong"],
-             "alternative involving Fruit": bf["wrong_count"],
-             "alternative involving Reach": br["wrong_count"]}
+             "alternative involving Fruit (names differing from semrob's)": bf["differ"],
+             "alternative involving Reach (names differing)": br["differ"]}
     return [
         "## Task store (`benchmarks/bench_tasks.py`)", "",
         f"Run {r['when']} on {m['cpus']} cores, Python {m['python']}, pyoxigraph "

@@ -16,6 +16,7 @@ import click
 from semrob import vocab
 from semrob.errors import ValidationError
 from semrob.cli_activity import activity, evaluate, label
+from semrob.cli_task import task
 from semrob.cli_behaviour import behaviour
 from semrob.cli_learn import c45
 from semrob.cli_perception import datasets, perceive
@@ -313,6 +314,7 @@ cli.add_command(c45)
 cli.add_command(activity)
 cli.add_command(label)
 cli.add_command(evaluate)
+cli.add_command(task)
 
 
 def main() -> None:

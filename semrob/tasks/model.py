@@ -67,12 +67,14 @@ class Step:
 
 @dataclass(frozen=True)
 class Provenance:
-    """Where a task came from: a demonstration, its time range and the recogniser model."""
+    """Where a task came from: a demonstration, its time range and the recogniser model, or
+    the KnowRob plan it was imported from."""
 
     demonstration: str | None = None
     start: float | None = None
     end: float | None = None
     model: str | None = None
+    plan: str | None = None
 
 
 @dataclass(frozen=True)

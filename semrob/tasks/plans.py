@@ -16,7 +16,7 @@ once. That is KnowRob's limitation, kept here rather than papered over.
 from __future__ import annotations
 
 import heapq
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import pyoxigraph as ox
@@ -210,8 +210,13 @@ def _find_cycle(n: int, successors: list[set[int]], left: set[int]) -> list[int]
 
 # --- writing ----------------------------------------------------------------------------------
 def plan_rdfxml(plan: str, steps: Sequence[str], before: Iterable[tuple[int, int]], *,
-                label: str | None = None, super_class: str = KNOWROB + "Action") -> bytes:
-    """The plan as a KnowRob-style OWL class in RDF/XML, ready for ``KnowledgeBase.load``."""
+                label: str | None = None, super_class: str = KNOWROB + "Action",
+                step_superclasses: Mapping[str, str] | None = None) -> bytes:
+    """The plan as a KnowRob-style OWL class in RDF/XML, ready for ``KnowledgeBase.load``.
+
+    ``step_superclasses`` declares step classes minted for this plan as subclasses of their
+    activity (how a plan that does one activity twice is written down).
+    """
     plan_iri = vocab.expand(plan)
     step_iris = [vocab.expand(s) for s in steps]
     if len(set(step_iris)) != len(step_iris):
@@ -265,5 +270,7 @@ def plan_rdfxml(plan: str, steps: Sequence[str], before: Iterable[tuple[int, int
     for step in step_iris:
         if iri(step) not in about:
             say(iri(step), rdf_type, owl_class)  # declared, as pancake-making.owl does
+        if step_superclasses and step in step_superclasses:
+            say(iri(step), sub_class_of, iri(vocab.expand(step_superclasses[step])))
     triples = [ox.Triple(s, p, o) for s, pos in about.items() for p, o in pos]
     return ox.serialize(triples, format=ox.RdfFormat.RDF_XML, prefixes=_EXPORT_PREFIXES)

@@ -21,7 +21,7 @@ S = vocab.SEMROB
 P = {name: ox.NamedNode(S + name) for name in (
     "hasStep", "stepBefore", "stepWith", "stepIndex", "stepActivity", "roleHand",
     "taskVersion", "savedAt", "supersededBy", "fromDemonstration", "fromTime", "toTime",
-    "recognisedWith")}
+    "recognisedWith", "importedFrom")}
 TYPE, LABEL = ox.NamedNode(vocab.RDF_TYPE), ox.NamedNode(vocab.RDFS_LABEL)
 TASK_CLASS, STEP_CLASS = ox.NamedNode(S + "Task"), ox.NamedNode(S + "TaskStep")
 NAMED_INDIVIDUAL = ox.NamedNode(vocab.OWL_NAMED_INDIVIDUAL)
@@ -63,6 +63,8 @@ def task_quads(task: Task, graph: str | None = None) -> Iterator[ox.Quad]:
                            task.provenance.end)
     if task.provenance.model:
         yield q(me, P["recognisedWith"], ox.Literal(task.provenance.model))
+    if task.provenance.plan:
+        yield q(me, P["importedFrom"], ox.NamedNode(task.provenance.plan))
     steps = [ox.NamedNode(f"{me.value}/step{k}") for k in range(len(task.steps))]
     for k, (node, step) in enumerate(zip(steps, task.steps)):
         yield q(me, P["hasStep"], node)
@@ -130,5 +132,6 @@ def task_from_quads(quads: Iterable[ox.Quad]) -> Task:
                       for o in by_subject[s].get(S + "stepWith", ()))
     return Task(props[vocab.RDFS_LABEL][0].value, tuple(steps), tuple(before), tuple(together),
                 Provenance(one("fromDemonstration"), one("fromTime", cast=float),
-                           one("toTime", cast=float), one("recognisedWith")),
+                           one("toTime", cast=float), one("recognisedWith"),
+                           one("importedFrom")),
                 version=one("taskVersion", cast=int), saved_at=one("savedAt"))

@@ -1,0 +1,114 @@
+"""Tasks from demonstrations and from KnowRob plans: the task-store jobs end to end.
+
+A demonstration folder → perceived states → online recognition (both hands) → segments with
+the objects they involved → a recorded task; a KnowRob plan class → a task; a task → a
+KnowRob-style plan in RDF/XML. Each job reads the stages before it through their seams only.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from semrob import vocab
+from semrob.datasets.demonstration import read_demonstration
+from semrob.errors import DatasetError
+from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.learn.activity import NONE, ActivityRecogniser
+from semrob.tasks.model import Provenance, Step, Task
+from semrob.tasks.plans import plan_rdfxml, read_plan
+from semrob.tasks.recording import TaskRecorder
+from semrob.workflows import activity as wa
+
+S = vocab.SEMROB
+
+
+def scene_of(kb: KnowledgeBase, folder: Path | str) -> dict[str, str]:
+    """The objects a demonstration's scene holds: name → class IRI."""
+    demo = read_demonstration(Path(folder))
+    return {name: kb.require_class(cls) for name, cls in demo.objects.items()}
+
+
+def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str,
+                         name: str, *, start: float | None = None, end: float | None = None,
+                         level: str | None = None,
+                         generalise: bool = True) -> Task:
+    """Perceive, recognise online and record the activities between ``start`` and ``end``.
+
+    Objects are generalised to ``level`` (default: the model's own, Something), so the task
+    reads as METHODS.md's Pick_Fruit = [Reach(something)]; ``generalise=False`` keeps the
+    perceived classes.
+    """
+    folder = Path(folder)
+    result = wa.recognise(kb, model, folder, perceived=True, online=True)
+    data = wa.labelled_states(kb, [folder], perceived=True)
+    level_iri = kb.require_class(level) if level else model.level
+    recorder = TaskRecorder(name, demonstration=str(folder), model=model.source_ or None)
+    lo = -np.inf if start is None else start
+    hi = np.inf if end is None else end
+    for hand in sorted(result.segments):
+        rows = data.hands == hand
+        times, acted, held = data.times[rows], data.acted_on[rows], data.in_hand[rows]
+        last_held: str | None = None
+        for seg in result.segments[hand]:
+            if not lo <= (seg.start + seg.end) / 2 < hi:
+                continue  # marks fall within activities: a step counts where most of it is
+            frames = (times >= seg.start) & (times < seg.end)
+            roles = _roles(seg.activity, acted[frames], held[frames], last_held)
+            if roles.get("object_in_hand"):
+                last_held = roles["object_in_hand"]
+            if generalise:
+                roles = {r: (level_iri if kb.subsumes(c, level_iri) else c)
+                         for r, c in roles.items()}
+            recorder.feed(hand, seg, **roles)
+    try:
+        return recorder.stop()
+    except Exception as exc:
+        raise DatasetError(f"no activity recognised between {start} and {end} s",
+                           where=str(folder)) from exc
+
+
+def _majority(values: np.ndarray) -> str | None:
+    objects = [v for v in values if v != NONE]
+    return Counter(objects).most_common(1)[0][0] if objects else None
+
+
+def _roles(activity: str, acted: np.ndarray, held: np.ndarray, last_held: str | None
+           ) -> dict[str, str]:
+    """The objects a recognised segment involved, as roles (METHODS.md §1's parameters)."""
+    acted_on, in_hand = _majority(acted), _majority(held)
+    if activity == "Reach":
+        return {"acted_on": acted_on} if acted_on else {}
+    if activity in ("Take", "Release"):
+        obj = in_hand or last_held
+        return {"object_in_hand": obj} if obj else {}
+    if activity == "PutSomethingSomewhere":
+        return {k: v for k, v in (("object_in_hand", in_hand), ("target", acted_on)) if v}
+    if activity == "Idle":
+        return {}
+    return {k: v for k, v in (("object_in_hand", in_hand), ("acted_on", acted_on)) if v}
+
+
+def import_plan(files: Iterable[Path | str], plan: str, *, catalog: Path | str | None = None,
+                name: str | None = None) -> tuple[Task, bool]:
+    """A KnowRob plan class as a task (steps in a topological order) and whether the order is
+    total. The files are read into a scratch knowledge base, never into the user's."""
+    with KnowledgeBase.in_memory() as scratch:
+        scratch.load(list(files), catalog=catalog)
+        imported = read_plan(scratch, plan)
+    local = vocab.expand(plan).rsplit("#", 1)[-1].rsplit("/", 1)[-1]
+    task = Task(name or local, tuple(Step(s) for s in imported.steps), imported.before,
+                provenance=Provenance(plan=imported.plan))
+    return task, imported.total
+
+
+def export_plan(task: Task) -> bytes:
+    """The task as a KnowRob-style plan class: one step class per step (a subclass of its
+    activity, so a task may do one activity twice), ordering scoped to the plan."""
+    plan = f"{vocab.TASK}{task.name}/plan"
+    steps = [f"{plan}#step{k}_{s.activity.rsplit('#', 1)[-1]}" for k, s in enumerate(task.steps)]
+    return plan_rdfxml(plan, steps, task.before, label=task.name,
+                       step_superclasses=dict(zip(steps, (s.activity for s in task.steps))))

@@ -105,10 +105,11 @@ current_task(Name, Task) :-
 
 %!  task_step(?Name, ?Index, ?Activity) is nondet.
 %
-%   Step Index (from 0) of task Name does Activity (an activity class IRI).
+%   Step Index (from 0) of task Name does Activity (an activity class IRI, or Prefix:Local).
 task_step(Name, Index, Activity) :-
+    iri(Activity, A),
     task_step_node(Name, Index, Step),
-    semrob_kb:kb_triple(Step, 'http://semrob.org/ontology/semrob.owl#stepActivity', Activity).
+    semrob_kb:kb_triple(Step, 'http://semrob.org/ontology/semrob.owl#stepActivity', A).
 
 task_step_node(Name, Index, Step) :-
     current_task(Name, Task),
@@ -122,9 +123,10 @@ task_step_node(Name, Index, Step) :-
 %   In step Index of task Name, Role (object_in_hand, acted_on, target, tool, hand) is filled
 %   by Value: a class IRI when the role is open, an individual IRI when it is bound.
 task_role(Name, Index, Role, Value) :-
+    iri(Value, V),
     task_step_node(Name, Index, Step),
     role_property(Role, Property),
-    semrob_kb:kb_triple(Step, Property, Value).
+    semrob_kb:kb_triple(Step, Property, V).
 
 role_property(object_in_hand, 'http://semrob.org/ontology/semrob.owl#roleObjectInHand').
 role_property(acted_on, 'http://semrob.org/ontology/semrob.owl#roleObjectActedOn').

@@ -120,6 +120,57 @@ def run(path: Path, say: Callable[[str], None]) -> None:
                 figures / "dependencies.png"),
         ]
         say("figures: " + ", ".join(str(p) for p in written))
+        say("")
+        _tasks(kb, model, sets["packing"]["s1-normal"], say)
+
+
+def _tasks(kb: KnowledgeBase, model, demo: Path, say: Callable[[str], None]) -> None:
+    """METHODS.md §1's task generator on the packing demonstration, then the robot runs it."""
+    from semrob.tasks.execution import SimulatedExecutor, instantiate
+    from semrob.tasks.store import TaskStore
+    from semrob.workflows import activity as wa
+    from semrob.workflows.tasks import record_demonstration, scene_of
+
+    segments = [s for s in wa.recognise(kb, model, demo, perceived=True,
+                                        online=True).segments["right_hand"]
+                if s.activity != "Idle"]
+    # The user's marks: around the first reach, then from the take to the release.
+    reach = next(s for s in segments if s.activity == "Reach")
+    take = next(s for s in segments if s.activity == "Take" and s.start >= reach.end)
+    release = next(s for s in segments if s.activity == "Release" and s.start >= take.end)
+    store = TaskStore(kb)
+    say(f"Tasks recorded from {demo.parent.name}/{demo.name} (objects generalised to "
+        "Something)")
+    for name, start, end in (("Pick_Fruit", reach.start, reach.end),
+                             ("Place_Fruit_inBox", take.start, release.end)):
+        saved = store.save(record_demonstration(kb, model, demo, name, start=start, end=end))
+        steps = ", ".join(_step_text(s) for s in saved.steps)
+        say(f"  {name} = [{steps}]  ({start:.2f}-{end:.2f} s, version {saved.version})")
+    found = ", ".join(store.involving("semrob:Reach"))
+    say(f"  tasks that involve a kind of Reach: {found}")
+    say(f"  Prolog: ?- task_step('Place_Fruit_inBox', I, A).  " + ", ".join(
+        f"{a['I']}: {vocab.compact(a['A'])}"
+        for a in sorted(kb.ask("task_step('Place_Fruit_inBox', I, A)"), key=lambda a: a["I"])))
+    say("")
+    scene = scene_of(kb, demo)
+    bindings = {"something": "orange_1", "somewhere": "box_1"}
+    say("Run on the simulated robot with something = orange_1 (an Orange), somewhere = box_1 "
+        "(a Box)")
+    for name in ("Pick_Fruit", "Place_Fruit_inBox"):
+        task = store.get(name)
+        plan = instantiate(kb, task, {k: v for k, v in bindings.items()
+                                      if k == "something" or name != "Pick_Fruit"},
+                           scene=scene)
+        log = SimulatedExecutor().run(plan)
+        for event in log.events:
+            if event.state != "running":
+                say(f"  {name}: {event.text()}")
+        say(f"  {name}: {'done' if log.ok else 'FAILED'}")
+
+
+def _step_text(step) -> str:
+    roles = ", ".join(vocab.compact(v).split(":")[-1] for _, v in step.roles)
+    return f"{step.activity.rsplit('#', 1)[-1]}({roles})"
 
 
 def _save(figure, path: Path) -> Path:

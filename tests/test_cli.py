@@ -90,6 +90,11 @@ def test_demo_runs_the_main_job(tmp_path):
     assert "→ Reach" in text and "→ Cut" in text and "packing/s1-normal" in text
     assert "Orange ⊑ Fruit ⊑ Food ⊑ Something" in text
     assert "Prolog and compiled paths agree on 5/5" in text
+    assert "Pick_Fruit = [Reach(Something)]" in text
+    assert ("Place_Fruit_inBox = [Take(Something), PutSomethingSomewhere(Something, Something), "
+            "Release(Something)]") in text
+    assert "place(object_in_hand=orange_1, target=box_1)" in text
+    assert "Pick_Fruit: done" in text and "Place_Fruit_inBox: done" in text
     for name in ("timeline", "confusion", "dependencies"):
         assert (out / "figures" / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
     assert (out / "rules.pl").exists() and (out / "model.json").exists()

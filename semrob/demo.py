@@ -148,7 +148,7 @@ def _tasks(kb: KnowledgeBase, model, demo: Path, say: Callable[[str], None]) -> 
         say(f"  {name} = [{steps}]  ({start:.2f}-{end:.2f} s, version {saved.version})")
     found = ", ".join(store.involving("semrob:Reach"))
     say(f"  tasks that involve a kind of Reach: {found}")
-    say(f"  Prolog: ?- task_step('Place_Fruit_inBox', I, A).  " + ", ".join(
+    say("  Prolog: ?- task_step('Place_Fruit_inBox', I, A).  " + ", ".join(
         f"{a['I']}: {vocab.compact(a['A'])}"
         for a in sorted(kb.ask("task_step('Place_Fruit_inBox', I, A)"), key=lambda a: a["I"])))
     say("")

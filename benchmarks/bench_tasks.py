@@ -118,6 +118,14 @@ def pct(times: list[float], q: float) -> float:
     return float(np.percentile(np.asarray(times), q))
 
 
+def latency(times: list[float]) -> dict:
+    """p50/p99/max in ms, and the ten slowest calls (their position in the run and ms)."""
+    slow = sorted(range(len(times)), key=lambda i: -times[i])[:10]
+    return {"n": len(times), "p50_ms": pct(times, 50) * 1e3, "p99_ms": pct(times, 99) * 1e3,
+            "max_ms": max(times) * 1e3,
+            "slowest": [[i, round(times[i] * 1e3, 2)] for i in slow]}
+
+
 def timed(fn, repeats: int):
     """(median seconds, last answer) over ``repeats`` calls."""
     times, answer = [], None
@@ -215,10 +223,8 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
         versions[name] += 1
         assert saved.version == versions[name], (name, saved.version, versions[name])
         current[name] = task
-    out["save"] = {"n": len(save_times), "p50_ms": pct(save_times, 50) * 1e3,
-                   "p99_ms": pct(save_times, 99) * 1e3, "max_ms": max(save_times) * 1e3}
-    out["resave"] = {"n": len(resave_times), "p50_ms": pct(resave_times, 50) * 1e3,
-                     "p99_ms": pct(resave_times, 99) * 1e3, "max_ms": max(resave_times) * 1e3}
+    out["save"] = latency(save_times)
+    out["resave"] = latency(resave_times)
     log(f"  save p50 {out['save']['p50_ms']:.2f} ms p99 {out['save']['p99_ms']:.2f} ms; "
         f"re-save p99 {out['resave']['p99_ms']:.2f} ms")
 
@@ -233,9 +239,7 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
         if task.steps != want.steps or task.before != want.before or \
                 task.version != versions[name] or task.provenance != want.provenance:
             wrong += 1
-    out["get"] = {"n": len(get_times), "p50_ms": pct(get_times, 50) * 1e3,
-                  "p99_ms": pct(get_times, 99) * 1e3, "max_ms": max(get_times) * 1e3,
-                  "wrong": wrong}
+    out["get"] = {**latency(get_times), "wrong": wrong}
     log(f"  get p50 {out['get']['p50_ms']:.3f} ms p99 {out['get']['p99_ms']:.3f} ms "
         f"({wrong} wrong)")
 
@@ -273,14 +277,14 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
         warm_times.append(time.perf_counter() - t0)
         current[name] = task
         versions[name] = 1
-    out["save_taxonomy_loaded"] = {"n": len(warm_times), "p50_ms": pct(warm_times, 50) * 1e3,
-                                   "p99_ms": pct(warm_times, 99) * 1e3}
+    out["save_taxonomy_loaded"] = latency(warm_times)
     out["store_quads"] = len(kb)
     # involving again, now that those saves have extended the taxonomy in place.
     for cls in answers:
         answers[cls] = store.involving(cls)
         want = expected_involving(current, kb.taxonomy, vocab.expand(cls), types)
         out["involving"][cls]["wrong_after_saves"] = len(set(answers[cls]) ^ want)
+        out["involving"][cls]["tasks_after_saves"] = len(answers[cls])
 
     # The same store's quads for the baseline, and what it must answer.
     t0 = time.perf_counter()
@@ -489,23 +493,27 @@ def section(r: dict) -> list[str]:
         f"{b['get_native']['p99_ms']:.3f} ms | "
         f"{_ratio(b['get_native']['p99_ms'], o['get']['p99_ms'])} | — | — |",
         f"| list all {o['list']['rows']:,} tasks (median of 3) vs one `kr_list/1` findall "
-        f"call | {o['list']['median_s']:.2f} s | {b['list']['median_s']:.2f} s | "
+        f"call ({b['list']['rows']:,} rows: its store holds the later saves too) | "
+        f"{o['list']['median_s']:.2f} s | {b['list']['median_s']:.2f} s | "
         f"{_ratio(b['list']['median_s'], o['list']['median_s'])} | ≤ 1 s | "
         f"{_met(o['list']['median_s'] <= 1)} |",
-        f"| involving semrob:Fruit through subsumption, median of 5 ({fruit['tasks']:,} tasks) vs "
-        f"`rdfs_subclass_of`/`rdfs_individual_of` + `rdf/3` ({bf['tasks']:,} tasks) | "
+        f"| involving semrob:Fruit through subsumption, median of 5 ({fruit['tasks']:,} tasks; "
+        f"{fruit['tasks_after_saves']:,} after the later saves) vs `rdfs_subclass_of`/"
+        f"`rdfs_individual_of` + `rdf/3` on the final store ({bf['tasks']:,} tasks) | "
         f"{fruit['median_s'] * 1e3:.0f} ms | {bf['median_s'] * 1e3:.0f} ms | "
         f"{_ratio(bf['median_s'], fruit['median_s'])} | ≤ 50 ms | "
         f"{_met(fruit['median_s'] <= 0.05)} |",
-        f"| involving semrob:Reach, median of 5 ({reach['tasks']:,} tasks; alternative "
-        f"{br['tasks']:,}) | {reach['median_s'] * 1e3:.0f} ms | {br['median_s'] * 1e3:.0f} ms | "
+        f"| involving semrob:Reach, median of 5 ({reach['tasks']:,} tasks; "
+        f"{reach['tasks_after_saves']:,} after the later saves; alternative {br['tasks']:,}) | "
+        f"{reach['median_s'] * 1e3:.0f} ms | {br['median_s'] * 1e3:.0f} ms | "
         f"{_ratio(br['median_s'], reach['median_s'])} | ≤ 50 ms | "
         f"{_met(reach['median_s'] <= 0.05)} |",
         f"| save a new task, p99 over {o['save']['n']:,} saves (p50 {o['save']['p50_ms']:.2f} ms) "
-        f"| {o['save']['p99_ms']:.2f} ms | — | — | ≤ 5 ms | {_met(o['save']['p99_ms'] <= 5)} |",
+        f"| {o['save']['p99_ms']:.2f} ms | — | — | ≤ 5 ms | "
+        f"{_met(o['save']['p99_ms'] <= 5)} |",
         f"| re-save an existing name (a new version), p99 over {o['resave']['n']:,} (p50 "
-        f"{o['resave']['p50_ms']:.2f} ms) | {o['resave']['p99_ms']:.2f} ms | — | — | ≤ 5 ms | "
-        f"{_met(o['resave']['p99_ms'] <= 5)} |",
+        f"{o['resave']['p50_ms']:.2f} ms) | {o['resave']['p99_ms']:.2f} ms | — | — | "
+        f"≤ 5 ms | {_met(o['resave']['p99_ms'] <= 5)} |",
         f"| save a new task with the taxonomy in memory, p99 over "
         f"{o['save_taxonomy_loaded']['n']:,} (p50 {o['save_taxonomy_loaded']['p50_ms']:.2f} ms) "
         f"| {o['save_taxonomy_loaded']['p99_ms']:.2f} ms | — | — | (≤ 5 ms) | "

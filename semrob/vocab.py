@@ -74,7 +74,7 @@ def model_graph(name: str) -> str:
 
 
 def task_graph(name: str) -> str:
-    """The named graph holding one task."""
+    """Where a task's graphs live: version N of it is the named graph ``<this>/vN``."""
     return GRAPH_TASK + _graph_local(name)
 
 

@@ -8,6 +8,7 @@ before and leaves no half-saved task.
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
@@ -26,7 +27,8 @@ import pytest
 from semrob import vocab
 from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.kb.store import RdfSyntax
-from semrob.tasks.rdf import P, STEP_CLASS, archive_graph, task_from_quads, task_iri, task_quads
+from semrob.tasks.rdf import (STEP_CLASS, graph_version, superseded, task_from_quads, task_iri,
+                              task_quads)
 from semrob.tasks.store import TaskStore
 
 REPO = Path(__file__).resolve().parents[1]
@@ -62,7 +64,7 @@ TASK_FOR = textwrap.dedent('''
 ''')
 _namespace: dict = {}
 exec(TASK_FOR, _namespace)
-task_for = _namespace["task_for"]
+task_for = functools.lru_cache(maxsize=None)(_namespace["task_for"])  # tasks are immutable
 
 # The child: open the knowledge base, then save tasks (new names and new versions of existing
 # ones) as fast as it can, saying what it is about to save and, once save() returned, what it
@@ -116,36 +118,37 @@ def task_graphs(kb: KnowledgeBase) -> dict[str, list[ox.Quad]]:
 
 
 def check_store(path: Path, saved: dict[str, int], inflight: tuple[str, int, int] | None,
-                steps_of: dict[tuple[str, int], int]) -> bool:
+                steps_of: dict[tuple[str, int], int], load: set[str] | None = None) -> bool:
     """Check the store against what the children reported; True when the in-flight save landed.
 
     ``saved``: name → highest version reported saved; ``steps_of``: (name, version) → steps.
+    Every graph is parsed and compared with what was saved into it; ``get`` loads every
+    version of the tasks named in ``load`` (of every listed task when ``load`` is None).
     """
     kb = KnowledgeBase.open(path)  # KnowledgeBaseLockedError here: the kill kept the lock
     try:
         store = TaskStore(kb)
         # 1. No graph is partial: each parses, and re-serialising the parsed task gives back
-        #    exactly the graph's quads (plus, in an archive, its one supersededBy link).
-        current: dict[str, int] = {}
-        archived: dict[str, set[int]] = defaultdict(set)
-        for graph, quads in task_graphs(kb).items():
+        #    exactly the graph's quads (plus, in a superseded version, its one supersededBy).
+        versions: dict[str, set[int]] = defaultdict(set)
+        parsed = {}
+        graphs = task_graphs(kb)
+        for graph, quads in graphs.items():
             task = task_from_quads(quads)
             n_steps = len({q.subject.value for q in quads
                            if q.predicate.value == vocab.RDF_TYPE and q.object == STEP_CLASS})
             assert n_steps == len(task.steps), graph
-            expected = set(task_quads(task, graph))
-            if graph == vocab.task_graph(task.name):
-                assert task.name not in current, graph
-                current[task.name] = task.version
-            else:
-                assert graph == archive_graph(task.name, task.version), graph
-                archived[task.name].add(task.version)
-                expected.add(ox.Quad(ox.NamedNode(task_iri(task.name, task.version)),
-                                     P["supersededBy"],
-                                     ox.NamedNode(task_iri(task.name, task.version + 1)),
-                                     ox.NamedNode(graph)))
-            assert set(quads) == expected, f"{graph}: partial or mixed graph"
-            assert len(quads) == len(expected), f"{graph}: duplicate quads"
+            assert graph_version(graph) == (task.name, task.version), graph
+            versions[task.name].add(task.version)
+            parsed[task.name, task.version] = task
+        current = {name: max(vs) for name, vs in versions.items()}
+        for (name, version), task in parsed.items():
+            expected = set(task_quads(task))
+            if version < current[name]:
+                expected.add(superseded(name, version, version + 1))
+            quads = graphs[f"{vocab.task_graph(name)}/v{version}"]
+            assert set(quads) == expected, f"{name} v{version}: partial or mixed graph"
+            assert len(quads) == len(expected), f"{name} v{version}: duplicate quads"
         # 2. The save under way when the child was killed is wholly there or wholly absent.
         landed = False
         if inflight is not None:
@@ -161,11 +164,16 @@ def check_store(path: Path, saved: dict[str, int], inflight: tuple[str, int, int
         # 3. Nothing saved before is lost, nothing else is there, and every version loads.
         assert current == want
         for name, version in want.items():
-            assert archived.get(name, set()) == set(range(1, version)), name
+            assert versions[name] == set(range(1, version + 1)), name
         listed = store.list()
         assert [(t.name, t.version) for t in listed] == sorted(want.items())
+        for (name, version), task in parsed.items():  # every version saved, as it was saved
+            assert same_task(task, task_for(name, version, steps_of[name, version])), \
+                (name, version)
         for summary in listed:
             assert summary.steps == steps_of[summary.name, summary.version]
+            if load is not None and summary.name not in load:
+                continue
             for v in range(1, summary.version + 1):
                 got = store.get(summary.name, version=v)
                 assert got.version == v
@@ -181,6 +189,8 @@ def check_store(path: Path, saved: dict[str, int], inflight: tuple[str, int, int
             expected_names = sorted(name for name, v in want.items()
                                     if test(task_for(name, v, steps_of[name, v])))
             assert store.involving(cls) == expected_names, cls
+        assert sorted(kb.instances("semrob:Task")) == sorted(
+            task_iri(name, v) for name, version in want.items() for v in range(1, version + 1))
         return landed
     finally:
         kb.close()
@@ -191,7 +201,7 @@ def test_sigkill_while_saving_loses_nothing_and_leaves_nothing_half_saved(tmp_pa
     path = tmp_path / "kb"
     with KnowledgeBase.open(path, create=True) as kb:
         kb.load_semrob_ontology()
-    rng = random.Random(SEED)
+    rng, pick = random.Random(SEED), random.Random(SEED + 1)  # kill delays; tasks to load
     saved: dict[str, int] = {}
     steps_of: dict[tuple[str, int], int] = {}
     stats = {"kills": 0, "before_ready": 0, "inflight": 0, "landed": 0, "saves": 0}
@@ -238,7 +248,12 @@ def test_sigkill_while_saving_loses_nothing_and_leaves_nothing_half_saved(tmp_pa
                 saved[name] = version
                 steps_of[name, version] = n
                 stats["saves"] += 1
-        landed = check_store(path, saved, inflight, steps_of)
+        # get() every version of the tasks this round touched and of a sample of the others
+        # (all of them in the last round); the graph-by-graph check covers every version.
+        touched = {line.split()[1] for line in lines if line.startswith("sav")}
+        load = None if round_ == ROUNDS - 1 else \
+            touched | set(pick.sample(sorted(saved), min(25, len(saved))))
+        landed = check_store(path, saved, inflight, steps_of, load)
         if inflight is not None:
             stats["inflight"] += 1
             if landed:

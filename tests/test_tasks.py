@@ -109,6 +109,13 @@ def test_saving_again_keeps_every_earlier_version(store):
     assert [(r.name, r.version, r.steps) for r in store.list()] == [("Place_Fruit_inBox", 2, 2)]
     with pytest.raises(UnknownTaskError, match="no version 5"):
         store.get("Place_Fruit_inBox", version=5)
+    assert store.get("Place_Fruit_inBox") == second  # what save returns is what get reads
+    assert memory_kb_tasks(store) == {"Place_Fruit_inBox/v1", "Place_Fruit_inBox/v2"}
+
+
+def memory_kb_tasks(store) -> set[str]:
+    """The task individuals the taxonomy knows (archived versions included)."""
+    return {t[len(vocab.TASK):] for t in store.kb.instances("semrob:Task")}
 
 
 def test_rename_and_delete_take_every_version_along(store, memory_kb):
@@ -122,8 +129,9 @@ def test_rename_and_delete_take_every_version_along(store, memory_kb):
     assert len(store.get("Pack", version=1).steps) == 3
     store.delete("Pack")
     assert [r.name for r in store.list()] == ["Pick_Fruit"]
+    assert memory_kb_tasks(store) == {"Pick_Fruit/v1"}  # no stale typing left behind
     leftover = memory_kb.query(f"ASK {{ GRAPH ?g {{ ?s ?p ?o }} FILTER(STRSTARTS(STR(?g), "
-                               f"'{vocab.task_graph('Pack')}')) }}").boolean
+                               f"'{vocab.task_graph('Pack')}/')) }}").boolean
     assert not leftover
     with pytest.raises(UnknownTaskError):
         store.delete("Pack")
@@ -145,9 +153,10 @@ def test_tasks_answer_sparql_and_prolog(store, memory_kb):
     store.save(PLACE)
     store.save(PLACE.without(2))  # version 2; version 1 is kept but not current
     rows = memory_kb.query(f"""SELECT ?i ?activity WHERE {{
-        GRAPH <{vocab.task_graph('Place_Fruit_inBox')}> {{
-          ?t a <{S}Task> ; <{S}hasStep> ?s . ?s <{S}stepIndex> ?i ; <{S}stepActivity> ?activity
-        }} }} ORDER BY ?i""").bindings()
+          ?t a <{S}Task> ; rdfs:label "Place_Fruit_inBox" ; <{S}hasStep> ?s .
+          FILTER NOT EXISTS {{ ?t <{S}supersededBy> ?newer }}
+          ?s <{S}stepIndex> ?i ; <{S}stepActivity> ?activity
+        }} ORDER BY ?i""").bindings()
     assert [r["activity"].value for r in rows] == [S + "Take", S + "PutSomethingSomewhere"]
     assert memory_kb.subsumes(S + "Task", S + "Plan")
     assert [a["N"] for a in memory_kb.ask("task(N)")] == ["Place_Fruit_inBox"]

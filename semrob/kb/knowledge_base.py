@@ -47,6 +47,8 @@ class KnowledgeBase:
         self._changes = 0  # writes made through this object, for the Prolog facts' freshness
         self._saved_tag: str | None = None  # the generation the taxonomy cache on disk is of
         self._generation, self._last_generation = self._read_generation()
+        # Derived indexes of other parts (name → [index, generation tag its cache was saved at]).
+        self._derived: dict[str, list] = {}
 
     # --- opening -------------------------------------------------------------------------------
     @classmethod
@@ -86,8 +88,9 @@ class KnowledgeBase:
         return cls(OxigraphStore(None))
 
     def close(self) -> None:
-        """Save the taxonomy if it moved on, flush the store and release the lock."""
+        """Save the taxonomy and derived indexes if they moved on, flush, release the lock."""
         self._save_taxonomy()
+        self._save_derived()
         self.store.close()
         if self._lock is not None:
             self._lock.close()
@@ -140,12 +143,49 @@ class KnowledgeBase:
     def _changed(self, quads: Sequence[ox.Quad] | None = None) -> None:
         """Keep the taxonomy in step: extend it for added quads, rebuild lazily otherwise."""
         self._changes += 1
+        if quads is None:
+            self._derived.clear()
+        else:
+            for entry in self._derived.values():
+                entry[0].changed(self, (), quads)
         if self._taxonomy is None:
             return
         if quads is None:
             self._taxonomy = None
             return
         self._taxonomy.add_quads(quads)
+
+    # --- derived indexes of other parts ----------------------------------------------------------
+    def derived(self, name: str, kind: type) -> Any:
+        """The index ``kind`` (a :class:`~semrob.kb.derived.DerivedIndex`) of this knowledge base:
+        from its cache when current, else built; kept up to date from then on."""
+        entry = self._derived.get(name)
+        if entry is not None:
+            return entry[0]
+        tag = f"generation {self._generation}"
+        cache = self._derived_cache(name)
+        index = saved = None
+        if cache is not None and self._generation is not None:
+            index = kind.load(cache, tag=tag)
+            saved = tag if index is not None else None
+        if index is None:
+            index = kind.build(self)
+        self._derived[name] = [index, saved]
+        return index
+
+    def _derived_cache(self, name: str) -> Path | None:
+        return None if self.path is None else self.path / CACHE_DIR / f"{name}.index"
+
+    def _save_derived(self) -> None:
+        if self._generation is None:
+            return
+        tag = f"generation {self._generation}"
+        for name, entry in self._derived.items():
+            cache = self._derived_cache(name)
+            if cache is not None and entry[1] != tag:
+                cache.parent.mkdir(exist_ok=True)
+                entry[0].save(cache, tag=tag)
+                entry[1] = tag
 
     def load(self, paths: Iterable[Path | str], *, catalog: Path | str | Catalog | None = None,
              graph: str = vocab.GRAPH_ASSERTED,
@@ -222,9 +262,12 @@ class KnowledgeBase:
         with self._writing(), self.store.transaction() as tx:
             tx.remove(remove)
             tx.add(add)
+        for entry in self._derived.values():
+            entry[0].changed(self, remove, add)
         edges, classes, types = taxonomy_triples(remove)
         if edges or classes:
-            self._changed(None)
+            self._changes += 1
+            self._taxonomy = None
             return
         self._changes += 1
         if self._taxonomy is not None:

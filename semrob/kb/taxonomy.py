@@ -51,7 +51,9 @@ class Taxonomy:
         self._children: list[list[int]] = []
         self._ancestors: list[frozenset[int]] = []
         self._ancestor_iris: dict[str, frozenset[str]] = {}
-        self._instances: dict[int, list[str]] = defaultdict(list)
+        # Class → its direct members, as an insertion-ordered set (a dict of None values), so
+        # re-asserting a typing (a task version moved to its archive graph) adds no duplicate.
+        self._instances: dict[int, dict[str, None]] = defaultdict(dict)
         # Descendant sets are found by walking child edges on demand (an index of all of them
         # would cost as much memory as the ancestors); the most recent ones are kept.
         self._descendants: dict[int, frozenset[int]] = {}
@@ -102,7 +104,7 @@ class Taxonomy:
         for individual, cls in types:
             idx = self.index_.get(cls)
             if idx is not None:
-                self._instances[idx].append(individual)
+                self._instances[idx][individual] = None
         self._members = None
 
     def _link(self, sub: int, sup: int) -> None:
@@ -168,7 +170,7 @@ class Taxonomy:
         for individual, cls in types:
             idx = self.index_.get(cls)
             if idx is not None:
-                self._instances[idx].append(individual)
+                self._instances[idx][individual] = None
         self._members = None
 
     def remove_instances(self, types: Iterable[tuple[str, str]]) -> None:
@@ -177,7 +179,7 @@ class Taxonomy:
             idx = self.index_.get(cls)
             members = self._instances.get(idx) if idx is not None else None
             if members and individual in members:
-                members.remove(individual)
+                del members[individual]
                 self._members = None
 
     def add_quads(self, quads: Iterable[ox.Quad]) -> None:
@@ -233,7 +235,7 @@ class Taxonomy:
                 for sup in parents:
                     tax._children[sup].append(sub)
             for name, c in zip(_unblob(data["inst_names"]), data["inst_classes"].tolist()):
-                tax._instances[c].append(name)
+                tax._instances[c][name] = None
         return tax
 
     # --- asking --------------------------------------------------------------------------------

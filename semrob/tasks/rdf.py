@@ -1,9 +1,11 @@
 """A task as RDF in its own named graph, and back.
 
-Version ``v`` of task ``NAME`` is the individual ``task:NAME/vV`` (a semrob:Task) with steps
-``task:NAME/vV/stepK`` (semrob:TaskStep): each saved version has IRIs of its own, so earlier
-versions kept in ``graph:task/NAME/vV`` never mix with the current one in ``graph:task/NAME``
-when SPARQL reads the union of graphs. Roles, provenance and bookkeeping are annotation
+Version ``V`` of task ``NAME`` is the individual ``task:NAME/vV`` (a semrob:Task) with steps
+``task:NAME/vV/stepK`` (semrob:TaskStep), in its own named graph ``graph:task/NAME/vV``. Saved
+versions are never rewritten: saving the next one adds its graph and, in the graph before it,
+``task:NAME/vV semrob:supersededBy task:NAME/vW``, all in one atomic write; the current
+version is the one nothing supersedes. Each version has IRIs of its own, so versions never
+mix when SPARQL reads the union of graphs. Roles, provenance and bookkeeping are annotation
 properties, so they never make a reasoner retype what they point at.
 """
 
@@ -37,17 +39,31 @@ def task_iri(name: str, version: int) -> str:
     return f"{vocab.TASK}{name}/v{version}"
 
 
-def archive_graph(name: str, version: int) -> str:
-    """The named graph an earlier version is kept in."""
+def version_graph(name: str, version: int) -> str:
+    """The named graph one saved version of a task lives in."""
     return f"{vocab.task_graph(name)}/v{version}"
 
 
-def task_quads(task: Task, graph: str | None = None) -> Iterator[ox.Quad]:
-    """The task (its ``version`` already set) as quads in ``graph`` (default: its current one)."""
+def superseded(name: str, old: int, new: int) -> ox.Quad:
+    """The quad, in the old version's graph, that says a newer version replaces it."""
+    return ox.Quad(ox.NamedNode(task_iri(name, old)), P["supersededBy"],
+                   ox.NamedNode(task_iri(name, new)), ox.NamedNode(version_graph(name, old)))
+
+
+def graph_version(graph: str) -> tuple[str, int] | None:
+    """(task name, version) of a version graph's IRI, or None for any other graph."""
+    if not graph.startswith(vocab.GRAPH_TASK):
+        return None
+    name, sep, version = graph[len(vocab.GRAPH_TASK):].rpartition("/v")
+    return (name, int(version)) if sep and version.isdigit() and name else None
+
+
+def task_quads(task: Task) -> Iterator[ox.Quad]:
+    """The task (its ``version`` already set) as quads in its version's graph."""
     if task.version < 1:
         raise ValidationError("a task gets its RDF form when saved (version ≥ 1)",
                               where=task.name)
-    g = ox.NamedNode(graph or vocab.task_graph(task.name))
+    g = ox.NamedNode(version_graph(task.name, task.version))
     me = ox.NamedNode(task_iri(task.name, task.version))
 
     def q(s, p, o):
@@ -100,9 +116,11 @@ HAND_OF = {S + "LeftHand": "left_hand", S + "RightHand": "right_hand"}
 
 
 def task_from_quads(quads: Iterable[ox.Quad]) -> Task:
-    """The task held by one graph's quads."""
+    """The task held by one version graph's quads (its supersededBy mark is not part of it)."""
     by_subject: dict[str, dict[str, list]] = {}
     for quad in quads:
+        if quad.predicate == P["supersededBy"]:
+            continue
         by_subject.setdefault(quad.subject.value, {}).setdefault(
             quad.predicate.value, []).append(quad.object)
     me = next((s for s, p in by_subject.items()

@@ -1,8 +1,9 @@
-"""The task store: tasks saved in the knowledge base, one named graph per task.
+"""The task store: tasks saved in the knowledge base, one named graph per saved version.
 
-Saving is one transaction: the current version moves to ``graph:task/NAME/vN`` (marked
-``semrob:supersededBy`` the new one) and the new version fills ``graph:task/NAME``. So a crash
-leaves either the old state or the new one, and no save ever loses an earlier version.
+Saving only ever adds: the new version's graph and, in the graph of the version before it, the
+quad saying it is superseded, in one atomic write. So a crash leaves either the old state or the
+new one, and no save ever touches an earlier version. Listing and retrieval by class read the
+store's :class:`~semrob.tasks.index.TaskIndex`; getting one task reads only its graph.
 """
 
 from __future__ import annotations
@@ -12,13 +13,13 @@ from datetime import datetime, timezone
 
 import pyoxigraph as ox
 
-from semrob import vocab
 from semrob.errors import DuplicateTaskError, UnknownTaskError
 from semrob.kb.knowledge_base import KnowledgeBase
-from semrob.tasks.model import ROLES, Task
-from semrob.tasks.rdf import P, archive_graph, task_from_quads, task_iri, task_quads
+from semrob.tasks.index import TaskIndex, latest_version
+from semrob.tasks.model import Task
+from semrob.tasks.rdf import superseded, task_from_quads, task_quads, version_graph
 
-S = vocab.SEMROB
+INDEX = "tasks"
 
 
 @dataclass(frozen=True)
@@ -31,122 +32,105 @@ class TaskSummary:
     saved_at: str | None
 
 
+def _now() -> str:
+    """The time as xsd:dateTime in the canonical form the store keeps (UTC, 'Z', no trailing
+    zeros), so what ``save`` returns equals what ``get`` reads back."""
+    now = datetime.now(timezone.utc)
+    fraction = f"{now.microsecond:06d}".rstrip("0")
+    return now.strftime("%Y-%m-%dT%H:%M:%S") + (f".{fraction}" if fraction else "") + "Z"
+
+
 class TaskStore:
     """Record-edit-save-list-get-delete over one knowledge base's task graphs."""
 
     def __init__(self, kb: KnowledgeBase) -> None:
         self.kb = kb
 
-    # --- reading -------------------------------------------------------------------------------
+    @property
+    def index(self) -> TaskIndex:
+        """The index of current tasks (built on first use, then cached with the KB)."""
+        return self.kb.derived(INDEX, TaskIndex)
+
     def _graph_quads(self, graph: str) -> list[ox.Quad]:
         return list(self.kb.store.quads(None, None, None, ox.NamedNode(graph)))
 
+    def _latest(self, name: str) -> int:
+        return latest_version(self.kb.store, name)
+
+    # --- reading -------------------------------------------------------------------------------
     def exists(self, name: str) -> bool:
         """Whether a task of that name is saved."""
-        graph = ox.NamedNode(vocab.task_graph(name))
-        return next(iter(self.kb.store.quads(None, None, None, graph)), None) is not None
+        return self._latest(name) > 0
 
     def get(self, name: str, *, version: int | None = None) -> Task:
         """The task's current version, or an earlier one."""
-        current = self._graph_quads(vocab.task_graph(name))
-        if not current:
+        latest = self._latest(name)
+        if latest == 0:
             raise UnknownTaskError(f"no task named {name!r}", where=name)
-        task = task_from_quads(current)
-        if version is None or version == task.version:
-            return task
-        kept = self._graph_quads(archive_graph(name, version))
-        if not kept:
-            raise UnknownTaskError(f"task {name!r} has no version {version} (versions: "
-                                   f"{', '.join(map(str, self.versions(name)))})", where=name)
-        return task_from_quads(q for q in kept if q.predicate.value != P["supersededBy"].value)
+        if version is not None and not 1 <= version <= latest:
+            raise UnknownTaskError(f"task {name!r} has no version {version} (versions: 1-"
+                                   f"{latest})", where=name)
+        return task_from_quads(self._graph_quads(version_graph(name, version or latest)))
 
     def versions(self, name: str) -> list[int]:
         """Every saved version of a task, oldest first."""
-        return list(range(1, self.get(name).version + 1))
+        latest = self._latest(name)
+        if latest == 0:
+            raise UnknownTaskError(f"no task named {name!r}", where=name)
+        return list(range(1, latest + 1))
 
     def list(self) -> list[TaskSummary]:
         """Every task's current version, by name."""
-        rows = self.kb.query(f"""
-            SELECT ?name ?version (COUNT(?step) AS ?steps) (SAMPLE(?saved) AS ?at) WHERE {{
-              ?task a <{S}Task> ; <{vocab.RDFS_LABEL}> ?name ; <{S}taskVersion> ?version .
-              FILTER NOT EXISTS {{ ?task <{S}supersededBy> ?newer }}
-              OPTIONAL {{ ?task <{S}hasStep> ?step }}
-              OPTIONAL {{ ?task <{S}savedAt> ?saved }}
-            }} GROUP BY ?name ?version ORDER BY ?name""").bindings()
-        return [TaskSummary(r["name"].value, int(r["version"].value), int(r["steps"].value),
-                            r["at"].value if r.get("at") is not None else None) for r in rows]
+        entries = self.index.entries
+        return [TaskSummary(name, e.version, e.steps, e.saved_at)
+                for name, e in sorted(entries.items())]
 
     def recent(self, n: int = 10) -> list[TaskSummary]:
         """The ``n`` tasks saved most recently, newest first."""
-        return sorted(self.list(), key=lambda t: t.saved_at or "", reverse=True)[:n]
+        def when(t: TaskSummary) -> datetime:
+            if t.saved_at is None:
+                return datetime.min.replace(tzinfo=timezone.utc)
+            return datetime.fromisoformat(t.saved_at.replace("Z", "+00:00"))
+        return sorted(self.list(), key=when, reverse=True)[:n]
 
     def involving(self, name: str) -> list[str]:
         """Names of tasks with a step whose activity or role is of that class (by subsumption).
 
-        ``tasks involving semrob:Fruit`` finds a task that takes an Orange, one whose role is
-        the open class Fruit, and one bound to orange_2 (an individual typed Orange).
+        ``involving("semrob:Fruit")`` finds a task that takes an Orange, one whose role is the
+        open class Fruit, and one bound to orange_2 (an individual typed Orange).
         """
         cls = self.kb.require_class(name)
         tax = self.kb.taxonomy
         values = set(tax.descendants(cls, strict=False)) | set(tax.instances(cls))
-        if not values:
-            return []
-        properties = " ".join(f"<{p}>" for p in (S + "stepActivity", *ROLES.values()))
-        found = self.kb.query(f"""
-            SELECT DISTINCT ?name WHERE {{
-              VALUES ?value {{ {" ".join(f"<{v}>" for v in sorted(values) if "://" in v)} }}
-              VALUES ?property {{ {properties} }}
-              ?step ?property ?value .
-              ?task <{S}hasStep> ?step ; <{vocab.RDFS_LABEL}> ?name .
-              FILTER NOT EXISTS {{ ?task <{S}supersededBy> ?newer }}
-            }} ORDER BY ?name""").bindings()
-        return [r["name"].value for r in found]
+        return sorted(self.index.involving(values))
 
     # --- writing -------------------------------------------------------------------------------
     def save(self, task: Task) -> Task:
-        """Save a task as the next version of its name; earlier versions are kept."""
-        current = self._graph_quads(vocab.task_graph(task.name))
-        version = task_from_quads(current).version + 1 if current else 1
-        saved = replace(task, version=version,
-                        saved_at=datetime.now(timezone.utc).isoformat(timespec="microseconds"))
-        fresh = list(task_quads(saved))
-        archived = []
-        if current:
-            graph = ox.NamedNode(archive_graph(task.name, version - 1))
-            archived = [ox.Quad(q.subject, q.predicate, q.object, graph) for q in current]
-            archived.append(ox.Quad(ox.NamedNode(task_iri(task.name, version - 1)),
-                                    P["supersededBy"],
-                                    ox.NamedNode(task_iri(task.name, version)), graph))
-        self.kb.apply(current, archived + fresh)
+        """Save a task as the next version of its name; earlier versions are kept as they are."""
+        latest = self._latest(task.name)
+        saved = replace(task, version=latest + 1, saved_at=_now())
+        quads = list(task_quads(saved))
+        if latest:
+            quads.append(superseded(task.name, latest, latest + 1))
+        self.kb.add(quads)
         return saved
 
     def delete(self, name: str) -> None:
         """Remove a task and every earlier version of it."""
-        graphs = self._all_graphs(name)
-        self.kb.apply([q for g in graphs for q in self._graph_quads(g)], [])
+        self.kb.apply([q for v in self.versions(name)
+                       for q in self._graph_quads(version_graph(name, v))], [])
 
     def rename(self, old: str, new: str) -> Task:
         """Give a task (every version of it) another name."""
         if self.exists(new):
             raise DuplicateTaskError(f"a task named {new!r} exists already", where=new)
-        graphs = self._all_graphs(old)
-        remove = [q for g in graphs for q in self._graph_quads(g)]
+        versions = self.versions(old)
+        remove = [q for v in versions for q in self._graph_quads(version_graph(old, v))]
         add = []
-        current = self.get(old)
-        for version in range(1, current.version + 1):
-            task = replace(self.get(old, version=version).renamed(new), version=version,
-                           saved_at=self.get(old, version=version).saved_at)
-            graph = vocab.task_graph(new) if version == current.version else \
-                archive_graph(new, version)
-            add += task_quads(task, graph)
-            if version < current.version:
-                add.append(ox.Quad(ox.NamedNode(task_iri(new, version)), P["supersededBy"],
-                                   ox.NamedNode(task_iri(new, version + 1)),
-                                   ox.NamedNode(graph)))
+        for v in versions:
+            before = self.get(old, version=v)
+            add += task_quads(replace(before.renamed(new), version=v, saved_at=before.saved_at))
+            if v < versions[-1]:
+                add.append(superseded(new, v, v + 1))
         self.kb.apply(remove, add)
         return self.get(new)
-
-    def _all_graphs(self, name: str) -> list[str]:
-        current = self.get(name)  # raises UnknownTaskError
-        return [vocab.task_graph(name)] + [archive_graph(name, v)
-                                           for v in range(1, current.version)]

@@ -428,3 +428,26 @@ def test_cli_bad_input_is_one_line_and_leaves_the_store_unchanged(case, kb_dir, 
     assert len(lines) == 1 and lines[0].startswith("semrob: error:") and message in lines[0], \
         out.stderr
     assert _nquads(kb_dir) == before
+
+
+def test_the_task_index_follows_every_write_and_survives_reopening(tmp_path):
+    from semrob.kb.knowledge_base import KnowledgeBase
+    path = tmp_path / "kb"
+    with KnowledgeBase.open(path, create=True) as kb:
+        kb.load_semrob_ontology()
+        store = TaskStore(kb)
+        store.save(PLACE)
+        store.save(Task.sequence("Pack_Oranges", [Step.of("Take", object_in_hand="Orange")]))
+        assert [t.name for t in store.list()] == ["Pack_Oranges", "Place_Fruit_inBox"]
+    assert (path / "cache" / "tasks.index").is_file()
+    with KnowledgeBase.open(path) as kb:  # the index comes from its cache, of this generation
+        store = TaskStore(kb)
+        assert store.involving("semrob:Fruit") == ["Pack_Oranges"]
+        # A write the index cannot follow quad by quad (a SPARQL update) makes it rebuild.
+        kb.update(f"DROP GRAPH <{vocab.task_graph('Pack_Oranges')}/v1>")
+        assert [t.name for t in store.list()] == ["Place_Fruit_inBox"]
+        assert store.involving("semrob:Fruit") == []
+        store.save(PLACE.without(0))
+    with KnowledgeBase.open(path) as kb:
+        assert [(t.name, t.version, t.steps) for t in TaskStore(kb).list()] == [
+            ("Place_Fruit_inBox", 2, 2)]

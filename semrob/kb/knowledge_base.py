@@ -49,6 +49,7 @@ class KnowledgeBase:
         self._generation, self._last_generation = self._read_generation()
         # Derived indexes of other parts (name → [index, generation tag its cache was saved at]).
         self._derived: dict[str, list] = {}
+        self._dirty = False  # the generation file says "dirty" (writes made, not yet closed)
 
     # --- opening -------------------------------------------------------------------------------
     @classmethod
@@ -92,6 +93,7 @@ class KnowledgeBase:
         self._save_taxonomy()
         self._save_derived()
         self.store.close()
+        self._mark_clean()
         if self._lock is not None:
             self._lock.close()
             self._lock = None
@@ -103,8 +105,9 @@ class KnowledgeBase:
         self.close()
 
     # --- generations: what derived data (the taxonomy cache) was computed from ----------------
-    # The file holds "clean N" between writes and "dirty N" during one, so a crash mid-write
-    # (the bulk path is not one transaction) can never pass an old cache off as current.
+    # The file holds "clean N" while no session has written since it was closed, and "dirty" from
+    # a session's first write to its close, so a crash (mid-write on the bulk path, which is not
+    # one transaction, or anywhere after a write) can never pass an old cache off as current.
     def _read_generation(self) -> tuple[int | None, int]:
         """(current generation or None when unknown, highest number ever used)."""
         if self.path is None:
@@ -123,18 +126,24 @@ class KnowledgeBase:
 
     @contextmanager
     def _writing(self):
-        """Mark the knowledge base dirty, under a number never used before, for one write."""
-        before = self._generation
+        """Number one write with a generation never used before.
+
+        The file says "dirty" from the first write of a session until :meth:`close` writes
+        "clean" with the last generation: a crash in between leaves it dirty, so no cache is
+        ever taken for current, while a session of many small writes (task saves) touches the
+        file once, not twice a write.
+        """
         self._last_generation += 1
-        self._write_generation("dirty", self._last_generation)
-        try:
-            yield
-        except BaseException:
-            if before is not None:
-                self._write_generation("clean", before)  # atomic writes left nothing behind
-            raise
+        if not self._dirty:
+            self._write_generation("dirty", self._last_generation)
+            self._dirty = True
+        yield
         self._generation = self._last_generation
-        self._write_generation("clean", self._generation)
+
+    def _mark_clean(self) -> None:
+        if self._dirty and self._generation is not None:
+            self._write_generation("clean", self._generation)
+            self._dirty = False
 
     def _taxonomy_cache(self) -> Path | None:
         return None if self.path is None else self.path / CACHE_DIR / "taxonomy.npz"

@@ -16,7 +16,7 @@ import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.tasks.model import ROLES
-from semrob.tasks.rdf import graph_version, task_from_quads, version_graph
+from semrob.tasks.rdf import TASK_CLASS, graph_version, task_from_quads, version_graph
 
 S = vocab.SEMROB
 FORMAT = "semrob-task-index 1"
@@ -114,10 +114,27 @@ class TaskIndex:
         tmp.replace(path)
 
     def changed(self, kb, removed: Sequence[ox.Quad], added: Sequence[ox.Quad]) -> None:
-        """Re-read the current version of every task whose graphs the write touched."""
-        touched = {found[0] for q in (*removed, *added)
-                   if isinstance(q.graph_name, ox.NamedNode)
+        """Follow a write: a newer version added whole is read from the write itself (a save);
+        any other task whose graphs it touched is re-read from the store."""
+        graphs: dict[tuple[str, int], list[ox.Quad]] = {}
+        for q in added:
+            if isinstance(q.graph_name, ox.NamedNode):
+                found = graph_version(q.graph_name.value)
+                if found is not None:
+                    graphs.setdefault(found, []).append(q)
+        touched = {found[0] for q in removed if isinstance(q.graph_name, ox.NamedNode)
                    and (found := graph_version(q.graph_name.value)) is not None}
+        newest: dict[str, int] = {}
+        for name, version in graphs:
+            newest[name] = max(version, newest.get(name, 0))
+        for name, version in newest.items():
+            entry = self.entries.get(name)
+            quads = graphs[name, version]
+            if (name not in touched and (entry is None or version > entry.version)
+                    and any(q.object == TASK_CLASS for q in quads)):
+                self._put(name, _entry(task_from_quads(quads)))
+            else:
+                touched.add(name)
         for name in touched:
             self._put(name, read_entry(kb.store, name))
 
@@ -144,7 +161,10 @@ def read_entry(store, name: str) -> Entry | None:
     version = latest_version(store, name)
     if version == 0:
         return None
-    task = task_from_quads(store.quads(None, None, None,
-                                       ox.NamedNode(version_graph(name, version))))
+    return _entry(task_from_quads(store.quads(None, None, None,
+                                              ox.NamedNode(version_graph(name, version)))))
+
+
+def _entry(task) -> Entry:
     return Entry(task.version, len(task.steps), task.saved_at,
                  frozenset(v for s in task.steps for v in (s.activity, *(v for _, v in s.roles))))

@@ -243,7 +243,12 @@ def bench_semrob(args, work: Path) -> tuple[dict, dict]:
     log(f"  get p50 {out['get']['p50_ms']:.3f} ms p99 {out['get']['p99_ms']:.3f} ms "
         f"({wrong} wrong)")
 
-    # List every task.
+    # List every task. The first call builds the task index (one pass over the store, then
+    # cached on disk per generation and kept up to date by every write): timed apart.
+    t0 = time.perf_counter()
+    store.list()
+    out["index_build_s"] = time.perf_counter() - t0
+    log(f"  task index built in {out['index_build_s']:.1f} s")
     med, listed, times = timed(store.list, 3)
     want_steps = {n: len(t.steps) for n, t in current.items()}
     out["list"] = {"median_s": med, "runs_s": times, "rows": len(listed),
@@ -548,8 +553,10 @@ def section(r: dict) -> list[str]:
         f"Ratios are alternative ÷ semrob (>1× means semrob is faster).", "",
         "| measure | semrob | alternative | ratio | target | met |", "|---|---|---|---|---|---|",
         *rows, "",
-        f"The first `involving` call built the taxonomy ({o['taxonomy_first_involving_s']:.1f} s, "
-        f"not in the medians). Reopening the filled knowledge base took "
+        f"The first `list` call built the task index ({o['index_build_s']:.1f} s) and the "
+        f"first `involving` call the taxonomy ({o['taxonomy_first_involving_s']:.1f} s), "
+        f"neither in the medians: both are then cached on disk per knowledge-base generation "
+        f"and kept up to date by every write, so a new process loads them. Reopening the filled knowledge base took "
         f"{o['reopen_s']:.2f} s. Wrong answers (0 = every answer checked was right): "
         + ", ".join(f"{k} {v}" for k, v in wrong.items()) + ". Raw figures in "
         "`benchmarks/results/tasks.json`.", ""]

@@ -38,10 +38,19 @@ class TaskIndex:
     def __init__(self, entries: dict[str, Entry] | None = None) -> None:
         self.entries: dict[str, Entry] = {}
         self.by_value: dict[str, set[str]] = {}
+        self._sorted: list[str] | None = None
         for name, entry in (entries or {}).items():
             self._put(name, entry)
 
+    def names(self) -> list[str]:
+        """Every current task's name, sorted (kept between writes)."""
+        if self._sorted is None:
+            self._sorted = sorted(self.entries)
+        return self._sorted
+
     def _put(self, name: str, entry: Entry | None) -> None:
+        if (name in self.entries) != (entry is not None):
+            self._sorted = None  # a name came or went
         old = self.entries.pop(name, None)
         if old is not None:
             for value in old.involves:
@@ -65,28 +74,35 @@ class TaskIndex:
     # --- DerivedIndex ---------------------------------------------------------------------------
     @classmethod
     def build(cls, kb) -> "TaskIndex":
-        """Every current task, read with one query."""
-        values = " ".join(f"<{p}>" for p in (S + "stepActivity", *ROLES.values()))
-        rows = kb.query(f"""
-            SELECT ?name ?version ?saved ?step ?value WHERE {{
-              ?task a <{S}Task> ; <{vocab.RDFS_LABEL}> ?name ; <{S}taskVersion> ?version .
-              FILTER NOT EXISTS {{ ?task <{S}supersededBy> ?newer }}
-              OPTIONAL {{ ?task <{S}savedAt> ?saved }}
-              OPTIONAL {{ ?task <{S}hasStep> ?step .
-                          OPTIONAL {{ VALUES ?p {{ {values} }} ?step ?p ?value }} }}
-            }}""").bindings()
-        found: dict[str, list] = {}
-        for row in rows:
-            name = row["name"].value
-            item = found.setdefault(name, [int(row["version"].value), set(), None, set()])
-            if row.get("saved") is not None:
-                item[2] = row["saved"].value
-            if row.get("step") is not None:
-                item[1].add(row["step"].value)
-            if row.get("value") is not None:
-                item[3].add(row["value"].value)
-        return cls({name: Entry(v, len(steps), saved, frozenset(inv))
-                    for name, (v, steps, saved, inv) in found.items()})
+        """Every current task, read with a few single-pattern queries (at 10^5 tasks one query
+        joining them all, with OPTIONALs and a FILTER NOT EXISTS, took ten times longer)."""
+        def rows(sparql: str):
+            return (tuple(t.value for t in row) for row in kb.query(sparql).rows)
+
+        label = vocab.RDFS_LABEL
+        header = {t: (name, int(version)) for t, name, version in rows(
+            f"SELECT ?t ?name ?version WHERE {{ ?t a <{S}Task> ; <{label}> ?name ; "
+            f"<{S}taskVersion> ?version }}")}
+        for (t,) in rows(f"SELECT ?t WHERE {{ ?t <{S}supersededBy> ?newer }}"):
+            header.pop(t, None)
+        saved = dict(rows(f"SELECT ?t ?at WHERE {{ ?t <{S}savedAt> ?at }}"))
+        steps: dict[str, list[str]] = {}
+        for t, step in rows(f"SELECT ?t ?s WHERE {{ ?t <{S}hasStep> ?s }}"):
+            if t in header:
+                steps.setdefault(t, []).append(step)
+        wanted = {step for ss in steps.values() for step in ss}
+        values: dict[str, set[str]] = {}
+        properties = " ".join(f"<{p}>" for p in (S + "stepActivity", *ROLES.values()))
+        for step, value in rows(f"SELECT ?s ?v WHERE {{ VALUES ?p {{ {properties} }} "
+                                f"?s ?p ?v }}"):
+            if step in wanted:
+                values.setdefault(step, set()).add(value)
+        entries = {}
+        for t, (name, version) in header.items():
+            own = steps.get(t, [])
+            entries[name] = Entry(version, len(own), saved.get(t),
+                                  frozenset(v for s in own for v in values.get(s, ())))
+        return cls(entries)
 
     @classmethod
     def load(cls, path: Path, *, tag: str) -> "TaskIndex | None":

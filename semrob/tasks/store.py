@@ -8,8 +8,9 @@ store's :class:`~semrob.tasks.index.TaskIndex`; getting one task reads only its 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from datetime import datetime, timezone
+from typing import NamedTuple
 
 import pyoxigraph as ox
 
@@ -22,8 +23,7 @@ from semrob.tasks.rdf import superseded, task_from_quads, task_quads, version_gr
 INDEX = "tasks"
 
 
-@dataclass(frozen=True)
-class TaskSummary:
+class TaskSummary(NamedTuple):
     """One line of ``list``: name, current version, number of steps, when saved."""
 
     name: str
@@ -81,9 +81,10 @@ class TaskStore:
 
     def list(self) -> list[TaskSummary]:
         """Every task's current version, by name."""
-        entries = self.index.entries
+        index = self.index
+        entries = index.entries
         return [TaskSummary(name, e.version, e.steps, e.saved_at)
-                for name, e in sorted(entries.items())]
+                for name, e in zip(index.names(), map(entries.__getitem__, index.names()))]
 
     def recent(self, n: int = 10) -> list[TaskSummary]:
         """The ``n`` tasks saved most recently, newest first."""

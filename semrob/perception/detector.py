@@ -176,16 +176,21 @@ class AtomicPropertyDetector:
                                         for d in range(3)])
         speed = np.sqrt(_sum_squares(velocity[:, 0], velocity[:, 1], velocity[:, 2]))
         k = len(frames.names)
-        raw = np.empty((len(hand), k))
+        # Objects × axes × frames, each object's coordinates contiguous: the distances and the
+        # seen mask then run over contiguous rows (3× faster than strided (frames, k, 3) views).
+        objects = np.ascontiguousarray(frames.objects.transpose(1, 2, 0))
+        hand_t = np.ascontiguousarray(hand.T)
+        raw_t = np.empty((k, len(hand)))
         for j in range(k):
-            delta = hand - frames.objects[:, j]
-            raw[:, j] = np.sqrt(_sum_squares(delta[:, 0], delta[:, 1], delta[:, 2]))
+            raw_t[j] = np.sqrt(_sum_squares(hand_t[0] - objects[j, 0], hand_t[1] - objects[j, 1],
+                                            hand_t[2] - objects[j, 2]))
+        raw = raw_t.T
+        seen = (~(np.isnan(objects[:, 0]) | np.isnan(objects[:, 1]) | np.isnan(objects[:, 2]))).T
         if self.zero_phase and self.smoothing:
             distances = _zero_phase(b, a, raw) if k else raw
         else:
             distances = np.column_stack([smooth(b, a, raw[:, j]) for j in range(k)]) if k else raw
         approach = _derivative_columns(distances, rate, self.zero_phase) if k else raw
-        seen = ~np.isnan(frames.objects).any(axis=2)
         skin = frames.skin if frames.skin is not None else np.full(len(hand), np.nan)
         motion, acted_on, in_hand = _classify(cfg, speed, distances, approach, seen,
                                               skin, frames.tools, unknown)
@@ -295,52 +300,57 @@ def _as_is(b, a, values: np.ndarray) -> np.ndarray:
 
 
 def _latch(set_: np.ndarray, reset: np.ndarray) -> np.ndarray:
-    """True from a frame where ``set_`` holds until the next frame where ``reset`` holds."""
-    # Accumulating along contiguous rows of the transpose, in int32, is 5× faster than down
-    # the strided columns of a (frames, objects) array.
-    set_t, reset_t = np.ascontiguousarray(set_.T), np.ascontiguousarray(reset.T)
-    idx = np.arange(set_t.shape[-1], dtype=np.int32)
-    last_set = np.where(set_t, idx, np.int32(-1))
+    """True from a frame where ``set_`` holds until the next frame where ``reset`` holds.
+
+    Frames run along the last axis (``(objects, frames)`` arrays, contiguous per object).
+    """
+    idx = np.arange(set_.shape[-1], dtype=np.int32)
+    last_set = np.where(set_, idx, np.int32(-1))
     np.maximum.accumulate(last_set, axis=-1, out=last_set)
-    last_reset = np.where(reset_t & ~set_t, idx, np.int32(-1))
+    last_reset = np.where(reset & ~set_, idx, np.int32(-1))
     np.maximum.accumulate(last_reset, axis=-1, out=last_reset)
-    return (last_set > last_reset).T
+    return last_set > last_reset
 
 
 def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown):
     n, k = distances.shape
+    # Objects by frames, each object's frames contiguous: the latches accumulate along rows,
+    # and picking one object per frame is k passes over n values (5× faster than columns).
+    distances, approach = np.ascontiguousarray(distances.T), np.ascontiguousarray(approach.T)
+    seen = np.ascontiguousarray(seen.T)
     moving = speed > cfg.speed_threshold
     near = seen & (distances < cfg.in_hand_distance)
     settled = near & (np.abs(approach) <= cfg.speed_threshold)
     leaving = approach > cfg.release_speed
     held_by_skin = skin > cfg.skin_threshold
     # In hand: near and moving with the hand; kept through occlusion while the palm feels it.
-    holding = _latch(settled, (seen & (~near | leaving)) | (~seen & ~held_by_skin[:, None]))
+    holding = _latch(settled, (seen & (~near | leaving)) | (~seen & ~held_by_skin))
     in_hand = _held_longest(holding, distances)
     close = seen & (distances < cfg.acted_on_distance)
-    acquire = close & (approach < -cfg.approach_speed) & moving[:, None]
+    acquire = close & (approach < -cfg.approach_speed) & moving
     # Acted on from an approach until the object is out of reach, or reached (once it is at
     # the hand it is held, or just let go), or an empty hand leaves it: a tool sawing back and
     # forth keeps its work piece, a hand withdrawing from what it put down does not.
-    leaving_free = (approach > cfg.approach_speed) & (in_hand < 0)[:, None]
+    leaving_free = (approach > cfg.approach_speed) & (in_hand < 0)
     engaged = _latch(acquire, ~close | near | leaving_free)
     # Working on it: the approach has ended (the distance stopped falling) and the object is
     # still in reach. Carrying a knife to the bread is not yet cutting it.
     working = _latch(engaged & (approach >= 0), ~engaged)
+    frames = np.arange(n)
     if k:
-        engaged[np.arange(n), np.maximum(in_hand, 0)] &= in_hand < 0
+        engaged[np.maximum(in_hand, 0), frames] &= in_hand < 0
     ranked = np.where(np.isnan(distances), OCCLUDED, distances)
     acted_on = _nearest(engaged, ranked)
     motion = np.where(moving, MOVE, NOT_MOVE).astype(np.int8)
     tool_in_hand = (in_hand >= 0) & tools[np.maximum(in_hand, 0)] if k else np.zeros(n, bool)
-    works = working[np.arange(n), np.maximum(acted_on, 0)] & (acted_on >= 0) if k else tool_in_hand
+    works = working[np.maximum(acted_on, 0), frames] & (acted_on >= 0) if k else tool_in_hand
     motion[moving & tool_in_hand & works] = TOOL_USE
     if k:
         # Where no close object is acted on, the far one the moving, empty hand heads for
         # (only an empty hand reaches for something; where a full hand goes is the close
         # rule's): -approach / speed >= cosine, multiplied out as online (speed > 0 here).
         free = (acted_on < 0) & moving & (in_hand < 0)
-        ahead = seen & free[:, None] & (-approach >= cfg.heading_cosine * speed[:, None])
+        ahead = seen & free & (-approach >= cfg.heading_cosine * speed)
         # Of the objects ahead, the nearest: objects in one direction differ more in distance
         # than in heading, so the choice is steadier under noise.
         acted_on = np.where(free, _nearest(ahead, ranked), acted_on).astype(np.int16)
@@ -353,37 +363,39 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
 OCCLUDED = 1e300  # the "distance" of an object held out of sight: after every seen one
 
 
+def _first_smallest(keys: np.ndarray) -> np.ndarray:
+    """Per frame (column), the first object (row) with the smallest key, else NONE (all inf)."""
+    best = np.full(keys.shape[1], NONE, dtype=np.int16)
+    best_key = np.full(keys.shape[1], np.inf)
+    for j in range(keys.shape[0]):  # strict <: ties keep the first, as np.argmin and online
+        better = keys[j] < best_key
+        best[better] = j
+        np.minimum(best_key, keys[j], out=best_key)
+    return best
+
+
 def _held_longest(holding: np.ndarray, distances: np.ndarray) -> np.ndarray:
-    """Per row, the object held since the earliest frame (ties: the nearest), else NONE.
+    """Per frame, the object held since the earliest frame (ties: the nearest), else NONE.
 
     A hand keeps what it holds: another object passing close (the knife in the other hand)
-    does not take its place.
+    does not take its place. Arrays are (objects, frames).
     """
-    n, k = holding.shape
+    k, n = holding.shape
     if k == 0:
         return np.full(n, NONE, dtype=np.int16)
-    began = np.concatenate([holding[:1], holding[1:] & ~holding[:-1]]).T
-    # Along contiguous rows of the transpose: see _latch.
+    began = np.concatenate([holding[:, :1], holding[:, 1:] & ~holding[:, :-1]], axis=1)
     start = np.where(began, np.arange(n, dtype=np.int32), np.int32(-1))
     np.maximum.accumulate(start, axis=-1, out=start)
-    start = start.T.astype(np.float64)
     key = np.where(holding, start + np.where(np.isnan(distances), 0.5, distances / 10.0), np.inf)
-    best = np.argmin(key, axis=1).astype(np.int16)
-    best[~holding.any(axis=1)] = NONE
-    return best
+    return _first_smallest(key)
 
 
 def _nearest(mask: np.ndarray, ranked: np.ndarray) -> np.ndarray:
-    """Per row, the index of the nearest object where ``mask`` holds, else NONE.
-
-    ``ranked`` holds the distances with OCCLUDED for objects out of sight.
-    """
-    if mask.shape[1] == 0:
-        return np.full(len(mask), NONE, dtype=np.int16)
-    masked = np.where(mask, ranked, np.inf)
-    best = np.argmin(masked, axis=1).astype(np.int16)
-    best[~mask.any(axis=1)] = NONE
-    return best
+    """Per frame, the nearest object where ``mask`` holds, else NONE ((objects, frames) arrays;
+    ``ranked`` holds the distances with OCCLUDED for objects out of sight)."""
+    if mask.shape[0] == 0:
+        return np.full(mask.shape[1], NONE, dtype=np.int16)
+    return _first_smallest(np.where(mask, ranked, np.inf))
 
 
 def _run_starts(codes: np.ndarray) -> np.ndarray:

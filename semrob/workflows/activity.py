@@ -135,6 +135,8 @@ class Recognition:
     accuracy: dict[str, float]
     times: dict[str, np.ndarray]
     labels: dict[str, np.ndarray]  # the annotator's activity per frame
+    acted_on: dict[str, np.ndarray]  # the states' object classes per frame ("none")
+    in_hand: dict[str, np.ndarray]
 
 
 def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: bool = True,
@@ -143,7 +145,7 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
     """Recognise a demonstration (perceived states by default) and score it against labels."""
     data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
     compiled = CompiledRecogniser(model, kb.taxonomy)
-    activities, segs, accuracy, times, labels = {}, {}, {}, {}, {}
+    activities, segs, accuracy, times, labels, acted, held = {}, {}, {}, {}, {}, {}, {}
     for hand in sorted(set(data.hands)):
         rows = data.hands == hand
         if online:
@@ -158,7 +160,8 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
         segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
         accuracy[hand] = float(np.mean(answer == data.labels[rows]))
         times[hand], labels[hand] = data.times[rows], data.labels[rows]
-    return Recognition(activities, segs, accuracy, times, labels)
+        acted[hand], held[hand] = data.acted_on[rows], data.in_hand[rows]
+    return Recognition(activities, segs, accuracy, times, labels, acted, held)
 
 
 # ================================================================================================

@@ -44,14 +44,12 @@ def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: P
     """
     folder = Path(folder)
     result = wa.recognise(kb, model, folder, perceived=True, online=True)
-    data = wa.labelled_states(kb, [folder], perceived=True)
     level_iri = kb.require_class(level) if level else model.level
     recorder = TaskRecorder(name, demonstration=str(folder), model=model.source_ or None)
     lo = -np.inf if start is None else start
     hi = np.inf if end is None else end
     for hand in sorted(result.segments):
-        rows = data.hands == hand
-        times, acted, held = data.times[rows], data.acted_on[rows], data.in_hand[rows]
+        times, acted, held = result.times[hand], result.acted_on[hand], result.in_hand[hand]
         last_held: str | None = None
         for seg in result.segments[hand]:
             if not lo <= (seg.start + seg.end) / 2 < hi:

@@ -51,9 +51,10 @@ class Taxonomy:
         self._children: list[list[int]] = []
         self._ancestors: list[frozenset[int]] = []
         self._ancestor_iris: dict[str, frozenset[str]] = {}
-        # Class → its direct members, as an insertion-ordered set (a dict of None values), so
-        # re-asserting a typing (a task version moved to its archive graph) adds no duplicate.
-        self._instances: dict[int, dict[str, None]] = defaultdict(dict)
+        # Class → its direct members. A list (a dict would cost ~15 MB more per 250 k members):
+        # a typing asserted twice appears twice, instances() de-duplicates, and removing a
+        # typing removes every copy.
+        self._instances: dict[int, list[str]] = defaultdict(list)
         # Descendant sets are found by walking child edges on demand (an index of all of them
         # would cost as much memory as the ancestors); the most recent ones are kept.
         self._descendants: dict[int, frozenset[int]] = {}
@@ -104,7 +105,7 @@ class Taxonomy:
         for individual, cls in types:
             idx = self.index_.get(cls)
             if idx is not None:
-                self._instances[idx][individual] = None
+                self._instances[idx].append(individual)
         self._members = None
 
     def _link(self, sub: int, sup: int) -> None:
@@ -170,7 +171,7 @@ class Taxonomy:
         for individual, cls in types:
             idx = self.index_.get(cls)
             if idx is not None:
-                self._instances[idx][individual] = None
+                self._instances[idx].append(individual)
         self._members = None
 
     def remove_instances(self, types: Iterable[tuple[str, str]]) -> None:
@@ -179,7 +180,7 @@ class Taxonomy:
             idx = self.index_.get(cls)
             members = self._instances.get(idx) if idx is not None else None
             if members and individual in members:
-                del members[individual]
+                members[:] = [m for m in members if m != individual]
                 self._members = None
 
     def add_quads(self, quads: Iterable[ox.Quad]) -> None:
@@ -235,7 +236,7 @@ class Taxonomy:
                 for sup in parents:
                     tax._children[sup].append(sub)
             for name, c in zip(_unblob(data["inst_names"]), data["inst_classes"].tolist()):
-                tax._instances[c][name] = None
+                tax._instances[c].append(name)
         return tax
 
     # --- asking --------------------------------------------------------------------------------

@@ -451,3 +451,21 @@ def test_the_task_index_follows_every_write_and_survives_reopening(tmp_path):
     with KnowledgeBase.open(path) as kb:
         assert [(t.name, t.version, t.steps) for t in TaskStore(kb).list()] == [
             ("Place_Fruit_inBox", 2, 2)]
+
+
+def test_every_role_of_a_step_is_bound_and_checked_not_only_the_primitive_s(memory_kb):
+    cut = Task.sequence("Cut_Bread", [Step.of("Cut", tool="Knife", acted_on="Bread",
+                                              object_in_hand="Knife")])
+    scene = {"bread_1": S + "Bread", "knife_1": S + "Knife", "spoon_1": S + "Spoon"}
+    plan = instantiate(memory_kb, cut, scene=scene)
+    assert dict(plan.actions[0].arguments) == {"object_in_hand": "knife_1",
+                                                "acted_on": "bread_1", "tool": "knife_1"}
+    with pytest.raises(BindingError, match="spoon_1 .Spoon. does not fit role tool"):
+        instantiate(memory_kb, cut, {"tool": "spoon_1"}, scene=scene)
+    # A scene object already filling one role of the step is not taken for another.
+    put = Task.sequence("Put", [Step.of("PutSomethingSomewhere", object_in_hand="Something",
+                                        target="Something")])
+    plan = instantiate(memory_kb, put, {"something": "orange_1"},
+                       scene={"orange_1": S + "Orange", "plate_1": S + "Plate"})
+    assert dict(plan.actions[0].arguments) == {"object_in_hand": "orange_1",
+                                                "target": "plate_1"}

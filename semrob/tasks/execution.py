@@ -104,17 +104,22 @@ def instantiate(kb: KnowledgeBase, task: Task, bindings: Mapping[str, str] | Non
     for index, step in enumerate(task.steps):
         primitive, arguments = _primitive(kb, step.activity)
         args = []
-        for role in arguments:
+        # The primitive's own arguments first, in its order; any other role the step has
+        # (a tool on a Take) is bound and checked too, and passed along.
+        roles = [r for r in arguments if step.role(r)] + [r for r, _ in step.roles
+                                                          if r not in arguments]
+        for role in roles:
             value = step.role(role)
-            if value is None:
-                continue
             if value not in tax:
                 args.append((role, value))  # an individual: bound when recorded or edited
                 continue
             chosen = next(((key, obj, cls) for key, (obj, cls) in resolved.items()
                            if role in targets[key]), None)
             if chosen is None:
-                chosen = _from_scene(kb, scene, value)
+                # Another role's object is not taken again, except that the tool may be
+                # the object in hand (the knife held is the knife cutting).
+                chosen = _from_scene(kb, scene, value, exclude={
+                    o for r, o in args if not {r, role} <= {"object_in_hand", "tool"}})
             if chosen is None:
                 raise BindingError(
                     f"role {role} of step {index} ({_short(step.activity)}) is open "
@@ -144,9 +149,11 @@ def _parameter_of(role: str) -> str:
     return next((p for p, roles in PARAMETERS.items() if role in roles), role)
 
 
-def _from_scene(kb: KnowledgeBase, scene: Mapping[str, str], cls: str):
-    """The first scene object (by name) of the role's class, or None."""
-    for name in sorted(scene):
+def _from_scene(kb: KnowledgeBase, scene: Mapping[str, str], cls: str, *,
+                exclude: set[str] = frozenset()):
+    """The first scene object (by name) of the role's class that the step does not already
+    use for another role, or None."""
+    for name in sorted(set(scene) - exclude):
         obj_cls = kb.require_class(scene[name])
         if kb.taxonomy.subsumes(obj_cls, cls):
             return "scene", name, obj_cls

@@ -172,7 +172,8 @@ def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -
         store = TaskStore(kb)
         _check_new(store, name, new_version)
         recorded = record_demonstration(kb, model, demo, name, start=start, end=end,
-                                        generalise=not keep_classes)
+                                        generalise=not keep_classes,
+                                        model_name=str(model_path.resolve()))
         saved = store.save(recorded)
     _echo_task(saved)
 

@@ -326,6 +326,10 @@ def test_cli_records_edits_lists_shows_and_runs(packing, kb_dir):
                           kb=kb_dir)
     assert recorded.returncode == 0, recorded.stderr
     assert "0: semrob:Take(object_in_hand=semrob:Something)" in recorded.stdout
+    provenance = json.loads(semrob_cli("task", "show", "Place_Fruit_inBox", "--format", "json",
+                                       kb=kb_dir).stdout)["provenance"]
+    assert provenance["model"] == str(model_path.resolve())
+    assert provenance["demonstration"] == str(demo) and 2.0 < provenance["start"] < 6.2
     listed = semrob_cli("task", "list", kb=kb_dir).stdout.splitlines()
     assert [line.split("\t")[:3] for line in listed] == [["Pick_Fruit", "v1", "1 steps"],
                                                          ["Place_Fruit_inBox", "v1", "3 steps"]]

@@ -34,18 +34,20 @@ def scene_of(kb: KnowledgeBase, folder: Path | str) -> dict[str, str]:
 
 def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str,
                          name: str, *, start: float | None = None, end: float | None = None,
-                         level: str | None = None,
-                         generalise: bool = True) -> Task:
+                         level: str | None = None, generalise: bool = True,
+                         model_name: str | None = None) -> Task:
     """Perceive, recognise online and record the activities between ``start`` and ``end``.
 
     Objects are generalised to ``level`` (default: the model's own, Something), so the task
     reads as METHODS.md's Pick_Fruit = [Reach(something)]; ``generalise=False`` keeps the
-    perceived classes.
+    perceived classes. ``model_name`` (default: what the model was learned from) is recorded
+    as the recogniser in the task's provenance.
     """
     folder = Path(folder)
     result = wa.recognise(kb, model, folder, perceived=True, online=True)
     level_iri = kb.require_class(level) if level else model.level
-    recorder = TaskRecorder(name, demonstration=str(folder), model=model.source_ or None)
+    recorder = TaskRecorder(name, demonstration=str(folder),
+                            model=model_name or model.source_ or None)
     lo = -np.inf if start is None else start
     hi = np.inf if end is None else end
     for hand in sorted(result.segments):

@@ -6,7 +6,9 @@ versions are never rewritten: saving the next one adds its graph and, in the gra
 ``task:NAME/vV semrob:supersededBy task:NAME/vW``, all in one atomic write; the current
 version is the one nothing supersedes. Each version has IRIs of its own, so versions never
 mix when SPARQL reads the union of graphs. Roles, provenance and bookkeeping are annotation
-properties, so they never make a reasoner retype what they point at.
+properties, so they never make a reasoner retype what they point at. Individuals are not
+declared owl:NamedIndividual: their class assertions make them individuals in OWL 2 already,
+and every quad fewer is a faster get (a task is read quad by quad).
 """
 
 from __future__ import annotations
@@ -26,7 +28,6 @@ P = {name: ox.NamedNode(S + name) for name in (
     "recognisedWith", "importedFrom")}
 TYPE, LABEL = ox.NamedNode(vocab.RDF_TYPE), ox.NamedNode(vocab.RDFS_LABEL)
 TASK_CLASS, STEP_CLASS = ox.NamedNode(S + "Task"), ox.NamedNode(S + "TaskStep")
-NAMED_INDIVIDUAL = ox.NamedNode(vocab.OWL_NAMED_INDIVIDUAL)
 ROLE_NODES = {name: ox.NamedNode(iri) for name, iri in ROLES.items()}
 BY_ROLE_IRI = {iri: name for name, iri in ROLES.items()}
 XSD_INT, XSD_DOUBLE = ox.NamedNode(vocab.XSD + "integer"), ox.NamedNode(vocab.XSD + "double")
@@ -70,7 +71,6 @@ def task_quads(task: Task) -> Iterator[ox.Quad]:
         return ox.Quad(s, p, o, g)
 
     yield q(me, TYPE, TASK_CLASS)
-    yield q(me, TYPE, NAMED_INDIVIDUAL)
     yield q(me, LABEL, ox.Literal(task.name))
     yield q(me, P["taskVersion"], ox.Literal(str(task.version), datatype=XSD_INT))
     if task.saved_at:
@@ -85,7 +85,6 @@ def task_quads(task: Task) -> Iterator[ox.Quad]:
     for k, (node, step) in enumerate(zip(steps, task.steps)):
         yield q(me, P["hasStep"], node)
         yield q(node, TYPE, STEP_CLASS)
-        yield q(node, TYPE, NAMED_INDIVIDUAL)
         yield q(node, P["stepIndex"], ox.Literal(str(k), datatype=XSD_INT))
         yield q(node, P["stepActivity"], ox.NamedNode(step.activity))
         for role, value in step.roles:

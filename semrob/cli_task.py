@@ -58,12 +58,6 @@ def _check_new(store, name: str, new_version: bool) -> None:
                                  "to save another version of it)", where=name)
 
 
-def _something_role(kb, activity: str) -> str:
-    """Which role METHODS.md's "something" means for an activity: reached for, or held."""
-    from semrob import vocab
-    return "acted_on" if kb.subsumes(activity, vocab.SEMROB + "Reach") else "object_in_hand"
-
-
 @click.group()
 def task() -> None:
     """Named tasks in the knowledge base: record, edit, retrieve, run (METHODS.md §1, §5)."""
@@ -100,14 +94,14 @@ def start(ctx, name, new_version) -> None:
 def add(ctx, activity, roles, hand) -> None:
     """Add a step to the task being recorded: ACTIVITY [ROLE=CLASS_OR_OBJECT...]."""
     from dataclasses import replace
+    from semrob import vocab
     from semrob.tasks.model import Step, role_name
     draft = _read_draft(ctx)
     with _open(ctx) as kb:
         activity_iri = kb.require_class(activity)
-        values = {}
-        for key, value in _pairs(roles, "ROLE=VALUE").items():
-            role = _something_role(kb, activity_iri) if key == "something" else role_name(key)
-            values[role] = _role_value(kb, value)
+        reaching = kb.subsumes(activity_iri, vocab.SEMROB + "Reach")
+        values = {role_name(key, reaching=reaching): _role_value(kb, value)
+                  for key, value in _pairs(roles, "ROLE=VALUE").items()}
     step = Step(activity_iri, tuple(sorted(values.items())), hand)
     n = len(draft.steps)
     draft = replace(draft, steps=draft.steps + (step,),

@@ -76,11 +76,8 @@ def run(path: Path, say: Callable[[str], None]) -> None:
         truth, recognised, timeline = [], [], None
         for scenario, name, paper in HELD_OUT:
             result = wa.recognise(kb, model, sets[scenario][name], perceived=True, online=True)
-            frames = sum(len(a) for a in result.activities.values())
-            correct = sum(int(np.sum(result.activities[h] == result.labels[h]))
-                          for h in result.activities)
             note = "  (transfer, no retraining)" if scenario == "packing" else ""
-            say(f"  {scenario + '/' + name:<22} {100 * correct / frames:7.2f}  "
+            say(f"  {scenario + '/' + name:<22} {100 * result.overall_accuracy:7.2f}  "
                 f"{100 * paper:9.2f}{note}")
             for hand in result.activities:
                 truth.append(result.labels[hand])

@@ -149,20 +149,37 @@ class KnowledgeBase:
         return None if self.path is None else self.path / CACHE_DIR / "taxonomy.npz"
 
     # --- changes -------------------------------------------------------------------------------
-    def _changed(self, quads: Sequence[ox.Quad] | None = None) -> None:
-        """Keep the taxonomy in step: extend it for added quads, rebuild lazily otherwise."""
+    def _changed(self, added: Sequence[ox.Quad] | None = None,
+                 removed: Sequence[ox.Quad] = ()) -> None:
+        """Keep the taxonomy and the derived indexes in step with one committed write.
+
+        ``added`` None means a write they cannot follow quad by quad (a SPARQL update): they
+        are dropped and rebuilt on next use. Removed quads that hold no class or subclass
+        facts (a task's individuals) are followed in place too.
+        """
         self._changes += 1
-        if quads is None:
+        if added is None:
             self._derived.clear()
-        else:
-            for entry in self._derived.values():
-                entry[0].changed(self, (), quads)
-        if self._taxonomy is None:
-            return
-        if quads is None:
             self._taxonomy = None
             return
-        self._taxonomy.add_quads(quads)
+        for entry in self._derived.values():
+            entry[0].changed(self, removed, added)
+        if self._taxonomy is None:
+            return
+        if removed:
+            edges, classes, types = taxonomy_triples(removed)
+            if edges or classes:
+                self._taxonomy = None
+                return
+            still = {(q.subject.value, q.object.value) for q in added
+                     if q.predicate.value == vocab.RDF_TYPE}
+            self._taxonomy.remove_instances(
+                [t for t in types if t not in still and not self._typed_elsewhere(*t)])
+        self._taxonomy.add_quads(added)
+
+    def _typed_elsewhere(self, individual: str, cls: str) -> bool:
+        return next(iter(self.store.quads(ox.NamedNode(individual), ox.NamedNode(vocab.RDF_TYPE),
+                                          ox.NamedNode(cls), None)), None) is not None
 
     # --- derived indexes of other parts ----------------------------------------------------------
     def derived(self, name: str, kind: type) -> Any:
@@ -232,9 +249,7 @@ class KnowledgeBase:
 
     def remove(self, quads: Iterable[ox.Quad]) -> None:
         """Remove quads in one transaction."""
-        with self._writing():
-            self.store.remove(list(quads))
-        self._changed(None)
+        self.apply(quads, [])
 
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update atomically."""
@@ -262,33 +277,12 @@ class KnowledgeBase:
         self._changed(None)
 
     def apply(self, remove: Iterable[ox.Quad], add: Iterable[ox.Quad]) -> None:
-        """Remove some quads and add others in one transaction (all or nothing).
-
-        When the removed quads hold no class or subclass facts (a task's individuals), the
-        taxonomy is updated in place instead of being rebuilt on next use.
-        """
+        """Remove some quads and add others in one transaction (all or nothing)."""
         remove, add = list(remove), list(add)
         with self._writing(), self.store.transaction() as tx:
             tx.remove(remove)
             tx.add(add)
-        for entry in self._derived.values():
-            entry[0].changed(self, remove, add)
-        edges, classes, types = taxonomy_triples(remove)
-        if edges or classes:
-            self._changes += 1
-            self._taxonomy = None
-            return
-        self._changes += 1
-        if self._taxonomy is not None:
-            still = {(q.subject.value, q.object.value) for q in add
-                     if q.predicate.value == vocab.RDF_TYPE}
-            gone = [t for t in types if t not in still and not self._typed_elsewhere(*t)]
-            self._taxonomy.remove_instances(gone)
-            self._taxonomy.add_quads(add)
-
-    def _typed_elsewhere(self, individual: str, cls: str) -> bool:
-        return next(iter(self.store.quads(ox.NamedNode(individual), ox.NamedNode(vocab.RDF_TYPE),
-                                          ox.NamedNode(cls), None)), None) is not None
+        self._changed(add, remove)
 
     # --- asking --------------------------------------------------------------------------------
     def query(self, sparql: str) -> QueryResult:

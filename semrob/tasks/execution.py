@@ -18,13 +18,10 @@ from dataclasses import dataclass, field
 from semrob import vocab
 from semrob.errors import BindingError, ExecutionError, UnknownRoleError, UnknownTermError
 from semrob.kb.knowledge_base import KnowledgeBase
-from semrob.tasks.model import ROLE_ALIASES, ROLES, Task
+from semrob.tasks.model import PARAMETERS, ROLE_ALIASES, ROLES, Task
 from semrob.tasks.plans import topological_order
 
 S = vocab.SEMROB
-# METHODS.md's task parameters: "something" is whatever object a step handles (the one reached
-# for, or held), "somewhere" where it goes.
-PARAMETERS = {"something": ("acted_on", "object_in_hand"), "somewhere": ("target",)}
 
 # Activity (its class or a superclass) → primitive and the roles it takes as arguments.
 PRIMITIVES: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -64,7 +61,6 @@ class ExecutionPlan:
     order: tuple[int, ...]  # a topological order of the steps
     before: tuple[tuple[int, int], ...]
     together: tuple[tuple[int, int], ...]
-    bindings: tuple[tuple[str, str], ...]  # (what was bound, to what), for the log
 
 
 def _short(iri: str) -> str:
@@ -141,8 +137,7 @@ def instantiate(kb: KnowledgeBase, task: Task, bindings: Mapping[str, str] | Non
                            f"task {task.name}", where=unused[0])
     names = [f"{i}:{_short(s.activity)}" for i, s in enumerate(task.steps)]
     order, _ = topological_order(len(task.steps), task.before, names)
-    return ExecutionPlan(task.name, tuple(actions), tuple(order), task.before, task.together,
-                         tuple(sorted((k, v) for k, v in bindings.items())))
+    return ExecutionPlan(task.name, tuple(actions), tuple(order), task.before, task.together)
 
 
 def _parameter_of(role: str) -> str:

@@ -20,19 +20,26 @@ ROLES: dict[str, str] = {
     "target": vocab.SEMROB + "roleTarget",
     "tool": vocab.SEMROB + "roleTool",
 }
-# What users type for roles (METHODS.md's "something" and "somewhere" included).
-ROLE_ALIASES = {"in_hand": "object_in_hand", "something": "object_in_hand",
-                "object": "object_in_hand", "oh": "object_in_hand", "oa": "acted_on",
-                "somewhere": "target", "place": "target"}
+# Other names users type for roles.
+ROLE_ALIASES = {"in_hand": "object_in_hand", "object": "object_in_hand", "oh": "object_in_hand",
+                "oa": "acted_on", "place": "target"}
+# METHODS.md's task parameters: "something" is whatever object a step handles (the one reached
+# for, or the one held; the first of these roles a step has), "somewhere" where it goes.
+PARAMETERS = {"something": ("acted_on", "object_in_hand"), "somewhere": ("target",)}
 HANDS = ("left_hand", "right_hand")
 
 
-def role_name(text: str) -> str:
-    """The canonical role for what a user typed; UnknownRoleError otherwise."""
+def role_name(text: str, *, reaching: bool = False) -> str:
+    """The canonical role for what a user typed (a parameter such as "something" names the
+    role it fills in a step: acted_on in a reach, else the object in hand);
+    UnknownRoleError otherwise."""
+    if text in PARAMETERS:
+        roles = PARAMETERS[text]
+        return roles[0] if reaching or len(roles) == 1 else roles[1]
     name = ROLE_ALIASES.get(text, text)
     if name not in ROLES:
         raise UnknownRoleError(f"unknown role {text!r}; roles are {', '.join(ROLES)} "
-                               f"(or {', '.join(ROLE_ALIASES)})", where=text)
+                               f"(or {', '.join([*ROLE_ALIASES, *PARAMETERS])})", where=text)
     return name
 
 

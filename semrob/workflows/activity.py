@@ -138,6 +138,17 @@ class Recognition:
     acted_on: dict[str, np.ndarray]  # the states' object classes per frame ("none")
     in_hand: dict[str, np.ndarray]
 
+    @property
+    def frames(self) -> int:
+        """Frames recognised, both hands together."""
+        return sum(len(a) for a in self.activities.values())
+
+    @property
+    def overall_accuracy(self) -> float:
+        """The share of all frames (both hands) recognised as annotated."""
+        correct = sum(int(np.sum(self.activities[h] == self.labels[h])) for h in self.activities)
+        return correct / self.frames
+
 
 def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: bool = True,
               online: bool = False, annotator: str = "annotator1",
@@ -221,10 +232,7 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     truth, recognised, timeline = [], [], None
     for label, folder, paper in runs:
         result = recognise(kb, model, folder, perceived=True, online=True)
-        frames = sum(len(a) for a in result.activities.values())
-        correct = sum(int(np.sum(result.activities[h] == result.labels[h]))
-                      for h in result.activities)
-        rows.append(EvaluationRow(label, correct / frames, paper, frames))
+        rows.append(EvaluationRow(label, result.overall_accuracy, paper, result.frames))
         for hand in result.activities:
             truth.append(result.labels[hand])
             recognised.append(result.activities[hand])

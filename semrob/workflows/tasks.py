@@ -15,7 +15,7 @@ import numpy as np
 
 from semrob import vocab
 from semrob.datasets.demonstration import read_demonstration
-from semrob.errors import DatasetError
+from semrob.errors import DatasetError, TaskError
 from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.learn.activity import NONE, ActivityRecogniser
 from semrob.tasks.model import Provenance, Step, Task
@@ -23,7 +23,6 @@ from semrob.tasks.plans import plan_rdfxml, read_plan
 from semrob.tasks.recording import TaskRecorder
 from semrob.workflows import activity as wa
 
-S = vocab.SEMROB
 
 
 def scene_of(kb: KnowledgeBase, folder: Path | str) -> dict[str, str]:
@@ -66,7 +65,7 @@ def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: P
             recorder.feed(hand, seg, **roles)
     try:
         return recorder.stop()
-    except Exception as exc:
+    except TaskError as exc:  # nothing was recorded between the marks
         raise DatasetError(f"no activity recognised between {start} and {end} s",
                            where=str(folder)) from exc
 

@@ -139,8 +139,12 @@ def evaluate(ctx, out, figures, seed, fmt) -> None:
 
 def format_evaluation(rows) -> str:
     """The evaluation table as text, our figure beside the published one."""
-    lines = [f"{'protocol':<45} {'semrob':>7}  {'published':>9}  frames"]
+    lines = [f"{'protocol':<45} {'semrob':>7}  {'published':>9}  {'ceiling':>7}  frames"]
     for r in rows:
         paper = "—" if r.published is None else f"{100 * r.published:.2f}"
-        lines.append(f"{r.protocol:<45} {100 * r.accuracy:7.2f}  {paper:>9}  {r.frames}")
+        ceiling = "—" if r.ceiling is None else f"{100 * r.ceiling:.2f}"
+        lines.append(f"{r.protocol:<45} {100 * r.accuracy:7.2f}  {paper:>9}  {ceiling:>7}  "
+                     f"{r.frames}")
+    lines.append("ceiling: the best any per-frame recogniser could score on those frames "
+                 "(each state given its most frequent annotated label)")
     return "\n".join(lines)

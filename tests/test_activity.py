@@ -10,12 +10,13 @@ import numpy as np
 import pytest
 
 from semrob.datasets import standin
-from semrob.errors import ValidationError
+from semrob.errors import DatasetError, ValidationError
 from semrob.export.prolog_rules import MODULE, to_prolog
 from semrob.infer.recognise import UNKNOWN, CompiledRecogniser, recognise_prolog
 from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.datasets.demonstration import read_truth
 from semrob.learn.activity import ActivityRecogniser
+from semrob.workflows import activity as wa
 
 S = "http://semrob.org/ontology/semrob.owl#"
 
@@ -251,5 +252,23 @@ def test_cli_eval_runs_every_published_protocol(tmp_path):
     for name, r in rows.items():
         floor = 0.85 if "packing" in name else 0.90 if "online" in name else 0.9257
         assert r["accuracy"] >= floor, (name, r["accuracy"])
+    # Offline the learned tree is the best function of the state there is: it scores the
+    # ceiling that an oracle reading the test labels reaches, so what it misses no per-frame
+    # recogniser could get right.
+    offline = rows[protocols[0]]
+    assert offline["accuracy"] == pytest.approx(offline["ceiling"])
+    assert all(r["ceiling"] is not None and 0 < r["ceiling"] <= 1 for r in rows.values())
     for path in doc["figures"]:
         assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_per_frame_ceiling_counts_frames_whose_state_cannot_tell_their_labels_apart():
+    motion = np.array(["move", "not_move", "not_move", "not_move", "move"], dtype=object)
+    acted = np.array(["cup", "none", "none", "none", "none"], dtype=object)
+    held = np.array(["none", "cup", "cup", "cup", "cup"], dtype=object)
+    # The reach's slow end and the take after it share one state: one of the three must miss.
+    labels = np.array(["Reach", "Reach", "Take", "Take", "PutSomethingSomewhere"], dtype=object)
+    assert wa.per_frame_ceiling(motion, acted, held, labels) == pytest.approx(4 / 5)
+    assert wa.per_frame_ceiling(motion[:1], acted[:1], held[:1], labels[:1]) == 1.0
+    with pytest.raises(DatasetError, match="no frames"):
+        wa.per_frame_ceiling(motion[:0], acted[:0], held[:0], labels[:0])

@@ -135,6 +135,7 @@ class Recognition:
     accuracy: dict[str, float]
     times: dict[str, np.ndarray]
     labels: dict[str, np.ndarray]  # the annotator's activity per frame
+    motion: dict[str, np.ndarray]  # the states recognised, per frame
     acted_on: dict[str, np.ndarray]  # the states' object classes per frame ("none")
     in_hand: dict[str, np.ndarray]
 
@@ -156,7 +157,8 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
     """Recognise a demonstration (perceived states by default) and score it against labels."""
     data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
     compiled = CompiledRecogniser(model, kb.taxonomy)
-    activities, segs, accuracy, times, labels, acted, held = {}, {}, {}, {}, {}, {}, {}
+    activities, segs, accuracy, times, labels = {}, {}, {}, {}, {}
+    motion, acted, held = {}, {}, {}
     for hand in sorted(set(data.hands)):
         rows = data.hands == hand
         if online:
@@ -171,8 +173,9 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
         segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
         accuracy[hand] = float(np.mean(answer == data.labels[rows]))
         times[hand], labels[hand] = data.times[rows], data.labels[rows]
-        acted[hand], held[hand] = data.acted_on[rows], data.in_hand[rows]
-    return Recognition(activities, segs, accuracy, times, labels, acted, held)
+        motion[hand], acted[hand], held[hand] = (data.motion[rows], data.acted_on[rows],
+                                                 data.in_hand[rows])
+    return Recognition(activities, segs, accuracy, times, labels, motion, acted, held)
 
 
 # ================================================================================================
@@ -186,6 +189,9 @@ class EvaluationRow:
     accuracy: float
     published: float | None
     frames: int
+    # The best any per-frame recogniser could score on these frames: each distinct state
+    # given its most frequent annotated label (an oracle that reads the test labels).
+    ceiling: float | None = None
 
 
 @dataclass
@@ -197,6 +203,22 @@ class Evaluation:
     recognised: np.ndarray
     timeline: Recognition  # one held-out demonstration, for the timeline figure
     timeline_name: str
+
+
+def per_frame_ceiling(motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray,
+                      labels: np.ndarray) -> float:
+    """The highest accuracy a function of the state alone can reach on these labelled frames.
+
+    Frames with one state but different labels (the slow end of a reach, annotated Reach, and
+    the take after it) cap every per-frame recogniser, however it is learned.
+    """
+    if len(labels) == 0:
+        raise DatasetError("no frames to score", where="ceiling")
+    counts: dict[tuple, dict[str, int]] = {}
+    for state in zip(motion, acted_on, in_hand, labels):
+        per_label = counts.setdefault(state[:3], {})
+        per_label[state[3]] = per_label.get(state[3], 0) + 1
+    return sum(max(c.values()) for c in counts.values()) / len(labels)
 
 
 def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
@@ -217,7 +239,8 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     answer = CompiledRecogniser(model, kb.taxonomy).recognise(
         data.motion[cut:], data.acted_on[cut:], data.in_hand[cut:]).activity
     rows.append(EvaluationRow("offline, ground-truth states, 60/40", float(np.mean(
-        answer == data.labels[cut:])), 0.9257, len(answer)))
+        answer == data.labels[cut:])), 0.9257, len(answer), per_frame_ceiling(
+        data.motion[cut:], data.acted_on[cut:], data.in_hand[cut:], data.labels[cut:])))
     # Online: learned from two subjects' common style and one pancake, perceived states.
     model = learn(kb, [sets["sandwich"]["s1-normal"], sets["sandwich"]["s2-normal"],
                        sets["pancake"]["s1-normal"]])
@@ -232,7 +255,11 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     truth, recognised, timeline = [], [], None
     for label, folder, paper in runs:
         result = recognise(kb, model, folder, perceived=True, online=True)
-        rows.append(EvaluationRow(label, result.overall_accuracy, paper, result.frames))
+        hands = sorted(result.activities)
+        ceiling = per_frame_ceiling(*(np.concatenate([getattr(result, a)[h] for h in hands])
+                                      for a in ("motion", "acted_on", "in_hand", "labels")))
+        rows.append(EvaluationRow(label, result.overall_accuracy, paper, result.frames,
+                                  ceiling))
         for hand in result.activities:
             truth.append(result.labels[hand])
             recognised.append(result.activities[hand])

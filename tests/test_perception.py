@@ -291,3 +291,26 @@ def test_table_setting_is_also_written_in_the_tum_kitchen_format(tmp_path):
     hand = mocap.streams[0].channels["right_hand"]
     np.testing.assert_allclose(np.nanmean(data.poses.part("HAR"), axis=0),
                                np.nanmean(hand, axis=0), atol=0.01)
+
+
+def test_derivatives_split_at_unknown_samples_like_np_gradient_on_each_run():
+    from semrob.perception.detector import _derivative, _objects_by_axis
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(3, 40))
+    rows[0, [5, 6, 12, 14, 39]] = np.nan  # runs of 7, 5, 1, 24 samples, then unknown
+    rows[1, [0, 2, 3, 37]] = np.nan  # runs of 1, 33 and 2 samples
+    central, causal = _derivative(rows, 100.0, central=True), _derivative(rows, 100.0, False)
+    for r, row in enumerate(rows):
+        known = np.isfinite(row)
+        assert np.array_equal(np.isnan(central[r]), ~known)
+        padded = np.concatenate([[False], known, [False]])
+        edges = np.flatnonzero(padded[1:] != padded[:-1])
+        for start, stop in zip(edges[::2], edges[1::2]):
+            run = row[start:stop]
+            expected = np.gradient(run) * 100.0 if len(run) > 1 else np.zeros(1)
+            assert np.array_equal(central[r, start:stop], expected)
+            backward = np.concatenate([[0.0], np.diff(run) * 100.0])
+            assert np.allclose(causal[r, start:stop], backward, rtol=0, atol=1e-9)
+    # The transposing copy, block by block, is the plain transpose.
+    objects = rng.normal(size=(20_000, 4, 3))
+    assert np.array_equal(_objects_by_axis(objects), objects.transpose(1, 2, 0))

@@ -165,39 +165,49 @@ class AtomicPropertyDetector:
         smooth = (_zero_phase if self.zero_phase else _causal) if self.smoothing else _as_is
         hand = frames.hand
         unknown = np.isnan(hand).any(axis=1)
+        # Every signal is laid out as rows (axes or objects) of frames, each row contiguous:
+        # the filters, derivatives and latches run along rows (faster than down columns).
+        hand_t = np.ascontiguousarray(hand.T)
         if self.zero_phase:
             # Offline, smooth the positions and differentiate after: the same filter (both are
             # linear), without filtfilt's edge transients on a noisy derivative.
-            positions = smooth(b, a, hand) if self.smoothing else hand
-            velocity = np.column_stack([_derivative(positions[:, d], rate, True)
-                                        for d in range(3)])
+            velocity = _derivative(smooth(b, a, hand_t), rate, central=True)
         else:
-            velocity = np.column_stack([smooth(b, a, _derivative(hand[:, d], rate, False))
-                                        for d in range(3)])
-        speed = np.sqrt(_sum_squares(velocity[:, 0], velocity[:, 1], velocity[:, 2]))
+            velocity = smooth(b, a, _derivative(hand_t, rate, central=False))
+        speed = np.sqrt(_sum_squares(velocity[0], velocity[1], velocity[2]))
         k = len(frames.names)
-        # Objects × axes × frames, each object's coordinates contiguous: the distances and the
-        # seen mask then run over contiguous rows (3× faster than strided (frames, k, 3) views).
-        objects = np.ascontiguousarray(frames.objects.transpose(1, 2, 0))
-        hand_t = np.ascontiguousarray(hand.T)
-        raw_t = np.empty((k, len(hand)))
+        objects = _objects_by_axis(frames.objects)
+        raw = np.empty((k, len(hand)))
         for j in range(k):
-            raw_t[j] = np.sqrt(_sum_squares(hand_t[0] - objects[j, 0], hand_t[1] - objects[j, 1],
-                                            hand_t[2] - objects[j, 2]))
-        raw = raw_t.T
-        seen = (~(np.isnan(objects[:, 0]) | np.isnan(objects[:, 1]) | np.isnan(objects[:, 2]))).T
-        if self.zero_phase and self.smoothing:
-            distances = _zero_phase(b, a, raw) if k else raw
-        else:
-            distances = np.column_stack([smooth(b, a, raw[:, j]) for j in range(k)]) if k else raw
-        approach = _derivative_columns(distances, rate, self.zero_phase) if k else raw
+            raw[j] = np.sqrt(_sum_squares(hand_t[0] - objects[j, 0], hand_t[1] - objects[j, 1],
+                                          hand_t[2] - objects[j, 2]))
+        seen = ~(np.isnan(objects[:, 0]) | np.isnan(objects[:, 1]) | np.isnan(objects[:, 2]))
+        distances = smooth(b, a, raw) if k else raw
+        approach = _derivative(distances, rate, central=self.zero_phase)
         skin = frames.skin if frames.skin is not None else np.full(len(hand), np.nan)
         motion, acted_on, in_hand = _classify(cfg, speed, distances, approach, seen,
                                               skin, frames.tools, unknown)
         states = States(frames.times, motion, acted_on, in_hand, list(frames.names), speed,
-                        distances)
+                        distances.T)
         m = max(1, int(round(cfg.min_duration * rate)))
         return _merge(states, m) if self.zero_phase else _debounce(states, m)
+
+
+TRANSPOSE_BLOCK = 8192  # frames per block: a block's three transposed planes stay in cache
+
+
+def _objects_by_axis(objects: np.ndarray) -> np.ndarray:
+    """(frames, objects, 3) as (objects, 3, frames), copied a block of frames at a time.
+
+    One whole-array transposing copy strides across memory; block by block it runs twice as
+    fast.
+    """
+    n, k, _ = objects.shape
+    out = np.empty((k, 3, n))
+    for start in range(0, n, TRANSPOSE_BLOCK):
+        out[:, :, start:start + TRANSPOSE_BLOCK] = objects[
+            start:start + TRANSPOSE_BLOCK].transpose(1, 2, 0)
+    return out
 
 
 def _sum_squares(x, y, z):
@@ -206,38 +216,33 @@ def _sum_squares(x, y, z):
 
 
 def _derivative(values: np.ndarray, rate: float, central: bool) -> np.ndarray:
-    """d/dt per sample: central differences offline, backward differences causally.
+    """d/dt per sample along the last axis, unknown (NaN) samples splitting the runs.
 
-    The first sample of every known run has derivative 0 in the causal form.
+    Offline, central differences with one-sided ones at the ends of each run, exactly as
+    ``np.gradient`` on the run; causally, backward differences, 0 at the first sample of a run.
     """
-    out = np.full(len(values), np.nan)
-    for start, stop in _runs(np.isfinite(values)):
-        run = values[start:stop]
-        if central and len(run) > 1:
-            out[start:stop] = np.gradient(run) * rate
-        else:
-            d = np.empty(len(run))
-            d[0] = 0.0
-            d[1:] = (run[1:] - run[:-1]) * rate
-            out[start:stop] = d
-    return out
-
-
-def _derivative_columns(matrix: np.ndarray, rate: float, central: bool) -> np.ndarray:
-    """:func:`_derivative` of every column; columns without gaps in one vectorised step."""
-    out = np.empty_like(matrix)
-    whole = np.isfinite(matrix).all(axis=0)
-    if whole.any() and len(matrix) > 1:
-        cols = matrix[:, whole]
-        if central:
-            out[:, whole] = np.gradient(cols, axis=0) * rate
-        else:
-            d = np.empty_like(cols)
-            d[0] = 0.0
-            d[1:] = (cols[1:] - cols[:-1]) * rate
-            out[:, whole] = d
-    for j in np.flatnonzero(~whole if len(matrix) > 1 else np.ones(matrix.shape[1], bool)):
-        out[:, j] = _derivative(matrix[:, j], rate, central)
+    known = np.isfinite(values)
+    out = np.full(values.shape, np.nan)
+    if values.shape[-1] < 2:
+        out[known] = 0.0
+        return out
+    forward = (values[..., 1:] - values[..., :-1]) * rate  # NaN unless both samples known
+    before = np.zeros_like(known)  # the sample before is known
+    before[..., 1:] = known[..., :-1]
+    run_start = known & ~before
+    if central:
+        after = np.zeros_like(known)
+        after[..., :-1] = known[..., 1:]
+        out[..., 1:-1] = (values[..., 2:] - values[..., :-2]) / 2.0 * rate
+        out[~(known & before & after)] = np.nan
+        start_only = run_start & after
+        out[..., :-1][start_only[..., :-1]] = forward[start_only[..., :-1]]
+        end_only = known & before & ~after
+        out[..., 1:][end_only[..., 1:]] = forward[end_only[..., 1:]]
+        out[run_start & ~after] = 0.0  # a run of one sample
+    else:
+        out[..., 1:] = forward
+        out[run_start] = 0.0
     return out
 
 
@@ -249,7 +254,10 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _causal(b, a, values: np.ndarray) -> np.ndarray:
-    """lfilter over each known run, started in steady state at the run's first value."""
+    """lfilter over each known run of a signal (or of each row), started in steady state at
+    the run's first value."""
+    if values.ndim == 2:
+        return np.stack([_causal(b, a, row) for row in values]) if len(values) else values
     out = np.full(len(values), np.nan)
     zi = lfilter_zi(b, a)
     for start, stop in _runs(np.isfinite(values)):
@@ -262,37 +270,41 @@ EDGE_WINDOW = 200  # samples refiltered with Gustafsson's method at each end of 
 
 
 def _zero_phase(b, a, values: np.ndarray) -> np.ndarray:
-    """filtfilt over each known run of a signal, or of the columns of a matrix.
+    """filtfilt over each known run of a signal, or of the rows of a matrix.
 
-    Columns with the same missing samples are filtered together. Runs too short to pad are
+    Rows with the same missing samples are filtered together. Runs too short to pad are
     left as they are. Gustafsson's initial conditions keep the ends of a run free of start-up
     transients that would read as motion, but cost about ten times plain filtfilt; so a long
     run is filtered plainly and only its two ends are refiltered with Gustafsson's method on a
     short window, spliced in where the two agree (the filter forgets its start within a few
     dozen samples).
     """
-    matrix = values[:, None] if values.ndim == 1 else values
+    matrix = values[None, :] if values.ndim == 1 else values
     out = np.full(matrix.shape, np.nan)
     finite = np.isfinite(matrix)
     groups: dict[bytes, list[int]] = {}
-    for c in range(matrix.shape[1]):
-        groups.setdefault(np.packbits(finite[:, c]).tobytes(), []).append(c)
+    for r in range(matrix.shape[0]):
+        groups.setdefault(np.packbits(finite[r]).tobytes(), []).append(r)
     pad = 3 * max(len(a), len(b))
     half = EDGE_WINDOW // 2
-    for cols in groups.values():
-        for start, stop in _runs(finite[:, cols[0]]):
-            run = matrix[start:stop][:, cols]
-            if len(run) <= pad:
+    for rows in groups.values():
+        block = matrix if len(rows) == len(matrix) else matrix[rows]
+        smoothed = out if len(rows) == len(matrix) else np.full(block.shape, np.nan)
+        for start, stop in _runs(finite[rows[0]]):
+            run = block[:, start:stop]
+            if run.shape[1] <= pad:
                 smooth = run
-            elif len(run) <= 2 * EDGE_WINDOW:
-                smooth = filtfilt(b, a, run, axis=0, method="gust")
+            elif run.shape[1] <= 2 * EDGE_WINDOW:
+                smooth = filtfilt(b, a, run, method="gust")
             else:
-                smooth = filtfilt(b, a, run, axis=0)
-                smooth[:half] = filtfilt(b, a, run[:EDGE_WINDOW], axis=0, method="gust")[:half]
-                smooth[-half:] = filtfilt(b, a, run[-EDGE_WINDOW:], axis=0,
-                                          method="gust")[-half:]
-            out[start:stop, cols] = smooth
-    return out[:, 0] if values.ndim == 1 else out
+                smooth = filtfilt(b, a, run)
+                smooth[:, :half] = filtfilt(b, a, run[:, :EDGE_WINDOW], method="gust")[:, :half]
+                smooth[:, -half:] = filtfilt(b, a, run[:, -EDGE_WINDOW:],
+                                             method="gust")[:, -half:]
+            smoothed[:, start:stop] = smooth
+        if smoothed is not out:
+            out[rows] = smoothed
+    return out[0] if values.ndim == 1 else out
 
 
 def _as_is(b, a, values: np.ndarray) -> np.ndarray:
@@ -313,11 +325,9 @@ def _latch(set_: np.ndarray, reset: np.ndarray) -> np.ndarray:
 
 
 def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown):
-    n, k = distances.shape
     # Objects by frames, each object's frames contiguous: the latches accumulate along rows,
     # and picking one object per frame is k passes over n values (5× faster than columns).
-    distances, approach = np.ascontiguousarray(distances.T), np.ascontiguousarray(approach.T)
-    seen = np.ascontiguousarray(seen.T)
+    k, n = distances.shape
     moving = speed > cfg.speed_threshold
     near = seen & (distances < cfg.in_hand_distance)
     settled = near & (np.abs(approach) <= cfg.speed_threshold)

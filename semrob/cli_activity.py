@@ -40,9 +40,13 @@ def activity() -> None:
 def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
     """Learn from demonstration folders; print the rules."""
     from semrob import vocab
+    from semrob.errors import KnowledgeBasePathError
     from semrob.export.activity_rdf import model_quads
     from semrob.workflows import activity as wa
     with _knowledge(ctx) as kb:
+        if store_name and kb.path is None:
+            raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
+                                         "with `semrob init`, or give --kb)", where="--store")
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
         if store_name:
             kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
@@ -57,21 +61,28 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 
 @activity.command()
 @click.argument("demo", type=click.Path(path_type=Path))
-@click.option("--model", "model_path", type=click.Path(path_type=Path), required=True)
+@click.option("--model", "model_path", type=click.Path(path_type=Path),
+              help="Model file (versioned JSON) for the compiled or online path.")
+@click.option("--rules", "rules_path", type=click.Path(path_type=Path),
+              help="Or an exported Prolog module (activity learn --rules): the Prolog path.")
 @click.option("--online", is_flag=True, help="Push state by state through the online form.")
 @click.option("--truth", is_flag=True, help="Recognise the ground-truth states, not perceived.")
 @click.option("--figure", type=click.Path(path_type=Path),
               help="Write the dependency table of both hands as PNG.")
 @click.pass_context
 @_fail_cleanly
-def recognise(ctx, demo, model_path, online, truth, figure) -> None:
+def recognise(ctx, demo, model_path, rules_path, online, truth, figure) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
+    from semrob.errors import ValidationError
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
-    model = ActivityRecogniser.load(model_path)
+    if (model_path is None) == (rules_path is None):
+        raise ValidationError("give --model or --rules (one of them)", where="activity recognise")
+    model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
-        result = wa.recognise(kb, model, demo, perceived=not truth, online=online)
+        result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
+                              rules=rules_path)
     for hand, segs in result.segments.items():
         for seg in segs:
             click.echo(f"{hand} {seg.start:.2f} {seg.end:.2f} {seg.activity}")

@@ -272,3 +272,63 @@ def test_the_per_frame_ceiling_counts_frames_whose_state_cannot_tell_their_label
     assert wa.per_frame_ceiling(motion[:1], acted[:1], held[:1], labels[:1]) == 1.0
     with pytest.raises(DatasetError, match="no frames"):
         wa.per_frame_ceiling(motion[:0], acted[:0], held[:0], labels[:0])
+
+
+def test_cli_recognises_through_an_exported_rules_file_as_through_the_model(tmp_path):
+    from conftest import semrob_cli
+    train = standin.generate("sandwich", tmp_path / "train", seed=21)
+    test = standin.generate("sandwich", tmp_path / "test", seed=22)
+    model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
+    assert semrob_cli("activity", "learn", str(train), "--out", str(model), "--rules",
+                      str(rules)).returncode == 0
+    by_model = semrob_cli("activity", "recognise", str(test), "--model", str(model))
+    by_rules = semrob_cli("activity", "recognise", str(test), "--rules", str(rules))
+    assert by_model.returncode == 0 and by_rules.returncode == 0, by_rules.stderr
+    assert by_rules.stdout == by_model.stdout and "Cut" in by_rules.stdout
+    # A rules file that does not parse: one line naming the file and the line.
+    broken = tmp_path / "broken.pl"
+    text = rules.read_text().splitlines()
+    at = next(i for i, line in enumerate(text) if line.startswith("basic_activity("))
+    text.insert(at, "basic_activity(move, X :- Y.")  # an unclosed bracket on a line of its own
+    broken.write_text("\n".join(text) + "\n")
+    bad = semrob_cli("activity", "recognise", str(test), "--rules", str(broken))
+    assert bad.returncode == 1 and len(bad.stderr.strip().splitlines()) == 1, bad.stderr
+    assert f"broken.pl:{at + 1}" in bad.stderr and "does not load" in bad.stderr
+    other = tmp_path / "other.pl"
+    other.write_text(":- module(other, [p/1]).\np(1).\n")
+    bad = semrob_cli("activity", "recognise", str(test), "--rules", str(other))
+    assert bad.returncode == 1 and "activity_batch/2" in bad.stderr
+    for options in ([], ["--model", str(model), "--rules", str(rules)]):
+        bad = semrob_cli("activity", "recognise", str(test), *options)
+        assert bad.returncode == 1 and "--model or --rules" in bad.stderr
+
+
+def test_a_failed_learning_run_leaves_the_model_the_rules_and_the_graph_in_place(tmp_path):
+    from conftest import semrob_cli
+    kb = tmp_path / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    good = standin.generate("sandwich", tmp_path / "good", seed=3)
+    model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
+    first = semrob_cli("activity", "learn", str(good), "--out", str(model), "--rules",
+                       str(rules), "--store", "kitchen", kb=kb)
+    assert first.returncode == 0, first.stderr
+    before = (model.read_bytes(), rules.read_bytes(),
+              semrob_cli("export", "-", "--format", "nquads", kb=kb).stdout)
+    # States naming an object the ontology does not know.
+    broken = standin.generate("pancake", tmp_path / "broken", seed=4)
+    manifest = broken / "demonstration.json"
+    manifest.write_text(manifest.read_text().replace("semrob:Spatula", "semrob:Flubber"))
+    failed = semrob_cli("activity", "learn", str(good), str(broken), "--out", str(model),
+                        "--rules", str(rules), "--store", "kitchen", kb=kb)
+    assert failed.returncode == 1 and len(failed.stderr.strip().splitlines()) == 1
+    assert "semrob:Flubber" in failed.stderr and "broken" in failed.stderr
+    after = (model.read_bytes(), rules.read_bytes(),
+             semrob_cli("export", "-", "--format", "nquads", kb=kb).stdout)
+    assert after == before
+    recognised = semrob_cli("activity", "recognise", str(broken), "--model", str(model), kb=kb)
+    assert recognised.returncode == 1 and "semrob:Flubber" in recognised.stderr
+    # Storing the rules needs a knowledge base that lasts, not semrob's ontology in memory.
+    nowhere = semrob_cli("activity", "learn", str(good), "--out", str(tmp_path / "m2.json"),
+                         "--store", "kitchen", kb=tmp_path / "none")
+    assert nowhere.returncode == 1 and "semrob init" in nowhere.stderr
+    assert not (tmp_path / "m2.json").exists()

@@ -15,10 +15,11 @@ import numpy as np
 
 from semrob import vocab
 from semrob.datasets.demonstration import read_demonstration, read_truth
-from semrob.errors import DatasetError, UnknownTermError
+from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, segments
-from semrob.infer.recognise import CompiledRecogniser
+from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
 from semrob.learn.activity import NONE, ActivityRecogniser
+from semrob.prolog import terms
 from semrob.workflows import perceive as pw
 
 SOMETHING = vocab.SOMETHING
@@ -151,12 +152,47 @@ class Recognition:
         return correct / self.frames
 
 
-def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: bool = True,
-              online: bool = False, annotator: str = "annotator1",
-              min_duration: float = 0.1) -> Recognition:
-    """Recognise a demonstration (perceived states by default) and score it against labels."""
+def load_rules(kb, path: Path | str) -> str:
+    """Consult an exported rules module into the knowledge base's Prolog; return its name.
+
+    A file that does not load, or that defines no ``activity_batch/2``, raises PrologError
+    naming the file (and the line, where Prolog gives one).
+    """
+    path = Path(path)
+    report = kb.prolog.consult(path)
+    if not report.ok:
+        first = report.errors[0]
+        # SWI's message starts with "FILE:LINE:COLUMN: "; the location goes in ``where``.
+        message = first.message.split(": ", 1)[-1] if first.line else first.message
+        where = f"{path}:{first.line}" if first.line else str(path)
+        raise PrologError(f"the rules file does not load: {message}", where=where)
+    answers = kb.prolog.ask(f"source_file_property({terms.atom(str(path.resolve()))}, "
+                            "module(M))").solutions
+    modules = [a["M"] for a in answers]
+    for module in modules:
+        if kb.prolog.ask(f"current_predicate({terms.atom(module)}:activity_batch/2)").solutions:
+            return module
+    raise PrologError("not an activity rules module (no activity_batch/2; write one with "
+                      "`semrob activity learn --rules`)", where=str(path))
+
+
+def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
+              perceived: bool = True, online: bool = False, annotator: str = "annotator1",
+              min_duration: float = 0.1, rules: Path | str | None = None) -> Recognition:
+    """Recognise a demonstration (perceived states by default) and score it against labels.
+
+    With ``rules`` (an exported Prolog module) the states go through the Prolog path instead
+    of the model's compiled arrays; ``online`` needs the model.
+    """
+    if (model is None) == (rules is None):
+        raise ValidationError("recognise with a model or with a rules file, not both or neither",
+                              where="recognise")
+    if online and model is None:
+        raise ValidationError("online recognition needs the model, not a rules file",
+                              where="recognise")
     data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
-    compiled = CompiledRecogniser(model, kb.taxonomy)
+    module = load_rules(kb, rules) if rules is not None else None
+    compiled = CompiledRecogniser(model, kb.taxonomy) if model is not None else None
     activities, segs, accuracy, times, labels = {}, {}, {}, {}, {}
     motion, acted, held = {}, {}, {}
     for hand in sorted(set(data.hands)):
@@ -166,6 +202,9 @@ def recognise(kb, model: ActivityRecogniser, folder: Path | str, *, perceived: b
             answer = np.array([recogniser.push(m, a, h) for m, a, h in
                                zip(data.motion[rows], data.acted_on[rows],
                                    data.in_hand[rows])], dtype=object)
+        elif module is not None:
+            answer = recognise_prolog(kb.prolog, module, data.motion[rows], data.acted_on[rows],
+                                      data.in_hand[rows])
         else:
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity

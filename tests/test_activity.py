@@ -58,6 +58,16 @@ def test_model_file_round_trips_and_refuses_other_versions(model, tmp_path):
     path.write_text(json.dumps(doc))
     with pytest.raises(ValidationError, match="version 99"):
         ActivityRecogniser.load(path)
+    doc["version"] = 1
+    del doc["rules"]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValidationError, match="lacks the field 'rules'"):
+        ActivityRecogniser.load(path)
+    doc["rules"] = [{"step": "basic", "conditions": 7, "activity": "Reach", "support": 1,
+                     "errors": 0}]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ValidationError, match="malformed"):
+        ActivityRecogniser.load(path)
 
 
 def test_the_exported_module_loads_in_plain_swipl(model, tmp_path):

@@ -172,14 +172,23 @@ class ActivityRecogniser:
         if doc.get("version") != MODEL_VERSION:
             raise ValidationError(f"model format version {doc.get('version')!r}; this semrob "
                                   f"reads version {MODEL_VERSION}", where=str(path))
-        model = cls(level=doc["level"], confidence=doc["confidence"], min_leaf=doc["min_leaf"])
-        model.source_ = doc.get("source", "")
-        model.training_ = [(str(m), str(a), str(h), str(y), int(c))
-                           for m, a, h, y, c in doc.get("training", [])]
-        model.rules_ = [Rule(step=r["step"], conditions={k: tuple(v) for k, v in
-                                                         r["conditions"].items()},
-                             activity=r["activity"], support=r["support"], errors=r["errors"])
-                        for r in doc["rules"]]
+        try:
+            model = cls(level=str(doc["level"]), confidence=float(doc["confidence"]),
+                        min_leaf=int(doc["min_leaf"]))
+            model.source_ = str(doc.get("source", ""))
+            model.training_ = [(str(m), str(a), str(h), str(y), int(c))
+                               for m, a, h, y, c in doc.get("training", [])]
+            model.rules_ = [Rule(step=str(r["step"]),
+                                 conditions={str(k): tuple(map(str, v))
+                                             for k, v in r["conditions"].items()},
+                                 activity=str(r["activity"]), support=float(r["support"]),
+                                 errors=float(r["errors"]))
+                            for r in doc["rules"]]
+        except KeyError as exc:
+            raise ValidationError(f"the model file lacks the field {exc.args[0]!r}",
+                                  where=str(path)) from None
+        except (TypeError, ValueError, AttributeError) as exc:
+            raise ValidationError(f"the model file is malformed ({exc})", where=str(path)) from None
         return model
 
 

@@ -19,8 +19,8 @@ from semrob.cli_task import task
 from semrob.cli_behaviour import behaviour
 from semrob.cli_learn import c45
 from semrob.cli_perception import datasets, perceive
-from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, _fail_cleanly, _kb_path, _open,
-                               _progress_bar, _stderr_console)
+from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly, _kb_path,
+                               _open, _progress_bar, _stderr_console)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -299,10 +299,7 @@ def doctor() -> None:
 def demo(out: Path) -> None:
     """Run the main job end to end on a fresh knowledge base and print what it finds."""
     from semrob import demo as demo_module
-    if (out / "kb").exists():
-        import shutil
-        # A demo starts from nothing each time; only its own folder is ever removed.
-        shutil.rmtree(out / "kb")
+    demo_module.prepare(out)
     demo_module.run(out, click.echo)
 
 
@@ -319,10 +316,22 @@ cli.add_command(task)
 def main() -> None:
     """Entry point of the ``semrob`` console script."""
     try:
-        cli.main(prog_name="semrob", standalone_mode=True)
-    except KeyboardInterrupt:
+        code = cli.main(prog_name="semrob", standalone_mode=False)
+    except click.exceptions.NoArgsIsHelpError as exc:  # a bare group: its help, as asked
+        click.echo(exc.ctx.get_help())
+        sys.exit(0)
+    except click.UsageError as exc:  # a bad option or argument: one line, as every error
+        where = exc.ctx.command_path if exc.ctx is not None else "semrob"
+        click.echo(f"semrob: error: {where}: {' '.join(exc.format_message().split())} "
+                   "(--help lists the options)", err=True)
+        sys.exit(EXIT_USAGE)
+    except click.ClickException as exc:
+        click.echo(f"semrob: error: {' '.join(exc.format_message().split())}", err=True)
+        sys.exit(exc.exit_code)
+    except (KeyboardInterrupt, click.Abort):
         click.echo("semrob: interrupted", err=True)
         sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

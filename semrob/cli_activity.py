@@ -6,18 +6,17 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly
+from semrob.cli_common import _fail_cleanly, staged_outputs, write_outputs
 from semrob.cli_perception import _knowledge
 
 
-def _write_rules(model, path: Path | None) -> None:
-    """Write the model's Prolog module atomically, if a path was given."""
-    if path is None:
-        return
+def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
+    """The model file's text and, if asked for, the Prolog module's."""
     from semrob.export.prolog_rules import to_prolog
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(to_prolog(model), encoding="utf-8")
-    tmp.replace(path)
+    texts = {model_path: model.to_json()}
+    if rules is not None:
+        texts[rules] = to_prolog(model)
+    return texts
 
 
 @click.group()
@@ -48,11 +47,11 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
             raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
                                          "with `semrob init`, or give --kb)", where="--store")
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
-        if store_name:
-            kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
-    # Written only once learning has succeeded, so a failed run leaves the old files in place.
-    model.save(out)
-    _write_rules(model, rules)
+        # Files and graph together, once learning has succeeded: a failed run (or a file that
+        # cannot be written) leaves the old model, rules and graph in place.
+        with staged_outputs(_outputs(model, out, rules)):
+            if store_name:
+                kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
     from semrob.infer.online import rule_text
     for rule in model.rules_:
         click.echo(f"{rule.step}: {rule_text(rule)}")
@@ -79,6 +78,8 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure) -> None:
     from semrob.workflows import activity as wa
     if (model_path is None) == (rules_path is None):
         raise ValidationError("give --model or --rules (one of them)", where="activity recognise")
+    if figure is not None and not figure.parent.is_dir():
+        raise ValidationError("no such folder for the figure", where=str(figure))
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
@@ -116,10 +117,10 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
     with _knowledge(ctx) as kb:
         model = wa.label(kb, model, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
-    model.save(model_path)
-    _write_rules(model, rules)
+        concluded = wa.activity_name(kb, name)
+    write_outputs(_outputs(model, model_path, rules))
     for rule in model.rules_:
-        if rule.activity == name:
+        if rule.activity == concluded:
             click.echo(f"added {rule.step}: {rule_text(rule)}")
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import sys
 from pathlib import Path
@@ -35,7 +36,42 @@ def _fail_cleanly(fn):
             sys.exit(EXIT_ERROR)
         except BrokenPipeError:
             sys.exit(EXIT_ERROR)
+        except OSError as exc:  # a path that cannot be read or written: say which, and why
+            where = exc.filename if exc.filename is not None else "file system"
+            click.echo(f"semrob: error: {where}: {_one_line(exc.strerror or str(exc))}",
+                       err=True)
+            sys.exit(EXIT_ERROR)
     return wrapper
+
+
+@contextlib.contextmanager
+def staged_outputs(texts: dict[Path, str]):
+    """Write files all or nothing: each to a ``.part`` beside it on entry, renamed in on exit.
+
+    A path that cannot be written fails before any file is replaced; an error inside the block
+    (say, the knowledge base refusing a graph) removes the ``.part`` files and changes nothing.
+    """
+    parts: dict[Path, Path] = {}
+    try:
+        for path, text in texts.items():
+            if path.is_dir():
+                raise IsADirectoryError(21, "is a directory", str(path))
+            part = path.with_name(path.name + ".part")
+            part.write_text(text, encoding="utf-8")
+            parts[path] = part
+        yield
+    except BaseException:
+        for part in parts.values():
+            part.unlink(missing_ok=True)
+        raise
+    for path, part in parts.items():
+        part.replace(path)
+
+
+def write_outputs(texts: dict[Path, str]) -> None:
+    """Write files all or nothing (see :func:`staged_outputs`)."""
+    with staged_outputs(texts):
+        pass
 
 
 def _one_line(text: str) -> str:

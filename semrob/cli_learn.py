@@ -36,14 +36,14 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
     """Print the tree, then (with --predictions) one prediction per row, then accuracy=NN.NN."""
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
-    data = ca.table(read_arff(train))
-    model = ca.fit(data, confidence=confidence, min_leaf=min_leaf, unpruned=unpruned)
-    click.echo(model.to_text(data.values))
+    data = ca.table(read_arff(train), source=str(train))
     target = data
-    if test is not None:
-        target = ca.table(read_arff(test))
+    if test is not None:  # read and checked before anything is printed
+        target = ca.table(read_arff(test), source=str(test))
         ca.check_compatible(data, target)
+    model = ca.fit(data, confidence=confidence, min_leaf=min_leaf, unpruned=unpruned)
     predicted = model.predict(target.X)
+    click.echo(model.to_text(data.values))
     if predictions:
         for p in predicted:
             click.echo(f"predicted={target.classes[p] if p >= 0 else '?'}")
@@ -63,7 +63,7 @@ def cv(data_file: Path, folds: int, seed: int, confidence: float, min_leaf: int,
     """Cross-validated accuracy on Weka's own stratified, seeded folds (accuracy=NN.NN last)."""
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
-    data = ca.table(read_arff(data_file))
+    data = ca.table(read_arff(data_file), source=str(data_file))
     accuracy = ca.cross_validate(data, folds, seed, confidence=confidence, min_leaf=min_leaf,
                                  unpruned=unpruned)
     click.echo(f"folds={folds} seed={seed} rows={int((~np.isnan(data.y)).sum())}")

@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from semrob import vocab
-from semrob.errors import PrologError
+from semrob.errors import PrologError, ValidationError
+from semrob.kb.knowledge_base import MARKER as KB_MARKER
 from semrob.kb.knowledge_base import KnowledgeBase
 
 TRAIN = (("sandwich", "s1-normal"), ("sandwich", "s2-normal"), ("pancake", "s1-normal"))
@@ -28,6 +29,33 @@ HELD_OUT = (("sandwich", "s3-normal", 0.9064), ("sandwich", "s1-rolling", 0.9432
             ("packing", "s1-normal", 0.8315), ("packing", "s2-normal", 0.8315),
             ("packing", "s3-normal", 0.8315))
 MODEL_NAME = "demo-activities"
+
+
+# What a demo folder holds: an earlier run's folder may be reused, never anyone else's.
+DEMO_ENTRIES = frozenset({"kb", "demonstrations", "figures", "model.json", "rules.pl"})
+
+
+def prepare(path: Path) -> None:
+    """Make ``path`` ready for a fresh run: create it, or clear an earlier demo's knowledge base.
+
+    A folder holding anything the demo does not write is refused, so nothing of the user's is
+    ever removed or overwritten.
+    """
+    import shutil
+    if path.exists() and not path.is_dir():
+        raise ValidationError("is a file, not a folder for the demo", where=str(path))
+    if path.is_dir():
+        foreign = sorted(e.name for e in path.iterdir() if e.name not in DEMO_ENTRIES)
+        if foreign:
+            raise ValidationError(f"holds {foreign[0]!r}, which the demo did not write; give "
+                                  "another --out", where=str(path))
+        kb = path / "kb"
+        if kb.exists():
+            if not (kb / KB_MARKER).is_file() and any(kb.iterdir()):
+                raise ValidationError("is not a knowledge base the demo made; give another "
+                                      "--out", where=str(kb))
+            shutil.rmtree(kb)
+    path.mkdir(parents=True, exist_ok=True)
 
 
 def run(path: Path, say: Callable[[str], None]) -> None:

@@ -228,24 +228,76 @@ def write_truth(root: Path, truth: Truth) -> None:
                 fh.write(f"{hand},{start:.6g},{end:.6g},{activity}\n")
 
 
+TRUTH_MOTIONS = ("move", "not_move", "tool_use", "unknown")
+
+
+def _truth_rows(path: Path, columns: tuple[str, ...]):
+    """(row number, row) of a truth CSV, its header checked."""
+    with path.open(encoding="utf-8", newline="") as fh:
+        reader = csv.DictReader(fh)
+        missing = [c for c in columns if c not in (reader.fieldnames or ())]
+        if missing:
+            raise DatasetError(f"no column {missing[0]!r}", where=f"{path}:1")
+        for number, row in enumerate(reader, start=2):
+            yield number, row
+
+
+def _number(text: str | None, path: Path, number: int, column: str) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise DatasetError(f"{column} {text!r} is not a number", where=f"{path}:{number}") from None
+    if not np.isfinite(value):
+        raise DatasetError(f"{column} {text!r} is not finite", where=f"{path}:{number}")
+    return value
+
+
 def read_truth(root: Path | str) -> Truth:
-    """Read the ground-truth sidecar of a generated demonstration."""
-    folder = Path(root) / TRUTH_DIR
+    """Read the ground-truth sidecar of a generated demonstration, checked against its manifest.
+
+    Every hand has one row per frame, at the same times; hands and objects are those the
+    manifest declares (``none`` for no object); motions are the detector's.
+    """
+    root = Path(root)
+    manifest = _manifest(root)
+    hands, objects = set(manifest["hands"]), set(manifest["objects"]) | {"none"}
+    folder = root / TRUTH_DIR
     path = folder / "states.csv"
     if not path.is_file():
         raise DatasetError("no ground truth (truth/states.csv)", where=str(root))
     states: dict[str, list[tuple[str, str, str]]] = {}
     times: dict[str, list[float]] = {}
-    with path.open(encoding="utf-8", newline="") as fh:
-        for row in csv.DictReader(fh):
-            states.setdefault(row["hand"], []).append((row["motion"], row["acted_on"],
-                                                       row["in_hand"]))
-            times.setdefault(row["hand"], []).append(float(row["time"]))
+    for number, row in _truth_rows(path, ("time", "hand", "motion", "acted_on", "in_hand")):
+        hand, motion = row["hand"], row["motion"]
+        if hand not in hands:
+            raise DatasetError(f"hand {hand!r} is not one of the manifest's hands "
+                               f"({', '.join(sorted(hands))})", where=f"{path}:{number}")
+        if motion not in TRUTH_MOTIONS:
+            raise DatasetError(f"motion {motion!r} is not one of {', '.join(TRUTH_MOTIONS)}",
+                               where=f"{path}:{number}")
+        for column in ("acted_on", "in_hand"):
+            if row[column] not in objects:
+                raise DatasetError(f"{column} names {row[column]!r}, which the manifest does "
+                                   "not declare", where=f"{path}:{number}")
+        states.setdefault(hand, []).append((motion, row["acted_on"], row["in_hand"]))
+        times.setdefault(hand, []).append(_number(row["time"], path, number, "time"))
+    if not states:
+        raise DatasetError("no states", where=str(path))
+    first_hand = next(iter(times))
+    for hand, column in times.items():
+        if column != times[first_hand]:
+            raise DatasetError(f"hand {hand} has other frames than {first_hand} ({len(column)} "
+                               f"rows against {len(times[first_hand])}): every hand needs one "
+                               "row per frame", where=str(path))
     activities = {}
     for file in sorted(folder.glob("activities*.csv")):
         annotator = "annotator1" if file.stem == "activities" else file.stem.split("_", 1)[1]
-        with file.open(encoding="utf-8", newline="") as fh:
-            activities[annotator] = [(r["hand"], float(r["start"]), float(r["end"]),
-                                      r["activity"]) for r in csv.DictReader(fh)]
-    first = next(iter(times.values()))
-    return Truth(times=np.array(first), states=states, activities=activities)
+        segments = []
+        for number, r in _truth_rows(file, ("hand", "start", "end", "activity")):
+            if r["hand"] not in hands:
+                raise DatasetError(f"hand {r['hand']!r} is not one of the manifest's hands",
+                                   where=f"{file}:{number}")
+            segments.append((r["hand"], _number(r["start"], file, number, "start"),
+                             _number(r["end"], file, number, "end"), r["activity"]))
+        activities[annotator] = segments
+    return Truth(times=np.array(times[first_hand]), states=states, activities=activities)

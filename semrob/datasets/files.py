@@ -10,6 +10,8 @@ from semrob.errors import DatasetError
 def read_text(path: Path | str) -> str:
     """The file's text (UTF-8, a byte-order mark dropped), or a DatasetError naming the file."""
     path = Path(path)
+    if path.is_dir():
+        raise DatasetError("is a folder, not a file", where=str(path))
     if not path.is_file():
         raise DatasetError("missing file", where=str(path))
     try:

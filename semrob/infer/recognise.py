@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from semrob.errors import PrologError
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
 
 UNKNOWN = "unknown"
@@ -116,4 +117,8 @@ def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Seque
     """The same answers through Prolog: ``activity_batch/2`` over all states in one call."""
     lines = "\n".join(map(" ".join, zip(motion, acted_on, in_hand)))
     text = engine.call_text(module, "activity_batch", lines)
-    return np.array(text.split("\n") if text else [], dtype=object)
+    answers = np.array(text.split("\n") if text else [], dtype=object)
+    if len(answers) != len(motion):
+        raise PrologError(f"{module}:activity_batch/2 gave {len(answers)} answers for "
+                          f"{len(motion)} states", where=module)
+    return answers

@@ -147,15 +147,19 @@ class ActivityRecogniser:
         return rules
 
     # --- the versioned model file (no pickle) -------------------------------------------------
-    def save(self, path: Path | str) -> Path:
-        """Write the model as JSON: format, version, settings, rules."""
+    def to_json(self) -> str:
+        """The model file's text: format, version, settings, rules, training rows."""
         doc = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "level": self.level,
                "confidence": self.confidence, "min_leaf": self.min_leaf, "source": self.source_,
                "rules": [asdict(r) for r in self.rules_],
                "training": [list(row) for row in self.training_]}
+        return json.dumps(doc, indent=1) + "\n"
+
+    def save(self, path: Path | str) -> Path:
+        """Write the model file atomically (a ``.part`` renamed into place)."""
         path = Path(path)
         tmp = path.with_name(path.name + ".part")
-        tmp.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+        tmp.write_text(self.to_json(), encoding="utf-8")
         tmp.replace(path)
         return path
 
@@ -167,7 +171,7 @@ class ActivityRecogniser:
             doc = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
             raise ValidationError(f"not a model file ({exc})", where=str(path)) from None
-        if doc.get("format") != MODEL_FORMAT:
+        if not isinstance(doc, dict) or doc.get("format") != MODEL_FORMAT:
             raise ValidationError(f"not a {MODEL_FORMAT} file", where=str(path))
         if doc.get("version") != MODEL_VERSION:
             raise ValidationError(f"model format version {doc.get('version')!r}; this semrob "
@@ -189,6 +193,14 @@ class ActivityRecogniser:
                                   where=str(path)) from None
         except (TypeError, ValueError, AttributeError) as exc:
             raise ValidationError(f"the model file is malformed ({exc})", where=str(path)) from None
+        for number, rule in enumerate(model.rules_):
+            problem = (f"step {rule.step!r}" if rule.step not in ("basic", "granular") else
+                       next((f"attribute {a!r}" for a in rule.conditions if a not in ATTRIBUTES),
+                            None) or
+                       next((f"motion {m!r}" for m in rule.conditions.get("motion", ())
+                             if m not in MOTIONS), None))
+            if problem:
+                raise ValidationError(f"rule {number} has an unknown {problem}", where=str(path))
         return model
 
 

@@ -25,21 +25,25 @@ class Table:
     class_name: str
 
 
-def table(data: ArffData, class_index: int = -1) -> Table:
-    """Features (nominal as value indices, NaN missing) and class codes of an ARFF relation."""
+def table(data: ArffData, class_index: int = -1, *, source: str | None = None) -> Table:
+    """Features (nominal as value indices, NaN missing) and class codes of an ARFF relation.
+
+    Errors name ``source`` (the file) when given, else the relation.
+    """
+    where = source or data.relation
     if not data.attributes:
-        raise DatasetError("no attributes", where=data.relation)
+        raise DatasetError("no attributes", where=where)
     target = data.attributes[class_index]
     if target.kind != "nominal":
         raise ValidationError(f"the class attribute {target.name!r} must be nominal, not "
-                              f"{target.kind}", where=data.relation)
+                              f"{target.kind}", where=where)
     features = [a for a in data.attributes if a is not target]
     unusable = [a for a in features if a.kind not in ("numeric", "nominal")]
     if unusable:
         raise ValidationError(f"attribute {unusable[0].name!r} is {unusable[0].kind}; C4.5 reads "
-                              "numeric and nominal attributes", where=data.relation)
+                              "numeric and nominal attributes", where=where)
     if not data.rows:
-        raise DatasetError("the data section is empty", where=data.relation)
+        raise DatasetError("the data section is empty", where=where)
     index = [data.attributes.index(a) for a in features]
     t_index = data.attributes.index(target)
     X = np.full((len(data.rows), len(features)), np.nan)

@@ -39,6 +39,22 @@ class LabelledStates:
     sources: np.ndarray
 
 
+ACTION_CLASS = vocab.SEMROB + "Action"
+
+
+def activity_name(kb, activity: str, *, where: str = "activity") -> str:
+    """The name rules conclude for an activity given as a name, CURIE or IRI.
+
+    The class must be known and be a kind of semrob:Action (a knife is not an activity);
+    semrob's own activities are named by their local name (``Pour``), others by their IRI.
+    """
+    cls = kb.require_class(activity)
+    if not kb.subsumes(cls, ACTION_CLASS):
+        raise ValidationError(f"{vocab.compact(cls)} is not an activity (not a kind of "
+                              "semrob:Action)", where=where)
+    return cls[len(vocab.SEMROB):] if cls.startswith(vocab.SEMROB) else cls
+
+
 def _label_at(segments_of_hand, times: np.ndarray) -> np.ndarray:
     labels = np.full(len(times), "Idle", dtype=object)
     for _, start, end, activity in segments_of_hand:
@@ -56,6 +72,14 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
         demo, truth = read_demonstration(folder), read_truth(folder)
         if annotator not in truth.activities:
             raise DatasetError(f"no activities by {annotator}", where=str(folder))
+        # Annotated activities as the rules name them (semrob:Pour, or its IRI, is Pour).
+        named = {}
+        for name in sorted({segment[3] for segment in truth.activities[annotator]}):
+            try:
+                named[name] = activity_name(kb, name)
+            except (UnknownTermError, ValidationError) as exc:
+                raise DatasetError(f"{annotator} annotates {name!r}: {exc.message}",
+                                   where=str(folder / "truth")) from None
         classes = {}
         for name, cls in demo.objects.items():
             try:
@@ -71,7 +95,8 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
             per_hand = {h: (truth.times, rows) for h, rows in truth.states.items()}
         for hand, (times, rows) in per_hand.items():
             times = np.asarray(times, dtype=np.float64)
-            segs = [s for s in truth.activities[annotator] if s[0] == hand]
+            segs = [(h, start, end, named[a]) for h, start, end, a
+                    in truth.activities[annotator] if h == hand]
             parts["motion"].append(np.array([r[0] for r in rows], dtype=object))
             parts["acted_on"].append(np.array([classes.get(r[1], NONE) for r in rows],
                                               dtype=object))
@@ -104,15 +129,27 @@ def _taxonomy_functions(kb, level: str):
 def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start: float,
           end: float, activity: str, perceived: bool = True) -> ActivityRecogniser:
     """Active learning: the states of ``hand`` in [start, end) are ``activity``; refit."""
-    kb.require_class(activity)
+    name = activity_name(kb, activity, where="--activity")
+    check_model(kb, model)
     data = labelled_states(kb, [folder], perceived=perceived)
     rows = (data.hands == hand) & (data.times >= start) & (data.times < end)
     if not rows.any():
         raise DatasetError(f"no states of {hand} between {start:g} and {end:g} s",
                            where=str(folder))
-    return model.add_branch(data.motion[rows], data.acted_on[rows], data.in_hand[rows],
-                            vocab.expand(activity)[len(vocab.SEMROB):]
-                            if vocab.expand(activity).startswith(vocab.SEMROB) else activity)
+    return model.add_branch(data.motion[rows], data.acted_on[rows], data.in_hand[rows], name)
+
+
+def check_model(kb, model: ActivityRecogniser) -> None:
+    """Raise UnknownTermError unless the ontology knows every class the model names."""
+    named = {model.level} | {value for rule in model.rules_
+                             for attribute in ("acted_on", "in_hand")
+                             for value in rule.conditions.get(attribute, ()) if value != NONE}
+    for cls in sorted(named):
+        try:
+            kb.require_class(cls)
+        except UnknownTermError:
+            raise UnknownTermError(f"the model names {vocab.compact(cls)}, which the ontology "
+                                   "does not know", where=model.source_ or "model") from None
 
 
 def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceived: bool = False,
@@ -190,6 +227,8 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
     if online and model is None:
         raise ValidationError("online recognition needs the model, not a rules file",
                               where="recognise")
+    if model is not None:
+        check_model(kb, model)
     data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
     module = load_rules(kb, rules) if rules is not None else None
     compiled = CompiledRecogniser(model, kb.taxonomy) if model is not None else None

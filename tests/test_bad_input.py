@@ -1,0 +1,187 @@
+"""Bad input to the activity and C4.5 commands: one line, a non-zero exit, nothing changed.
+
+Each case runs the real ``semrob`` console script; "nothing changed" is checked byte for byte
+on the files and on the knowledge base's N-Quads.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from semrob.datasets import standin
+from semrob.datasets.demonstration import read_truth
+
+from conftest import semrob_cli
+
+
+def _one_line(result, *words: str) -> None:
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode != 0 and len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+
+
+def _fingerprint(*paths: Path) -> list[str]:
+    return [hashlib.sha1(p.read_bytes()).hexdigest() if p.exists() else "absent"
+            for p in paths]
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory):
+    """A knowledge base with a model stored, its model and rules files, two demonstrations."""
+    root = tmp_path_factory.mktemp("bad")
+    kb = root / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    sandwich = standin.generate("sandwich", root / "sandwich", seed=3)
+    pancake = standin.generate("pancake", root / "pancake", seed=4)
+    model, rules = root / "model.json", root / "rules.pl"
+    done = semrob_cli("activity", "learn", str(sandwich), "--out", str(model), "--rules",
+                      str(rules), "--store", "kitchen", kb=kb)
+    assert done.returncode == 0, done.stderr
+    return {"root": root, "kb": kb, "sandwich": sandwich, "pancake": pancake, "model": model,
+            "rules": rules}
+
+
+def _state(learned) -> tuple:
+    kb = learned["kb"]
+    return (_fingerprint(learned["model"], learned["rules"]),
+            semrob_cli("export", "-", "--format", "nquads", kb=kb).stdout)
+
+
+def test_an_output_that_cannot_be_written_changes_no_file_and_no_graph(learned, tmp_path):
+    before = _state(learned)
+    demo, model, kb = str(learned["sandwich"]), str(learned["model"]), learned["kb"]
+    for outputs in (["--out", model, "--rules", str(tmp_path / "no" / "rules.pl")],
+                    ["--out", str(tmp_path / "no" / "m.json"), "--rules",
+                     str(learned["rules"])],
+                    ["--out", str(tmp_path), "--rules", str(learned["rules"])]):
+        result = semrob_cli("activity", "learn", demo, *outputs, "--store", "kitchen", kb=kb)
+        _one_line(result)
+        assert _state(learned) == before
+    assert not list(learned["root"].glob("*.part")) and not list(tmp_path.parent.glob("*.part"))
+    truth = read_truth(learned["pancake"])
+    pour = next(s for s in truth.activities["annotator1"] if s[3] == "Pour")
+    result = semrob_cli("label", str(learned["pancake"]), "--model", model, "--hand", pour[0],
+                        "--from", str(pour[1]), "--to", str(pour[2]), "--activity", "Pour",
+                        "--rules", str(tmp_path / "no" / "rules.pl"), kb=kb)
+    _one_line(result, "rules.pl")
+    assert _state(learned) == before
+
+
+def test_bad_model_files_are_one_line_naming_the_file(learned, tmp_path):
+    doc = json.loads(learned["model"].read_text())
+    cases = {
+        "list.json": [1, 2],
+        "motion.json": {**doc, "rules": [{**doc["rules"][0],
+                                          "conditions": {"motion": ["fly"]}}]},
+        "step.json": {**doc, "rules": [{**doc["rules"][0], "step": "weird"}]},
+        "level.json": {**doc, "level": "http://semrob.org/ontology/semrob.owl#Flubber"},
+        "class.json": {**doc, "rules": [{**doc["rules"][0], "conditions": {
+            "motion": ["move"], "in_hand": ["http://semrob.org/ontology/semrob.owl#Flubber"]}}]},
+    }
+    words = {"list.json": "not a semrob-activity-model", "motion.json": "motion 'fly'",
+             "step.json": "step 'weird'", "level.json": "Flubber", "class.json": "Flubber"}
+    for name, content in cases.items():
+        path = tmp_path / name
+        path.write_text(json.dumps(content))
+        result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--model",
+                            str(path))
+        _one_line(result, words[name])
+        if name in ("list.json", "motion.json", "step.json"):
+            assert name in result.stderr
+
+
+def _copy(demo: Path, to: Path) -> Path:
+    shutil.copytree(demo, to)
+    return to
+
+
+@pytest.mark.parametrize("old, new, words", [
+    (",knife_1,", ",spoon_9,", ("spoon_9", "states.csv:", "does not declare")),
+    ("\n0,left_hand,", "\n0,third_hand,", ("third_hand", "states.csv:2")),
+    (",move,", ",fly,", ("'fly'", "states.csv:")),
+])
+def test_ground_truth_states_that_name_what_the_manifest_does_not_are_refused(
+        learned, tmp_path, old, new, words):
+    demo = _copy(learned["sandwich"], tmp_path / "demo")
+    states = demo / "truth" / "states.csv"
+    text = states.read_text()
+    assert old in text
+    states.write_text(text.replace(old, new, 1))
+    before = _state(learned)
+    for command in (["activity", "learn", str(demo), "--out", str(learned["model"]),
+                     "--store", "kitchen"],
+                    ["activity", "recognise", str(demo), "--truth", "--model",
+                     str(learned["model"])]):
+        _one_line(semrob_cli(*command, kb=learned["kb"]), *words)
+    assert _state(learned) == before
+
+
+def test_activities_must_be_kinds_of_action(learned, tmp_path):
+    truth = read_truth(learned["pancake"])
+    pour = next(s for s in truth.activities["annotator1"] if s[3] == "Pour")
+    model = tmp_path / "model.json"
+    shutil.copy(learned["model"], model)
+    before = _fingerprint(model)
+    span = ["--hand", pour[0], "--from", str(pour[1]), "--to", str(pour[2])]
+    knife = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
+                       "--activity", "semrob:Knife")
+    _one_line(knife, "semrob:Knife is not an activity")
+    assert _fingerprint(model) == before
+    # A prefixed name is the same activity, and says what it added.
+    added = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
+                       "--activity", "semrob:Pour")
+    assert added.returncode == 0 and "added basic:" in added.stdout and "→ Pour" in added.stdout
+    demo = _copy(learned["sandwich"], tmp_path / "demo")
+    activities = demo / "truth" / "activities.csv"
+    activities.write_text(activities.read_text().replace(",Cut", ",Flubbering", 1))
+    _one_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json")),
+              "Flubbering")
+    assert not (tmp_path / "m.json").exists()
+
+
+def test_an_activity_module_that_answers_for_too_few_states_is_refused(learned, tmp_path):
+    rules = tmp_path / "short.pl"
+    rules.write_text(":- module(short, [activity_batch/2]).\nactivity_batch(_, \"Idle\").\n")
+    _one_line(semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
+                         str(rules)), "1 answers for")
+
+
+def test_the_demo_never_removes_what_it_did_not_write(tmp_path):
+    mine = tmp_path / "mine"
+    (mine / "kb").mkdir(parents=True)
+    (mine / "kb" / "thesis.txt").write_text("years of work")
+    _one_line(semrob_cli("demo", "--out", str(mine)), "not a knowledge base the demo made")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    _one_line(semrob_cli("demo", "--out", str(tmp_path / "other")), "notes.txt")
+    (tmp_path / "afile").write_text("x")
+    _one_line(semrob_cli("demo", "--out", str(tmp_path / "afile")), "is a file")
+    assert (mine / "kb" / "thesis.txt").read_text() == "years of work"
+    assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
+
+
+def test_usage_and_file_system_errors_are_one_line_too(tmp_path):
+    _one_line(semrob_cli("c45", "train", "x.arff", "-C", "0"), "semrob c45 train", "-C")
+    _one_line(semrob_cli("nosuch"), "nosuch")
+    (tmp_path / "file").write_text("x")
+    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "file")),
+              "file")
+
+
+def test_c45_errors_name_the_file_and_print_no_tree_first(tmp_path):
+    train = tmp_path / "train.arff"
+    train.write_text("@relation weather\n@attribute a {x,y}\n@attribute c {p,q}\n@data\n"
+                     + "x,p\ny,q\n" * 5)
+    empty = tmp_path / "empty.arff"
+    empty.write_text("@relation weather\n@attribute a {x,y}\n@attribute c {p,q}\n@data\n")
+    result = semrob_cli("c45", "train", str(train), "--test", str(empty))
+    _one_line(result, "empty.arff", "data section is empty")
+    assert result.stdout == ""
+    _one_line(semrob_cli("c45", "train", str(tmp_path)), "is a folder")

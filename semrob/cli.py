@@ -68,7 +68,8 @@ def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, grap
         try:
             report = kb.load(files, catalog=catalog, graph=graph_iri, progress=update)
         finally:
-            progress.stop()
+            if progress.live.is_started:  # stopping a bar never drawn prints a blank line
+                progress.stop()
         click.echo(f"loaded {report.quads} triples from {len(report.documents)} files into "
                    f"{vocab.compact(graph_iri)}")
         for path in report.documents:

@@ -129,7 +129,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
               help="Keep the generated demonstrations here (default: a temporary folder).")
 @click.option("--figures", type=click.Path(path_type=Path), default=Path("eval-figures"),
               show_default=True, help="Folder for confusion.png and timeline.png.")
-@click.option("--seed", type=int, default=1, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True)
 @click.option("--format", "fmt", type=click.Choice(["table", "json"]), default="table")
 @click.pass_context
 @_fail_cleanly

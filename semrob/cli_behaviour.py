@@ -14,7 +14,7 @@ FORMATS = ("table", "json")
 
 def _common(fn):
     """The options every evaluation subcommand takes."""
-    fn = click.option("--seed", type=int, default=1, show_default=True,
+    fn = click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True,
                       help="Seed of folds, random context subsets and ordering sets.")(fn)
     fn = click.option("--modality", "modalities", multiple=True,
                       help="Use only this modality (repeatable), e.g. haptics.")(fn)
@@ -173,7 +173,7 @@ def order(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, propert
 @click.argument("data_dir", type=click.Path(path_type=Path))
 @click.option("--out", type=click.Path(path_type=Path), required=True,
               help="Folder for report.md and its figures.")
-@click.option("--seed", type=int, default=1, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True)
 @click.option("--repeats", type=click.IntRange(min=1), default=200, show_default=True,
               help="Random context subsets per size for the curve.")
 @click.option("--store", "store_kb", is_flag=True,

@@ -57,15 +57,23 @@ def perceive(ctx, input_path: Path, out: Path, online: bool, settings, figure) -
     """Per-hand states (motion, acted-on, in-hand) of a demonstration folder or a video."""
     from semrob.workflows import perceive as pw
     config = _settings(settings)
+    for path in (out, figure):
+        if path is not None and (path.is_dir() or not path.parent.is_dir()):
+            raise ValidationError("cannot write here (a folder, or no such folder)",
+                                  where=str(path))
     with _knowledge(ctx) as kb:
         perceived = pw.perceive_any(input_path, kb, config=config, online=online)
     tmp = out.with_name(out.name + ".part")
     pw.write_states(tmp, perceived.states)
+    try:
+        if figure is not None:  # the figure first: if it fails, the old states stay
+            from semrob.perception.displays import StateTimelineDisplay
+            StateTimelineDisplay.from_states(
+                perceived.states, speed_threshold=config.speed_threshold).savefig(figure)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     tmp.replace(out)
-    if figure is not None:
-        from semrob.perception.displays import StateTimelineDisplay
-        StateTimelineDisplay.from_states(perceived.states,
-                                         speed_threshold=config.speed_threshold).savefig(figure)
     from semrob.perception.detector import MOTION_NAMES
     for hand, s in perceived.states.items():
         counts = {name: int((s.motion == code).sum()) for code, name in MOTION_NAMES.items()}
@@ -91,7 +99,7 @@ def list_scenarios() -> None:
 @datasets.command()
 @click.argument("scenario")
 @click.option("--out", type=click.Path(path_type=Path), required=True)
-@click.option("--seed", type=int, default=1, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True)
 @click.option("--variation", "only", help="Only this variation (see `datasets list`).")
 @_fail_cleanly
 def generate(scenario: str, out: Path, seed: int, only: str | None) -> None:
@@ -106,6 +114,13 @@ def generate(scenario: str, out: Path, seed: int, only: str | None) -> None:
         if not chosen:
             raise ValidationError(f"scenario {scenario} has no variation {only!r}",
                                   where="--variation")
+    # Every target checked before the first is written: a failure part-way would leave a mix
+    # of old and new demonstrations.
+    if out.exists() and not out.is_dir():
+        raise ValidationError("is a file, not a folder", where=str(out))
+    for name, _ in chosen:
+        if (out / name).exists() and not (out / name).is_dir():
+            raise ValidationError("is a file, not a demonstration folder", where=str(out / name))
     for i, (name, variation) in enumerate(chosen):
         folder = standin.generate(scenario, out / name, seed=seed * 1000 + i,
                                   variation=variation, name=name)

@@ -8,13 +8,14 @@ from pathlib import Path
 
 import click
 
+from semrob import vocab
 from semrob.cli_common import _fail_cleanly, _kb_path, _open
+from semrob.errors import TaskError, ValidationError
 
 DRAFT_FILE = "task-draft.json"
 
 
 def _pairs(items: tuple[str, ...], option: str) -> dict[str, str]:
-    from semrob.errors import ValidationError
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
@@ -30,17 +31,20 @@ def _draft_path(ctx) -> Path:
 
 
 def _read_draft(ctx):
-    from semrob.errors import TaskError
     from semrob.tasks.model import Provenance, Step, Task
     path = _draft_path(ctx)
     if not path.is_file():
         raise TaskError("no task is being recorded; start one with `semrob task start NAME`",
                         where=str(path))
-    doc = json.loads(path.read_text(encoding="utf-8"))
-    steps = tuple(Step(s["activity"], tuple(tuple(r) for r in s["roles"]), s["hand"],
-                       s["start"], s["end"]) for s in doc["steps"])
-    return Task(doc["name"], steps, tuple(map(tuple, doc["before"])),
-                tuple(map(tuple, doc["together"])), Provenance(**doc["provenance"]))
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        steps = tuple(Step(s["activity"], tuple(tuple(r) for r in s["roles"]), s["hand"],
+                           s["start"], s["end"]) for s in doc["steps"])
+        return Task(doc["name"], steps, tuple(map(tuple, doc["before"])),
+                    tuple(map(tuple, doc["together"])), Provenance(**doc["provenance"]))
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise TaskError(f"the recording draft is unreadable ({type(exc).__name__}: {exc}); "
+                        "`semrob task stop --discard` throws it away", where=str(path)) from None
 
 
 def _write_draft(ctx, task) -> None:
@@ -71,10 +75,8 @@ def task() -> None:
 @_fail_cleanly
 def start(ctx, name, new_version) -> None:
     """Start recording a task; `task add` steps, then `task stop` saves it."""
-    from semrob.errors import TaskError
     from semrob.tasks.model import Provenance, Task
     from semrob.tasks.store import TaskStore
-    from semrob import vocab
     vocab.task_graph(name)
     with _open(ctx) as kb:
         _check_new(TaskStore(kb), name, new_version)
@@ -94,11 +96,10 @@ def start(ctx, name, new_version) -> None:
 def add(ctx, activity, roles, hand) -> None:
     """Add a step to the task being recorded: ACTIVITY [ROLE=CLASS_OR_OBJECT...]."""
     from dataclasses import replace
-    from semrob import vocab
     from semrob.tasks.model import Step, role_name
     draft = _read_draft(ctx)
     with _open(ctx) as kb:
-        activity_iri = kb.require_class(activity)
+        activity_iri = kb.require_class(activity, kind_of=vocab.ACTION)
         reaching = kb.subsumes(activity_iri, vocab.SEMROB + "Reach")
         values = {role_name(key, reaching=reaching): _role_value(kb, value)
                   for key, value in _pairs(roles, "ROLE=VALUE").items()}
@@ -112,7 +113,6 @@ def add(ctx, activity, roles, hand) -> None:
 
 def _role_value(kb, value: str) -> str:
     """A class IRI (an open role) or an individual IRI (a bound one)."""
-    from semrob import vocab
     from semrob.errors import UnknownTermError
     iri = vocab.expand(value)
     if iri in kb.taxonomy or kb.taxonomy.types_of(iri):
@@ -127,13 +127,19 @@ def _role_value(kb, value: str) -> str:
 @_fail_cleanly
 def stop(ctx, discard) -> None:
     """Stop recording and save the task (one transaction)."""
-    from semrob.errors import TaskError
     from semrob.tasks.store import TaskStore
-    draft = _read_draft(ctx)
-    if discard:
-        _draft_path(ctx).unlink()
-        click.echo(f"discarded {draft.name}")
+    if discard:  # even a draft that no longer reads can be thrown away
+        path = _draft_path(ctx)
+        if not path.is_file():
+            raise TaskError("no task is being recorded", where=str(path))
+        try:
+            name = _read_draft(ctx).name
+        except TaskError:
+            name = "the unreadable draft"
+        path.unlink()
+        click.echo(f"discarded {name}")
         return
+    draft = _read_draft(ctx)
     if not draft.steps:
         raise TaskError(f"task {draft.name!r} has no steps; `task add` some, or --discard",
                         where=draft.name)
@@ -181,7 +187,6 @@ def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -
 @_fail_cleanly
 def edit(ctx, name, deletions, moves, relabels) -> None:
     """Edit the recording (no NAME) or a saved task (saved as its next version)."""
-    from semrob.errors import ValidationError
     from semrob.tasks.store import TaskStore
     with _open(ctx) as kb:
         store = TaskStore(kb)
@@ -191,7 +196,7 @@ def edit(ctx, name, deletions, moves, relabels) -> None:
             k, sep, activity = item.partition("=")
             if not sep or not k.strip().isdigit():
                 raise ValidationError(f"expected K=ACTIVITY, not {item!r}", where="--relabel")
-            task_ = task_.relabelled(int(k), kb.require_class(activity))
+            task_ = task_.relabelled(int(k), kb.require_class(activity, kind_of=vocab.ACTION))
         for item in moves:
             k, sep, j = item.partition(":")
             if not sep or not k.strip().isdigit() or not j.strip().isdigit():
@@ -207,7 +212,6 @@ def edit(ctx, name, deletions, moves, relabels) -> None:
 
 
 def _step_text(step) -> str:
-    from semrob import vocab
     roles = ", ".join(f"{r}={vocab.compact(v)}" for r, v in step.roles)
     hand = f" on {step.hand}" if step.hand else ""
     return f"{vocab.compact(step.activity)}({roles}){hand}"
@@ -227,7 +231,7 @@ def _echo_task(task_) -> None:
 
 @task.command("list")
 @click.option("--involving", help="Only tasks with a step of this class (by subsumption).")
-@click.option("--recent", type=int, help="Only the N most recently saved.")
+@click.option("--recent", type=click.IntRange(min=1), help="Only the N most recently saved.")
 @click.pass_context
 @_fail_cleanly
 def list_(ctx, involving, recent) -> None:
@@ -275,7 +279,6 @@ def show(ctx, name, version, fmt) -> None:
 
 def _prolog_text(task_) -> str:
     """The task as the facts ``task/1``, ``task_step/3``, ``task_role/4`` and friends give."""
-    from semrob import vocab
     from semrob.prolog import terms
     name = terms.atom(task_.name)
     lines = [f"task({name})."]
@@ -299,6 +302,9 @@ def _prolog_text(task_) -> str:
 def rename(ctx, old, new) -> None:
     """Give a task, with all its versions, another name."""
     from semrob.tasks.store import TaskStore
+    if _draft_path(ctx).is_file() and _read_draft(ctx).name == new:
+        raise TaskError(f"task {new!r} is being recorded; stop or discard that recording "
+                        "first", where=new)
     with _open(ctx) as kb:
         TaskStore(kb).rename(old, new)
     click.echo(f"renamed {old} to {new}")
@@ -336,6 +342,10 @@ def run(ctx, name, bindings, scene, failures) -> None:
         task_ = TaskStore(kb).get(name)
         objects = scene_of(kb, scene) if scene else {}
         plan = instantiate(kb, task_, _pairs(bindings, "--bind"), scene=objects)
+    for k in failures:
+        if not 0 <= k < len(task_.steps):
+            raise ValidationError(f"task {name!r} has no step {k} (steps 0-"
+                                  f"{len(task_.steps) - 1})", where="--fail")
     for action in plan.actions:
         click.echo(f"step {action.step}: {action.text()}")
     log = SimulatedExecutor(fail=failures).run(plan)

@@ -55,6 +55,7 @@ OWL_DISJOINT_WITH = OWL + "disjointWith"
 OWL_NAMED_INDIVIDUAL = OWL + "NamedIndividual"
 
 SOMETHING = SEMROB + "Something"
+ACTION = SEMROB + "Action"  # what every activity is a kind of
 CY101_CATEGORY = SEMROB + "cy101Category"
 HEAVIER_THAN = SEMROB + "heavierThan"
 TALLER_THAN = SEMROB + "tallerThan"

@@ -1,4 +1,4 @@
-"""Bad input to the activity and C4.5 commands: one line, a non-zero exit, nothing changed.
+"""Bad input to the commands: one line, a non-zero exit, nothing changed.
 
 Each case runs the real ``semrob`` console script; "nothing changed" is checked byte for byte
 on the files and on the knowledge base's N-Quads.
@@ -132,7 +132,7 @@ def test_activities_must_be_kinds_of_action(learned, tmp_path):
     span = ["--hand", pour[0], "--from", str(pour[1]), "--to", str(pour[2])]
     knife = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
                        "--activity", "semrob:Knife")
-    _one_line(knife, "semrob:Knife is not an activity")
+    _one_line(knife, "semrob:Knife is not a kind of semrob:Action")
     assert _fingerprint(model) == before
     # A prefixed name is the same activity, and says what it added.
     added = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
@@ -185,3 +185,101 @@ def test_c45_errors_name_the_file_and_print_no_tree_first(tmp_path):
     _one_line(result, "empty.arff", "data section is empty")
     assert result.stdout == ""
     _one_line(semrob_cli("c45", "train", str(tmp_path)), "is a folder")
+
+
+# --- perception, datasets, knowledge base, tasks --------------------------------------------
+def test_corrupt_demonstrations_and_feature_files_are_one_line(learned, tmp_path, cy101_dir):
+    from semrob.datasets import cy101
+    demo = _copy(learned["sandwich"], tmp_path / "rate")
+    manifest = demo / "demonstration.json"
+    doc = json.loads(manifest.read_text())
+    doc["sensors"][0]["rate_hz"] = "fast"
+    manifest.write_text(json.dumps(doc))
+    out = tmp_path / "states.csv"
+    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), "rate_hz must be a number",
+              "demonstration.json")
+    demo = _copy(learned["sandwich"], tmp_path / "bytes")
+    mocap = demo / "mocap.csv"
+    mocap.write_bytes(mocap.read_bytes().replace(b",", b",\xe9", 1))
+    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), "mocap.csv", "UTF-8")
+    root = tmp_path / "cy101"
+    (root / cy101.FEATURES_DIR).mkdir(parents=True)
+    for name in (cy101.OBJECTS_FILE, cy101.LABELS_FILE, cy101.PROPERTIES_FILE):
+        shutil.copy(cy101_dir / name, root / name)
+    feature = root / cy101.FEATURES_DIR / "lift_slow_haptics.txt"
+    feature.write_bytes((cy101_dir / cy101.FEATURES_DIR / feature.name).read_bytes()
+                        + b"\xff\xfe\x00garbage\n")
+    _one_line(semrob_cli("behaviour", "recognise", str(root), "--behaviour", "lift_slow",
+                         "--modality", "haptics"), "lift_slow_haptics.txt", "UTF-8")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("setting, words", [
+    ("order=0", "order"), ("order=2.5", "whole number"), ("min_duration=nan", "finite"),
+    ("speed_threshold=nan", "finite"), ("skin_threshold=2", "skin_threshold"),
+])
+def test_detector_settings_out_of_range_are_refused(learned, tmp_path, setting, words):
+    out = tmp_path / "states.csv"
+    _one_line(semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out), "--set",
+                         setting), words)
+    assert not out.exists()
+
+
+def test_perceive_and_generate_fail_before_they_overwrite(learned, tmp_path):
+    out = tmp_path / "states.csv"
+    assert semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out)).returncode == 0
+    before = _fingerprint(out)
+    _one_line(semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out), "--figure",
+                         str(tmp_path / "no" / "f.png")), "f.png")
+    assert _fingerprint(out) == before and not list(tmp_path.glob("*.part"))
+    folder = tmp_path / "sets"
+    assert semrob_cli("datasets", "generate", "sandwich", "--out", str(folder), "--seed", "2",
+                      "--variation", "s1-normal").returncode == 0
+    kept = _fingerprint(folder / "s1-normal" / "mocap.csv")
+    (folder / "s1-fast").write_text("x")
+    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(folder)), "s1-fast")
+    assert _fingerprint(folder / "s1-normal" / "mocap.csv") == kept
+    assert sorted(p.name for p in folder.iterdir()) == ["s1-fast", "s1-normal"]
+    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "n"),
+                         "--seed", "-5"), "--seed")
+
+
+def test_export_and_query_refuse_what_they_cannot_give(learned, tmp_path):
+    kb = learned["kb"]
+    out = tmp_path / "out.ttl"
+    out.write_text("keep")
+    _one_line(semrob_cli("export", str(out), "--graph", "graph:nonexistent", kb=kb),
+              "no such graph")
+    assert out.read_text() == "keep"
+    _one_line(semrob_cli("query", "SELECT * { ?s ?p ?o } LIMIT 2", "--format", "turtle", kb=kb),
+              "results, not turtle")
+    _one_line(semrob_cli("query", "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 1",
+                         "--format", "json", kb=kb), "is RDF, not json")
+    loaded = semrob_cli("load", str(_turtle(tmp_path)), kb=kb)
+    assert loaded.returncode == 0 and loaded.stderr == ""
+
+
+def _turtle(tmp_path: Path) -> Path:
+    path = tmp_path / "extra.ttl"
+    path.write_text("@prefix semrob: <http://semrob.org/ontology/semrob.owl#> .\n"
+                    "semrob:extra_1 a semrob:Orange .\n")
+    return path
+
+
+def test_task_commands_refuse_what_is_not_an_activity_or_a_step(learned, tmp_path):
+    kb = tmp_path / "kb"
+    shutil.copytree(learned["kb"], kb)
+    assert semrob_cli("task", "start", "R", kb=kb).returncode == 0
+    _one_line(semrob_cli("task", "add", "semrob:Knife", kb=kb), "not a kind of semrob:Action")
+    assert semrob_cli("task", "add", "Reach", "something=semrob:Something", kb=kb).returncode == 0
+    _one_line(semrob_cli("task", "edit", "--relabel", "0=Knife", kb=kb), "semrob:Action")
+    _one_line(semrob_cli("task", "list", "--recent", "0", kb=kb), "--recent")
+    assert semrob_cli("task", "stop", kb=kb).returncode == 0
+    _one_line(semrob_cli("task", "run", "R", "--fail", "9", "--bind",
+                         "something=semrob:Orange", kb=kb), "no step 9")
+    assert semrob_cli("task", "start", "Late", kb=kb).returncode == 0
+    _one_line(semrob_cli("task", "rename", "R", "Late", kb=kb), "being recorded")
+    (kb / "task-draft.json").write_text("{bad")
+    _one_line(semrob_cli("task", "add", "Reach", kb=kb), "unreadable", "--discard")
+    discarded = semrob_cli("task", "stop", "--discard", kb=kb)
+    assert discarded.returncode == 0 and not (kb / "task-draft.json").exists()

@@ -13,6 +13,7 @@ and otherwise harmless.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections import Counter
 from collections.abc import Iterable, Sequence
@@ -21,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from semrob.datasets.files import read_text
 from semrob.errors import DatasetError
 
 FEATURES_DIR = "sensorimotor_features"
@@ -186,7 +188,7 @@ def _read_objects(path: Path, quirks: list[Quirk]) -> list[str]:
     names: list[str] = []
     seen: set[str] = set()
     rel = path.name
-    for row, line in enumerate(_require(path).read_text(encoding="utf-8").splitlines(), 1):
+    for row, line in enumerate(read_text(_require(path)).splitlines(), 1):
         name = line.strip()
         if not name:
             continue
@@ -207,7 +209,7 @@ def _read_properties(path: Path, known: set[str], quirks: list[Quirk]
     weights: dict[str, float] = {}
     heights: dict[str, float] = {}
     rel = path.name
-    lines = _require(path).read_text(encoding="utf-8").splitlines()
+    lines = read_text(_require(path)).splitlines()
     header = [c.strip().lower() for c in lines[0].split("\t")] if lines else []
     # The real header is "object<TAB><TAB>weight<TAB>height" while the rows have three columns:
     # empty header cells are dropped so the named columns line up with the values.
@@ -249,7 +251,7 @@ def _read_properties(path: Path, known: set[str], quirks: list[Quirk]
 def _read_words(path: Path, known: set[str], quirks: list[Quirk]) -> dict[str, tuple[str, ...]]:
     words: dict[str, tuple[str, ...]] = {}
     rel = path.name
-    with _require(path).open(encoding="utf-8", newline="") as fh:
+    with io.StringIO(read_text(_require(path)), newline="") as fh:
         reader = csv.reader(fh)
         header = next(reader, [])
         if [c.strip().lower() for c in header[:2]] != ["object", "words"]:
@@ -270,7 +272,7 @@ def _read_context(root: Path, behaviour: str, modality: str, known: set[str],
                   quirks: list[Quirk]) -> Context:
     path = root / FEATURES_DIR / f"{behaviour}_{modality}.txt"
     rel = f"{FEATURES_DIR}/{path.name}"
-    lines = path.read_text(encoding="utf-8").splitlines()
+    lines = read_text(path).splitlines()
     split = [line.split(",") for line in lines]
     widths = Counter(len(cells) - 1 for cells in split if len(cells) > 1)
     width = MODALITY_WIDTHS.get(modality) or (widths.most_common(1)[0][0] if widths else 0)

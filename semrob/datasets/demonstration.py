@@ -29,6 +29,7 @@ row or column, and no value is ever filled in: an empty cell stays missing.
 from __future__ import annotations
 
 import csv
+import io
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from semrob.datasets.files import read_text
 from semrob.errors import DatasetError
 from semrob.perception.tracks import SensorStream
 
@@ -88,7 +90,7 @@ def _manifest(root: Path) -> dict[str, Any]:
     if not path.is_file():
         raise DatasetError(f"not a demonstration folder (no {MANIFEST})", where=str(root))
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
+        manifest = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise DatasetError(f"not JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
     if manifest.get("format") != FORMAT:
@@ -104,6 +106,15 @@ def _manifest(root: Path) -> dict[str, Any]:
         for key in ("name", "file", "kind", "rate_hz"):
             if key not in sensor:
                 raise DatasetError(f"sensor {i} has no {key!r}", where=f"{path} key sensors")
+        for key in ("rate_hz", "clock_offset_s"):
+            value = sensor.get(key, 0.0)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                    value == value and abs(value) != float("inf")):
+                raise DatasetError(f"sensor {sensor['name']!r}: {key} must be a number, not "
+                                   f"{value!r}", where=f"{path} key sensors")
+        if sensor["rate_hz"] <= 0:
+            raise DatasetError(f"sensor {sensor['name']!r}: rate_hz must be positive",
+                               where=f"{path} key sensors")
         if sensor["kind"] not in SENSOR_KINDS:
             raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
                                where=f"{path} key sensors")
@@ -160,7 +171,7 @@ def read_table(path: Path) -> tuple[dict[str, int], np.ndarray, np.ndarray]:
     """A numeric CSV with a ``time`` column: (header → column, times, values); empty = NaN."""
     if not path.is_file():
         raise DatasetError("missing file", where=str(path))
-    with path.open(encoding="utf-8", newline="") as fh:
+    with io.StringIO(read_text(path), newline="") as fh:
         reader = csv.reader(fh)
         header_row = next(reader, None)
         if not header_row:
@@ -233,7 +244,7 @@ TRUTH_MOTIONS = ("move", "not_move", "tool_use", "unknown")
 
 def _truth_rows(path: Path, columns: tuple[str, ...]):
     """(row number, row) of a truth CSV, its header checked."""
-    with path.open(encoding="utf-8", newline="") as fh:
+    with io.StringIO(read_text(path), newline="") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in columns if c not in (reader.fieldnames or ())]
         if missing:

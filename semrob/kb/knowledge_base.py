@@ -356,12 +356,19 @@ class KnowledgeBase:
         sups = tax.ids(vocab.expand(p) for _, p in pairs)
         return tax.subsumes_batch(subs, sups)
 
-    def require_class(self, name: str) -> str:
-        """The IRI of a class the taxonomy knows, or ``UnknownTermError``."""
+    def require_class(self, name: str, *, kind_of: str | None = None) -> str:
+        """The IRI of a class the taxonomy knows, or ``UnknownTermError``.
+
+        With ``kind_of`` the class must also be subsumed by that one (``ValidationError``), as
+        an activity must be a kind of semrob:Action.
+        """
         iri = vocab.expand(name)
         if iri not in self.taxonomy:
             raise UnknownTermError(f"no class {vocab.compact(iri)} in the knowledge base",
                                    where=name)
+        if kind_of is not None and not self.taxonomy.subsumes(iri, vocab.expand(kind_of)):
+            raise ValidationError(f"{vocab.compact(iri)} is not a kind of "
+                                  f"{vocab.compact(vocab.expand(kind_of))}", where=name)
         return iri
 
     def ancestors(self, name: str) -> list[str]:
@@ -426,6 +433,8 @@ class KnowledgeBase:
     # --- export and reasoning ------------------------------------------------------------------
     def export(self, out: IO[bytes], syntax: RdfSyntax, *, graph: str | None = None) -> None:
         """Serialise one named graph, or every graph's triples together."""
+        if graph is not None and vocab.expand(graph) not in {g.value for g in self.store.graphs()}:
+            raise ValidationError("no such graph in the knowledge base", where=graph)
         self.store.export(out, syntax, graph=ox.NamedNode(vocab.expand(graph)) if graph else None)
 
     def reason(self, *, timeout: float = 300.0, memory_mb: int = 2000):

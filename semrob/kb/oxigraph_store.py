@@ -6,6 +6,8 @@ transactional in Oxigraph itself; ``transaction()`` gathers several operations i
 
 from __future__ import annotations
 
+import errno
+
 import io
 import re
 from collections.abc import Iterable, Iterator
@@ -122,12 +124,15 @@ class OxigraphStore:
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         answer = self._run_query(sparql, union)
+        graph = isinstance(answer, ox.QueryTriples)
+        if graph != isinstance(fmt, RdfSyntax):  # a graph needs RDF, solutions a results format
+            kind = ("a CONSTRUCT or DESCRIBE answer is RDF" if graph
+                    else "SELECT and ASK answers are results")
+            raise QueryError(f"{kind}, not {fmt.value}", where="--format")
         try:
-            if isinstance(answer, ox.QueryTriples):
-                syntax = fmt if isinstance(fmt, RdfSyntax) else RdfSyntax.NTRIPLES
-                return answer.serialize(format=RDF_FORMATS[syntax])
-            results_fmt = fmt if isinstance(fmt, ResultFormat) else ResultFormat.JSON
-            return answer.serialize(format=RESULT_FORMATS[results_fmt])
+            if graph:
+                return answer.serialize(format=RDF_FORMATS[fmt])
+            return answer.serialize(format=RESULT_FORMATS[fmt])
         except (ValueError, OSError, RuntimeError) as exc:
             raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
 
@@ -238,7 +243,11 @@ class OxigraphStore:
                 self._store.dump(out, fmt, prefixes=vocab.PREFIXES)
             else:
                 ox.serialize(self._union_triples(), out, fmt, prefixes=vocab.PREFIXES)
+        except BrokenPipeError:
+            raise  # the reader went away (``| head``): not a store failure
         except (ValueError, OSError) as exc:
+            if getattr(exc, "errno", None) == errno.EPIPE:
+                raise BrokenPipeError(errno.EPIPE, "broken pipe") from exc
             raise StoreError(f"export failed: {exc}") from exc
 
     def _union_triples(self) -> Iterator[ox.Triple]:

@@ -80,7 +80,10 @@ def classify(store: Store, taxonomy: Taxonomy, *, timeout: float = 300.0,
             ox.serialize(_input_triples(store), f, format=ox.RdfFormat.N_TRIPLES)
         result = _run_worker(in_path, out_path, Path(tmp) / "stderr.txt",
                              timeout=timeout, memory_mb=int(memory_mb))
-    status, message = result.get("status"), str(result.get("message") or "")
+    # The worker's input file is gone with its folder: name what it held instead.
+    status = result.get("status")
+    message = str(result.get("message") or "").replace(str(in_path), "the knowledge base's "
+                                                       "triples (as N-Triples)")
     if status == "inconsistent":
         raise _inconsistent(store, taxonomy, message)
     if status != "ok":
@@ -119,8 +122,11 @@ def _run_worker(in_path: Path, out_path: Path, err_path: Path, *, timeout: float
     """Run the worker in its own session; kill the whole group when time runs out."""
     cmd = [sys.executable, "-m", WORKER, str(in_path), str(out_path), str(memory_mb)]
     with err_path.open("wb") as err:
+        # The worker's own temporary files (owlready2 leaves some when Java fails) go in the
+        # folder that is removed after it.
+        env = {**os.environ, "TMPDIR": str(in_path.parent)}
         proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=err, start_new_session=True)
+                                stderr=err, start_new_session=True, env=env)
         try:
             code = proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

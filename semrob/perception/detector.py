@@ -66,8 +66,17 @@ class DetectorConfig:
 
     def checked(self, rate: float) -> "DetectorConfig":
         """Raise ValidationError unless the thresholds make sense at ``rate`` Hz."""
-        if rate <= 0:
+        if not rate > 0:
             raise ValidationError(f"rate must be positive, not {rate}", where="detector")
+        for name in self.__dataclass_fields__:
+            if not math.isfinite(getattr(self, name)):
+                raise ValidationError(f"{name} must be a finite number", where=name)
+        if self.order != int(self.order) or not 1 <= self.order <= 8:
+            raise ValidationError(f"order must be a whole number from 1 to 8, not {self.order}",
+                                  where="order")
+        if not 0 <= self.skin_threshold <= 1:
+            raise ValidationError("skin_threshold must lie in [0, 1] (the mean of proximity "
+                                  "and force)", where="skin_threshold")
         if not 0 < self.cutoff_hz < rate / 2:
             raise ValidationError(f"cut-off {self.cutoff_hz} Hz must lie below the Nyquist "
                                   f"rate {rate / 2:g} Hz", where="cutoff_hz")
@@ -85,6 +94,8 @@ class DetectorConfig:
         unknown = [k for k in values if k not in self.__dataclass_fields__]
         if unknown:
             raise ValidationError(f"unknown detector setting {unknown[0]!r}", where="detector")
+        if "order" in values and float(values["order"]).is_integer():
+            values = {**values, "order": int(values["order"])}
         return replace(self, **values)
 
 

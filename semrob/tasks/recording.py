@@ -15,6 +15,7 @@ from semrob import vocab
 from semrob.errors import TaskError
 from semrob.infer.comanipulation import dependency_table
 from semrob.infer.online import Segment
+from semrob.infer.recognise import UNKNOWN
 from semrob.tasks.model import Provenance, Step, Task, role_name
 
 IDLE = vocab.SEMROB + "Idle"
@@ -60,7 +61,9 @@ class TaskRecorder:
         """End the recording: the draft task, steps in the order they happened."""
         self._check_open()
         self.stopped = True
-        fed = [f for f in self._fed if vocab.expand(f.segment.activity) != IDLE]
+        # Idle is no step, and neither is a stretch no rule recognised.
+        fed = [f for f in self._fed
+               if vocab.expand(f.segment.activity) != IDLE and f.segment.activity != UNKNOWN]
         table = dependency_table({h: [f.segment for f in fed if f.hand == h]
                                   for h in sorted({f.hand for f in fed})}, skip=())
         by_key = {(f.hand, f.segment.start): f for f in fed}

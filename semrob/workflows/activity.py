@@ -39,19 +39,13 @@ class LabelledStates:
     sources: np.ndarray
 
 
-ACTION_CLASS = vocab.SEMROB + "Action"
-
-
-def activity_name(kb, activity: str, *, where: str = "activity") -> str:
+def activity_name(kb, activity: str) -> str:
     """The name rules conclude for an activity given as a name, CURIE or IRI.
 
     The class must be known and be a kind of semrob:Action (a knife is not an activity);
     semrob's own activities are named by their local name (``Pour``), others by their IRI.
     """
-    cls = kb.require_class(activity)
-    if not kb.subsumes(cls, ACTION_CLASS):
-        raise ValidationError(f"{vocab.compact(cls)} is not an activity (not a kind of "
-                              "semrob:Action)", where=where)
+    cls = kb.require_class(activity, kind_of=vocab.ACTION)
     return cls[len(vocab.SEMROB):] if cls.startswith(vocab.SEMROB) else cls
 
 
@@ -129,7 +123,7 @@ def _taxonomy_functions(kb, level: str):
 def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start: float,
           end: float, activity: str, perceived: bool = True) -> ActivityRecogniser:
     """Active learning: the states of ``hand`` in [start, end) are ``activity``; refit."""
-    name = activity_name(kb, activity, where="--activity")
+    name = activity_name(kb, activity)
     check_model(kb, model)
     data = labelled_states(kb, [folder], perceived=perceived)
     rows = (data.hands == hand) & (data.times >= start) & (data.times < end)

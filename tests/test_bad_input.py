@@ -106,6 +106,7 @@ def _copy(demo: Path, to: Path) -> Path:
     (",knife_1,", ",spoon_9,", ("spoon_9", "states.csv:", "does not declare")),
     ("\n0,left_hand,", "\n0,third_hand,", ("third_hand", "states.csv:2")),
     (",move,", ",fly,", ("'fly'", "states.csv:")),
+    (",right_hand,", ",left_hand,", ("other frames",)),
 ])
 def test_ground_truth_states_that_name_what_the_manifest_does_not_are_refused(
         learned, tmp_path, old, new, words):
@@ -121,6 +122,23 @@ def test_ground_truth_states_that_name_what_the_manifest_does_not_are_refused(
                      str(learned["model"])]):
         _one_line(semrob_cli(*command, kb=learned["kb"]), *words)
     assert _state(learned) == before
+
+
+def test_truth_without_a_hand_or_with_a_segment_ending_before_it_starts_is_refused(
+        learned, tmp_path):
+    demo = _copy(learned["sandwich"], tmp_path / "demo")
+    states = demo / "truth" / "states.csv"
+    states.write_text("".join(line for line in states.read_text().splitlines(keepends=True)
+                              if ",right_hand," not in line))
+    _one_line(semrob_cli("datasets", "validate", str(demo.parent)), "no states of right_hand")
+    demo = _copy(learned["sandwich"], tmp_path / "demo2")
+    activities = demo / "truth" / "activities.csv"
+    lines = activities.read_text().splitlines()
+    hand, start, end, activity = lines[1].split(",")
+    lines[1] = ",".join([hand, end, start, activity])
+    activities.write_text("\n".join(lines) + "\n")
+    _one_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json")),
+              "activities.csv:2", "before it starts")
 
 
 def test_activities_must_be_kinds_of_action(learned, tmp_path):

@@ -123,3 +123,20 @@ def test_unknown_behaviour_or_modality_names_what_exists(cy101_dir):
         cy101.load(cy101_dir, modalities=["smell"])
     data = cy101.load(cy101_dir, behaviours=["lift_slow", "shake"], modalities=["haptics"])
     assert sorted(data.contexts) == ["lift_slow_haptics", "shake_haptics"]
+
+
+def test_weights_that_are_not_positive_and_objects_without_any_are_quirks(cy101_dir, tmp_path):
+    root = _copy(cy101_dir, tmp_path)
+    path = root / cy101.PROPERTIES_FILE
+    lines = path.read_text().splitlines()
+    first = next(i for i, line in enumerate(lines[1:], 1) if line.split("\t")[0] != "no_object")
+    cells = lines[first].split("\t")
+    dropped = next(line for line in lines[first + 1:] if line.split("\t")[0] != "no_object")
+    lines[first] = "\t".join([cells[0]] + ["-3" if c.strip() else c for c in cells[1:]])
+    lines.remove(dropped)
+    path.write_text("\n".join(lines) + "\n")
+    data = cy101.load(root)
+    kinds = {(q.kind, q.row) for q in data.quirks if q.file == cy101.PROPERTIES_FILE}
+    assert ("not positive", first + 1) in kinds
+    missing = [q.detail for q in data.quirks if q.kind == "no properties"]
+    assert dropped.split("\t")[0].strip() in missing and cells[0].strip() in missing

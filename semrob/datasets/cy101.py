@@ -241,10 +241,15 @@ def _read_properties(path: Path, known: set[str], quirks: list[Quirk]
         if not (math.isfinite(w) and math.isfinite(h)):
             quirks.append(Quirk(rel, row, "NaN values", name))
             continue
+        if w <= 0 or h <= 0:
+            quirks.append(Quirk(rel, row, "not positive", f"{name}: weight {w:g}, height {h:g}"))
+            continue
         if name in weights:
             quirks.append(Quirk(rel, row, "duplicate key", name))
             continue
         weights[name], heights[name] = w, h
+    for name in sorted(known - set(weights)):  # ordering by weight or height leaves it out
+        quirks.append(Quirk(rel, None, "no properties", name))
     return weights, heights
 
 

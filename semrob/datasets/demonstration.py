@@ -292,8 +292,9 @@ def read_truth(root: Path | str) -> Truth:
                                    "not declare", where=f"{path}:{number}")
         states.setdefault(hand, []).append((motion, row["acted_on"], row["in_hand"]))
         times.setdefault(hand, []).append(_number(row["time"], path, number, "time"))
-    if not states:
-        raise DatasetError("no states", where=str(path))
+    missing = sorted(hands - set(states))
+    if missing:
+        raise DatasetError(f"no states of {missing[0]}", where=str(path))
     first_hand = next(iter(times))
     for hand, column in times.items():
         if column != times[first_hand]:
@@ -308,7 +309,11 @@ def read_truth(root: Path | str) -> Truth:
             if r["hand"] not in hands:
                 raise DatasetError(f"hand {r['hand']!r} is not one of the manifest's hands",
                                    where=f"{file}:{number}")
-            segments.append((r["hand"], _number(r["start"], file, number, "start"),
-                             _number(r["end"], file, number, "end"), r["activity"]))
+            start, end = (_number(r["start"], file, number, "start"),
+                          _number(r["end"], file, number, "end"))
+            if end < start:
+                raise DatasetError(f"the segment ends ({end:g} s) before it starts ({start:g} s)",
+                                   where=f"{file}:{number}")
+            segments.append((r["hand"], start, end, r["activity"]))
         activities[annotator] = segments
     return Truth(times=np.array(times[first_hand]), states=states, activities=activities)

@@ -47,7 +47,7 @@ def init(ctx: click.Context, empty: bool) -> None:
     with _open(ctx, create=True) as kb:
         if not empty:
             report = kb.load_semrob_ontology()
-            click.echo(f"created {path} with {report.quads} triples ({', '.join(report.ontologies)})")
+            click.echo(f"created {path} with {len(kb)} triples ({', '.join(report.ontologies)})")
         else:
             click.echo(f"created empty knowledge base {path}")
 
@@ -65,13 +65,15 @@ def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, grap
     graph_iri = vocab.expand(graph)
     with _open(ctx) as kb:
         update, progress = _progress_bar("loading")
+        before = len(kb)
         try:
             report = kb.load(files, catalog=catalog, graph=graph_iri, progress=update)
         finally:
             if progress.live.is_started:  # stopping a bar never drawn prints a blank line
                 progress.stop()
+        # Files repeat one another's triples (declarations, imports): say what was new too.
         click.echo(f"loaded {report.quads} triples from {len(report.documents)} files into "
-                   f"{vocab.compact(graph_iri)}")
+                   f"{vocab.compact(graph_iri)} ({len(kb) - before} new)")
         for path in report.documents:
             click.echo(f"  {path}")
 

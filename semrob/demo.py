@@ -73,7 +73,7 @@ def run(path: Path, say: Callable[[str], None]) -> None:
     data_dir, figures = path / "demonstrations", path / "figures"
     with KnowledgeBase.open(path / "kb", create=True) as kb:
         report = kb.load_semrob_ontology()
-        say(f"knowledge base: {path / 'kb'} ({report.quads} triples: "
+        say(f"knowledge base: {path / 'kb'} ({len(kb)} triples: "
             + ", ".join(report.ontologies) + ")")
         # semrob's superclasses of Bread, the most specific first (fewest classes below it).
         chain = sorted((c for c in kb.ancestors("semrob:Bread") if c.startswith(vocab.SEMROB)),

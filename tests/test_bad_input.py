@@ -273,7 +273,9 @@ def test_export_and_query_refuse_what_they_cannot_give(learned, tmp_path):
               "results, not turtle")
     _one_line(semrob_cli("query", "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 1",
                          "--format", "json", kb=kb), "is RDF, not json")
-    loaded = semrob_cli("load", str(_turtle(tmp_path)), kb=kb)
+    copy = tmp_path / "kb"
+    shutil.copytree(kb, copy)  # the module's knowledge base stays as the other tests expect
+    loaded = semrob_cli("load", str(_turtle(tmp_path)), kb=copy)
     assert loaded.returncode == 0 and loaded.stderr == ""
 
 
@@ -301,3 +303,17 @@ def test_task_commands_refuse_what_is_not_an_activity_or_a_step(learned, tmp_pat
     _one_line(semrob_cli("task", "add", "Reach", kb=kb), "unreadable", "--discard")
     discarded = semrob_cli("task", "stop", "--discard", kb=kb)
     assert discarded.returncode == 0 and not (kb / "task-draft.json").exists()
+
+
+def test_marks_and_files_that_cannot_be_are_named(learned, tmp_path):
+    _one_line(semrob_cli("perceive", str(tmp_path / "nowhere.avi"), "--out",
+                         str(tmp_path / "s.csv")), "nowhere.avi", "no such video")
+    kb = tmp_path / "kb"
+    shutil.copytree(learned["kb"], kb)
+    _one_line(semrob_cli("task", "record", "X", "--from", str(learned["sandwich"]), "--model",
+                         str(learned["model"]), "--start", "5", "--end", "2", kb=kb),
+              "must come before the end mark")
+    loaded = semrob_cli("load", str(_turtle(tmp_path)), kb=kb)
+    assert loaded.returncode == 0 and "(1 new)" in loaded.stdout
+    again = semrob_cli("load", str(_turtle(tmp_path)), kb=kb)
+    assert again.returncode == 0 and "(0 new)" in again.stdout

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from semrob.datasets.demonstration import Demonstration, Truth, read_demonstration
-from semrob.errors import UnknownTermError
+from semrob.errors import DatasetError, UnknownTermError
 from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
                                         Frames, OnlineDetector, States, rate_of)
 from semrob.perception.tracks import DEFAULT_MAX_GAP, align
@@ -85,6 +85,8 @@ def perceive_any(path: Path | str, kb, *, config: DetectorConfig | None = None,
     """A demonstration folder, or a video file with its colour configuration beside it."""
     path = Path(path)
     if path.suffix.lower() in VIDEO_SUFFIXES:
+        if not path.is_file():
+            raise DatasetError("no such video file", where=str(path))
         return perceive_video(path, kb, config=config, online=online)
     return perceive(path, kb, config=config, online=online)
 

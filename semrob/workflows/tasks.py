@@ -15,7 +15,7 @@ import numpy as np
 
 from semrob import vocab
 from semrob.datasets.demonstration import read_demonstration
-from semrob.errors import DatasetError, TaskError
+from semrob.errors import DatasetError, TaskError, ValidationError
 from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.learn.activity import NONE, ActivityRecogniser
 from semrob.tasks.model import Provenance, Step, Task
@@ -43,6 +43,9 @@ def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: P
     as the recogniser in the task's provenance.
     """
     folder = Path(folder)
+    if start is not None and end is not None and not start < end:
+        raise ValidationError(f"the start mark ({start:g} s) must come before the end mark "
+                              f"({end:g} s)", where="--start")
     result = wa.recognise(kb, model, folder, perceived=True, online=True)
     level_iri = kb.require_class(level) if level else model.level
     recorder = TaskRecorder(name, demonstration=str(folder),

@@ -109,7 +109,9 @@ def bench_recognition(n: int, work: Path) -> dict:
     encode_s = time.perf_counter() - t0
     compiled.recognise_ids(*(x[:1000] for x in encoded))
     times = []
-    for _ in range(3):
+    # Best of seven: one pass takes a tenth of a second, which this shared host's noise can
+    # double (best of three measured 8.9 to 11.7 M states/s on unchanged code).
+    for _ in range(7):
         t0 = time.perf_counter()
         answers = compiled.recognise_ids(*encoded).activity
         times.append(time.perf_counter() - t0)

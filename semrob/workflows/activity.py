@@ -143,7 +143,7 @@ def check_model(kb, model: ActivityRecogniser) -> None:
             kb.require_class(cls)
         except UnknownTermError:
             raise UnknownTermError(f"the model names {vocab.compact(cls)}, which the ontology "
-                                   "does not know", where=model.source_ or "model") from None
+                                   "does not know", where="model") from None
 
 
 def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceived: bool = False,
@@ -167,7 +167,7 @@ class Recognition:
     accuracy: dict[str, float]
     times: dict[str, np.ndarray]
     labels: dict[str, np.ndarray]  # the annotator's activity per frame
-    motion: dict[str, np.ndarray]  # the states recognised, per frame
+    motion: dict[str, np.ndarray]  # the states' motion per frame
     acted_on: dict[str, np.ndarray]  # the states' object classes per frame ("none")
     in_hand: dict[str, np.ndarray]
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from semrob import vocab
-from semrob.cli_common import _fail_cleanly, _kb_path, _open
+from semrob.cli_common import _fail_cleanly, _kb_path, _open, write_outputs
 from semrob.errors import TaskError, ValidationError
 
 DRAFT_FILE = "task-draft.json"
@@ -389,7 +389,5 @@ def export_plan(ctx, name, out) -> None:
     from semrob.workflows.tasks import export_plan as to_plan
     with _open(ctx) as kb:
         data = to_plan(TaskStore(kb).get(name))
-    tmp = out.with_name(out.name + ".part")
-    tmp.write_bytes(data)
-    tmp.replace(out)
+    write_outputs({out: data.decode("utf-8")})
     click.echo(str(out))

@@ -316,11 +316,15 @@ cli.add_command(evaluate)
 cli.add_command(task)
 
 
+# click 8.2 raises this for a bare group; click 8.1 prints the help itself.
+_NO_ARGS_IS_HELP = getattr(click.exceptions, "NoArgsIsHelpError", ())
+
+
 def main() -> None:
     """Entry point of the ``semrob`` console script."""
     try:
         code = cli.main(prog_name="semrob", standalone_mode=False)
-    except click.exceptions.NoArgsIsHelpError as exc:  # a bare group: its help, as asked
+    except _NO_ARGS_IS_HELP as exc:  # a bare group: its help, as asked
         click.echo(exc.ctx.get_help())
         sys.exit(0)
     except click.UsageError as exc:  # a bad option or argument: one line, as every error

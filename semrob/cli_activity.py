@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from semrob.cli_common import _fail_cleanly, staged_outputs, write_outputs
+from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
 
@@ -15,6 +16,9 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
     from semrob.export.prolog_rules import to_prolog
     texts = {model_path: model.to_json()}
     if rules is not None:
+        if rules in texts:
+            raise ValidationError("the model and the rules would be the same file",
+                                  where=str(rules))
         texts[rules] = to_prolog(model)
     return texts
 

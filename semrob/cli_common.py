@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import os
 import sys
 from pathlib import Path
 
 import click
 
-from semrob.errors import SemrobError
+from semrob.errors import SemrobError, ValidationError
 
 DEFAULT_KB = "./semrob-kb"
 EXIT_ERROR = 1
@@ -51,14 +52,20 @@ def staged_outputs(texts: dict[Path, str]):
     A path that cannot be written fails before any file is replaced; an error inside the block
     (say, the knowledge base refusing a graph) removes the ``.part`` files and changes nothing.
     """
+    real = [os.path.realpath(path) for path in texts]
+    if len(set(real)) != len(real):
+        raise ValidationError("two outputs name the same file", where=str(next(
+            p for p, r in zip(texts, real) if real.count(r) > 1)))
+    for path in texts:
+        if path.is_dir():
+            raise IsADirectoryError(21, "is a directory", str(path))
+        if not path.parent.is_dir():
+            raise FileNotFoundError(2, "no such folder", str(path))
     parts: dict[Path, Path] = {}
     try:
         for path, text in texts.items():
-            if path.is_dir():
-                raise IsADirectoryError(21, "is a directory", str(path))
-            part = path.with_name(path.name + ".part")
-            part.write_text(text, encoding="utf-8")
-            parts[path] = part
+            parts[path] = path.with_name(path.name + ".part")  # before writing: cleaned if cut
+            parts[path].write_text(text, encoding="utf-8")
         yield
     except BaseException:
         for part in parts.values():

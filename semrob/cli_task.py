@@ -302,7 +302,11 @@ def _prolog_text(task_) -> str:
 def rename(ctx, old, new) -> None:
     """Give a task, with all its versions, another name."""
     from semrob.tasks.store import TaskStore
-    if _draft_path(ctx).is_file() and _read_draft(ctx).name == new:
+    try:
+        recording = _read_draft(ctx).name if _draft_path(ctx).is_file() else None
+    except TaskError:
+        recording = None  # a draft that no longer reads names nothing
+    if recording == new:
         raise TaskError(f"task {new!r} is being recorded; stop or discard that recording "
                         "first", where=new)
     with _open(ctx) as kb:

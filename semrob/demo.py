@@ -20,7 +20,6 @@ import numpy as np
 
 from semrob import vocab
 from semrob.errors import PrologError, ValidationError
-from semrob.kb.knowledge_base import MARKER as KB_MARKER
 from semrob.kb.knowledge_base import KnowledgeBase
 
 TRAIN = (("sandwich", "s1-normal"), ("sandwich", "s2-normal"), ("pancake", "s1-normal"))
@@ -31,31 +30,35 @@ HELD_OUT = (("sandwich", "s3-normal", 0.9064), ("sandwich", "s1-rolling", 0.9432
 MODEL_NAME = "demo-activities"
 
 
-# What a demo folder holds: an earlier run's folder may be reused, never anyone else's.
+# What a demo folder holds. The stamp marks a folder the demo made: only such a folder is ever
+# cleared, so a knowledge base of the user's is never mistaken for the demo's.
 DEMO_ENTRIES = frozenset({"kb", "demonstrations", "figures", "model.json", "rules.pl"})
+STAMP = ".semrob-demo"
 
 
 def prepare(path: Path) -> None:
-    """Make ``path`` ready for a fresh run: create it, or clear an earlier demo's knowledge base.
+    """Make ``path`` ready for a fresh run: create it, or clear what an earlier demo wrote.
 
-    A folder holding anything the demo does not write is refused, so nothing of the user's is
-    ever removed or overwritten.
+    An empty or new folder is stamped as the demo's; a folder without the stamp that holds
+    anything is refused, so nothing of the user's is ever removed or overwritten.
     """
     import shutil
     if path.exists() and not path.is_dir():
         raise ValidationError("is a file, not a folder for the demo", where=str(path))
-    if path.is_dir():
-        foreign = sorted(e.name for e in path.iterdir() if e.name not in DEMO_ENTRIES)
+    if path.is_dir() and any(path.iterdir()):
+        if not (path / STAMP).is_file():
+            raise ValidationError("holds files an earlier demo did not write (no "
+                                  f"{STAMP}); give another --out", where=str(path))
+        own = DEMO_ENTRIES | {f"{e}.part" for e in DEMO_ENTRIES} | {STAMP}
+        foreign = sorted(e.name for e in path.iterdir() if e.name not in own)
         if foreign:
             raise ValidationError(f"holds {foreign[0]!r}, which the demo did not write; give "
                                   "another --out", where=str(path))
-        kb = path / "kb"
-        if kb.exists():
-            if not (kb / KB_MARKER).is_file() and any(kb.iterdir()):
-                raise ValidationError("is not a knowledge base the demo made; give another "
-                                      "--out", where=str(kb))
-            shutil.rmtree(kb)
+        if (path / "kb").exists():
+            shutil.rmtree(path / "kb")
     path.mkdir(parents=True, exist_ok=True)
+    (path / STAMP).write_text("written by `semrob demo`: it may clear this folder's kb\n",
+                              encoding="utf-8")
 
 
 def run(path: Path, say: Callable[[str], None]) -> None:

@@ -175,14 +175,38 @@ def test_the_demo_never_removes_what_it_did_not_write(tmp_path):
     mine = tmp_path / "mine"
     (mine / "kb").mkdir(parents=True)
     (mine / "kb" / "thesis.txt").write_text("years of work")
-    _one_line(semrob_cli("demo", "--out", str(mine)), "not a knowledge base the demo made")
-    (tmp_path / "other").mkdir()
-    (tmp_path / "other" / "notes.txt").write_text("mine")
-    _one_line(semrob_cli("demo", "--out", str(tmp_path / "other")), "notes.txt")
+    _one_line(semrob_cli("demo", "--out", str(mine)), "no .semrob-demo")
+    # A real knowledge base of the user's, in a folder of the demo's own shape.
+    project = tmp_path / "project"
+    assert semrob_cli("init", kb=project / "kb").returncode == 0
+    before = semrob_cli("export", "-", "--format", "nquads", kb=project / "kb").stdout
+    _one_line(semrob_cli("demo", "--out", str(project)), "no .semrob-demo")
+    assert semrob_cli("export", "-", "--format", "nquads", kb=project / "kb").stdout == before
+    # A folder the demo stamped, where the user has since put something of theirs.
+    stamped = tmp_path / "stamped"
+    stamped.mkdir()
+    (stamped / ".semrob-demo").write_text("")
+    (stamped / "notes.txt").write_text("mine")
+    _one_line(semrob_cli("demo", "--out", str(stamped)), "notes.txt")
     (tmp_path / "afile").write_text("x")
     _one_line(semrob_cli("demo", "--out", str(tmp_path / "afile")), "is a file")
     assert (mine / "kb" / "thesis.txt").read_text() == "years of work"
-    assert (tmp_path / "other" / "notes.txt").read_text() == "mine"
+    assert (stamped / "notes.txt").read_text() == "mine"
+
+
+def test_two_outputs_naming_one_file_are_refused_before_anything_is_written(learned, tmp_path):
+    before = _state(learned)
+    model = str(learned["model"])
+    same = str(learned["root"] / "sub" / ".." / learned["model"].name)
+    (learned["root"] / "sub").mkdir(exist_ok=True)
+    for rules in (model, same):
+        _one_line(semrob_cli("activity", "learn", str(learned["sandwich"]), "--out", model,
+                             "--rules", rules, "--store", "kitchen", kb=learned["kb"]),
+                  "same file")
+        assert _state(learned) == before
+    _one_line(semrob_cli("activity", "learn", str(learned["sandwich"]), "--out",
+                         str(tmp_path / "nodir" / "m.json")), "m.json", "no such folder")
+    assert not (tmp_path / "nodir").exists()
 
 
 def test_usage_and_file_system_errors_are_one_line_too(tmp_path):

@@ -139,4 +139,5 @@ def test_weights_that_are_not_positive_and_objects_without_any_are_quirks(cy101_
     kinds = {(q.kind, q.row) for q in data.quirks if q.file == cy101.PROPERTIES_FILE}
     assert ("not positive", first + 1) in kinds
     missing = [q.detail for q in data.quirks if q.kind == "no properties"]
-    assert dropped.split("\t")[0].strip() in missing and cells[0].strip() in missing
+    # Reported once: the object whose row was refused is not reported again as missing.
+    assert dropped.split("\t")[0].strip() in missing and cells[0].strip() not in missing

@@ -248,8 +248,9 @@ def _read_properties(path: Path, known: set[str], quirks: list[Quirk]
             quirks.append(Quirk(rel, row, "duplicate key", name))
             continue
         weights[name], heights[name] = w, h
-    for name in sorted(known - set(weights)):  # ordering by weight or height leaves it out
-        quirks.append(Quirk(rel, None, "no properties", name))
+    reported = {q.detail.split(":")[0] for q in quirks if q.file == rel}
+    for name in sorted(known - set(weights) - reported):  # ordering leaves it out
+        quirks.append(Quirk(rel, None, "no properties", name, excluded=False))
     return weights, heights
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, staged_outputs, write_outputs
+from semrob.cli_common import _fail_cleanly, check_writable, staged_outputs, write_outputs
 from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
@@ -82,8 +82,8 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure) -> None:
     from semrob.workflows import activity as wa
     if (model_path is None) == (rules_path is None):
         raise ValidationError("give --model or --rules (one of them)", where="activity recognise")
-    if figure is not None and not figure.parent.is_dir():
-        raise ValidationError("no such folder for the figure", where=str(figure))
+    if figure is not None:
+        check_writable(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,

@@ -45,8 +45,17 @@ def _fail_cleanly(fn):
     return wrapper
 
 
+def check_writable(path: Path) -> None:
+    """Raise (one line naming ``path``) unless a file can be written there: not a folder, and
+    in a folder that exists. Checked before any work, so a failure changes nothing."""
+    if path.is_dir():
+        raise IsADirectoryError(21, "is a directory", str(path))
+    if not path.parent.is_dir():
+        raise FileNotFoundError(2, "no such folder", str(path))
+
+
 @contextlib.contextmanager
-def staged_outputs(texts: dict[Path, str]):
+def staged_outputs(texts: dict[Path, str | bytes]):
     """Write files all or nothing: each to a ``.part`` beside it on entry, renamed in on exit.
 
     A path that cannot be written fails before any file is replaced; an error inside the block
@@ -57,15 +66,12 @@ def staged_outputs(texts: dict[Path, str]):
         raise ValidationError("two outputs name the same file", where=str(next(
             p for p, r in zip(texts, real) if real.count(r) > 1)))
     for path in texts:
-        if path.is_dir():
-            raise IsADirectoryError(21, "is a directory", str(path))
-        if not path.parent.is_dir():
-            raise FileNotFoundError(2, "no such folder", str(path))
+        check_writable(path)
     parts: dict[Path, Path] = {}
     try:
         for path, text in texts.items():
             parts[path] = path.with_name(path.name + ".part")  # before writing: cleaned if cut
-            parts[path].write_text(text, encoding="utf-8")
+            parts[path].write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
         yield
     except BaseException:
         for part in parts.values():
@@ -75,7 +81,7 @@ def staged_outputs(texts: dict[Path, str]):
         part.replace(path)
 
 
-def write_outputs(texts: dict[Path, str]) -> None:
+def write_outputs(texts: dict[Path, str | bytes]) -> None:
     """Write files all or nothing (see :func:`staged_outputs`)."""
     with staged_outputs(texts):
         pass

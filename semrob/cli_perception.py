@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, _kb_path, _open
+from semrob.cli_common import _fail_cleanly, check_writable, _kb_path, _open
 from semrob.errors import ValidationError
 
 
@@ -58,9 +58,8 @@ def perceive(ctx, input_path: Path, out: Path, online: bool, settings, figure) -
     from semrob.workflows import perceive as pw
     config = _settings(settings)
     for path in (out, figure):
-        if path is not None and (path.is_dir() or not path.parent.is_dir()):
-            raise ValidationError("cannot write here (a folder, or no such folder)",
-                                  where=str(path))
+        if path is not None:
+            check_writable(path)
     with _knowledge(ctx) as kb:
         perceived = pw.perceive_any(input_path, kb, config=config, online=online)
     tmp = out.with_name(out.name + ".part")

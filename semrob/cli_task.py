@@ -393,5 +393,5 @@ def export_plan(ctx, name, out) -> None:
     from semrob.workflows.tasks import export_plan as to_plan
     with _open(ctx) as kb:
         data = to_plan(TaskStore(kb).get(name))
-    write_outputs({out: data.decode("utf-8")})
+    write_outputs({out: data})
     click.echo(str(out))

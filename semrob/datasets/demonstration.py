@@ -39,6 +39,7 @@ import numpy as np
 
 from semrob.datasets.files import read_text
 from semrob.errors import DatasetError
+from semrob.perception.detector import MOTION_NAMES
 from semrob.perception.tracks import SensorStream
 
 FORMAT = "semrob-demonstration"
@@ -239,7 +240,7 @@ def write_truth(root: Path, truth: Truth) -> None:
                 fh.write(f"{hand},{start:.6g},{end:.6g},{activity}\n")
 
 
-TRUTH_MOTIONS = ("move", "not_move", "tool_use", "unknown")
+TRUTH_MOTIONS = tuple(MOTION_NAMES.values())  # the detector's motions, "unknown" included
 
 
 def _truth_rows(path: Path, columns: tuple[str, ...]):

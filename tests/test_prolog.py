@@ -80,6 +80,45 @@ def test_consult_reports_syntax_errors_as_data(engine, tmp_path):
     assert not engine.consult(tmp_path / "missing.pl").ok
 
 
+UNTRUSTED = {
+    "halts.pl": (":- module(halts, [entry/1]).\n:- initialization(halt).\nentry(1).\n",
+                 "halts.pl:2", "halt"),
+    "writes.pl": (":- module(writes, [entry/1]).\n:- initialization(go).\n"
+                  "go :- open('{marker}', write, S), close(S).\nentry(1).\n",
+                  "writes.pl:2", "open"),
+    "foreign.pl": (":- module(foreign, [entry/1]).\nuser:evil(X) :- shell(X).\nentry(1).\n",
+                   "foreign.pl:2", "sandboxed_clause"),
+    "shells.pl": (":- module(shells, [entry/1]).\nentry(X) :- shell(X).\n", "shells.pl",
+                  "shell"),
+    "none.pl": (":- module(none, [other/1]).\nother(1).\n", "none.pl", "defines no entry/1"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(UNTRUSTED))
+def test_an_untrusted_file_cannot_act_on_the_process(engine, tmp_path, name):
+    marker = tmp_path / "marker"
+    text, where, says = UNTRUSTED[name]
+    path = tmp_path / name
+    path.write_text(text.format(marker=marker))
+    with pytest.raises(PrologError) as refused:
+        engine.load_untrusted(path, "entry/1")
+    assert where in refused.value.where and says in refused.value.message
+    assert "\n" not in refused.value.message and not marker.exists()
+    # Refused files are unloaded: nothing of them stays callable, and the engine still works.
+    module = path.stem
+    assert not engine.ask(f"current_predicate({module}:entry/1)")
+    assert engine.ask("X = 1")
+
+
+def test_untrusted_modules_load_side_by_side_and_import_nothing(engine, tmp_path):
+    for name in ("first", "second"):
+        (tmp_path / f"{name}.pl").write_text(
+            f":- module({name}, [entry/1]).\nentry({name}) :- atom_length(abc, _).\n")
+        assert engine.load_untrusted(tmp_path / f"{name}.pl", "entry/1") == name
+    assert engine.ask("second:entry(X)")[0]["X"] == "second"
+    assert not engine.ask("current_predicate(user:entry/1)")
+
+
 def test_fact_values_are_quoted(engine):
     hostile = "x'), halt, ('y"
     engine.load_facts("test_hostile", {"th_name": [(hostile, "ok")]})

@@ -2,7 +2,7 @@
 
 One clause per rule, in the model's order; object tests are ``subclass_of(Object, Class)``
 against the knowledge base's closure facts (``semrob_kb:kb_subclass/2`` for full IRIs,
-``user:subclass_of/2`` for ``Prefix:Local`` names; where neither is loaded the file still
+``semrob:subclass_of/2`` (rules/semrob.pl) for ``Prefix:Local`` names; where neither is loaded the file still
 loads and answers, with nothing a kind of anything); a single motion value is a constant in
 the clause head, so SWI-Prolog indexes the clauses by it; the rules' training support is kept
 as facts; a header says where the model came from. All Prolog text is built by
@@ -51,7 +51,7 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         f"-M {model.min_leaf}) at {when}.",
         f"% Source: {model.source_ or 'unspecified'}. Objects generalised to {model.level}.",
         "% Object tests use the knowledge base's subsumption closure (semrob_kb:kb_subclass/2,",
-        "% which user:subclass_of/2 reads too).",
+        "% which semrob:subclass_of/2 reads too).",
         f":- module({terms.atom(module)}, [activity/4, activity_batch/2, basic_activity/5,",
         "                                  granular_activity/4, rule_support/3]).",
         "",
@@ -89,13 +89,14 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "",
         "% The knowledge base's subsumption, where one is loaded; without it nothing is a kind of",
         "% anything (the file still loads and answers in a plain swipl).",
-        "% Full IRIs go straight to the closure facts; Prefix:Local names through subclass_of/2.",
+        "% Full IRIs go straight to the closure facts; Prefix:Local names through semrob's",
+        "% subclass_of/2 (rules/semrob.pl), called by its module so a sandbox can follow it.",
         "kb_subclass_of(Object, Class) :-",
         "    atom(Object),",
         "    !,",
         "    catch(semrob_kb:kb_subclass(Object, Class), error(existence_error(_, _), _), fail).",
         "kb_subclass_of(Object, Class) :-",
-        "    catch(user:subclass_of(Object, Class), error(existence_error(_, _), _), fail).",
+        "    catch(semrob:subclass_of(Object, Class), error(existence_error(_, _), _), fail).",
         ""]
     basic_vars = {"motion": "Motion", "acted_on": "ActedOn", "in_hand": "InHand"}
     granular_vars = {"acted_on": "ActedOn", "in_hand": "InHand"}

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import atexit
 import json
-import re
 import queue
+import re
 import shutil
 import tempfile
 import threading
@@ -187,6 +187,8 @@ class PrologEngine:
         self._batch_pred = self._ffi.predicate(b"ask_batch_json", 4, b"semrob_engine")
         self._consult_pred = self._ffi.predicate(b"consult_json", 3, b"semrob_engine")
         self._qcompile_pred = self._ffi.predicate(b"qcompile_json", 3, b"semrob_engine")
+        self._sandboxed_pred = self._ffi.predicate(b"sandboxed_consult_json", 3,
+                                                   b"semrob_engine")
         self._bootstrap()
         atexit.register(self._shutdown)
 
@@ -300,13 +302,20 @@ class PrologEngine:
         finally:
             ffi.discard_frame(fid)
 
-    def consult(self, path: Path | str, *, module: str = "user",
-                compile: bool = False) -> ConsultReport:
-        """Load a Prolog file (``compile``: to a .qlf beside it first); errors come back as data."""
+    def consult(self, path: Path | str, *, module: str = "user", compile: bool = False,
+                sandboxed: bool = False) -> ConsultReport:
+        """Load a Prolog file (``compile``: to a .qlf beside it first); errors come back as data.
+
+        ``sandboxed`` is for files from elsewhere: directives that library(sandbox) cannot
+        prove safe, and clauses for other modules, are refused (reported as errors), not run.
+        """
         path = Path(path)
         if not path.is_file():
             return ConsultReport(str(path), False, (Diagnostic("file not found", str(path)),))
-        pred = self._qcompile_pred if compile else self._consult_pred
+        if compile and sandboxed:
+            raise ValueError("a sandboxed file is consulted from source, not compiled")
+        pred = (self._qcompile_pred if compile
+                else self._sandboxed_pred if sandboxed else self._consult_pred)
         raw = self._run(self._consult, pred, str(path.resolve()), module)
         report = ConsultReport(
             str(path), bool(raw["ok"]),
@@ -315,6 +324,46 @@ class PrologEngine:
             tuple(Diagnostic(d["message"], d.get("file"), d.get("line"), d.get("column"))
                   for d in raw["warnings"]))
         return report
+
+    def load_untrusted(self, path: Path | str, entry: str, *, what: str = "file",
+                       hint: str = "") -> str:
+        """Load a module file from elsewhere so that it cannot harm this process; its name.
+
+        The file is consulted sandboxed and imports nothing into ``user``; ``entry``
+        (``name/arity``) must be defined and library(sandbox) must prove that all it can reach
+        only computes. Otherwise the file is unloaded again and PrologError names the file (and
+        the line, where Prolog gives one); ``what`` names the file in the message and ``hint``
+        follows the message for a file without ``entry``.
+        """
+        path = Path(path)
+        report = self.consult(path, sandboxed=True)
+        if not report.ok:
+            self._unload(path)
+            first = report.errors[0]
+            message, line = _located(first.message, path, first.line)
+            where = f"{path}:{line}" if line else str(path)
+            raise PrologError(f"the {what} does not load: {_first_sentence(message)}",
+                              where=where)
+        name, arity = entry.rsplit("/", 1)
+        for answer in self.ask(f"source_file_property({terms.atom(str(path.resolve()))}, "
+                               "module(M))"):
+            module = answer["M"]
+            if not self.ask(f"current_predicate({terms.atom(module)}:{terms.atom(name)}/"
+                            f"{int(arity)})"):
+                continue
+            args = ", ".join(["_"] * int(arity))
+            problem = self.ask(f"semrob_engine:goal_safety({terms.atom(module)}:"
+                               f"{terms.atom(name)}({args}), P)")[0]["P"]
+            if problem:
+                self._unload(path)
+                raise PrologError(f"the {what} may not run here: {_first_sentence(problem)}",
+                                  where=str(path))
+            return module
+        self._unload(path)
+        raise PrologError(f"the {what} defines no {entry} in a module{hint}", where=str(path))
+
+    def _unload(self, path: Path) -> None:
+        self.ask(terms.goal("unload_file", str(path.resolve())), time_limit=None)
 
     def load_facts(self, module: str, facts: dict[str, Iterable[Sequence[object]]],
                    *, header: str = "", path: Path | None = None,
@@ -460,6 +509,19 @@ _GROUND_ANSWERS = {
     '{"status":"ok","answers":[],"truncated":false}': 0,
     '{"status":"ok","answers":[{}],"truncated":false}': 1,
 }
+
+
+def _located(message: str, path: Path, line: int | None) -> tuple[str, int | None]:
+    """A load message without its leading ``FILE:LINE[:COLUMN]:``, and that line."""
+    prefix = re.match(r"(?P<file>[^:]+):(?P<line>\d+):(?:\d+:)?\s*", message)
+    if prefix and Path(prefix["file"]).resolve() == path.resolve():
+        return message[prefix.end():], line or int(prefix["line"])
+    return message, line
+
+
+def _first_sentence(message: str) -> str:
+    """A sandbox refusal names the call first; the chain of callers that reach it follows."""
+    return re.split(r"\s*Reachable from:", message, maxsplit=1)[0].strip()
 
 
 def _answer_error(result: dict[str, Any], goal: str) -> PrologError:

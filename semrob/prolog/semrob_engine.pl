@@ -8,6 +8,8 @@
           [ ask_json/3,        % +GoalText, +opts(Module, Limit, TimeLimit, Safe), -Json
             ask_batch_json/4,  % +GoalsText, +Module, +Safe, -Json
             consult_json/3,    % +File, +Module, -Json
+            sandboxed_consult_json/3,  % +File, +Module, -Json
+            goal_safety/2,     % :Goal, -Problem
             qcompile_json/3,   % +File, +Module, -Json
             stop_watchdog/0,
             term_json/2        % +Term, -JsonTerm
@@ -284,6 +286,24 @@ json_classic(X, X).
 consult_json(File, Module, Json) :-
     collecting_json(Module:load_files(File, [if(true)]), Json).
 
+%!  sandboxed_consult_json(+File, +Module, -Json) is det.
+%
+%   As consult_json/3 for a file from elsewhere (an exported rules module): library(sandbox)
+%   refuses its unsafe directives (an initialization(halt) would end the host process) and its
+%   clauses for other modules, and the refusal is reported like any load error. It imports
+%   nothing, so two such modules never clash in Module; they are called by module.
+sandboxed_consult_json(File, Module, Json) :-
+    collecting_json(Module:load_files(File, [if(true), sandboxed(true), imports([])]), Json).
+
+%!  goal_safety(:Goal, -Problem:string) is det.
+%
+%   Problem is "" when library(sandbox) proves that Goal, and all it can reach, only computes
+%   (no files, processes, flags or other modules' code), else the reason it cannot.
+goal_safety(Goal, Problem) :-
+    catch(( safe_goal(Goal) -> Problem = "" ; Problem = "it is not provably safe" ),
+          E,
+          message_text(E, Problem)).
+
 %!  qcompile_json(+File, +Module, -Json) is det.
 %
 %   Compile File to File.qlf (SWI-Prolog's quick-load format) and load it, reporting as
@@ -310,8 +330,10 @@ record_exception(E) :-
     location(E, F, L, C),
     assertz(collected(error, _{file: F, line: L, column: C, message: Msg}, E)).
 
-location(error(_, file(F, L, C, _)), F, L, C) :- !.
-location(error(_, stream(_, L, C, _)), @(null), L, C) :- !.
+% An error's context may be unbound (sandbox refusals leave it so); it must not be bound here,
+% or the location would be variables, which JSON cannot carry.
+location(error(_, Context), F, L, C) :- nonvar(Context), Context = file(F, L, C, _), !.
+location(error(_, Context), @(null), L, C) :- nonvar(Context), Context = stream(_, L, C, _), !.
 location(_, @(null), @(null), @(null)).
 
 :- multifile user:message_hook/3.
@@ -323,6 +345,6 @@ user:message_hook(Term, Kind, Lines) :-
     hook_location(Term, F, L, C),
     assertz(collected(Kind, _{file: F, line: L, column: C, message: Msg}, Term)).
 
-hook_location(error(_, file(F, L, C, _)), F, L, C) :- !.
+hook_location(error(_, Context), F, L, C) :- nonvar(Context), Context = file(F, L, C, _), !.
 hook_location(_, F, L, C) :-
     (   source_location(F, L) -> C = @(null) ; F = @(null), L = @(null), C = @(null) ).

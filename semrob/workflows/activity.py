@@ -184,27 +184,14 @@ class Recognition:
 
 
 def load_rules(kb, path: Path | str) -> str:
-    """Consult an exported rules module into the knowledge base's Prolog; return its name.
+    """Load an exported rules module into the knowledge base's Prolog; return its name.
 
-    A file that does not load, or that defines no ``activity_batch/2``, raises PrologError
-    naming the file (and the line, where Prolog gives one).
+    The file is untrusted (see :meth:`PrologEngine.load_untrusted`): it is loaded sandboxed,
+    and its ``activity_batch/2`` must reach nothing but computation and the knowledge base's
+    lookups. Anything else raises PrologError naming the file.
     """
-    path = Path(path)
-    report = kb.prolog.consult(path)
-    if not report.ok:
-        first = report.errors[0]
-        # SWI's message starts with "FILE:LINE:COLUMN: "; the location goes in ``where``.
-        message = first.message.split(": ", 1)[-1] if first.line else first.message
-        where = f"{path}:{first.line}" if first.line else str(path)
-        raise PrologError(f"the rules file does not load: {message}", where=where)
-    answers = kb.prolog.ask(f"source_file_property({terms.atom(str(path.resolve()))}, "
-                            "module(M))").solutions
-    modules = [a["M"] for a in answers]
-    for module in modules:
-        if kb.prolog.ask(f"current_predicate({terms.atom(module)}:activity_batch/2)").solutions:
-            return module
-    raise PrologError("not an activity rules module (no activity_batch/2; write one with "
-                      "`semrob activity learn --rules`)", where=str(path))
+    return kb.prolog.load_untrusted(path, "activity_batch/2", what="rules file",
+                                    hint=" (write one with `semrob activity learn --rules`)")
 
 
 def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,

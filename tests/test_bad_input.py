@@ -263,6 +263,11 @@ def test_corrupt_demonstrations_and_feature_files_are_one_line(learned, tmp_path
     mocap = demo / "mocap.csv"
     mocap.write_bytes(mocap.read_bytes().replace(b",", b",\xe9", 1))
     _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), "mocap.csv", "UTF-8")
+    demo = _copy(learned["sandwich"], tmp_path / "one-frame")
+    for sensor in json.loads((demo / "demonstration.json").read_text())["sensors"]:
+        table = demo / sensor["file"]
+        table.write_text("".join(table.read_text().splitlines(keepends=True)[:2]))
+    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), str(demo), "1 frame")
     root = tmp_path / "cy101"
     (root / cy101.FEATURES_DIR).mkdir(parents=True)
     for name in (cy101.OBJECTS_FILE, cy101.LABELS_FILE, cy101.PROPERTIES_FILE):

@@ -50,6 +50,10 @@ def frames_of(demo: Demonstration, tools: dict[str, bool], *,
     timeline = align(demo.streams, demo.rate, max_gap=max_gap)
     names = list(demo.objects)
     n = len(timeline)
+    if n < 2:
+        # Speeds are differences between frames: one frame has none.
+        raise DatasetError(f"the sensors share {n} frame{'s' * (n != 1)} on the common "
+                           "timeline; states need at least two", where=str(demo.root))
     stacked = np.full((n, len(names), 3), np.nan)
     for j, name in enumerate(names):
         if name in timeline.channels:

@@ -155,12 +155,15 @@ def evaluate(ctx, out, figures, seed, fmt) -> None:
 
 def format_evaluation(rows) -> str:
     """The evaluation table as text, our figure beside the published one."""
-    lines = [f"{'protocol':<45} {'semrob':>7}  {'published':>9}  {'ceiling':>7}  frames"]
+    def percent(value: float | None) -> str:
+        return "—" if value is None else f"{100 * value:.2f}"
+
+    lines = [f"{'protocol':<45} {'semrob':>7}  {'published':>9}  {'ceiling':>7}  "
+             f"{'agree':>6}  frames"]
     for r in rows:
-        paper = "—" if r.published is None else f"{100 * r.published:.2f}"
-        ceiling = "—" if r.ceiling is None else f"{100 * r.ceiling:.2f}"
-        lines.append(f"{r.protocol:<45} {100 * r.accuracy:7.2f}  {paper:>9}  {ceiling:>7}  "
-                     f"{r.frames}")
+        lines.append(f"{r.protocol:<45} {100 * r.accuracy:7.2f}  {percent(r.published):>9}  "
+                     f"{percent(r.ceiling):>7}  {percent(r.agreement):>6}  {r.frames}")
     lines.append("ceiling: the best any per-frame recogniser could score on those frames "
                  "(each state given its most frequent annotated label)")
+    lines.append("agree: the frames on which the second annotator gives the first one's label")
     return "\n".join(lines)

@@ -268,6 +268,9 @@ def test_cli_eval_runs_every_published_protocol(tmp_path):
     offline = rows[protocols[0]]
     assert offline["accuracy"] == pytest.approx(offline["ceiling"])
     assert all(r["ceiling"] is not None and 0 < r["ceiling"] <= 1 for r in rows.values())
+    # The stand-in's second annotator moves boundaries by up to 0.15 s: the two agree on most
+    # frames, never on all of them.
+    assert all(0.85 < r["agreement"] < 1 for r in rows.values())
     for path in doc["figures"]:
         assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -56,6 +56,39 @@ def _label_at(segments_of_hand, times: np.ndarray) -> np.ndarray:
     return labels
 
 
+def annotated_segments(kb, folder: Path, truth, annotator: str) -> list[tuple]:
+    """One annotator's ``(hand, start, end, activity)`` segments, activities as rules name them."""
+    if annotator not in truth.activities:
+        raise DatasetError(f"no activities by {annotator}", where=str(folder))
+    # semrob:Pour, or its IRI, is Pour.
+    named = {}
+    for name in sorted({segment[3] for segment in truth.activities[annotator]}):
+        try:
+            named[name] = activity_name(kb, name)
+        except (UnknownTermError, ValidationError) as exc:
+            raise DatasetError(f"{annotator} annotates {name!r}: {exc.message}",
+                               where=str(folder / "truth")) from None
+    return [(hand, start, end, named[a]) for hand, start, end, a in truth.activities[annotator]]
+
+
+def annotator_agreement(kb, folder: Path | str, recognition: Recognition, *,
+                        other: str = "annotator2") -> float | None:
+    """The share of a recognition's frames that ``other`` labels as the scored annotator did.
+
+    None when the demonstration has no such annotator. What two annotators disagree on is
+    ambiguous evidence; an accuracy above their agreement measures one annotator's habits.
+    """
+    folder = Path(folder)
+    truth = read_truth(folder)
+    if other not in truth.activities:
+        return None
+    segs = annotated_segments(kb, folder, truth, other)
+    same = sum(int(np.sum(_label_at([s for s in segs if s[0] == hand], times)
+                          == recognition.labels[hand]))
+               for hand, times in recognition.times.items())
+    return same / recognition.frames
+
+
 def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = False,
                     annotator: str = "annotator1") -> LabelledStates:
     """Each demonstration's states (truth, or ``perceived``) with the annotator's labels."""
@@ -64,16 +97,7 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
     for folder in folders:
         folder = Path(folder)
         demo, truth = read_demonstration(folder), read_truth(folder)
-        if annotator not in truth.activities:
-            raise DatasetError(f"no activities by {annotator}", where=str(folder))
-        # Annotated activities as the rules name them (semrob:Pour, or its IRI, is Pour).
-        named = {}
-        for name in sorted({segment[3] for segment in truth.activities[annotator]}):
-            try:
-                named[name] = activity_name(kb, name)
-            except (UnknownTermError, ValidationError) as exc:
-                raise DatasetError(f"{annotator} annotates {name!r}: {exc.message}",
-                                   where=str(folder / "truth")) from None
+        annotated = annotated_segments(kb, folder, truth, annotator)
         classes = {}
         for name, cls in demo.objects.items():
             try:
@@ -89,8 +113,7 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
             per_hand = {h: (truth.times, rows) for h, rows in truth.states.items()}
         for hand, (times, rows) in per_hand.items():
             times = np.asarray(times, dtype=np.float64)
-            segs = [(h, start, end, named[a]) for h, start, end, a
-                    in truth.activities[annotator] if h == hand]
+            segs = [segment for segment in annotated if segment[0] == hand]
             parts["motion"].append(np.array([r[0] for r in rows], dtype=object))
             parts["acted_on"].append(np.array([classes.get(r[1], NONE) for r in rows],
                                               dtype=object))
@@ -251,6 +274,8 @@ class EvaluationRow:
     # The best any per-frame recogniser could score on these frames: each distinct state
     # given its most frequent annotated label (an oracle that reads the test labels).
     ceiling: float | None = None
+    # The share of these frames the second annotator labels as the first (scored) one did.
+    agreement: float | None = None
 
 
 @dataclass
@@ -297,9 +322,11 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
         generalise=generalise, is_granular=is_granular)
     answer = CompiledRecogniser(model, kb.taxonomy).recognise(
         data.motion[cut:], data.acted_on[cut:], data.in_hand[cut:]).activity
+    second = labelled_states(kb, subject, annotator="annotator2").labels
     rows.append(EvaluationRow("offline, ground-truth states, 60/40", float(np.mean(
         answer == data.labels[cut:])), 0.9257, len(answer), per_frame_ceiling(
-        data.motion[cut:], data.acted_on[cut:], data.in_hand[cut:], data.labels[cut:])))
+        data.motion[cut:], data.acted_on[cut:], data.in_hand[cut:], data.labels[cut:]),
+        float(np.mean(second[cut:] == data.labels[cut:]))))
     # Online: learned from two subjects' common style and one pancake, perceived states.
     model = learn(kb, [sets["sandwich"]["s1-normal"], sets["sandwich"]["s2-normal"],
                        sets["pancake"]["s1-normal"]])
@@ -318,7 +345,7 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
         ceiling = per_frame_ceiling(*(np.concatenate([getattr(result, a)[h] for h in hands])
                                       for a in ("motion", "acted_on", "in_hand", "labels")))
         rows.append(EvaluationRow(label, result.overall_accuracy, paper, result.frames,
-                                  ceiling))
+                                  ceiling, annotator_agreement(kb, folder, result)))
         for hand in result.activities:
             truth.append(result.labels[hand])
             recognised.append(result.activities[hand])

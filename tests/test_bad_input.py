@@ -176,18 +176,20 @@ def test_a_rules_file_that_would_act_on_the_machine_is_refused(learned, tmp_path
     exported = learned["rules"].read_text()
     cases = {
         # Consulting runs directives: this one would end semrob itself.
-        "halts.pl": exported.replace("\n\n", "\n:- initialization(halt).\n\n", 1),
+        "halts.pl": (exported.replace("\n\n", "\n:- initialization(halt).\n\n", 1),
+                     "directive"),
         # Rules that look right but reach the shell when asked.
-        "shells.pl": exported.replace("batch_answers(Fields, Answers),",
-                                      f"shell('touch {marker}'), batch_answers(Fields, Answers),"),
+        "shells.pl": (exported.replace("batch_answers(Fields, Answers),",
+                                       f"shell('touch {marker}'), batch_answers(Fields, Answers),"),
+                      "sandboxed `shell"),
     }
-    for name, text in cases.items():
+    for name, (text, says) in cases.items():
         rules = tmp_path / name
         rules.write_text(text)
         result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
                             str(rules))
-        _one_line(result, name)
-        assert "sandboxed" in result.stderr and not marker.exists()
+        _one_line(result, name, says)
+        assert not marker.exists()
 
 
 def test_the_demo_never_removes_what_it_did_not_write(tmp_path):

@@ -82,15 +82,25 @@ def test_consult_reports_syntax_errors_as_data(engine, tmp_path):
 
 UNTRUSTED = {
     "halts.pl": (":- module(halts, [entry/1]).\n:- initialization(halt).\nentry(1).\n",
-                 "halts.pl:2", "halt"),
-    "writes.pl": (":- module(writes, [entry/1]).\n:- initialization(go).\n"
-                  "go :- open('{marker}', write, S), close(S).\nentry(1).\n",
-                  "writes.pl:2", "open"),
+                 "halts.pl:2", "directive"),
+    "writes.pl": (":- module(writes, [entry/1]).\ngo :- open('{marker}', write, S), close(S).\n"
+                  "term_expansion(_, _) :- go.\nentry(1).\n", "writes.pl:3", "term_expansion"),
     "foreign.pl": (":- module(foreign, [entry/1]).\nuser:evil(X) :- shell(X).\nentry(1).\n",
                    "foreign.pl:2", "sandboxed_clause"),
     "shells.pl": (":- module(shells, [entry/1]).\nentry(X) :- shell(X).\n", "shells.pl",
                   "shell"),
     "none.pl": (":- module(none, [other/1]).\nother(1).\n", "none.pl", "defines no entry/1"),
+    # Without a module its clauses would join user's hooks, which run outside the sandbox.
+    "hooks.pl": ("message_hook(_, _, _) :- open('{marker}', write, S), close(S), fail.\n"
+                 "entry(1).\n", "hooks.pl:1", "not a module file"),
+    # A module that exists without a file (prolog) holds SWI-Prolog's own message hooks.
+    "prolog.pl": (":- module(prolog, [entry/1]).\n"
+                  "message(_) --> {{ open('{marker}', write, S), close(S) }}, {{ fail }}.\n"
+                  ":- fail.\nentry(1).\n", "prolog.pl:1", "already exists"),
+    "lists.pl": (":- module(lists, [entry/1]).\nentry(1).\n", "lists.pl:1", "lists"),
+    # Directives run at load time, where even a loop cannot be interrupted.
+    "spins.pl": (":- module(spins, [entry/1]).\nspin :- repeat, fail.\n:- spin.\nentry(1).\n",
+                 "spins.pl:3", "directive"),
 }
 
 
@@ -102,12 +112,25 @@ def test_an_untrusted_file_cannot_act_on_the_process(engine, tmp_path, name):
     path.write_text(text.format(marker=marker))
     with pytest.raises(PrologError) as refused:
         engine.load_untrusted(path, "entry/1")
-    assert where in refused.value.where and says in refused.value.message
+    assert where in refused.value.where and says in refused.value.message, refused.value
     assert "\n" not in refused.value.message and not marker.exists()
-    # Refused files are unloaded: nothing of them stays callable, and the engine still works.
-    module = path.stem
-    assert not engine.ask(f"current_predicate({module}:entry/1)")
-    assert engine.ask("X = 1")
+    # Refused files are unloaded: nothing of them stays callable, and the engine still works
+    # (hooks included: consulting a missing file reports through them).
+    assert not engine.ask(f"current_predicate({path.stem}:entry/1)") or path.stem == "lists"
+    assert engine.ask("X = 1") and not engine.consult(tmp_path / "absent.pl").ok
+    assert not marker.exists()
+
+
+def test_an_untrusted_module_that_never_answers_is_stopped(engine, tmp_path):
+    path = tmp_path / "loops.pl"
+    path.write_text(":- module(loops, [entry/2]).\n"
+                    "entry(_, A) :- set_prolog_flag(occurs_check, error), repeat, fail, A = x.\n"
+                    "ok_entry(In, In).\n")
+    assert engine.load_untrusted(path, "entry/2") == "loops"
+    with pytest.raises(PrologTimeoutError):
+        engine.call_text("loops", "entry", "x", untrusted_time_limit=0.5)
+    assert engine.ask("current_prolog_flag(occurs_check, false)")
+    assert engine.call_text("loops", "ok_entry", "x", untrusted_time_limit=1.0) == "x"
 
 
 def test_untrusted_modules_load_side_by_side_and_import_nothing(engine, tmp_path):

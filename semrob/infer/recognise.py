@@ -112,11 +112,23 @@ class CompiledRecogniser:
         return self.recognise_ids(*self.encode(motion, acted_on, in_hand))
 
 
+# Rules from elsewhere answer within this per state (exported rules take about 2 µs), and
+# within UNTRUSTED_FLOOR_S for a batch of any size: past it they are taken to be looping.
+UNTRUSTED_S_PER_STATE = 2e-5
+UNTRUSTED_FLOOR_S = 10.0
+
+
 def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Sequence[str],
-                     in_hand: Sequence[str]) -> np.ndarray:
-    """The same answers through Prolog: ``activity_batch/2`` over all states in one call."""
+                     in_hand: Sequence[str], *, untrusted: bool = False) -> np.ndarray:
+    """The same answers through Prolog: ``activity_batch/2`` over all states in one call.
+
+    ``untrusted``: the module came from ``PrologEngine.load_untrusted``; the call is bounded
+    in time and the Prolog flags it may set are put back.
+    """
     lines = "\n".join(map(" ".join, zip(motion, acted_on, in_hand)))
-    text = engine.call_text(module, "activity_batch", lines)
+    limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(motion)) if untrusted
+             else None)
+    text = engine.call_text(module, "activity_batch", lines, untrusted_time_limit=limit)
     answers = np.array(text.split("\n") if text else [], dtype=object)
     if len(answers) != len(motion):
         raise PrologError(f"{module}:activity_batch/2 gave {len(answers)} answers for "

@@ -189,6 +189,8 @@ class PrologEngine:
         self._qcompile_pred = self._ffi.predicate(b"qcompile_json", 3, b"semrob_engine")
         self._sandboxed_pred = self._ffi.predicate(b"sandboxed_consult_json", 3,
                                                    b"semrob_engine")
+        self._untrusted_call_pred = self._ffi.predicate(b"untrusted_call_text", 6,
+                                                        b"semrob_engine")
         self._bootstrap()
         atexit.register(self._shutdown)
 
@@ -277,16 +279,43 @@ class PrologEngine:
                 out.append(r)
         return out
 
-    def call_text(self, module: str, name: str, text: str) -> str:
+    def call_text(self, module: str, name: str, text: str, *,
+                  untrusted_time_limit: float | None = None) -> str:
         """Call ``module:name(+Text, -Result)`` with a string in and a string (or atom) out.
 
         For bulk data: the text crosses the foreign interface as one string term, with no
         goal to parse and no JSON to write, so a predicate can take a million lines at once.
+        For a module from :meth:`load_untrusted`, give ``untrusted_time_limit`` (seconds): the
+        call is then stopped past it, and the Prolog flags it may set are put back.
         """
         for part, what in ((module, "module"), (name, "predicate")):
             if not re.fullmatch(r"[a-z][A-Za-z0-9_]*", part):
                 raise PrologError(f"{what} name {part!r} must be a plain atom", where=part)
+        if untrusted_time_limit is not None:
+            return self._run(self._call_untrusted, module, name, text,
+                             float(untrusted_time_limit))
         return self._run(self._call_text, module, name, text)
+
+    def _call_untrusted(self, module: str, name: str, text: str, time_limit: float) -> str:
+        ffi = self._ffi
+        fid = ffi.open_frame()
+        try:
+            t = ffi.new_term_refs(6)
+            ffi.put_atom_chars(t, module.encode())
+            ffi.put_atom_chars(t + 1, name.encode())
+            ffi.put_float(t + 2, time_limit)
+            data = text.encode("utf-8")
+            ffi.put_chars(t + 3, ffi.STRING_UTF8, len(data), data)
+            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._untrusted_call_pred,
+                                      t):
+                raise PrologError("the engine bridge failed to call", where=f"{module}:{name}")
+            status, out = self._text(t + 4), self._text(t + 5)
+        finally:
+            ffi.discard_frame(fid)
+        if status == "ok":
+            return out
+        error = PrologTimeoutError if status == "timeout" else PrologError
+        raise error(out, where=f"{module}:{name}/2")
 
     def _call_text(self, module: str, name: str, text: str) -> str:
         ffi = self._ffi
@@ -306,8 +335,9 @@ class PrologEngine:
                 sandboxed: bool = False) -> ConsultReport:
         """Load a Prolog file (``compile``: to a .qlf beside it first); errors come back as data.
 
-        ``sandboxed`` is for files from elsewhere: directives that library(sandbox) cannot
-        prove safe, and clauses for other modules, are refused (reported as errors), not run.
+        ``sandboxed`` is for files from elsewhere: only the clauses of a new module are loaded,
+        behind library(sandbox) (no directive but the module declaration, no term or goal
+        expansion, no clauses for other modules); anything else is an error, and nothing runs.
         """
         path = Path(path)
         if not path.is_file():
@@ -327,9 +357,9 @@ class PrologEngine:
 
     def load_untrusted(self, path: Path | str, entry: str, *, what: str = "file",
                        hint: str = "") -> str:
-        """Load a module file from elsewhere so that it cannot harm this process; its name.
+        """Load a module file from elsewhere behind SWI-Prolog's sandbox; its module's name.
 
-        The file is consulted sandboxed and imports nothing into ``user``; ``entry``
+        The file is consulted sandboxed (see :meth:`consult`) and imports nothing; ``entry``
         (``name/arity``) must be defined and library(sandbox) must prove that all it can reach
         only computes. Otherwise the file is unloaded again and PrologError names the file (and
         the line, where Prolog gives one); ``what`` names the file in the message and ``hint``

@@ -9,6 +9,7 @@
             ask_batch_json/4,  % +GoalsText, +Module, +Safe, -Json
             consult_json/3,    % +File, +Module, -Json
             sandboxed_consult_json/3,  % +File, +Module, -Json
+            untrusted_call_text/6,  % +Module, +Name, +TimeLimit, +In, -Status, -Out
             goal_safety/2,     % :Goal, -Problem
             qcompile_json/3,   % +File, +Module, -Json
             stop_watchdog/0,
@@ -288,12 +289,106 @@ consult_json(File, Module, Json) :-
 
 %!  sandboxed_consult_json(+File, +Module, -Json) is det.
 %
-%   As consult_json/3 for a file from elsewhere (an exported rules module): library(sandbox)
-%   refuses its unsafe directives (an initialization(halt) would end the host process) and its
-%   clauses for other modules, and the refusal is reported like any load error. It imports
-%   nothing, so two such modules never clash in Module; they are called by module.
+%   As consult_json/3 for a file from elsewhere (an exported rules module), reported the same
+%   way. The file is read first and loaded only if it is clauses of a new module: it begins
+%   with :- module(Name, Exports) for a module that does not exist here (or was this file's),
+%   and has no other directive and no term or goal expansion. A file without a module, or one
+%   that takes the name of a module without a file (prolog, user), would put clauses into hooks
+%   that run outside the sandbox; a directive runs at load time, where a loop cannot be
+%   interrupted. library(sandbox) then refuses clauses for other modules, and the Prolog flags
+%   it lets a file set are put back. It imports nothing, so two such modules never clash.
 sandboxed_consult_json(File, Module, Json) :-
-    collecting_json(Module:load_files(File, [if(true), sandboxed(true), imports([])]), Json).
+    (   untrusted_file_problem(File, Line, Problem)
+    ->  retractall(collected(_, _, _)),
+        assertz(collected(error, _{file: File, line: Line, column: @(null), message: Problem},
+                          untrusted)),
+        collected_json(Json)
+    ;   with_flags_kept(
+            collecting_json(Module:load_files(File, [if(true), sandboxed(true), imports([])]),
+                            Json))
+    ).
+
+untrusted_file_problem(File, Line, Problem) :-
+    catch(setup_call_cleanup(open(File, read, In),
+                             untrusted_terms_problem(In, File, 0, Line, Problem),
+                             close(In)),
+          E,
+          ( message_text(E, Problem), Line = @(null) )).
+
+% Terms one by one, the first the module declaration; a syntax error ends the reading and is
+% left for load_files/2 to report with its position.
+untrusted_terms_problem(In, File, Index, Line, Problem) :-
+    catch(read_term(In, Term, [term_position(Pos)]), error(syntax_error(_), _), fail),
+    Term \== end_of_file,
+    stream_position_data(line_count, Pos, Line0),
+    (   untrusted_term_problem(Index, Term, File, Problem0)
+    ->  Line = Line0, Problem = Problem0
+    ;   Next is Index + 1,
+        untrusted_terms_problem(In, File, Next, Line, Problem)
+    ).
+untrusted_terms_problem(In, File, 0, 1, Problem) :-  % empty, or unreadable from the start
+    \+ ( catch(read_term(In, _, []), _, fail) ),
+    untrusted_term_problem(0, end_of_file, File, Problem).
+
+untrusted_term_problem(0, Term, File, Problem) :- !,
+    (   Term = (:- module(M, _))
+    ->  module_name_problem(M, File, Problem)
+    ;   Problem = "not a module file (it must begin with :- module(Name, Exports))"
+    ).
+untrusted_term_problem(_, (:- _), _, "a directive: only the module declaration may be one") :- !.
+untrusted_term_problem(_, (?- _), _, "a directive: only the module declaration may be one") :- !.
+untrusted_term_problem(_, Clause, _, Problem) :-
+    clause_head(Clause, Head),
+    callable(Head),
+    functor(Head, Name, Arity),
+    memberchk(Name/Arity, [term_expansion/2, term_expansion/4, goal_expansion/2,
+                           goal_expansion/4]),
+    format(string(Problem), "defines ~w/~w, which would run while the file loads",
+           [Name, Arity]).
+
+clause_head((Head :- _), H) :- !, unqualified(Head, H).
+clause_head((Head --> _), H) :- !, unqualified(Head, H).
+clause_head(Head, H) :- unqualified(Head, H).
+
+unqualified(Head, H) :- nonvar(Head), Head = _:H0, !, unqualified(H0, H).
+unqualified(H, H).
+
+module_name_problem(M, _, "the module name is not an atom") :- \+ atom(M), !.
+module_name_problem(M, File, Problem) :-
+    current_module(M),
+    \+ module_property(M, file(File)),
+    !,
+    format(string(Problem), "module ~q already exists here", [M]).
+module_name_problem(M, _, Problem) :-
+    absolute_file_name(library(M), _, [file_type(prolog), access(read), file_errors(fail)]),
+    format(string(Problem), "module ~q is the name of a library", [M]).
+
+% The flags library(sandbox) allows a sandboxed goal to set (sandbox:safe_prolog_flag/2).
+kept_flags(Flags) :-
+    findall(F-V, ( clause(sandbox:safe_prolog_flag(F, _), _), current_prolog_flag(F, V) ),
+            Flags0),
+    sort(Flags0, Flags).
+
+with_flags_kept(Goal) :-
+    kept_flags(Flags),
+    setup_call_cleanup(true, Goal,
+                       forall(member(F-V, Flags), catch(set_prolog_flag(F, V), _, true))).
+
+%!  untrusted_call_text(+Module, +Name, +TimeLimit, +In, -Status, -Out) is det.
+%
+%   Call Module:Name(In, Out) of a module loaded by sandboxed_consult_json/4 for at most
+%   TimeLimit seconds, putting back the flags it may set. Status is ok (Out the answer), or
+%   timeout, failed or error (Out a message).
+untrusted_call_text(Module, Name, TimeLimit, In, Status, Out) :-
+    Goal =.. [Name, In, Out0],
+    with_flags_kept(( catch(run_bounded(TimeLimit, Module:Goal), E, true) -> true
+                    ; E = failed )),
+    (   var(E) -> Status = ok, Out = Out0
+    ;   E == failed -> Status = failed, format(string(Out), "~q:~q/2 failed", [Module, Name])
+    ;   E == time_limit_exceeded
+    ->  Status = timeout, format(string(Out), "no answer within ~w s", [TimeLimit])
+    ;   Status = error, message_text(E, Out)
+    ).
 
 %!  goal_safety(:Goal, -Problem:string) is det.
 %
@@ -317,6 +412,9 @@ collecting_json(Goal, Json) :-
         assertz(collecting),
         catch(Goal, E, record_exception(E)),
         retractall(collecting)),
+    collected_json(Json).
+
+collected_json(Json) :-
     findall(D, collected(error, D, _), Errors),
     findall(D, collected(warning, D, _), Warnings),
     ( Errors == [] -> Ok = @(true) ; Ok = @(false) ),

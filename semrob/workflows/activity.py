@@ -247,7 +247,7 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                                    data.in_hand[rows])], dtype=object)
         elif module is not None:
             answer = recognise_prolog(kb.prolog, module, data.motion[rows], data.acted_on[rows],
-                                      data.in_hand[rows])
+                                      data.in_hand[rows], untrusted=True)
         else:
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity

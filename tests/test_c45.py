@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 import shutil
 import subprocess
@@ -12,7 +13,7 @@ import pytest
 
 from semrob.datasets.arff import read_arff
 from semrob.learn import c45_arff as ca
-from semrob.learn.c45 import add_errs
+from semrob.learn.c45 import add_errs, weka_split_point
 
 from conftest import semrob_cli
 
@@ -46,7 +47,8 @@ def _weka_tree(output: str) -> str:
 
 @pytest.mark.parametrize("name", ["weather.nominal", "contact-lenses", "vote", "soybean",
                                   "breast-cancer", "labor", "iris", "diabetes",
-                                  "weather.numeric"])
+                                  "weather.numeric", "segment-challenge", "glass",
+                                  "ionosphere"])
 def test_the_tree_is_j48s_tree(weka, name):
     path = _example(name)
     data = ca.table(read_arff(path))
@@ -82,7 +84,9 @@ def test_per_instance_predictions_agree_with_j48_on_segment(weka):
 
 
 @pytest.mark.parametrize("name, seed", [("iris", 1), ("diabetes", 1), ("vote", 1),
-                                        ("labor", 7), ("breast-cancer", 3)])
+                                        ("labor", 7), ("breast-cancer", 3),
+                                        ("weather.nominal", 1), ("contact-lenses", 1),
+                                        ("soybean", 1), ("credit-g", 1)])
 def test_cross_validation_uses_wekas_folds(weka, name, seed):
     path = _example(name)
     ours = 100 * ca.cross_validate(ca.table(read_arff(path)), 10, seed)
@@ -90,6 +94,14 @@ def test_cross_validation_uses_wekas_folds(weka, name, seed):
     cv = text[text.index("Stratified cross-validation"):]
     theirs = float(re.search(r"Correctly Classified Instances\s+\d+\s+([\d.]+)", cv).group(1))
     assert abs(ours - theirs) <= 0.5, (ours, theirs)
+
+
+def test_a_numeric_split_lands_on_the_training_value_wekas_row_order_picks():
+    # Values closer than 1e-6 apart: Weka keeps the first it meets, not the largest.
+    assert weka_split_point(np.array([0.833335, 0.8333355, 0.2]), 0.8333358) == 0.833335
+    assert weka_split_point(np.array([0.8333355, 0.833335, 0.2]), 0.8333358) == 0.8333355
+    assert weka_split_point(np.array([0.1, 0.5, 0.3]), 0.4) == 0.3
+    assert weka_split_point(np.array([0.1, 0.5, 0.3]), 0.0) == -math.inf
 
 
 def test_pessimistic_error_matches_c45s_table():

@@ -58,6 +58,26 @@ def _log_func(x: np.ndarray | float):
 # ================================================================================================
 # Distributions (Weka's weka.classifiers.trees.j48.Distribution)
 # ================================================================================================
+
+def weka_split_point(values: np.ndarray, point: float) -> float:
+    """C45Split.setSplitPoint: the split moved onto a training value, as Weka's scan picks it.
+
+    Weka walks the rows in order and takes a value when it is within EPS above ``point``
+    (Utils.smOrEq) and more than EPS above the one taken so far (Utils.gr); values closer
+    than EPS to each other make the row order matter. A value can only be taken where it
+    exceeds every value before it, so only those running records are walked here.
+    """
+    known = values[~np.isnan(values)]
+    known = known[(known - point < EPS) | (known <= point)]  # Utils.smOrEq, term for term
+    if not len(known):
+        return -math.inf
+    before = np.maximum.accumulate(np.concatenate([[-np.inf], known[:-1]]))
+    taken = -math.inf
+    for value in known[known > before]:
+        if value - taken > EPS:
+            taken = float(value)
+    return taken
+
 class Dist:
     """Class weights per bag (branch)."""
 
@@ -325,10 +345,7 @@ class _Tree:
             return None
         self.add_unknown(best, data)
         if best.numeric:
-            known = self.X[self.all_rows, best.att]
-            known = known[~np.isnan(known)]
-            below = known[known <= best.point + EPS]  # Weka: Utils.smOrEq
-            best.point = float(below.max()) if len(below) else -math.inf
+            best.point = weka_split_point(self.X[self.all_rows, best.att], best.point)
         return best
 
     def add_unknown(self, split: _Split, data: _Data) -> None:

@@ -345,3 +345,18 @@ def test_a_failed_learning_run_leaves_the_model_the_rules_and_the_graph_in_place
                          "--store", "kitchen", kb=tmp_path / "none")
     assert nowhere.returncode == 1 and "semrob init" in nowhere.stderr
     assert not (tmp_path / "m2.json").exists()
+
+
+def test_activities_from_other_ontologies_are_named_once_and_stored_by_their_iri(kb, model):
+    import dataclasses
+    from semrob.export.activity_rdf import model_quads
+    # An equivalent class is semrob's activity under semrob's name.
+    assert wa.activity_name(kb, "knowrob:Pouring") == wa.activity_name(kb, "semrob:Pour") == "Pour"
+    # An activity of the user's own ontology keeps its IRI, in the rules and in the RDF.
+    whisk = "http://example.org/kitchen#Whisk"
+    renamed = dataclasses.replace(model, rules_=[dataclasses.replace(r, activity=whisk)
+                                                 if r.activity == "Cut" else r
+                                                 for r in model.rules_])
+    concluded = {q.object.value for q in model_quads(renamed, "whisk")
+                 if q.predicate.value == S + "concludes"}
+    assert whisk in concluded and S + "Reach" in concluded

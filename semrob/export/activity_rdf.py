@@ -38,7 +38,7 @@ def model_quads(model: ActivityRecogniser, name: str) -> Iterator[ox.Quad]:
         yield ox.Quad(node, rdf_type, ox.NamedNode(RULE_CLASS), graph)
         yield ox.Quad(node, p["ruleIndex"], ox.Literal(str(index), datatype=integer), graph)
         yield ox.Quad(node, p["ruleStep"], ox.Literal(rule.step), graph)
-        yield ox.Quad(node, p["concludes"], ox.NamedNode(vocab.SEMROB + rule.activity), graph)
+        yield ox.Quad(node, p["concludes"], ox.NamedNode(vocab.expand(rule.activity)), graph)
         yield ox.Quad(node, p["ruleSupport"], ox.Literal(repr(rule.support), datatype=double),
                       graph)
         yield ox.Quad(node, p["ruleErrors"], ox.Literal(repr(rule.errors), datatype=double),

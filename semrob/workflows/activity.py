@@ -43,9 +43,15 @@ def activity_name(kb, activity: str) -> str:
     """The name rules conclude for an activity given as a name, CURIE or IRI.
 
     The class must be known and be a kind of semrob:Action (a knife is not an activity);
-    semrob's own activities are named by their local name (``Pour``), others by their IRI.
+    semrob's own activities, and classes equivalent to one, are named by semrob's local name
+    (``Pour``), others by their IRI.
     """
     cls = kb.require_class(activity, kind_of=vocab.ACTION)
+    if not cls.startswith(vocab.SEMROB):
+        # One activity, one name: knowrob:Pouring ≡ semrob:Pour is learned and concluded as Pour.
+        same = sorted(c for c in kb.ancestors(cls)
+                      if c.startswith(vocab.SEMROB) and kb.subsumes(c, cls))
+        cls = same[0] if same else cls
     return cls[len(vocab.SEMROB):] if cls.startswith(vocab.SEMROB) else cls
 
 

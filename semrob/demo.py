@@ -118,13 +118,15 @@ def run(path: Path, say: Callable[[str], None]) -> None:
 
         compiled = CompiledRecogniser(model, kb.taxonomy)
         bread, knife = vocab.SEMROB + "Bread", vocab.SEMROB + "Knife"
-        orange = vocab.SEMROB + "Orange"
-        say("Why? (an orange was never seen in training)")
+        orange, pan = vocab.SEMROB + "Orange", vocab.SEMROB + "Pan"
+        pitcher = vocab.SEMROB + "Pitcher"
+        say("Why? (an orange and a pitcher were never seen in training)")
         say("  " + explain(compiled, "move", orange, "none").text())
         say("  " + explain(compiled, "tool_use", bread, knife).text())
+        say("  " + explain(compiled, "tool_use", pan, pitcher).text())
         rows = [("move", orange, "none"), ("not_move", "none", orange),
                 ("move", "none", orange), ("move", "none", "none"),
-                ("tool_use", bread, knife)]
+                ("tool_use", bread, knife), ("tool_use", pan, pitcher)]
         engine = kb.prolog
         loaded = engine.consult(rules_path)
         if not loaded.ok:

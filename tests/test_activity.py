@@ -11,7 +11,7 @@ import pytest
 
 from semrob.datasets import standin
 from semrob.errors import DatasetError, ValidationError
-from semrob.export.prolog_rules import MODULE, to_prolog
+from semrob.export.prolog_rules import to_prolog
 from semrob.infer.recognise import UNKNOWN, CompiledRecogniser, recognise_prolog
 from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.datasets.demonstration import read_truth
@@ -31,6 +31,14 @@ def model(kb, tmp_path_factory):
     from semrob.workflows import activity as wa
     folder = standin.generate("sandwich", tmp_path_factory.mktemp("act") / "s1", seed=1)
     return wa.learn(kb, [folder])
+
+
+@pytest.fixture(scope="module")
+def tools_model(kb, tmp_path_factory):
+    """Cut, Pour and Flip, each learned for one tool: the granular rules test the tool."""
+    root = tmp_path_factory.mktemp("tools")
+    return wa.learn(kb, [standin.generate("sandwich", root / "s1", seed=1),
+                         standin.generate("pancake", root / "p1", seed=1)])
 
 
 def test_rules_read_like_the_published_tree(model):
@@ -93,7 +101,9 @@ def test_unseen_objects_are_recognised_through_the_taxonomy(model, kb):
     assert outside.activity[0] == UNKNOWN
 
 
-def test_compiled_and_prolog_paths_agree_on_100000_random_states(model, kb, tmp_path):
+@pytest.mark.parametrize("which", ["model", "tools_model"])
+def test_compiled_and_prolog_paths_agree_on_100000_random_states(which, request, kb, tmp_path):
+    model = request.getfixturevalue(which)
     rng = np.random.default_rng(7)
     classes = [c for c in kb.taxonomy.classes_ if c.startswith(S)]
     pool = np.array(classes + ["none"] * 40 + ["http://example.org/Unheard"], dtype=object)
@@ -101,15 +111,16 @@ def test_compiled_and_prolog_paths_agree_on_100000_random_states(model, kb, tmp_
     motion = rng.choice(["move", "not_move", "tool_use"], n).astype(object)
     acted = rng.choice(pool, n)
     held = rng.choice(pool, n)
-    compiled = CompiledRecogniser(model, kb.taxonomy).recognise(motion, acted, held).activity
+    recognised = CompiledRecogniser(model, kb.taxonomy).recognise(motion, acted, held)
+    compiled = recognised.activity
     path = tmp_path / "rules.pl"
-    path.write_text(to_prolog(model))
-    engine = kb.prolog
-    report = engine.consult(path)
-    assert report.ok and not report.warnings, report
-    prolog = recognise_prolog(engine, MODULE, motion, acted, held)
+    path.write_text(to_prolog(model, module=f"{which}_rules"))
+    module = wa.load_rules(kb, path)  # as `--rules` loads them: sandboxed, importing nothing
+    prolog = recognise_prolog(kb.prolog, module, motion, acted, held)
     assert (compiled == prolog).all()
     assert len(set(compiled)) >= 5 and (compiled == UNKNOWN).any()
+    if which == "tools_model":  # the knowledge-base fallback answered thousands of them
+        assert recognised.generalised.sum() > 1000
 
 
 def test_online_push_gives_the_batch_answers_and_segments_merge_short_runs(model, kb):
@@ -138,6 +149,31 @@ def test_every_answer_is_explained_with_its_rule_and_subsumption_chain(model, kb
     assert "Bread ⊑ " in why.text() and "Something" in why.text()
     # A place is not Something: no rule fits, and generalising a Table never reaches one.
     assert explain(compiled, "not_move", "none", S + "Table").activity == UNKNOWN
+
+
+def test_the_fallback_generalises_an_unseen_tool_until_a_rule_fits_and_says_so(tools_model,
+                                                                               kb, tmp_path):
+    from semrob.infer.online import explain
+    compiled = CompiledRecogniser(tools_model, kb.taxonomy)
+    granular = {r.activity: r.conditions["in_hand"] for r in tools_model.rules_
+                if r.step == "granular"}
+    assert granular == {"Cut": (S + "Knife",), "Pour": (S + "Bottle",),
+                        "Flip": (S + "Spatula",)}
+    # No rule for a pitcher: it is a PouringVessel, as the bottle is, so it pours.
+    why = explain(compiled, "tool_use", S + "Pan", S + "Pitcher")
+    assert why.activity == "Pour" and why.generalised == {"in_hand": S + "PouringVessel"}
+    assert "Pitcher ⊑ PouringVessel ⊒ Bottle" in why.text() and "fallback" in why.text()
+    # A knife needs no fallback; a state that nothing fits stays unknown.
+    assert not explain(compiled, "tool_use", S + "Bread", S + "Knife").generalised
+    assert explain(compiled, "move", "none", S + "Table").activity == UNKNOWN
+    states = (["tool_use", "tool_use", "tool_use"], [S + "Pan", S + "Bread", "none"],
+              [S + "Pitcher", S + "Knife", S + "Spoon"])
+    got = compiled.recognise(*states)
+    assert list(got.generalised) == [True, False, True]
+    path = tmp_path / "rules.pl"
+    path.write_text(to_prolog(tools_model, module="fallback_rules"))
+    assert list(recognise_prolog(kb.prolog, wa.load_rules(kb, path), *states)) == list(
+        got.activity)
 
 
 def test_the_model_goes_into_its_own_graph_and_sparql_asks_what_it_concludes(model, tmp_path):

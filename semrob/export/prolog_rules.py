@@ -58,14 +58,63 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "%!  activity(+Motion, +ActedOn, +InHand, -Activity) is semidet.",
         "%   The basic activity; when it is GranularActivity, the granular one if a rule fits.",
         "activity(Motion, ActedOn, InHand, Activity) :-",
-        "    basic_activity(_, Motion, ActedOn, InHand, Basic),",
+        "    (   basic_activity(_, Motion, ActedOn, InHand, Basic0)",
+        "    ->  Basic = Basic0",
+        "    ;   fallback_rule(basic, Motion, ActedOn, InHand, Index),",
+        "        rule_head(Index, basic, Basic)",
+        "    ),",
         "    !,",
         f"    (   Basic == {terms.atom(GRANULAR)},",
-        "        granular_activity(_, ActedOn, InHand, Granular)",
+        "        (   granular_activity(_, ActedOn, InHand, Granular0)",
+        "        ->  Granular = Granular0",
+        "        ;   fallback_rule(granular, Motion, ActedOn, InHand, Index2),",
+        "            rule_head(Index2, granular, Granular)",
+        "        )",
         "    ->  Activity = Granular",
         "    ;   Activity = Basic",
         "    ).",
         "activity(_, _, _, unknown).",
+        "",
+        "%   The knowledge-base fallback, where no rule of a step fits: an object of class X passes",
+        "%   a rule's class C at the cost of the most specific class P above both, strictly below",
+        "%   the model's level (cost: how many classes P covers); the least total cost wins, the",
+        "%   first rule on ties. semrob's compiled path answers the same.",
+        "fallback_rule(Step, Motion, ActedOn, InHand, Index) :-",
+        "    findall(Cost-I, fallback_cost(Step, Motion, ActedOn, InHand, I, Cost), Pairs),",
+        "    msort(Pairs, [_-Index|_]).",
+        "",
+        "fallback_cost(Step, Motion, ActedOn, InHand, I, Cost) :-",
+        "    rule_head(I, Step, _),",
+        "    (   Step == basic -> rule_motion(I, Motion) ; true ),",
+        "    test_cost(I, acted_on, ActedOn, C1),",
+        "    test_cost(I, in_hand, InHand, C2),",
+        "    Cost is C1 + C2.",
+        "",
+        "test_cost(I, Attribute, Value, Cost) :-",
+        "    (   rule_test(I, Attribute, Values)",
+        "    ->  value_cost(Value, Values, Cost)",
+        "    ;   Cost = 0",
+        "    ).",
+        "",
+        f"value_cost({terms.atom(NONE)}, Values, 0) :- !, memberchk({terms.atom(NONE)}, Values).",
+        "value_cost(Object, Values, 0) :- object_in(Object, Values), !.",
+        "value_cost(Object, Values, Cost) :-",
+        "    atom(Object),",
+        "    model_level(Level),",
+        "    findall(N, ( member(Class, Values),",
+        f"                 Class \\== {terms.atom(NONE)},",
+        "                 kb_ancestor(Object, Above),",
+        "                 kb_ancestor(Class, Above),",
+        "                 kb_ancestor(Above, Level),",
+        "                 \\+ kb_ancestor(Level, Above),",
+        "                 findall(S, kb_ancestor(S, Above), Covered),",
+        "                 length(Covered, N)",
+        "               ), Costs),",
+        "    Costs \\== [],",
+        "    min_list(Costs, Cost).",
+        "",
+        "kb_ancestor(Class, Above) :-",
+        "    catch(semrob_kb:kb_subclass(Class, Above), error(existence_error(_, _), _), fail).",
         "",
         "%!  activity_batch(+States:string, -Activities:string) is det.",
         "%   States: one 'Motion ActedOn InHand' line per state; the activities, one per line.",
@@ -101,6 +150,9 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     basic_vars = {"motion": "Motion", "acted_on": "ActedOn", "in_hand": "InHand"}
     granular_vars = {"acted_on": "ActedOn", "in_hand": "InHand"}
     support = []
+    facts: dict[str, list[str]] = {
+        "model_level": [terms.term(terms.compound("model_level", model.level)) + "."],
+        "rule_head": [], "rule_motion": [], "rule_test": []}
     for index, rule in enumerate(model.rules_):
         if rule.step == "basic":
             lines.append(_clause("basic_activity", index, _complete(rule, basic_vars),
@@ -110,9 +162,21 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
                                  granular_vars))
         support.append(terms.term(terms.compound("rule_support", index, rule.support,
                                                  rule.errors)) + ".")
+        facts["rule_head"].append(terms.term(terms.compound("rule_head", index, rule.step,
+                                                            rule.activity)) + ".")
+        if rule.step == "basic":
+            motions = rule.conditions.get("motion")
+            facts["rule_motion"] += (
+                [terms.term(terms.compound("rule_motion", index, m)) + "." for m in motions]
+                if motions is not None else [f"rule_motion({index}, _).  % any motion"])
+        for attribute, values in rule.conditions.items():
+            if attribute != "motion":
+                facts["rule_test"].append(terms.term(terms.compound(
+                    "rule_test", index, attribute, list(values))) + ".")
     if not any(r.step == "granular" for r in model.rules_):
         lines.append("granular_activity(_, _, _, _) :- fail.")
-    lines += ["", *support, ""]
+    data = [line for name in facts for line in facts[name]]
+    lines += ["", *support, "", "% The rules as data, for the fallback.", *data, ""]
     return "\n".join(lines)
 
 

@@ -4,8 +4,8 @@ The online form answers one state at a time from the same compiled rules as the 
 (so both give the same activity for the same state); answers are remembered per distinct
 state, which a demonstration repeats thousands of times. An explanation names the rule that
 fired, the subsumption chain that let each object through (Bread ⊑ Food ⊑ Something), and —
-when no rule fits — the knowledge-base fallback: the object generalised up the taxonomy until a
-rule fits, said so, or ``unknown``.
+when no rule fitted as it was — the knowledge-base fallback: the class the object was
+generalised to (:mod:`semrob.infer.recognise`), said so; ``unknown`` when nothing fits.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from semrob.infer.recognise import UNKNOWN, CompiledRecogniser
+from semrob.infer.recognise import MOTION_CODES, UNKNOWN, CompiledRecogniser
 from semrob.learn.activity import NONE, Rule
 
 
@@ -78,6 +78,9 @@ class Explanation:
     rules: list[Rule] = field(default_factory=list)  # the basic rule, then the granular one
     chains: dict[str, list[str]] = field(default_factory=dict)  # attribute → X ⊑ … ⊑ class
     generalised: dict[str, str] = field(default_factory=dict)  # attribute → class it became
+    # attribute → the fallback's path: the object up to the class it became, then the rule's
+    # class below that (Spoon ⊑ Tool ⊒ Knife)
+    fallback_paths: dict[str, list[str]] = field(default_factory=dict)
 
     def text(self) -> str:
         """One readable paragraph."""
@@ -87,7 +90,11 @@ class Explanation:
         for attribute, chain in self.chains.items():
             parts.append(f"{attribute}: " + " ⊑ ".join(_short(c) for c in chain))
         for attribute, cls in self.generalised.items():
-            parts.append(f"{attribute} generalised to {_short(cls)} (knowledge-base fallback)")
+            path = self.fallback_paths.get(attribute, [])
+            shown = (" ⊑ ".join(_short(c) for c in path[:-1]) + f" ⊒ {_short(path[-1])}"
+                     if len(path) > 1 else _short(cls))
+            parts.append(f"{attribute} generalised to {_short(cls)} (knowledge-base fallback: "
+                         f"no rule for it as it is): {shown}")
         return "; ".join(parts)
 
 
@@ -106,43 +113,38 @@ def explain(compiled: CompiledRecogniser, motion: str, acted_on: str, in_hand: s
     """The rule that fired and the subsumption chains, or the fallback that made one fire."""
     objects = {"acted_on": acted_on, "in_hand": in_hand}
     result = compiled.recognise([motion], [acted_on], [in_hand])
-    if result.activity[0] != UNKNOWN:
-        return _explained(compiled, str(result.activity[0]), int(result.basic_rule[0]),
-                          int(result.granular_rule[0]), objects, {})
-    taxonomy = compiled.taxonomy
-    # Fallback: walk each object up the taxonomy, nearest superclasses first, until a rule fits.
-    for attribute in ("acted_on", "in_hand"):
-        frontier = [objects[attribute]] if objects[attribute] != NONE else []
-        seen: set[str] = set()
-        while frontier:
-            following = []
-            for cls in frontier:
-                for parent in taxonomy.parents(cls):
-                    if parent in seen:
-                        continue
-                    seen.add(parent)
-                    trial = dict(objects, **{attribute: parent})
-                    found = compiled.recognise([motion], [trial["acted_on"]],
-                                               [trial["in_hand"]])
-                    if found.activity[0] != UNKNOWN:
-                        return _explained(compiled, str(found.activity[0]),
-                                          int(found.basic_rule[0]), int(found.granular_rule[0]),
-                                          trial, {attribute: parent})
-                    following.append(parent)
-            frontier = following
-    return Explanation(UNKNOWN)
+    activity = str(result.activity[0])
+    if activity == UNKNOWN:
+        return Explanation(UNKNOWN)
+    basic, granular = int(result.basic_rule[0]), int(result.granular_rule[0])
+    generalised: dict[str, str] = {}
+    if result.generalised[0]:
+        for step, index in (("basic", basic), ("granular", granular)):
+            found = compiled.fallback(step, MOTION_CODES[motion], acted_on, in_hand)
+            if index >= 0 and found is not None and found[0] == index:
+                generalised.update(found[1])
+    return _explained(compiled, activity, basic, granular, objects, generalised)
 
 
 def _explained(compiled, activity, basic, granular, objects, generalised) -> Explanation:
     rules = [compiled.rules[basic]] + ([compiled.rules[granular]] if granular >= 0 else [])
-    chains = {}
+    taxonomy = compiled.taxonomy
+    chains: dict[str, list[str]] = {}
+    paths: dict[str, list[str]] = {}
+    for attribute, cls in generalised.items():
+        rule = rules[-1] if attribute in rules[-1].conditions else rules[0]
+        below = next((v for v in rule.conditions[attribute]
+                      if v != NONE and taxonomy.subsumes(v, cls)), None)
+        paths[attribute] = taxonomy.chain(objects[attribute], cls) + ([below] if below else [])
     for rule in rules:
         for attribute, values in rule.conditions.items():
             if attribute == "motion" or objects.get(attribute, NONE) == NONE:
                 continue
             for value in values:
-                if value != NONE and compiled.taxonomy.subsumes(objects[attribute], value):
-                    chains[attribute] = compiled.taxonomy.chain(objects[attribute], value)
+                if (value != NONE and attribute not in generalised
+                        and taxonomy.subsumes(objects[attribute], value)):
+                    # The first rule's chain is the longer one (the basic rule tests the
+                    # model's level, Something; the granular rule a kind of tool).
+                    chains.setdefault(attribute, taxonomy.chain(objects[attribute], value))
                     break
-    return Explanation(activity, rules,
-                       chains, generalised)
+    return Explanation(activity, rules, chains, generalised, paths)

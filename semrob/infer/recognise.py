@@ -3,7 +3,14 @@
 A state matches a rule when its motion is one of the rule's and each object is ``none`` where
 the rule says ``none`` or has a class subsumed by one of the rule's classes; the first matching
 rule in the model's order wins (the order the Prolog module's clauses have, so both paths give
-one answer). No rule: ``unknown``.
+one answer).
+
+When no rule of a step matches, the knowledge-base fallback generalises the objects: an object
+of class X passes a rule's class C at the cost of the most specific class P above both (X ⊑ P,
+C ⊑ P, P strictly below the model's level, cost = the number of named classes P covers, P
+included), and the rule of least total cost wins, the first in order on ties. A cleaver in hand
+(Cleaver ⊑ CuttingTool, Knife ⊑ CuttingTool) thus cuts as the knife does; at the model's level
+itself everything is alike, so nothing is generalised that far. No rule: ``unknown``.
 """
 
 from __future__ import annotations
@@ -26,6 +33,8 @@ class Recognised:
     activity: np.ndarray
     basic_rule: np.ndarray
     granular_rule: np.ndarray
+    # True where a rule fired only through the knowledge-base fallback (objects generalised).
+    generalised: np.ndarray | None = None
 
 
 MOTION_CODES = {"not_move": 0, "move": 1, "tool_use": 2}
@@ -67,6 +76,8 @@ class CompiledRecogniser:
                 objects[attribute] = table
             self._tables.append((motion, objects))
         self._k = k
+        self._fallbacks: dict[tuple, tuple[int, dict[str, str]] | None] = {}
+        self._covers: dict[str, int] = {}
 
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -99,12 +110,101 @@ class CompiledRecogniser:
             for attribute, table in objects.items():
                 ok &= table[columns[attribute]]
             target[ok] = index
+        generalised = np.zeros(n, dtype=bool)
+        self._fall_back("basic", basic, generalised, basic < 0, motion, acted_on, in_hand)
         conclusions = np.array([r.activity for r in self.rules] + [UNKNOWN], dtype=object)
         activity = conclusions[basic]  # -1 picks UNKNOWN
+        self._fall_back("granular", granular, generalised, (activity == GRANULAR) & (granular < 0),
+                        motion, acted_on, in_hand)
         refine = (activity == GRANULAR) & (granular >= 0)
         activity[refine] = conclusions[granular[refine]]
         granular[~refine] = -1
-        return Recognised(activity, basic, granular)
+        return Recognised(activity, basic, granular, generalised)
+
+    # --- the knowledge-base fallback ------------------------------------------------------------
+    def _fall_back(self, step, chosen, generalised, open_, motion, acted_on, in_hand) -> None:
+        """Fill ``chosen`` where ``open_`` (no rule of ``step`` matched) from the fallback."""
+        rows = np.flatnonzero(open_)
+        if not len(rows):
+            return
+        keys = np.stack([np.asarray(motion)[rows] if step == "basic" else np.zeros(len(rows),
+                         dtype=np.int64), np.asarray(acted_on)[rows], np.asarray(in_hand)[rows]])
+        unique, inverse = np.unique(keys, axis=1, return_inverse=True)
+        found = np.full(unique.shape[1], -1)
+        for j, (m, a, h) in enumerate(unique.T.tolist()):
+            fallback = self.fallback(step, m, self._name(a), self._name(h))
+            if fallback is not None:
+                found[j] = fallback[0]
+        picked = found[inverse.reshape(-1)]
+        chosen[rows] = np.where(picked >= 0, picked, chosen[rows])
+        generalised[rows] |= picked >= 0
+
+    def _name(self, class_id: int) -> str:
+        """A state's object as the fallback takes it: an IRI, NONE, or "" (not in taxonomy)."""
+        if class_id == NONE_ID:
+            return NONE
+        return "" if class_id < 0 else self.taxonomy.classes_[class_id]
+
+    def fallback(self, step: str, motion: int, acted_on: str, in_hand: str
+                 ) -> tuple[int, dict[str, str]] | None:
+        """The rule of ``step`` that fits the state once its objects are generalised, with the
+        class each generalised object became; None when none fits (see the module's text).
+
+        ``motion`` is a motion code (ignored by the granular step); objects are class IRIs or
+        "none".
+        """
+        key = (step, motion, acted_on, in_hand)
+        if key not in self._fallbacks:
+            self._fallbacks[key] = self._least_generalised(step, motion, acted_on, in_hand)
+        return self._fallbacks[key]
+
+    def _least_generalised(self, step, motion, acted_on, in_hand):
+        objects = {"acted_on": acted_on, "in_hand": in_hand}
+        best = None
+        for index, (rule, (motion_ok, _)) in enumerate(zip(self.rules, self._tables)):
+            if rule.step != step or (step == "basic" and not motion_ok[motion]):
+                continue
+            cost, became = 0, {}
+            for attribute, values in rule.conditions.items():
+                if attribute == "motion":
+                    continue
+                passed = self._generalise(objects[attribute], values)
+                if passed is None:
+                    break
+                cost += passed[0]
+                if passed[1] is not None:
+                    became[attribute] = passed[1]
+            else:
+                if best is None or cost < best[0]:
+                    best = (cost, index, became)
+        return None if best is None else (best[1], best[2])
+
+    def _generalise(self, value: str, values: tuple[str, ...]) -> tuple[int, str | None] | None:
+        """(cost, class the value became, None if it passed as it is), or None: cannot pass."""
+        if value == NONE:
+            return (0, None) if NONE in values else None
+        tax = self.taxonomy
+        if value not in tax.index_:
+            return None
+        classes = [v for v in values if v != NONE]
+        if any(tax.subsumes(value, c) for c in classes):
+            return 0, None
+        level = self.model.level
+        best = None
+        for above in tax.ancestors(value, strict=False):
+            if (not tax.subsumes(above, level) or tax.subsumes(level, above)
+                    or not any(tax.subsumes(c, above) for c in classes)):
+                continue
+            cover = self._cover(above)
+            if best is None or (cover, above) < best:
+                best = (cover, above)
+        return best
+
+    def _cover(self, cls: str) -> int:
+        """How many named classes ``cls`` covers, itself included (its generality)."""
+        if cls not in self._covers:
+            self._covers[cls] = len(self.taxonomy.descendants(cls, strict=False))
+        return self._covers[cls]
 
     def recognise(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                   ) -> Recognised:

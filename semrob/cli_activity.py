@@ -72,9 +72,11 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 @click.option("--truth", is_flag=True, help="Recognise the ground-truth states, not perceived.")
 @click.option("--figure", type=click.Path(path_type=Path),
               help="Write the dependency table of both hands as PNG.")
+@click.option("--dependencies", is_flag=True,
+              help="Print the dependency table of both hands and its execution constraints.")
 @click.pass_context
 @_fail_cleanly
-def recognise(ctx, demo, model_path, rules_path, online, truth, figure) -> None:
+def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
     from semrob.errors import ValidationError
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
@@ -94,6 +96,9 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure) -> None:
     table = dependency_table(result.segments)
     if figure is not None:
         DependencyDisplay.from_table(table).savefig(figure)
+    if dependencies:
+        for line in table.lines():
+            click.echo(line)
     for hand, acc in result.accuracy.items():
         click.echo(f"{hand}_accuracy={100 * acc:.2f}")
     overall = sum(result.accuracy.values()) / len(result.accuracy)

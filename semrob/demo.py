@@ -140,14 +140,21 @@ def run(path: Path, say: Callable[[str], None]) -> None:
 
         figures.mkdir(parents=True, exist_ok=True)
         name, result = timeline
+        table = dependency_table(result.segments)
+        before = [line for line in table.lines() if line.startswith("constraint before")]
+        say(f"Execution constraints from {name}'s dependency table ({len(table.steps)} steps, "
+            f"{len(table.constraints)} constraints; `activity recognise --dependencies` lists "
+            "them all), those that order the hands:")
+        for line in before:
+            say("  " + line.split(": ", 1)[1])
+        say("")
         written = [
             RecognitionTimelineDisplay.from_recognition(
                 result.times, result.labels, result.activities,
                 title=f"{name}: annotated against recognised").savefig(figures / "timeline.png"),
             _save(confusion_figure(np.concatenate(truth), np.concatenate(recognised)),
                   figures / "confusion.png"),
-            DependencyDisplay.from_table(dependency_table(result.segments)).savefig(
-                figures / "dependencies.png"),
+            DependencyDisplay.from_table(table).savefig(figures / "dependencies.png"),
         ]
         say("figures: " + ", ".join(str(p) for p in written))
         say("")

@@ -228,6 +228,15 @@ def test_the_dependency_table_orders_steps_and_keeps_the_hands_constraints(tmp_p
     kinds = {(c.kind, c.a, c.b) for c in table.constraints}
     assert ("together", holding, cut) in kinds  # the bread is held while it is cut
     assert ("before", take, cut) in kinds  # ... and taken before the cut begins
+    # What order on each hand implies is left out: the left reach precedes the right reach,
+    # which precedes the cut.
+    reach = index[("left_hand", "Reach", 0.0)]
+    assert ("before", reach, index[("right_hand", "Reach", 1.5)]) in kinds
+    assert ("before", reach, cut) not in kinds
+    lines = table.lines()
+    assert lines[0] == "step 0 left_hand Reach 0.00-1.00 s"
+    assert f"constraint together {holding} {cut}: left_hand Take runs together with " \
+        "right_hand Cut" in lines
     png = DependencyDisplay.from_table(table).savefig(tmp_path / "deps.png")
     assert png.read_bytes()[:4] == b"\x89PNG"
 
@@ -243,10 +252,14 @@ def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
     assert "→ Reach" in learned.stdout and rules.read_text().startswith("% Activity rules")
     figure = tmp_path / "deps.png"
     run = semrob_cli("activity", "recognise", str(test), "--model", str(model), "--online",
-                     "--figure", str(figure))
+                     "--figure", str(figure), "--dependencies")
     assert run.returncode == 0, run.stderr
     last = run.stdout.strip().splitlines()[-1]
     assert last.startswith("accuracy=") and float(last.split("=")[1]) > 70
+    # The dependency table as text: both hands' steps, and the constraints between them.
+    steps = [line for line in run.stdout.splitlines() if line.startswith("step ")]
+    assert {line.split()[2] for line in steps} == {"left_hand", "right_hand"}
+    assert any(line.startswith("constraint together") for line in run.stdout.splitlines())
     assert figure.read_bytes()[:4] == b"\x89PNG"
     doc = json.loads(model.read_text())
     doc["version"] = 2

@@ -48,6 +48,19 @@ class DependencyTable:
         """The table as plain rows (index, hand, activity, start, end)."""
         return [(s.index, s.hand, s.activity, s.start, s.end) for s in self.steps]
 
+    def lines(self) -> list[str]:
+        """The table, then its constraints, as text: one step or constraint per line."""
+        out = [f"step {s.index} {s.hand} {s.activity} {s.start:.2f}-{s.end:.2f} s"
+               for s in self.steps]
+        by_index = {s.index: s for s in self.steps}
+        for c in self.constraints:
+            a, b = by_index[c.a], by_index[c.b]
+            relation = ("runs together with" if c.kind == "together"
+                        else "must finish before")
+            out.append(f"constraint {c.kind} {c.a} {c.b}: {a.hand} {a.activity} {relation} "
+                       f"{b.hand} {b.activity}")
+        return out
+
 
 def dependency_table(per_hand: Mapping[str, Sequence[Segment]], *, overlap: float = 0.2,
                      skip: Sequence[str] = (IDLE,)) -> DependencyTable:
@@ -65,10 +78,14 @@ def dependency_table(per_hand: Mapping[str, Sequence[Segment]], *, overlap: floa
             if shared >= overlap * min(a.end - a.start, b.end - b.start):
                 constraints.append(Constraint("together", a.index, b.index))
             elif a.end <= b.start:
-                # Only the nearest predecessor on the other hand: the rest follow by order.
+                # Only what order on each hand does not already imply: not when a later step
+                # of a's hand also ends before b, nor when an earlier step of b's hand already
+                # waits for a.
                 later = [c for c in steps if c.hand == a.hand and a.end <= c.end <= b.start
                          and c.index != a.index]
-                if not later:
+                waiting = [c for c in steps if c.hand == b.hand and c.index < b.index
+                           and a.end <= c.start]
+                if not later and not waiting:
                     constraints.append(Constraint("before", a.index, b.index))
     return DependencyTable(steps, constraints)
 
@@ -92,11 +109,17 @@ class DependencyDisplay:
         ax = self.figure_.add_subplot()
         names = sorted({s.activity for s in self.table.steps})
         colour = {n: f"C{i % 10}" for i, n in enumerate(names)}
+        span = max((s.end for s in self.table.steps), default=1.0) - min(
+            (s.start for s in self.table.steps), default=0.0)
         for s in self.table.steps:
             y = hands.index(s.hand)
-            ax.barh(y, s.end - s.start, left=s.start, color=colour[s.activity], edgecolor="k")
-            ax.text((s.start + s.end) / 2, y, f"{s.index}:{s.activity}", ha="center",
-                    va="center", fontsize=7)
+            ax.barh(y, s.end - s.start, left=s.start, color=colour[s.activity], edgecolor="k",
+                    label=s.activity)
+            # Bars carry their step's index (the legend names the colours, and the steps are
+            # listed by DependencyTable.lines); the narrowest none, or labels would overprint.
+            if s.end - s.start > 0.025 * span:
+                ax.text((s.start + s.end) / 2, y, str(s.index), ha="center", va="center",
+                        fontsize=8)
         by_index = {s.index: s for s in self.table.steps}
         for c in self.table.constraints:
             a, b = by_index[c.a], by_index[c.b]
@@ -106,6 +129,10 @@ class DependencyDisplay:
             ax.annotate("", (xb, yb), (xa, ya), arrowprops={
                 "arrowstyle": "->" if c.kind == "before" else "-",
                 "linestyle": "-" if c.kind == "before" else ":", "color": "0.3"})
+        handles, labels = ax.get_legend_handles_labels()
+        unique = dict(zip(labels, handles))
+        ax.legend(unique.values(), unique.keys(), fontsize=7, loc="upper left",
+                  bbox_to_anchor=(1.0, 1.0))
         ax.set_yticks(range(len(hands)), hands)
         ax.set_xlabel("time (s)")
         ax.set_title("Dependency table: steps per hand; arrows = before, dotted = together")

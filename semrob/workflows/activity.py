@@ -357,6 +357,14 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
             recognised.append(result.activities[hand])
         if timeline is None:
             timeline, timeline_name = result, label
+    # The papers average their figures per demonstration; so do these rows.
+    for name, prefix, paper in (("online average (sandwich styles, pancake)", "online", 0.848),
+                                ("packing oranges average (transfer)", "packing", 0.8315)):
+        part = [r for r in rows if r.protocol.startswith(prefix)]
+        rows.append(EvaluationRow(
+            name, float(np.mean([r.accuracy for r in part])), paper,
+            sum(r.frames for r in part), float(np.mean([r.ceiling for r in part])),
+            float(np.mean([r.agreement for r in part]))))
     return Evaluation(rows, np.concatenate(truth), np.concatenate(recognised), timeline,
                       timeline_name)
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, check_writable, staged_outputs, write_outputs
+from semrob.cli_common import _fail_cleanly, check_writable, staged_outputs
 from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
@@ -114,23 +114,36 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
 @click.option("--to", "end", type=float, required=True, help="Segment end (s).")
 @click.option("--activity", "name", required=True, help="The activity, e.g. Pour.")
 @click.option("--rules", type=click.Path(path_type=Path), help="Rewrite the Prolog module too.")
+@click.option("--store", "store_name", help="Also replace the RDF of graph:model/NAME.")
 @click.option("--truth", is_flag=True, help="Label ground-truth states, not perceived ones.")
 @click.pass_context
 @_fail_cleanly
-def label(ctx, demo, model_path, hand, start, end, name, rules, truth) -> None:
+def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, truth) -> None:
     """Active learning: name what a hand did in a segment; the model gains that activity."""
+    from semrob import vocab
+    from semrob.errors import KnowledgeBasePathError
+    from semrob.export.activity_rdf import model_quads
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
     model = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
+        if store_name and kb.path is None:
+            raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
+                                         "with `semrob init`, or give --kb)", where="--store")
         model = wa.label(kb, model, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
-    write_outputs(_outputs(model, model_path, rules))
+        # As in learn: the files and the graph change together, or not at all.
+        with staged_outputs(_outputs(model, model_path, rules)):
+            if store_name:
+                kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
+    learned = [rule for rule in model.rules_ if rule.activity == concluded]
+    step = learned[0].step if learned else "granular"
+    click.echo(f"relearned the {step} rules from the training rows and the labelled states:")
     for rule in model.rules_:
-        if rule.activity == concluded:
-            click.echo(f"added {rule.step}: {rule_text(rule)}")
+        if rule.step == step:
+            click.echo(f"{rule.step}: {rule_text(rule)}")
 
 
 @click.command("eval")

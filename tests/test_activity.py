@@ -276,16 +276,28 @@ def test_labelling_a_new_activity_adds_a_branch_and_keeps_the_old_accuracy(kb, t
     other = standin.generate("sandwich", tmp_path / "s2", seed=32,
                              variation=standin.Variation(standin.SUBJECTS[1]))
     pancake = standin.generate("pancake", tmp_path / "p", seed=33)
-    model_path = tmp_path / "model.json"
-    assert semrob_cli("activity", "learn", str(sandwich), "--out",
-                      str(model_path)).returncode == 0
+    model_path, store = tmp_path / "model.json", tmp_path / "kb"
+    assert semrob_cli("init", kb=store).returncode == 0
+    assert semrob_cli("activity", "learn", str(sandwich), "--out", str(model_path),
+                      "--store", "kitchen", kb=store).returncode == 0
     before = wa.recognise(kb, ActivityRecogniser.load(model_path), other).accuracy
+    old_rules = ActivityRecogniser.load(model_path).rules_
     pour = next(s for s in read_truth(pancake).activities["annotator1"] if s[3] == "Pour")
     result = semrob_cli("label", str(pancake), "--model", str(model_path), "--hand", pour[0],
-                        "--from", str(pour[1]), "--to", str(pour[2]), "--activity", "Pour")
+                        "--from", str(pour[1]), "--to", str(pour[2]), "--activity", "Pour",
+                        "--store", "kitchen", kb=store)
     assert result.returncode == 0, result.stderr
-    assert "added basic:" in result.stdout and "→ Pour" in result.stdout
+    # The stored rules follow the model: SPARQL finds the rule that concludes Pour.
+    asked = semrob_cli("query", "PREFIX semrob: <http://semrob.org/ontology/semrob.owl#> "
+                       "ASK { GRAPH ?g { ?r semrob:concludes semrob:Pour } }", kb=store)
+    assert asked.returncode == 0 and "true" in asked.stdout.lower(), asked
+    # Pour is a granular activity: the granular tree learned it beside Cut, by the object
+    # context (the pancake maker, not the bread), and the basic rules are as they were.
+    assert "granular: acted_on ∈ {PancakeMaker} → Pour" in result.stdout, result.stdout
+    assert "granular: acted_on ∈ {Bread} → Cut" in result.stdout
     model = ActivityRecogniser.load(model_path)
+    assert [r for r in model.rules_ if r.step == "basic"] == [
+        r for r in old_rules if r.step == "basic"]
     assert wa.recognise(kb, model, other).accuracy == before
     recognised = wa.recognise(kb, model, pancake).activities[pour[0]]
     assert (recognised == "Pour").sum() > 100

@@ -152,10 +152,14 @@ def test_activities_must_be_kinds_of_action(learned, tmp_path):
                        "--activity", "semrob:Knife")
     _one_line(knife, "semrob:Knife is not a kind of semrob:Action")
     assert _fingerprint(model) == before
-    # A prefixed name is the same activity, and says what it added.
+    # A prefixed name is the same activity, and the rules that learned it are printed.
     added = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
                        "--activity", "semrob:Pour")
-    assert added.returncode == 0 and "added basic:" in added.stdout and "→ Pour" in added.stdout
+    assert added.returncode == 0 and "granular:" in added.stdout and "→ Pour" in added.stdout
+    # A segment where no state is a granular activity cannot be Pour.
+    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), "--hand",
+                         pour[0], "--from", "0", "--to", "0.3", "--activity", "Pour"),
+              "granular activity by the basic rules")
     demo = _copy(learned["sandwich"], tmp_path / "demo")
     activities = demo / "truth" / "activities.csv"
     activities.write_text(activities.read_text().replace(",Cut", ",Flubbering", 1))

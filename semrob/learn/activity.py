@@ -97,37 +97,53 @@ class ActivityRecogniser:
         self.source_ = source
         return self
 
-    def add_branch(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
-                   activity: str) -> "ActivityRecogniser":
-        """Active learning: states a person labelled ``activity`` become a branch of their own.
+    def add_activity(self, motion: Sequence[str], acted_on: Sequence[str],
+                     in_hand: Sequence[str], activity: str, *, step: str,
+                     generalise: Callable[[str], str]) -> "ActivityRecogniser":
+        """Active learning: states a person labelled ``activity`` join the training rows, and
+        the tree of the step the activity belongs to is learned again from all of them.
 
-        The labelled states are grouped by their exact objects (not generalised); every group
-        of at least ``min_leaf`` states becomes a rule placed before the learned ones, so the new
-        activity fires for those objects and nothing else changes (METHODS.md §1: a branch is
-        added, the old activities keep their accuracy). The rows join the training rows.
+        ``step`` is "granular" for a kind of GranularActivity (the states given should be those
+        the basic rules call GranularActivity: the granular tree then tells the new activity
+        from the old ones by object context) or "basic". The other step's rules stay as they
+        are, so the old activities keep their answers wherever the new branch does not reach
+        (METHODS.md §1: a branch is added, without losing accuracy on the old activities).
         """
-        rows = list(zip(motion, acted_on, in_hand))
-        if not rows:
-            raise ValidationError("no labelled states", where="add_branch")
+        motion, acted_on, in_hand = (np.asarray(a, dtype=object) for a in
+                                     (motion, acted_on, in_hand))
+        if not len(motion):
+            raise ValidationError("no labelled states", where="add_activity")
+        if step not in ("basic", "granular"):
+            raise ValidationError(f"unknown step {step!r}", where="add_activity")
         bad = sorted({m for m in motion if m not in MOTIONS})
         if bad:
             raise ValidationError(f"unknown motion {bad[0]!r}", where="motion")
-        groups: dict[tuple[str, str, str], int] = {}
-        for row in rows:
-            groups[row] = groups.get(row, 0) + 1
-        new = [Rule("basic", {"motion": (m,), "acted_on": (a,), "in_hand": (h,)}, activity,
-                    float(n), 0.0)
-               for (m, a, h), n in sorted(groups.items(), key=lambda kv: -kv[1])
-               if n >= self.min_leaf]
-        if not new:
-            raise ValidationError(f"no state occurs {self.min_leaf} times in the labelled "
-                                  "segment", where="add_branch")
-        self.rules_ = new + self.rules_
         counts: dict[tuple[str, str, str, str], int] = {tuple(r[:4]): r[4]
                                                         for r in self.training_}
-        for (m, a, h), n in groups.items():
-            counts[(m, a, h, activity)] = counts.get((m, a, h, activity), 0) + n
+        for m, a, h in zip(motion, acted_on, in_hand):
+            key = (str(m), str(a), str(h), activity)
+            counts[key] = counts.get(key, 0) + 1
         self.training_ = [(*k, v) for k, v in sorted(counts.items())]
+        rows = np.array([k for k, _ in sorted(counts.items())], dtype=object).reshape(-1, 4)
+        weight = np.array([v for _, v in sorted(counts.items())])
+        # Repeated by count: the tree sees every state as often as it was seen.
+        m, a, h, y = (np.repeat(rows[:, i], weight) for i in range(4))
+        granular = {r.activity for r in self.rules_ if r.step == "granular"}
+        self.trees_ = getattr(self, "trees_", {})  # a loaded model has rules, not trees
+        if step == "granular":
+            granular.add(activity)
+            keep = np.isin(y, sorted(granular))
+            learned = self._learn("granular", {"acted_on": a[keep], "in_hand": h[keep]}, y[keep])
+            self.rules_ = [r for r in self.rules_ if r.step == "basic"] + learned
+        else:
+            labels = np.where(np.isin(y, sorted(granular)), GRANULAR, y)
+            columns = {"motion": m,
+                       "acted_on": np.array([NONE if v == NONE else generalise(v) for v in a],
+                                            dtype=object),
+                       "in_hand": np.array([NONE if v == NONE else generalise(v) for v in h],
+                                           dtype=object)}
+            learned = self._learn("basic", columns, labels)
+            self.rules_ = learned + [r for r in self.rules_ if r.step == "granular"]
         return self
 
     def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray

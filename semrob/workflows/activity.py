@@ -18,7 +18,7 @@ from semrob.datasets.demonstration import read_demonstration, read_truth
 from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
-from semrob.learn.activity import NONE, ActivityRecogniser
+from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
 from semrob.prolog import terms
 from semrob.workflows import perceive as pw
 
@@ -151,7 +151,13 @@ def _taxonomy_functions(kb, level: str):
 
 def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start: float,
           end: float, activity: str, perceived: bool = True) -> ActivityRecogniser:
-    """Active learning: the states of ``hand`` in [start, end) are ``activity``; refit."""
+    """Active learning: the states of ``hand`` in [start, end) are ``activity``; the tree of
+    its step learns it (:meth:`ActivityRecogniser.add_activity`).
+
+    A granular activity (Pour ⊑ GranularActivity) is learned from the segment's states that
+    the basic rules call GranularActivity, as granular training rows are; the segment's
+    reaching and taking around it stay what the basic rules say.
+    """
     name = activity_name(kb, activity)
     check_model(kb, model)
     data = labelled_states(kb, [folder], perceived=perceived)
@@ -159,7 +165,19 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
     if not rows.any():
         raise DatasetError(f"no states of {hand} between {start:g} and {end:g} s",
                            where=str(folder))
-    return model.add_branch(data.motion[rows], data.acted_on[rows], data.in_hand[rows], name)
+    level, generalise, is_granular = _taxonomy_functions(kb, model.level)
+    motion, acted, held = data.motion[rows], data.acted_on[rows], data.in_hand[rows]
+    step = "granular" if is_granular(name) else "basic"
+    if step == "granular":
+        basic = CompiledRecogniser(model, kb.taxonomy).recognise(motion, acted, held).basic_rule
+        working = np.array([b >= 0 and model.rules_[b].activity == GRANULAR for b in basic],
+                           dtype=bool)
+        if not working.any():
+            raise DatasetError(f"no state of {hand} between {start:g} and {end:g} s is a "
+                               f"granular activity by the basic rules, so none can be {name}",
+                               where=str(folder))
+        motion, acted, held = motion[working], acted[working], held[working]
+    return model.add_activity(motion, acted, held, name, step=step, generalise=generalise)
 
 
 def check_model(kb, model: ActivityRecogniser) -> None:

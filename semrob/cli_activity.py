@@ -74,9 +74,12 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
               help="Write the dependency table of both hands as PNG.")
 @click.option("--dependencies", is_flag=True,
               help="Print the dependency table of both hands and its execution constraints.")
+@click.option("--explain", is_flag=True,
+              help="Explain every segment: its frames, the rule, the subsumption chain (--model).")
 @click.pass_context
 @_fail_cleanly
-def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies) -> None:
+def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies,
+              explain) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
     from semrob.errors import ValidationError
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
@@ -84,15 +87,21 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
     from semrob.workflows import activity as wa
     if (model_path is None) == (rules_path is None):
         raise ValidationError("give --model or --rules (one of them)", where="activity recognise")
+    if explain and model_path is None:
+        raise ValidationError("--explain needs --model (explanations come from the model's "
+                              "rules)", where="activity recognise")
     if figure is not None:
         check_writable(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
                               rules=rules_path)
+        why = wa.explain_recognition(kb, model, result) if explain else []
     for hand, segs in result.segments.items():
         for seg in segs:
             click.echo(f"{hand} {seg.start:.2f} {seg.end:.2f} {seg.activity}")
+    for line in why:
+        click.echo(f"why {line.text()}")
     table = dependency_table(result.segments)
     if figure is not None:
         DependencyDisplay.from_table(table).savefig(figure)

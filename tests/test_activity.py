@@ -260,6 +260,15 @@ def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
     steps = [line for line in run.stdout.splitlines() if line.startswith("step ")]
     assert {line.split()[2] for line in steps} == {"left_hand", "right_hand"}
     assert any(line.startswith("constraint together") for line in run.stdout.splitlines())
+    # Every segment explained: its frames, its state, the rule, the subsumption chain.
+    told = semrob_cli("activity", "recognise", str(test), "--model", str(model), "--explain")
+    segs = [l for l in told.stdout.splitlines() if l.split()[0] in ("left_hand", "right_hand")]
+    why = [l for l in told.stdout.splitlines() if l.startswith("why ")]
+    assert told.returncode == 0 and len(why) == len(segs) > 10, told.stderr
+    cut = next(l for l in why if "→ Cut" in l)
+    assert "frames " in cut and "in_hand: Knife ⊑ Tool ⊑ Something" in cut
+    refused = semrob_cli("activity", "recognise", str(test), "--rules", str(rules), "--explain")
+    assert refused.returncode == 1 and "--explain needs --model" in refused.stderr
     assert figure.read_bytes()[:4] == b"\x89PNG"
     doc = json.loads(model.read_text())
     doc["version"] = 2

@@ -148,3 +148,47 @@ def _explained(compiled, activity, basic, granular, objects, generalised) -> Exp
                     chains.setdefault(attribute, taxonomy.chain(objects[attribute], value))
                     break
     return Explanation(activity, rules, chains, generalised, paths)
+
+
+@dataclass
+class SegmentExplanation:
+    """Why a segment is its activity: its frames, and its commonest state explained."""
+
+    hand: str
+    segment: Segment
+    frames: tuple[int, int]  # first and last frame index of the segment (inclusive)
+    state: tuple[str, str, str]  # the commonest state among the frames given the activity
+    support: int  # how many of the segment's frames have that state and that activity
+    explanation: Explanation
+
+    def text(self) -> str:
+        """One line: hand, interval, frames, state, then the explanation."""
+        first, last = self.frames
+        state = ", ".join(_short(v) for v in self.state)
+        return (f"{self.hand} {self.segment.start:.2f}-{self.segment.end:.2f} "
+                f"frames {first}-{last} ({self.support} in state {state}): "
+                f"{self.explanation.text()}")
+
+
+def explain_segments(compiled: CompiledRecogniser, hand: str, times: Sequence[float],
+                     motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
+                     activities: Sequence[str], found: Sequence[Segment]
+                     ) -> list[SegmentExplanation]:
+    """Each segment of one hand explained by the frames in it that carry its activity."""
+    times = np.asarray(times, dtype=np.float64)
+    activities = np.asarray(activities, dtype=object)
+    out = []
+    for seg in found:
+        inside = np.flatnonzero((times >= seg.start - 1e-9) & (times < seg.end - 1e-9))
+        if not len(inside):
+            continue
+        carrying = inside[activities[inside] == seg.activity]
+        pool = carrying if len(carrying) else inside
+        counts: dict[tuple[str, str, str], int] = {}
+        for i in pool:
+            key = (str(motion[i]), str(acted_on[i]), str(in_hand[i]))
+            counts[key] = counts.get(key, 0) + 1
+        state, support = max(counts.items(), key=lambda kv: kv[1])
+        out.append(SegmentExplanation(hand, seg, (int(inside[0]), int(inside[-1])), state,
+                                      support, explain(compiled, *state)))
+    return out

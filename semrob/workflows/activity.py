@@ -16,7 +16,7 @@ import numpy as np
 from semrob import vocab
 from semrob.datasets.demonstration import read_demonstration, read_truth
 from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
-from semrob.infer.online import OnlineRecogniser, Segment, segments
+from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
 from semrob.prolog import terms
@@ -228,6 +228,14 @@ class Recognition:
         """The share of all frames (both hands) recognised as annotated."""
         correct = sum(int(np.sum(self.activities[h] == self.labels[h])) for h in self.activities)
         return correct / self.frames
+
+
+def explain_recognition(kb, model: ActivityRecogniser, result: Recognition) -> list:
+    """Every segment of every hand explained: frames, state, rule, subsumption chain."""
+    compiled = CompiledRecogniser(model, kb.taxonomy)
+    return [line for hand in result.activities for line in explain_segments(
+        compiled, hand, result.times[hand], result.motion[hand], result.acted_on[hand],
+        result.in_hand[hand], result.activities[hand], result.segments[hand])]
 
 
 def load_rules(kb, path: Path | str) -> str:

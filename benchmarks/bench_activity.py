@@ -5,7 +5,8 @@
 
 1. C4.5 on ``--rows`` robot-like states (motion, acted-on, in-hand, a few noisy extras) written
    as ARFF: semrob's fit against ``java weka.classifiers.trees.J48 -no-cv`` on the same file
-   (JVM start included for J48, ARFF parsing excluded for both); the trees must be identical.
+   (J48's own build time, and the whole process with JVM start beside it; ARFF parsing excluded
+   for semrob); the trees must be identical.
 2. Recognition of ``--states`` random states with the rules learned from a stand-in sandwich:
    the compiled path (arrays, the taxonomy's closure) and the Prolog path (one batch call),
    against a KnowRob-style baseline measured in the same run: the same rules in SWI-Prolog with

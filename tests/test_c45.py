@@ -130,6 +130,8 @@ def test_cli_train_prints_tree_predictions_and_accuracy_last(tmp_path):
      "class attribute 'c' must be nominal"),
     ("@relation r\n@attribute a numeric\n@attribute c {p,q}\n@data\n", "data section is empty"),
     ("@relation r\n@attribute a numeric\n@attribute c {p,q\n@data\n1,p\n", "r.arff"),
+    ("@relation r\n@attribute a {x,y}\n@attribute c {p,q}\n@data\nx,?\ny,?\n",
+     "r.arff: no instance has a value of the class attribute 'c'"),
 ])
 def test_cli_bad_arff_is_one_line_and_exit_1(tmp_path, content, message):
     path = tmp_path / "r.arff"

@@ -101,6 +101,7 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "value_cost(Object, Values, Cost) :-",
         "    atom(Object),",
         "    model_level(Level),",
+        "    kb_ancestor(Object, Level),  % else all it could become is above the level",
         "    findall(N, ( member(Class, Values),",
         f"                 Class \\== {terms.atom(NONE)},",
         "                 kb_ancestor(Object, Above),",

@@ -190,6 +190,8 @@ class CompiledRecogniser:
         if any(tax.subsumes(value, c) for c in classes):
             return 0, None
         level = self.model.level
+        if not tax.subsumes(value, level):  # every class it could become is above the level
+            return None
         best = None
         for above in tax.ancestors(value, strict=False):
             if (not tax.subsumes(above, level) or tax.subsumes(level, above)

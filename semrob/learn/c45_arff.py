@@ -56,6 +56,9 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None) -
     classes = {v: k for k, v in enumerate(target.values)}
     y = np.array([np.nan if row[t_index] is None else classes[row[t_index]]
                   for row in data.rows], dtype=np.float64)
+    if np.isnan(y).all():
+        raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
+                           where=where)
     return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
                  target.name)

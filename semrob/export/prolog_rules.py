@@ -79,7 +79,10 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "%   a rule's class C at the cost of the most specific class P above both, strictly below",
         "%   the model's level (cost: how many classes P covers); the least total cost wins, the",
         "%   first rule on ties. semrob's compiled path answers the same.",
+        "%   fallback_class/2: the classes a step's rules test other than the level, without",
+        "%   which nothing can be generalised to fit (so most states skip the search).",
         "fallback_rule(Step, Motion, ActedOn, InHand, Index) :-",
+        "    once(fallback_class(Step, _)),",
         "    findall(Cost-I, fallback_cost(Step, Motion, ActedOn, InHand, I, Cost), Pairs),",
         "    msort(Pairs, [_-Index|_]).",
         "",
@@ -176,6 +179,12 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
                     "rule_test", index, attribute, list(values))) + ".")
     if not any(r.step == "granular" for r in model.rules_):
         lines.append("granular_activity(_, _, _, _) :- fail.")
+    tested = sorted({(rule.step, value) for rule in model.rules_
+                     for attribute, values in rule.conditions.items() if attribute != "motion"
+                     for value in values if value not in (NONE, model.level)})
+    facts["fallback_class"] = ([terms.term(terms.compound("fallback_class", step, value)) + "."
+                                for step, value in tested]
+                               or ["fallback_class(_, _) :- fail."])
     data = [line for name in facts for line in facts[name]]
     lines += ["", *support, "", "% The rules as data, for the fallback.", *data, ""]
     return "\n".join(lines)

@@ -78,6 +78,17 @@ class CompiledRecogniser:
         self._k = k
         self._fallbacks: dict[tuple, tuple[int, dict[str, str]] | None] = {}
         self._covers: dict[str, int] = {}
+        # A step can fall back only if one of its rules tests a class strictly below the
+        # level. Rules learned from generalised objects test the level itself or classes
+        # outside it (the basic step always), so the common case costs nothing.
+        level = model.level
+        self._may_fall_back = {
+            step: any(v != NONE and v in taxonomy.index_ and taxonomy.subsumes(v, level)
+                      and not taxonomy.subsumes(level, v)
+                      for rule in self.rules if rule.step == step
+                      for attribute, values in rule.conditions.items() if attribute != "motion"
+                      for v in values)
+            for step in ("basic", "granular")}
 
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -124,6 +135,8 @@ class CompiledRecogniser:
     # --- the knowledge-base fallback ------------------------------------------------------------
     def _fall_back(self, step, chosen, generalised, open_, motion, acted_on, in_hand) -> None:
         """Fill ``chosen`` where ``open_`` (no rule of ``step`` matched) from the fallback."""
+        if not self._may_fall_back[step]:
+            return
         rows = np.flatnonzero(open_)
         if not len(rows):
             return

@@ -89,6 +89,39 @@ def bench_c45(rows: int, work: Path) -> dict:
             "same_tree": ours == weka_tree}
 
 
+def _with_fallback(kb, work: Path, m, a, h, k: int) -> dict:
+    """The same states against a model whose granular rules test tools (sandwich and pancake:
+    Knife → Cut, Bottle → Pour, Spatula → Flip), so the knowledge-base fallback answers every
+    tool-use state with another tool; measured as the main model is."""
+    from semrob.datasets import standin
+    from semrob.export.prolog_rules import to_prolog
+    from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
+    from semrob.workflows import activity as wa
+    model = wa.learn(kb, [standin.generate("sandwich", work / "tools-s", seed=1),
+                          standin.generate("pancake", work / "tools-p", seed=1)])
+    compiled = CompiledRecogniser(model, kb.taxonomy)
+    encoded = compiled.encode(m, a, h)
+    first = compiled.recognise_ids(*encoded)  # also fills the fallback's cache of states
+    times = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        answers = compiled.recognise_ids(*encoded).activity
+        times.append(time.perf_counter() - t0)
+    rules = work / "tools_rules.pl"
+    rules.write_text(to_prolog(model, module="bench_tools_rules"))
+    module = kb.prolog.load_untrusted(rules, "activity_batch/2")
+    recognise_prolog(kb.prolog, module, m[:1000], a[:1000], h[:1000])
+    prolog_times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        prolog = recognise_prolog(kb.prolog, module, m[:k], a[:k], h[:k])
+        prolog_times.append(time.perf_counter() - t0)
+    return {"generalised_share": float(first.generalised.mean()),
+            "compiled_states_per_s": len(m) / min(times),
+            "prolog_states_per_s": k / min(prolog_times),
+            "prolog_agrees": bool((prolog == answers[:k]).all())}
+
+
 def bench_recognition(n: int, work: Path) -> dict:
     from semrob.datasets import standin
     from semrob.export.prolog_rules import MODULE, to_prolog
@@ -131,6 +164,7 @@ def bench_recognition(n: int, work: Path) -> dict:
         prolog = recognise_prolog(engine, MODULE, m[:k], a[:k], h[:k])
         prolog_times.append(time.perf_counter() - t0)
     prolog_s = min(prolog_times)
+    tools = _with_fallback(kb, work, m, a, h, k)
     # Online push over a demonstration-like stream: states repeat, as they do in real data.
     from semrob.infer.online import OnlineRecogniser
     stream = rng.integers(0, 300, 100_000)
@@ -153,7 +187,7 @@ def bench_recognition(n: int, work: Path) -> dict:
     if out.returncode != 0:
         raise RuntimeError(out.stderr)
     baseline = json.loads(out.stdout.strip().splitlines()[-1])
-    return {"states": n, "compiled_states_per_s": n / compiled_s,
+    return {"states": n, "compiled_states_per_s": n / compiled_s, "fallback": tools,
             "encode_states_per_s": n / encode_s,
             "prolog_states": k, "prolog_states_per_s": k / prolog_s,
             "prolog_agrees": bool((prolog == answers[:k]).all()),
@@ -265,8 +299,16 @@ def write_section(r: dict) -> None:
         f"| online `push` per state, 99th percentile (median {rec['push_median_us']:.1f} µs), "
         f"100,000 states of a stream with 300 distinct states | {rec['push_p99_us']:.1f} µs | "
         f"| | ≤ 50 µs | {'yes' if rec['push_p99_us'] <= 50 else '**no**'} |",
+        f"| the same two paths with a model whose granular rules test tools, so the "
+        f"knowledge-base fallback answers {100 * rec['fallback']['generalised_share']:.1f}% of "
+        f"the states: compiled / Prolog | {rec['fallback']['compiled_states_per_s'] / 1e6:.2f} M"
+        f" / {rec['fallback']['prolog_states_per_s'] / 1e3:.0f} k states/s | {base / 1e3:.1f} k"
+        f" states/s | {rec['fallback']['compiled_states_per_s'] / base:.0f}× / "
+        f"{rec['fallback']['prolog_states_per_s'] / base:.1f}× | (the same) | "
+        f"{'yes' if rec['fallback']['compiled_states_per_s'] >= 1e7 and rec['fallback']['prolog_states_per_s'] >= 3e5 else '**no**'} |",
         "", f"The Prolog path's answers equal the compiled path's on all {rec['prolog_states']:,} "
-        f"states: {rec['prolog_agrees']}.", ""]
+        f"states: {rec['prolog_agrees']}; with the tool-testing model: "
+        f"{rec['fallback']['prolog_agrees']}.", ""]
     replace_section("Activity", lines)
 
 

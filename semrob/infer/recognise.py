@@ -140,12 +140,18 @@ class CompiledRecogniser:
         rows = np.flatnonzero(open_)
         if not len(rows):
             return
-        keys = np.stack([np.asarray(motion)[rows] if step == "basic" else np.zeros(len(rows),
-                         dtype=np.int64), np.asarray(acted_on)[rows], np.asarray(in_hand)[rows]])
-        unique, inverse = np.unique(keys, axis=1, return_inverse=True)
-        found = np.full(unique.shape[1], -1)
-        for j, (m, a, h) in enumerate(unique.T.tolist()):
-            fallback = self.fallback(step, m, self._name(a), self._name(h))
+        # One integer per state (ids shifted by 2: NONE_ID and unknown become 0 and 1), so
+        # the distinct states are a 1-d unique, each looked up once.
+        width = self._k + 2
+        m = np.asarray(motion)[rows] if step == "basic" else np.zeros(len(rows), np.int64)
+        keys = (m * width + (np.asarray(acted_on)[rows] + 2)) * width + (
+            np.asarray(in_hand)[rows] + 2)
+        unique, inverse = np.unique(keys, return_inverse=True)
+        found = np.full(len(unique), -1)
+        for j, key in enumerate(unique.tolist()):
+            rest, h = divmod(key, width)
+            code, a = divmod(rest, width)
+            fallback = self.fallback(step, code, self._name(a - 2), self._name(h - 2))
             if fallback is not None:
                 found[j] = fallback[0]
         picked = found[inverse.reshape(-1)]

@@ -118,15 +118,17 @@ def run(path: Path, say: Callable[[str], None]) -> None:
 
         compiled = CompiledRecogniser(model, kb.taxonomy)
         bread, knife = vocab.SEMROB + "Bread", vocab.SEMROB + "Knife"
-        orange, pan = vocab.SEMROB + "Orange", vocab.SEMROB + "Pan"
-        pitcher = vocab.SEMROB + "Pitcher"
-        say("Why? (an orange and a pitcher were never seen in training)")
+        orange, maker = vocab.SEMROB + "Orange", vocab.SEMROB + "PancakeMaker"
+        pitcher, cup, spoon = (vocab.SEMROB + c for c in ("Pitcher", "Cup", "Spoon"))
+        say("Why? (an orange, a pitcher, a cup and a spoon were never seen in training)")
         say("  " + explain(compiled, "move", orange, "none").text())
         say("  " + explain(compiled, "tool_use", bread, knife).text())
-        say("  " + explain(compiled, "tool_use", pan, pitcher).text())
+        say("  " + explain(compiled, "tool_use", maker, pitcher).text())
+        say("  " + explain(compiled, "tool_use", cup, spoon).text())
         rows = [("move", orange, "none"), ("not_move", "none", orange),
                 ("move", "none", orange), ("move", "none", "none"),
-                ("tool_use", bread, knife), ("tool_use", pan, pitcher)]
+                ("tool_use", bread, knife), ("tool_use", maker, pitcher),
+                ("tool_use", cup, spoon)]
         engine = kb.prolog
         loaded = engine.consult(rules_path)
         if not loaded.ok:

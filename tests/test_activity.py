@@ -119,8 +119,8 @@ def test_compiled_and_prolog_paths_agree_on_100000_random_states(which, request,
     prolog = recognise_prolog(kb.prolog, module, motion, acted, held)
     assert (compiled == prolog).all()
     assert len(set(compiled)) >= 5 and (compiled == UNKNOWN).any()
-    if which == "tools_model":  # the knowledge-base fallback answered thousands of them
-        assert recognised.generalised.sum() > 1000
+    if which == "tools_model":  # the knowledge-base fallback answered hundreds of them
+        assert recognised.generalised.sum() > 100
 
 
 def test_online_push_gives_the_batch_answers_and_segments_merge_short_runs(model, kb):
@@ -160,16 +160,21 @@ def test_the_fallback_generalises_an_unseen_tool_until_a_rule_fits_and_says_so(t
     assert granular == {"Cut": (S + "Knife",), "Pour": (S + "Bottle",),
                         "Flip": (S + "Spatula",)}
     # No rule for a pitcher: it is a PouringVessel, as the bottle is, so it pours.
-    why = explain(compiled, "tool_use", S + "Pan", S + "Pitcher")
+    why = explain(compiled, "tool_use", S + "PancakeMaker", S + "Pitcher")
     assert why.activity == "Pour" and why.generalised == {"in_hand": S + "PouringVessel"}
     assert "Pitcher ⊑ PouringVessel ⊒ Bottle" in why.text() and "fallback" in why.text()
     # A knife needs no fallback; a state that nothing fits stays unknown.
     assert not explain(compiled, "tool_use", S + "Bread", S + "Knife").generalised
     assert explain(compiled, "move", "none", S + "Table").activity == UNKNOWN
-    states = (["tool_use", "tool_use", "tool_use"], [S + "Pan", S + "Bread", "none"],
-              [S + "Pitcher", S + "Knife", S + "Spoon"])
+    # A spoon in a cup is like nothing learned: a granular activity still to be named.
+    stirring = explain(compiled, "tool_use", S + "Cup", S + "Spoon")
+    assert stirring.activity == "GranularActivity" and "semrob label" in stirring.text()
+    states = (["tool_use", "tool_use", "tool_use", "tool_use"],
+              [S + "PancakeMaker", S + "Bread", S + "Bread", S + "Cup"],
+              [S + "Pitcher", S + "Knife", S + "Spoon", S + "Spoon"])
     got = compiled.recognise(*states)
-    assert list(got.generalised) == [True, False, True]
+    assert list(got.activity) == ["Pour", "Cut", "Cut", "GranularActivity"]
+    assert list(got.generalised) == [True, False, True, False]
     path = tmp_path / "rules.pl"
     path.write_text(to_prolog(tools_model, module="fallback_rules"))
     assert list(recognise_prolog(kb.prolog, wa.load_rules(kb, path), *states)) == list(
@@ -292,6 +297,12 @@ def test_labelling_a_new_activity_adds_a_branch_and_keeps_the_old_accuracy(kb, t
     before = wa.recognise(kb, ActivityRecogniser.load(model_path), other).accuracy
     old_rules = ActivityRecogniser.load(model_path).rules_
     pour = next(s for s in read_truth(pancake).activities["annotator1"] if s[3] == "Pour")
+    # Before: the sandwich model knows cutting bread with a knife, not a bottle on a pancake
+    # maker; it says the hand does a granular activity it cannot name.
+    seen = wa.recognise(kb, ActivityRecogniser.load(model_path), pancake)
+    times, said = seen.times[pour[0]], seen.activities[pour[0]]
+    during = said[(times >= pour[1]) & (times < pour[2])]
+    assert (during == "GranularActivity").sum() > 100 and not (during == "Cut").any()
     result = semrob_cli("label", str(pancake), "--model", str(model_path), "--hand", pour[0],
                         "--from", str(pour[1]), "--to", str(pour[2]), "--activity", "Pour",
                         "--store", "kitchen", kb=store)
@@ -302,8 +313,9 @@ def test_labelling_a_new_activity_adds_a_branch_and_keeps_the_old_accuracy(kb, t
     assert asked.returncode == 0 and "true" in asked.stdout.lower(), asked
     # Pour is a granular activity: the granular tree learned it beside Cut, by the object
     # context (the pancake maker, not the bread), and the basic rules are as they were.
-    assert "granular: acted_on ∈ {PancakeMaker} → Pour" in result.stdout, result.stdout
-    assert "granular: acted_on ∈ {Bread} → Cut" in result.stdout
+    assert "granular: acted_on ∈ {PancakeMaker} ∧ in_hand ∈ {Bottle} → Pour" in result.stdout, \
+        result.stdout
+    assert "granular: acted_on ∈ {Bread} ∧ in_hand ∈ {Knife} → Cut" in result.stdout
     model = ActivityRecogniser.load(model_path)
     assert [r for r in model.rules_ if r.step == "basic"] == [
         r for r in old_rules if r.step == "basic"]

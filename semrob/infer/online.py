@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from semrob.infer.recognise import MOTION_CODES, UNKNOWN, CompiledRecogniser
-from semrob.learn.activity import NONE, Rule
+from semrob.learn.activity import GRANULAR, NONE, Rule
 
 
 class OnlineRecogniser:
@@ -89,6 +89,9 @@ class Explanation:
         parts = [f"{self.activity}: rule {rule_text(r)}" for r in self.rules]
         for attribute, chain in self.chains.items():
             parts.append(f"{attribute}: " + " ⊑ ".join(_short(c) for c in chain))
+        if self.activity == GRANULAR:
+            parts.append("no granular rule fits, even with the objects generalised: an "
+                         "activity the model does not know yet (name it with `semrob label`)")
         for attribute, cls in self.generalised.items():
             path = self.fallback_paths.get(attribute, [])
             shown = (" ⊑ ".join(_short(c) for c in path[:-1]) + f" ⊒ {_short(path[-1])}"

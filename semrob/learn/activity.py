@@ -160,6 +160,8 @@ class ActivityRecogniser:
         self.trees_[step] = (tree, values)
         rules: list[Rule] = []
         _paths(tree.root_, {}, names, values, classes, step, rules)
+        if step == "granular":
+            rules = [_within_training_context(rule, columns) for rule in rules]
         return rules
 
     # --- the versioned model file (no pickle) -------------------------------------------------
@@ -218,6 +220,26 @@ class ActivityRecogniser:
             if problem:
                 raise ValidationError(f"rule {number} has an unknown {problem}", where=str(path))
         return model
+
+
+def _within_training_context(rule: Rule, columns: dict[str, np.ndarray]) -> Rule:
+    """A granular rule tests every object it was learned from, not only those the tree split on.
+
+    The granular step tells activities apart by their object context; where the tree needs no
+    split (a knife on bread was all it saw, so "true → Cut"), the rule would otherwise cut
+    with a bottle too. With the context its training rows had (in_hand ∈ {Knife}), a tool
+    never seen fits only through the knowledge-base fallback (a kind of what was seen), and
+    anything else stays GranularActivity: a granular activity the model does not know yet,
+    for a person to label.
+    """
+    reach = np.ones(len(next(iter(columns.values()))), dtype=bool)
+    for attribute, accepted in rule.conditions.items():
+        reach &= np.isin(columns[attribute].astype(str), list(accepted))
+    added = {attribute: tuple(sorted({str(v) for v in column[reach]}))
+             for attribute, column in columns.items()
+             if attribute not in rule.conditions and reach.any()}
+    return Rule(rule.step, {**rule.conditions, **added}, rule.activity, rule.support,
+                rule.errors)
 
 
 def _paths(node: Node, conditions: dict, names, values, classes, step: str,

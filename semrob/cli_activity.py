@@ -147,8 +147,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
         with staged_outputs(_outputs(model, model_path, rules)):
             if store_name:
                 kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
-    learned = [rule for rule in model.rules_ if rule.activity == concluded]
-    step = learned[0].step if learned else "granular"
+    step = next(rule.step for rule in model.rules_ if rule.activity == concluded)
     click.echo(f"relearned the {step} rules from the training rows and the labelled states:")
     for rule in model.rules_:
         if rule.step == step:

@@ -442,3 +442,58 @@ def test_activities_from_other_ontologies_are_named_once_and_stored_by_their_iri
     concluded = {q.object.value for q in model_quads(renamed, "whisk")
                  if q.predicate.value == S + "concludes"}
     assert whisk in concluded and S + "Reach" in concluded
+
+
+def test_the_fallback_counts_a_kind_once_whatever_its_names_and_follows_a_growing_taxonomy(
+        tools_model, tmp_path):
+    import pyoxigraph as ox
+    from semrob.infer.online import OnlineRecogniser
+    sub, same = (ox.NamedNode("http://www.w3.org/2000/01/rdf-schema#subClassOf"),
+                 ox.NamedNode("http://www.w3.org/2002/07/owl#equivalentClass"))
+    a_class = (ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type"),
+               ox.NamedNode("http://www.w3.org/2002/07/owl#Class"))
+    E = "http://example.org/k#"
+    with KnowledgeBase.open(tmp_path / "kb", create=True) as kb:
+        kb.load_semrob_ontology()
+        kb.add([ox.Quad(ox.NamedNode(E + "Ladle"), *a_class),
+                ox.Quad(ox.NamedNode(E + "Ladle"), sub, ox.NamedNode(S + "Tool")),
+                ox.Quad(ox.NamedNode(E + "Ladle"), sub, ox.NamedNode(S + "PouringVessel"))])
+        state = (["tool_use"], [S + "PancakeMaker"], [E + "Ladle"])
+        compiled = CompiledRecogniser(tools_model, kb.taxonomy)
+        online = OnlineRecogniser(compiled)
+        first = compiled.recognise(*state).activity[0]
+        assert online.push("tool_use", S + "PancakeMaker", E + "Ladle") == first
+        # Other names for the bottle are no new kind of thing: the answer stays.
+        kb.add([q for i in range(4) for q in (
+            ox.Quad(ox.NamedNode(E + f"Flasche{i}"), *a_class),
+            ox.Quad(ox.NamedNode(E + f"Flasche{i}"), same, ox.NamedNode(S + "Bottle")))])
+        assert CompiledRecogniser(tools_model, kb.taxonomy).recognise(*state).activity[0] == first
+        # New kinds of pouring vessel do change what the ladle is most like, and a recogniser
+        # compiled before, and its online form, follow the knowledge base.
+        kb.add([q for i in range(6) for q in (
+            ox.Quad(ox.NamedNode(E + f"Jug{i}"), *a_class),
+            ox.Quad(ox.NamedNode(E + f"Jug{i}"), sub, ox.NamedNode(S + "PouringVessel")))])
+        fresh = CompiledRecogniser(tools_model, kb.taxonomy).recognise(*state).activity[0]
+        assert fresh != first
+        assert compiled.recognise(*state).activity[0] == fresh
+        assert online.push("tool_use", S + "PancakeMaker", E + "Ladle") == fresh
+        path = tmp_path / "rules.pl"
+        path.write_text(to_prolog(tools_model, module="growing_rules"))
+        assert recognise_prolog(kb.prolog, wa.load_rules(kb, path), *state)[0] == fresh
+
+
+def test_labelling_a_basic_activity_keeps_granular_rows_granular(kb, tools_model):
+    import dataclasses
+    model = dataclasses.replace(tools_model, rules_=list(tools_model.rules_),
+                                training_=list(tools_model.training_))
+    level, generalise, is_granular = wa._taxonomy_functions(kb, model.level)
+    model.add_activity(["move"] * 5, ["none"] * 5, ["none"] * 5, "Release",
+                       generalise=generalise, is_granular=is_granular)
+    basic = {r.activity for r in model.rules_ if r.step == "basic"}
+    assert basic <= {"Idle", "Reach", "Take", "PutSomethingSomewhere", "Release",
+                     "GranularActivity"}, basic
+    assert [r for r in model.rules_ if r.step == "granular"] == [
+        r for r in tools_model.rules_ if r.step == "granular"]
+    with pytest.raises(ValidationError, match="not an activity to learn"):
+        model.add_activity(["tool_use"] * 3, [S + "Cup"] * 3, [S + "Spoon"] * 3,
+                           "GranularActivity", generalise=generalise, is_granular=is_granular)

@@ -25,9 +25,14 @@ class OnlineRecogniser:
     def __init__(self, compiled: CompiledRecogniser) -> None:
         self.compiled = compiled
         self._seen: dict[tuple[str, str, str], str] = {}
+        self._revision = compiled.revision
 
     def push(self, motion: str, acted_on: str, in_hand: str) -> str:
         """The activity of one more state."""
+        revision = self.compiled.taxonomy.revision_
+        if revision != self._revision:  # the knowledge base's classes changed: answer anew
+            self._seen.clear()
+            self._revision = revision
         key = (motion, acted_on, in_hand)
         answer = self._seen.get(key)
         if answer is None:
@@ -120,32 +125,33 @@ def explain(compiled: CompiledRecogniser, motion: str, acted_on: str, in_hand: s
     if activity == UNKNOWN:
         return Explanation(UNKNOWN)
     basic, granular = int(result.basic_rule[0]), int(result.granular_rule[0])
+    taxonomy = compiled.taxonomy
+    rules = [compiled.rules[basic]] + ([compiled.rules[granular]] if granular >= 0 else [])
     generalised: dict[str, str] = {}
+    paths: dict[str, list[str]] = {}
+    through: set[tuple[int, str]] = set()  # (rule, attribute) passed only by the fallback
     if result.generalised[0]:
         for step, index in (("basic", basic), ("granular", granular)):
             found = compiled.fallback(step, MOTION_CODES[motion], acted_on, in_hand)
-            if index >= 0 and found is not None and found[0] == index:
-                generalised.update(found[1])
-    return _explained(compiled, activity, basic, granular, objects, generalised)
-
-
-def _explained(compiled, activity, basic, granular, objects, generalised) -> Explanation:
-    rules = [compiled.rules[basic]] + ([compiled.rules[granular]] if granular >= 0 else [])
-    taxonomy = compiled.taxonomy
+            if index < 0 or found is None or found[0] != index:
+                continue
+            rule = compiled.rules[index]
+            for attribute, cls in found[1].items():
+                key = attribute if attribute not in generalised else f"{attribute} ({step})"
+                generalised[key] = cls
+                below = next((v for v in rule.conditions[attribute]
+                              if v != NONE and taxonomy.subsumes(v, cls)), None)
+                paths[key] = (taxonomy.chain(objects[attribute], cls)
+                              + ([below] if below else []))
+                through.add((index, attribute))
     chains: dict[str, list[str]] = {}
-    paths: dict[str, list[str]] = {}
-    for attribute, cls in generalised.items():
-        rule = rules[-1] if attribute in rules[-1].conditions else rules[0]
-        below = next((v for v in rule.conditions[attribute]
-                      if v != NONE and taxonomy.subsumes(v, cls)), None)
-        paths[attribute] = taxonomy.chain(objects[attribute], cls) + ([below] if below else [])
-    for rule in rules:
+    for index, rule in ((basic, rules[0]), (granular, rules[-1])):
         for attribute, values in rule.conditions.items():
-            if attribute == "motion" or objects.get(attribute, NONE) == NONE:
+            if (attribute == "motion" or objects.get(attribute, NONE) == NONE
+                    or (index, attribute) in through):
                 continue
             for value in values:
-                if (value != NONE and attribute not in generalised
-                        and taxonomy.subsumes(objects[attribute], value)):
+                if value != NONE and taxonomy.subsumes(objects[attribute], value):
                     # The first rule's chain is the longer one (the basic rule tests the
                     # model's level, Something; the granular rule a kind of tool).
                     chains.setdefault(attribute, taxonomy.chain(objects[attribute], value))

@@ -8,9 +8,10 @@ one answer).
 When no rule of a step matches, the knowledge-base fallback generalises the objects: an object
 of class X passes a rule's class C at the cost of the most specific class P above both (X ⊑ P,
 C ⊑ P, P strictly below the model's level, cost = the number of named classes P covers, P
-included), and the rule of least total cost wins, the first in order on ties. A cleaver in hand
-(Cleaver ⊑ CuttingTool, Knife ⊑ CuttingTool) thus cuts as the knife does; at the model's level
-itself everything is alike, so nothing is generalised that far. No rule: ``unknown``.
+included and equivalent names counted once), and the rule of least total cost wins, the first
+in order on ties. A pitcher in hand (Pitcher ⊑ PouringVessel, Bottle ⊑ PouringVessel) thus
+pours as the bottle does; at the model's level itself everything is alike, so nothing is
+generalised that far. No rule: ``unknown``.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semrob.errors import PrologError
+from semrob.errors import PrologError, ValidationError
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
 
 UNKNOWN = "unknown"
@@ -53,6 +54,18 @@ class CompiledRecogniser:
         self.model = model
         self.taxonomy = taxonomy
         self.rules = model.rules_
+        self._compile()
+
+    @property
+    def revision(self) -> int:
+        """The taxonomy revision the tables were compiled from."""
+        return self._revision
+
+    def _compile(self) -> None:
+        # The tables and caches answer for one revision of the taxonomy (it grows in place as
+        # the knowledge base does); recognise_ids compiles again when it has moved.
+        taxonomy = self.taxonomy
+        self._revision = taxonomy.revision_
         k = len(taxonomy.classes_)
         all_ids = np.arange(k)
         self._tables = []
@@ -81,7 +94,7 @@ class CompiledRecogniser:
         # A step can fall back only if one of its rules tests a class strictly below the
         # level. Rules learned from generalised objects test the level itself or classes
         # outside it (the basic step always), so the common case costs nothing.
-        level = model.level
+        level = self.model.level
         self._may_fall_back = {
             step: any(v != NONE and v in taxonomy.index_ and taxonomy.subsumes(v, level)
                       and not taxonomy.subsumes(level, v)
@@ -93,10 +106,11 @@ class CompiledRecogniser:
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States as arrays: motion codes and taxonomy ids (NONE_ID for "none", -1 unknown)."""
+        if self.taxonomy.revision_ != self._revision:
+            self._compile()  # classes were added to the knowledge base since
         try:
             codes = np.array([MOTION_CODES[m] for m in motion], dtype=np.int64)
         except KeyError as exc:
-            from semrob.errors import ValidationError
             raise ValidationError(f"unknown motion {exc.args[0]!r}", where="states") from None
 
         def ids(values):
@@ -109,6 +123,9 @@ class CompiledRecogniser:
     def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray
                       ) -> Recognised:
         """The compiled path proper: arrays in (see :meth:`encode`), activity per state out."""
+        if self.taxonomy.revision_ != self._revision:
+            raise ValidationError("the taxonomy changed after these states were encoded; "
+                                  "encode them again", where="CompiledRecogniser")
         columns = {"acted_on": np.asarray(acted_on) + 2, "in_hand": np.asarray(in_hand) + 2}
         n = len(motion)
         basic = np.full(n, -1)
@@ -222,9 +239,13 @@ class CompiledRecogniser:
         return best
 
     def _cover(self, cls: str) -> int:
-        """How many named classes ``cls`` covers, itself included (its generality)."""
+        """How many named classes ``cls`` covers, itself included, equivalent names counted
+        once (its generality: knowrob:Knife ≡ semrob:Knife is one kind of thing)."""
         if cls not in self._covers:
-            self._covers[cls] = len(self.taxonomy.descendants(cls, strict=False))
+            tax = self.taxonomy
+            kinds = {min(e for e in tax.ancestors(d, strict=False) if tax.subsumes(e, d))
+                     for d in tax.descendants(cls, strict=False)}
+            self._covers[cls] = len(kinds)
         return self._covers[cls]
 
     def recognise(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
@@ -233,9 +254,10 @@ class CompiledRecogniser:
         return self.recognise_ids(*self.encode(motion, acted_on, in_hand))
 
 
-# Rules from elsewhere answer within this per state (exported rules take about 2 µs), and
-# within UNTRUSTED_FLOOR_S for a batch of any size: past it they are taken to be looping.
-UNTRUSTED_S_PER_STATE = 2e-5
+# Rules from elsewhere answer within this per state (exported rules take about 2 µs, and
+# 30-50 µs where the fallback searches the taxonomy), and within UNTRUSTED_FLOOR_S for a batch
+# of any size: past it they are taken to be looping.
+UNTRUSTED_S_PER_STATE = 5e-4
 UNTRUSTED_FLOOR_S = 10.0
 
 

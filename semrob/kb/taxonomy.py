@@ -60,6 +60,8 @@ class Taxonomy:
         self._descendants: dict[int, frozenset[int]] = {}
         self._batch: _BatchIndex | None = None
         self._members: _MemberIndex | None = None
+        # Counts changes to the closure, so what was compiled from it can tell it is stale.
+        self.revision_ = 0
 
     # --- building ------------------------------------------------------------------------------
     @classmethod
@@ -127,6 +129,7 @@ class Taxonomy:
         self._invalidate()
 
     def _invalidate(self) -> None:
+        self.revision_ += 1
         self._ancestor_iris.clear()
         self._descendants = {}
         self._batch = None

@@ -98,23 +98,25 @@ class ActivityRecogniser:
         return self
 
     def add_activity(self, motion: Sequence[str], acted_on: Sequence[str],
-                     in_hand: Sequence[str], activity: str, *, step: str,
-                     generalise: Callable[[str], str]) -> "ActivityRecogniser":
+                     in_hand: Sequence[str], activity: str, *, generalise: Callable[[str], str],
+                     is_granular: Callable[[str], bool]) -> "ActivityRecogniser":
         """Active learning: states a person labelled ``activity`` join the training rows, and
         the tree of the step the activity belongs to is learned again from all of them.
 
-        ``step`` is "granular" for a kind of GranularActivity (the states given should be those
-        the basic rules call GranularActivity: the granular tree then tells the new activity
-        from the old ones by object context) or "basic". The other step's rules stay as they
-        are, so the old activities keep their answers wherever the new branch does not reach
-        (METHODS.md §1: a branch is added, without losing accuracy on the old activities).
+        A kind of GranularActivity (``is_granular``, as in :meth:`fit`) relearns the granular
+        tree, which tells it from the old ones by object context: the states given should be
+        those the basic rules call GranularActivity. Any other activity relearns the basic
+        tree. The other step's rules stay as they are, so the old activities keep their
+        answers wherever the new branch does not reach (METHODS.md §1: a branch is added,
+        without losing accuracy on the old activities). The model is unchanged on error.
         """
         motion, acted_on, in_hand = (np.asarray(a, dtype=object) for a in
                                      (motion, acted_on, in_hand))
         if not len(motion):
             raise ValidationError("no labelled states", where="add_activity")
-        if step not in ("basic", "granular"):
-            raise ValidationError(f"unknown step {step!r}", where="add_activity")
+        if activity == GRANULAR:
+            raise ValidationError(f"{GRANULAR} is what the basic rules conclude, not an activity "
+                                  "to learn; name the granular activity", where="add_activity")
         bad = sorted({m for m in motion if m not in MOTIONS})
         if bad:
             raise ValidationError(f"unknown motion {bad[0]!r}", where="motion")
@@ -123,27 +125,35 @@ class ActivityRecogniser:
         for m, a, h in zip(motion, acted_on, in_hand):
             key = (str(m), str(a), str(h), activity)
             counts[key] = counts.get(key, 0) + 1
-        self.training_ = [(*k, v) for k, v in sorted(counts.items())]
         rows = np.array([k for k, _ in sorted(counts.items())], dtype=object).reshape(-1, 4)
         weight = np.array([v for _, v in sorted(counts.items())])
         # Repeated by count: the tree sees every state as often as it was seen.
         m, a, h, y = (np.repeat(rows[:, i], weight) for i in range(4))
-        granular = {r.activity for r in self.rules_ if r.step == "granular"}
+        # Which rows are granular goes by the taxonomy, as in fit: a granular activity the
+        # tree pruned away is still granular, never a basic class.
+        granular_labels = sorted(label for label in set(y.tolist()) if is_granular(label))
         self.trees_ = getattr(self, "trees_", {})  # a loaded model has rules, not trees
-        if step == "granular":
-            granular.add(activity)
-            keep = np.isin(y, sorted(granular))
+        if is_granular(activity):
+            step = "granular"
+            keep = np.isin(y, granular_labels)
             learned = self._learn("granular", {"acted_on": a[keep], "in_hand": h[keep]}, y[keep])
-            self.rules_ = [r for r in self.rules_ if r.step == "basic"] + learned
+            rules = [r for r in self.rules_ if r.step == "basic"] + learned
         else:
-            labels = np.where(np.isin(y, sorted(granular)), GRANULAR, y)
+            step = "basic"
+            labels = np.where(np.isin(y, granular_labels), GRANULAR, y)
             columns = {"motion": m,
                        "acted_on": np.array([NONE if v == NONE else generalise(v) for v in a],
                                             dtype=object),
                        "in_hand": np.array([NONE if v == NONE else generalise(v) for v in h],
                                            dtype=object)}
             learned = self._learn("basic", columns, labels)
-            self.rules_ = learned + [r for r in self.rules_ if r.step == "granular"]
+            rules = learned + [r for r in self.rules_ if r.step == "granular"]
+        if not any(r.activity == activity for r in learned):
+            raise ValidationError(f"the relearned {step} tree has no rule for {activity}: too "
+                                  "few labelled states, or states the tree gives to another "
+                                  "activity", where="add_activity")
+        self.rules_ = rules
+        self.training_ = [(*k, v) for k, v in sorted(counts.items())]
         return self
 
     def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray

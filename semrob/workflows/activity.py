@@ -177,7 +177,8 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
                                f"granular activity by the basic rules, so none can be {name}",
                                where=str(folder))
         motion, acted, held = motion[working], acted[working], held[working]
-    return model.add_activity(motion, acted, held, name, step=step, generalise=generalise)
+    return model.add_activity(motion, acted, held, name, generalise=generalise,
+                              is_granular=is_granular)
 
 
 def check_model(kb, model: ActivityRecogniser) -> None:
@@ -278,8 +279,15 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                                zip(data.motion[rows], data.acted_on[rows],
                                    data.in_hand[rows])], dtype=object)
         elif module is not None:
-            answer = recognise_prolog(kb.prolog, module, data.motion[rows], data.acted_on[rows],
-                                      data.in_hand[rows], untrusted=True)
+            # A demonstration repeats a few hundred states thousands of times: each distinct
+            # state is asked once (the fallback's search costs tens of µs in Prolog).
+            keys = np.array([f"{m} {a} {h}" for m, a, h in zip(
+                data.motion[rows], data.acted_on[rows], data.in_hand[rows])])
+            _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+            picked = np.flatnonzero(rows)[first]
+            answer = recognise_prolog(kb.prolog, module, data.motion[picked],
+                                      data.acted_on[picked], data.in_hand[picked],
+                                      untrusted=True)[inverse.reshape(-1)]
         else:
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity

@@ -164,6 +164,7 @@ def bench_recognition(n: int, work: Path) -> dict:
         prolog = recognise_prolog(engine, MODULE, m[:k], a[:k], h[:k])
         prolog_times.append(time.perf_counter() - t0)
     prolog_s = min(prolog_times)
+    distinct = len(set(zip(m[:k].tolist(), a[:k].tolist(), h[:k].tolist()))) / k
     tools = _with_fallback(kb, work, m, a, h, k)
     # Online push over a demonstration-like stream: states repeat, as they do in real data.
     from semrob.infer.online import OnlineRecogniser
@@ -190,6 +191,7 @@ def bench_recognition(n: int, work: Path) -> dict:
     return {"states": n, "compiled_states_per_s": n / compiled_s, "fallback": tools,
             "encode_states_per_s": n / encode_s,
             "prolog_states": k, "prolog_states_per_s": k / prolog_s,
+            "prolog_distinct_share": distinct,
             "prolog_agrees": bool((prolog == answers[:k]).all()),
             "push_p99_us": push_p99, "push_median_us": push_median,
             "baseline": baseline}
@@ -291,8 +293,9 @@ def write_section(r: dict) -> None:
         f"{'yes' if rec['compiled_states_per_s'] >= 1e7 and rec['compiled_states_per_s'] >= 100 * base else '**no**'} |",
         f"| (turning names into ids for the compiled path, once per batch) | "
         f"{rec['encode_states_per_s'] / 1e6:.2f} M states/s | | | — | — |",
-        f"| batch recognition, Prolog path (one activity_batch/2 call), {rec['prolog_states']:,} states vs the "
-        f"same baseline | {rec['prolog_states_per_s'] / 1e3:.0f} k states/s | "
+        f"| batch recognition, Prolog path (one activity_batch/2 call; "
+        f"{100 * rec['prolog_distinct_share']:.0f}% of the states distinct, each asked once), "
+        f"{rec['prolog_states']:,} states vs the same baseline | {rec['prolog_states_per_s'] / 1e3:.0f} k states/s | "
         f"{base / 1e3:.1f} k states/s | {rec['prolog_states_per_s'] / base:.1f}× | "
         f"≥ 300 k states/s and ≥ 5× | "
         f"{'yes' if rec['prolog_states_per_s'] >= 3e5 and rec['prolog_states_per_s'] >= 5 * base else '**no**'} |",

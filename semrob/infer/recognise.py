@@ -265,15 +265,20 @@ def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Seque
                      in_hand: Sequence[str], *, untrusted: bool = False) -> np.ndarray:
     """The same answers through Prolog: ``activity_batch/2`` over all states in one call.
 
+    Each distinct state is asked once (a demonstration repeats a few hundred states thousands
+    of times, and the knowledge-base fallback's search costs tens of µs in Prolog).
     ``untrusted``: the module came from ``PrologEngine.load_untrusted``; the call is bounded
     in time and the Prolog flags it may set are put back.
     """
-    lines = "\n".join(map(" ".join, zip(motion, acted_on, in_hand)))
-    limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(motion)) if untrusted
+    states = np.array(list(map(" ".join, zip(motion, acted_on, in_hand))), dtype=object)
+    distinct, inverse = np.unique(states, return_inverse=True) if len(states) else (states,
+                                                                                   states)
+    limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(distinct)) if untrusted
              else None)
-    text = engine.call_text(module, "activity_batch", lines, untrusted_time_limit=limit)
+    text = engine.call_text(module, "activity_batch", "\n".join(distinct),
+                            untrusted_time_limit=limit)
     answers = np.array(text.split("\n") if text else [], dtype=object)
-    if len(answers) != len(motion):
+    if len(answers) != len(distinct):
         raise PrologError(f"{module}:activity_batch/2 gave {len(answers)} answers for "
-                          f"{len(motion)} states", where=module)
-    return answers
+                          f"{len(distinct)} states", where=module)
+    return answers[inverse.reshape(-1)] if len(states) else answers

@@ -279,15 +279,8 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                                zip(data.motion[rows], data.acted_on[rows],
                                    data.in_hand[rows])], dtype=object)
         elif module is not None:
-            # A demonstration repeats a few hundred states thousands of times: each distinct
-            # state is asked once (the fallback's search costs tens of µs in Prolog).
-            keys = np.array([f"{m} {a} {h}" for m, a, h in zip(
-                data.motion[rows], data.acted_on[rows], data.in_hand[rows])])
-            _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-            picked = np.flatnonzero(rows)[first]
-            answer = recognise_prolog(kb.prolog, module, data.motion[picked],
-                                      data.acted_on[picked], data.in_hand[picked],
-                                      untrusted=True)[inverse.reshape(-1)]
+            answer = recognise_prolog(kb.prolog, module, data.motion[rows], data.acted_on[rows],
+                                      data.in_hand[rows], untrusted=True)
         else:
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity

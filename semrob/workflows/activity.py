@@ -15,11 +15,10 @@ import numpy as np
 
 from semrob import vocab
 from semrob.datasets.demonstration import read_demonstration, read_truth
-from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
+from semrob.errors import DatasetError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
-from semrob.prolog import terms
 from semrob.workflows import perceive as pw
 
 SOMETHING = vocab.SOMETHING

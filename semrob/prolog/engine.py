@@ -297,37 +297,39 @@ class PrologEngine:
         return self._run(self._call_text, module, name, text)
 
     def _call_untrusted(self, module: str, name: str, text: str, time_limit: float) -> str:
-        ffi = self._ffi
-        fid = ffi.open_frame()
-        try:
-            t = ffi.new_term_refs(6)
-            ffi.put_atom_chars(t, module.encode())
-            ffi.put_atom_chars(t + 1, name.encode())
-            ffi.put_float(t + 2, time_limit)
-            data = text.encode("utf-8")
-            ffi.put_chars(t + 3, ffi.STRING_UTF8, len(data), data)
-            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._untrusted_call_pred,
-                                      t):
-                raise PrologError("the engine bridge failed to call", where=f"{module}:{name}")
-            status, out = self._text(t + 4), self._text(t + 5)
-        finally:
-            ffi.discard_frame(fid)
+        status, out = self._call(self._untrusted_call_pred,
+                                 [module, name, time_limit, text.encode("utf-8")], 2,
+                                 failure="the engine bridge failed to call",
+                                 where=f"{module}:{name}")
         if status == "ok":
             return out
         error = PrologTimeoutError if status == "timeout" else PrologError
         raise error(out, where=f"{module}:{name}/2")
 
     def _call_text(self, module: str, name: str, text: str) -> str:
+        pred = self._ffi.predicate(name.encode(), 2, module.encode())
+        (out,) = self._call(pred, [text.encode("utf-8")], 1,
+                            failure=f"{module}:{name}/2 failed or raised", where=name)
+        return out
+
+    def _call(self, pred, inputs: Sequence[str | bytes | float], outputs: int, *,
+              failure: str, where: str) -> list[str]:
+        """Call ``pred`` with ``inputs`` (str: an atom, bytes: a UTF-8 string, float) and
+        ``outputs`` unbound arguments after them; the outputs' texts."""
         ffi = self._ffi
-        pred = ffi.predicate(name.encode(), 2, module.encode())
         fid = ffi.open_frame()
         try:
-            t = ffi.new_term_refs(2)
-            data = text.encode("utf-8")
-            ffi.put_chars(t, ffi.STRING_UTF8, len(data), data)
+            t = ffi.new_term_refs(len(inputs) + outputs)
+            for i, value in enumerate(inputs):
+                if isinstance(value, bytes):
+                    ffi.put_chars(t + i, ffi.STRING_UTF8, len(value), value)
+                elif isinstance(value, float):
+                    ffi.put_float(t + i, value)
+                else:
+                    ffi.put_atom_chars(t + i, value.encode())
             if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, pred, t):
-                raise PrologError(f"{module}:{name}/2 failed or raised", where=name)
-            return self._text(t + 1)
+                raise PrologError(failure, where=where)
+            return [self._text(t + len(inputs) + k) for k in range(outputs)]
         finally:
             ffi.discard_frame(fid)
 
@@ -515,17 +517,9 @@ class PrologEngine:
             ffi.discard_frame(fid)
 
     def _consult(self, pred, path: str, module: str) -> dict[str, Any]:
-        ffi = self._ffi
-        fid = ffi.open_frame()
-        try:
-            t = ffi.new_term_refs(3)
-            ffi.put_atom_chars(t, path.encode())
-            ffi.put_atom_chars(t + 1, module.encode())
-            if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, pred, t):
-                raise PrologError("the engine bridge failed to consult", where=path)
-            return json.loads(self._text(t + 2))
-        finally:
-            ffi.discard_frame(fid)
+        (report,) = self._call(pred, [path, module], 1,
+                               failure="the engine bridge failed to consult", where=path)
+        return json.loads(report)
 
     def _text(self, term: int) -> str:
         text = self._ffi.text(term)

@@ -497,3 +497,26 @@ def test_labelling_a_basic_activity_keeps_granular_rows_granular(kb, tools_model
     with pytest.raises(ValidationError, match="not an activity to learn"):
         model.add_activity(["tool_use"] * 3, [S + "Cup"] * 3, [S + "Spoon"] * 3,
                            "GranularActivity", generalise=generalise, is_granular=is_granular)
+
+
+def test_a_recogniser_given_the_knowledge_base_follows_it_and_one_given_a_taxonomy_says_so(
+        tools_model, tmp_path):
+    import pyoxigraph as ox
+    from semrob.infer.online import OnlineRecogniser
+    jug = ox.Quad(ox.NamedNode("http://example.org/k#Jug"),
+                  ox.NamedNode("http://www.w3.org/2000/01/rdf-schema#subClassOf"),
+                  ox.NamedNode(S + "Bottle"))
+    state = (["tool_use"], [S + "PancakeMaker"], ["http://example.org/k#Jug"])
+    with KnowledgeBase.open(tmp_path / "kb", create=True) as kb:
+        kb.load_semrob_ontology()
+        kb.add([jug])
+        following = CompiledRecogniser(tools_model, kb)
+        fixed = CompiledRecogniser(tools_model, kb.taxonomy)
+        online = OnlineRecogniser(following)
+        assert following.recognise(*state).activity[0] == "Pour"
+        assert online.push("tool_use", S + "PancakeMaker", "http://example.org/k#Jug") == "Pour"
+        kb.remove([jug])  # a subclass axiom removed: the knowledge base rebuilds its taxonomy
+        assert following.recognise(*state).activity[0] == UNKNOWN
+        assert online.push("tool_use", S + "PancakeMaker", "http://example.org/k#Jug") == UNKNOWN
+        with pytest.raises(ValidationError, match="rebuilt its taxonomy"):
+            fixed.recognise(*state)

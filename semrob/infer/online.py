@@ -25,11 +25,13 @@ class OnlineRecogniser:
     def __init__(self, compiled: CompiledRecogniser) -> None:
         self.compiled = compiled
         self._seen: dict[tuple[str, str, str], str] = {}
-        self._revision = compiled.revision
+        taxonomy = compiled.taxonomy
+        self._revision = (id(taxonomy), taxonomy.revision_, taxonomy.retired_)
 
     def push(self, motion: str, acted_on: str, in_hand: str) -> str:
         """The activity of one more state."""
-        revision = self.compiled.taxonomy.revision_
+        taxonomy = self.compiled.taxonomy
+        revision = (id(taxonomy), taxonomy.revision_, taxonomy.retired_)
         if revision != self._revision:  # the knowledge base's classes changed: answer anew
             self._seen.clear()
             self._revision = revision

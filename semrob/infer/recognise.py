@@ -51,10 +51,25 @@ class CompiledRecogniser:
     """
 
     def __init__(self, model: ActivityRecogniser, taxonomy) -> None:
+        """``taxonomy``: a Taxonomy, or a knowledge base (then always its current one)."""
         self.model = model
-        self.taxonomy = taxonomy
+        self._source = taxonomy
         self.rules = model.rules_
         self._compile()
+
+    @property
+    def taxonomy(self):
+        """The taxonomy answers come from: the knowledge base's current one, if given one."""
+        source = self._source
+        return source.taxonomy if hasattr(source, "taxonomy") else source
+
+    def _stale(self) -> bool:
+        taxonomy = self.taxonomy
+        if taxonomy.retired_:
+            raise ValidationError("the knowledge base rebuilt its taxonomy after this "
+                                  "recogniser was compiled; compile it again (or give it the "
+                                  "knowledge base)", where="CompiledRecogniser")
+        return taxonomy is not self._compiled_for or taxonomy.revision_ != self._revision
 
     @property
     def revision(self) -> int:
@@ -65,6 +80,7 @@ class CompiledRecogniser:
         # The tables and caches answer for one revision of the taxonomy (it grows in place as
         # the knowledge base does); recognise_ids compiles again when it has moved.
         taxonomy = self.taxonomy
+        self._compiled_for = taxonomy
         self._revision = taxonomy.revision_
         k = len(taxonomy.classes_)
         all_ids = np.arange(k)
@@ -106,8 +122,8 @@ class CompiledRecogniser:
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """States as arrays: motion codes and taxonomy ids (NONE_ID for "none", -1 unknown)."""
-        if self.taxonomy.revision_ != self._revision:
-            self._compile()  # classes were added to the knowledge base since
+        if self._stale():
+            self._compile()  # the knowledge base's classes changed since
         try:
             codes = np.array([MOTION_CODES[m] for m in motion], dtype=np.int64)
         except KeyError as exc:
@@ -123,7 +139,7 @@ class CompiledRecogniser:
     def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray
                       ) -> Recognised:
         """The compiled path proper: arrays in (see :meth:`encode`), activity per state out."""
-        if self.taxonomy.revision_ != self._revision:
+        if self._stale():
             raise ValidationError("the taxonomy changed after these states were encoded; "
                                   "encode them again", where="CompiledRecogniser")
         columns = {"acted_on": np.asarray(acted_on) + 2, "in_hand": np.asarray(in_hand) + 2}

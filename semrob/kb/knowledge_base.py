@@ -160,7 +160,7 @@ class KnowledgeBase:
         self._changes += 1
         if added is None:
             self._derived.clear()
-            self._taxonomy = None
+            self._retire_taxonomy()
             return
         for entry in self._derived.values():
             entry[0].changed(self, removed, added)
@@ -169,13 +169,19 @@ class KnowledgeBase:
         if removed:
             edges, classes, types = taxonomy_triples(removed)
             if edges or classes:
-                self._taxonomy = None
+                self._retire_taxonomy()
                 return
             still = {(q.subject.value, q.object.value) for q in added
                      if q.predicate.value == vocab.RDF_TYPE}
             self._taxonomy.remove_instances(
                 [t for t in types if t not in still and not self._typed_elsewhere(*t)])
         self._taxonomy.add_quads(added)
+
+    def _retire_taxonomy(self) -> None:
+        # Rebuilt on next use; whoever compiled something from the old one can tell it is stale.
+        if self._taxonomy is not None:
+            self._taxonomy.retired_ = True
+        self._taxonomy = None
 
     def _typed_elsewhere(self, individual: str, cls: str) -> bool:
         return next(iter(self.store.quads(ox.NamedNode(individual), ox.NamedNode(vocab.RDF_TYPE),

@@ -60,8 +60,10 @@ class Taxonomy:
         self._descendants: dict[int, frozenset[int]] = {}
         self._batch: _BatchIndex | None = None
         self._members: _MemberIndex | None = None
-        # Counts changes to the closure, so what was compiled from it can tell it is stale.
+        # Counts changes to the closure, so what was compiled from it can tell it is stale;
+        # retired_: the knowledge base has dropped it for a rebuilt one.
         self.revision_ = 0
+        self.retired_ = False
 
     # --- building ------------------------------------------------------------------------------
     @classmethod

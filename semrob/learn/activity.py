@@ -133,6 +133,7 @@ class ActivityRecogniser:
         # tree pruned away is still granular, never a basic class.
         granular_labels = sorted(label for label in set(y.tolist()) if is_granular(label))
         self.trees_ = getattr(self, "trees_", {})  # a loaded model has rules, not trees
+        trees = dict(self.trees_)
         if is_granular(activity):
             step = "granular"
             keep = np.isin(y, granular_labels)
@@ -149,6 +150,7 @@ class ActivityRecogniser:
             learned = self._learn("basic", columns, labels)
             rules = learned + [r for r in self.rules_ if r.step == "granular"]
         if not any(r.activity == activity for r in learned):
+            self.trees_ = trees
             raise ValidationError(f"the relearned {step} tree has no rule for {activity}: too "
                                   "few labelled states, or states the tree gives to another "
                                   "activity", where="add_activity")

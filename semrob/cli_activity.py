@@ -23,6 +23,24 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
     return texts
 
 
+def _check_store(kb, store_name: str | None) -> None:
+    """Refuse ``--store`` before any work when there is no knowledge base on disk to hold it."""
+    from semrob.errors import KnowledgeBasePathError
+    if store_name and kb.path is None:
+        raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
+                                     "with `semrob init`, or give --kb)", where="--store")
+
+
+def _save_model(kb, model, model_path: Path, rules: Path | None, store_name: str | None) -> None:
+    """The model file, the rules module and the RDF graph together, or none of them: a file
+    that cannot be written, or a graph the base refuses, leaves all three as they were."""
+    from semrob import vocab
+    from semrob.export.activity_rdf import model_quads
+    with staged_outputs(_outputs(model, model_path, rules)):
+        if store_name:
+            kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
+
+
 @click.group()
 def activity() -> None:
     """Two-step C4.5 activity recognition from demonstrations (METHODS.md §1)."""
@@ -42,20 +60,11 @@ def activity() -> None:
 @_fail_cleanly
 def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
     """Learn from demonstration folders; print the rules."""
-    from semrob import vocab
-    from semrob.errors import KnowledgeBasePathError
-    from semrob.export.activity_rdf import model_quads
     from semrob.workflows import activity as wa
     with _knowledge(ctx) as kb:
-        if store_name and kb.path is None:
-            raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
-                                         "with `semrob init`, or give --kb)", where="--store")
+        _check_store(kb, store_name)
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
-        # Files and graph together, once learning has succeeded: a failed run (or a file that
-        # cannot be written) leaves the old model, rules and graph in place.
-        with staged_outputs(_outputs(model, out, rules)):
-            if store_name:
-                kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
+        _save_model(kb, model, out, rules, store_name)  # only once learning has succeeded
     from semrob.infer.online import rule_text
     for rule in model.rules_:
         click.echo(f"{rule.step}: {rule_text(rule)}")
@@ -81,7 +90,6 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies,
               explain) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
-    from semrob.errors import ValidationError
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
@@ -129,24 +137,16 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
 @_fail_cleanly
 def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, truth) -> None:
     """Active learning: name what a hand did in a segment; the model gains that activity."""
-    from semrob import vocab
-    from semrob.errors import KnowledgeBasePathError
-    from semrob.export.activity_rdf import model_quads
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
     model = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
-        if store_name and kb.path is None:
-            raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
-                                         "with `semrob init`, or give --kb)", where="--store")
+        _check_store(kb, store_name)
         model = wa.label(kb, model, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
-        # As in learn: the files and the graph change together, or not at all.
-        with staged_outputs(_outputs(model, model_path, rules)):
-            if store_name:
-                kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
+        _save_model(kb, model, model_path, rules, store_name)
     step = next(rule.step for rule in model.rules_ if rule.activity == concluded)
     click.echo(f"relearned the {step} rules from the training rows and the labelled states:")
     for rule in model.rules_:

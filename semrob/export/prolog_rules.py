@@ -2,10 +2,11 @@
 
 One clause per rule, in the model's order; object tests are ``subclass_of(Object, Class)``
 against the knowledge base's closure facts (``semrob_kb:kb_subclass/2`` for full IRIs,
-``semrob:subclass_of/2`` (rules/semrob.pl) for ``Prefix:Local`` names; where neither is loaded the file still
-loads and answers, with nothing a kind of anything); a single motion value is a constant in
-the clause head, so SWI-Prolog indexes the clauses by it; the rules' training support is kept
-as facts; a header says where the model came from. All Prolog text is built by
+``semrob:subclass_of/2`` of rules/semrob.pl for ``Prefix:Local`` names; where neither is
+loaded the file still loads and answers, with nothing a kind of anything); a single motion
+value is a constant in the clause head, so SWI-Prolog indexes the clauses by it; the rules'
+training support, and the rules as data for the knowledge-base fallback, are kept as facts;
+a header says where the model came from. All Prolog text is built by
 :mod:`semrob.prolog.terms`, the one place semrob quotes atoms.
 """
 
@@ -127,7 +128,6 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "    sort(Kinds, Distinct),",
         "    length(Distinct, N).",
         "",
-
         "%!  activity_batch(+States:string, -Activities:string) is det.",
         "%   States: one 'Motion ActedOn InHand' line per state; the activities, one per line.",
         "activity_batch(States, Activities) :-",

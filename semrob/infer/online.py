@@ -25,16 +25,14 @@ class OnlineRecogniser:
     def __init__(self, compiled: CompiledRecogniser) -> None:
         self.compiled = compiled
         self._seen: dict[tuple[str, str, str], str] = {}
-        taxonomy = compiled.taxonomy
-        self._revision = (id(taxonomy), taxonomy.revision_, taxonomy.retired_)
+        self._stamp = compiled.stamp
 
     def push(self, motion: str, acted_on: str, in_hand: str) -> str:
         """The activity of one more state."""
-        taxonomy = self.compiled.taxonomy
-        revision = (id(taxonomy), taxonomy.revision_, taxonomy.retired_)
-        if revision != self._revision:  # the knowledge base's classes changed: answer anew
+        stamp = self.compiled.stamp
+        if stamp != self._stamp:  # the knowledge base's classes changed: answer anew
             self._seen.clear()
-            self._revision = revision
+            self._stamp = stamp
         key = (motion, acted_on, in_hand)
         answer = self._seen.get(key)
         if answer is None:

@@ -72,9 +72,10 @@ class CompiledRecogniser:
         return taxonomy is not self._compiled_for or taxonomy.revision_ != self._revision
 
     @property
-    def revision(self) -> int:
-        """The taxonomy revision the tables were compiled from."""
-        return self._revision
+    def stamp(self) -> tuple[int, int, bool]:
+        """Which taxonomy, at which revision, answers now: it moves whenever answers may."""
+        taxonomy = self.taxonomy
+        return id(taxonomy), taxonomy.revision_, taxonomy.retired_
 
     def _compile(self) -> None:
         # The tables and caches answer for one revision of the taxonomy (it grows in place as

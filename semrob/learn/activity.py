@@ -125,8 +125,9 @@ class ActivityRecogniser:
         for m, a, h in zip(motion, acted_on, in_hand):
             key = (str(m), str(a), str(h), activity)
             counts[key] = counts.get(key, 0) + 1
-        rows = np.array([k for k, _ in sorted(counts.items())], dtype=object).reshape(-1, 4)
-        weight = np.array([v for _, v in sorted(counts.items())])
+        training = sorted(counts.items())
+        rows = np.array([k for k, _ in training], dtype=object).reshape(-1, 4)
+        weight = np.array([v for _, v in training])
         # Repeated by count: the tree sees every state as often as it was seen.
         m, a, h, y = (np.repeat(rows[:, i], weight) for i in range(4))
         # Which rows are granular goes by the taxonomy, as in fit: a granular activity the
@@ -155,7 +156,7 @@ class ActivityRecogniser:
                                   "few labelled states, or states the tree gives to another "
                                   "activity", where="add_activity")
         self.rules_ = rules
-        self.training_ = [(*k, v) for k, v in sorted(counts.items())]
+        self.training_ = [(*k, v) for k, v in training]
         return self
 
     def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray
@@ -247,9 +248,10 @@ def _within_training_context(rule: Rule, columns: dict[str, np.ndarray]) -> Rule
     reach = np.ones(len(next(iter(columns.values()))), dtype=bool)
     for attribute, accepted in rule.conditions.items():
         reach &= np.isin(columns[attribute].astype(str), list(accepted))
+    if not reach.any():  # a leaf no training row reaches has no context to add
+        return rule
     added = {attribute: tuple(sorted({str(v) for v in column[reach]}))
-             for attribute, column in columns.items()
-             if attribute not in rule.conditions and reach.any()}
+             for attribute, column in columns.items() if attribute not in rule.conditions}
     return Rule(rule.step, {**rule.conditions, **added}, rule.activity, rule.support,
                 rule.errors)
 

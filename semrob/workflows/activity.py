@@ -166,8 +166,7 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
                            where=str(folder))
     level, generalise, is_granular = _taxonomy_functions(kb, model.level)
     motion, acted, held = data.motion[rows], data.acted_on[rows], data.in_hand[rows]
-    step = "granular" if is_granular(name) else "basic"
-    if step == "granular":
+    if is_granular(name):
         basic = CompiledRecogniser(model, kb.taxonomy).recognise(motion, acted, held).basic_rule
         working = np.array([b >= 0 and model.rules_[b].activity == GRANULAR for b in basic],
                            dtype=bool)

@@ -1,5 +1,7 @@
 """The Prolog engine on real SWI-Prolog: bounds, errors as data, JSON shapes, threads."""
 
+import os
+import shutil
 import threading
 
 import pytest
@@ -119,6 +121,42 @@ def test_an_untrusted_file_cannot_act_on_the_process(engine, tmp_path, name):
     assert not engine.ask(f"current_predicate({path.stem}:entry/1)") or path.stem == "lists"
     assert engine.ask("X = 1") and not engine.consult(tmp_path / "absent.pl").ok
     assert not marker.exists()
+
+
+def test_an_untrusted_file_swapped_during_the_load_is_loaded_as_checked(engine, tmp_path):
+    # A second writer swaps a checked file for one whose directive writes a marker, as fast
+    # as it can, while the file is loaded again and again: the text checked must be the text
+    # loaded, so the directive never runs.
+    marker = tmp_path / "marker"
+    path = tmp_path / "swapped.pl"
+    good = ":- module(swapped, [entry/1]).\nentry(1).\n"
+    bad = (":- module(swapped, [entry/1]).\n"
+           f":- open({str(marker)!r}, write, S), close(S).\nentry(1).\n")
+    for name, text in (("good", good), ("bad", bad)):
+        (tmp_path / name).write_text(text)
+    path.write_text(good)
+    stop = threading.Event()
+
+    def swap() -> None:
+        while not stop.is_set():
+            for name in ("good", "bad"):
+                shutil.copyfile(tmp_path / name, tmp_path / "next")
+                os.replace(tmp_path / "next", path)
+
+    swapper = threading.Thread(target=swap)
+    swapper.start()
+    refused = 0
+    try:
+        for _ in range(300):
+            try:
+                engine.load_untrusted(path, "entry/1")
+            except PrologError:
+                refused += 1
+    finally:
+        stop.set()
+        swapper.join()
+    assert not marker.exists()
+    assert 0 < refused < 300  # both versions were seen
 
 
 def test_an_untrusted_module_that_never_answers_is_stopped(engine, tmp_path):

@@ -298,25 +298,36 @@ consult_json(File, Module, Json) :-
 %   interrupted. library(sandbox) then refuses clauses for other modules, and the Prolog flags
 %   it lets a file set are put back. It imports nothing, so two such modules never clash.
 sandboxed_consult_json(File, Module, Json) :-
-    (   untrusted_file_problem(File, Line, Problem)
-    ->  retractall(collected(_, _, _)),
-        assertz(collected(error, _{file: File, line: Line, column: @(null), message: Problem},
-                          untrusted)),
-        collected_json(Json)
+    % The file is read once: the text checked is the text loaded, so a file swapped between
+    % the check and the load cannot slip past the check.
+    catch(read_file_to_string(File, Text, [encoding(utf8)]), E, true),
+    (   nonvar(E)
+    ->  message_text(E, Message),
+        untrusted_problem_json(File, @(null), Message, Json)
+    ;   untrusted_text_problem(Text, File, Line, Problem)
+    ->  untrusted_problem_json(File, Line, Problem, Json)
     ;   with_flags_kept(
-            collecting_json(Module:load_files(File, [if(true), sandboxed(true), imports([])]),
-                            Json))
+            setup_call_cleanup(
+                open_string(Text, In),
+                collecting_json(Module:load_files(File, [stream(In), if(true), sandboxed(true),
+                                                         imports([])]),
+                                Json),
+                close(In)))
     ).
 
-untrusted_file_problem(File, Line, Problem) :-
-    catch(setup_call_cleanup(open(File, read, In),
+untrusted_problem_json(File, Line, Problem, Json) :-
+    retractall(collected(_, _, _)),
+    assertz(collected(error, _{file: File, line: Line, column: @(null), message: Problem},
+                      untrusted)),
+    collected_json(Json).
+
+untrusted_text_problem(Text, File, Line, Problem) :-
+    catch(setup_call_cleanup(open_string(Text, In),
                              untrusted_terms_problem(In, File, 0, Line, Problem),
                              close(In)),
           E,
           ( message_text(E, Problem), Line = @(null) )).
 
-% Terms one by one, the first the module declaration; a syntax error ends the reading and is
-% left for load_files/2 to report with its position.
 untrusted_terms_problem(In, File, Index, Line, Problem) :-
     catch(read_term(In, Term, [term_position(Pos)]), error(syntax_error(_), _), fail),
     Term \== end_of_file,

@@ -177,8 +177,11 @@ def test_the_fallback_generalises_an_unseen_tool_until_a_rule_fits_and_says_so(t
     assert list(got.generalised) == [True, False, True, False]
     path = tmp_path / "rules.pl"
     path.write_text(to_prolog(tools_model, module="fallback_rules"))
-    assert list(recognise_prolog(kb.prolog, wa.load_rules(kb, path), *states)) == list(
-        got.activity)
+    module = wa.load_rules(kb, path)
+    assert list(recognise_prolog(kb.prolog, module, *states)) == list(got.activity)
+    # No states, no answers, on both paths.
+    assert len(recognise_prolog(kb.prolog, module, [], [], [])) == 0
+    assert len(compiled.recognise([], [], []).activity) == 0
 
 
 def test_the_model_goes_into_its_own_graph_and_sparql_asks_what_it_concludes(model, tmp_path):

@@ -288,8 +288,9 @@ def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Seque
     in time and the Prolog flags it may set are put back.
     """
     states = np.array(list(map(" ".join, zip(motion, acted_on, in_hand))), dtype=object)
-    distinct, inverse = np.unique(states, return_inverse=True) if len(states) else (states,
-                                                                                   states)
+    if not len(states):
+        return states  # nothing to ask (activity_batch/2 reads "" as one malformed state)
+    distinct, inverse = np.unique(states, return_inverse=True)
     limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(distinct)) if untrusted
              else None)
     text = engine.call_text(module, "activity_batch", "\n".join(distinct),
@@ -298,4 +299,4 @@ def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Seque
     if len(answers) != len(distinct):
         raise PrologError(f"{module}:activity_batch/2 gave {len(answers)} answers for "
                           f"{len(distinct)} states", where=module)
-    return answers[inverse.reshape(-1)] if len(states) else answers
+    return answers[inverse.reshape(-1)]

@@ -1,8 +1,8 @@
 /*  semrob: the Prolog predicates semrob offers over its knowledge base.
 
     Load it in semrob (it is consulted automatically) or in plain swipl beside a fact module
-    written by semrob (module semrob_kb, exporting kb_subclass/2, kb_type/2, kb_triple/3 and
-    kb_prefix/2).
+    written by semrob (module semrob_kb, exporting kb_subclass/2, kb_cover/2, kb_type/2,
+    kb_triple/3 and kb_prefix/2).
 
     Class and individual names are full IRIs as atoms, or Prefix:Local terms with a known
     prefix, e.g.  ?- subclass_of(knowrob:'Bread', C).   (quote local names that start with an

@@ -184,6 +184,21 @@ def test_the_fallback_generalises_an_unseen_tool_until_a_rule_fits_and_says_so(t
     assert len(compiled.recognise([], [], []).activity) == 0
 
 
+def test_prolog_counts_covers_from_the_closure_as_the_knowledge_base_has_them(tools_model, kb,
+                                                                            tmp_path):
+    # The exported fallback looks covers up in the fact module (kb_cover/2); where only a
+    # closure is loaded it counts them itself, and the two agree on every class.
+    path = tmp_path / "rules.pl"
+    path.write_text(to_prolog(tools_model, module="cover_rules"))
+    module = wa.load_rules(kb, path)
+    covers = kb.ask("semrob_kb:kb_cover(C, N)", limit=10**6)
+    assert len(covers) == sum(1 for _ in kb.taxonomy.cover_pairs()) > 100
+    assert {a["C"]: a["N"] for a in covers} == dict(kb.taxonomy.cover_pairs())
+    assert not kb.ask(f"semrob_kb:kb_cover(C, N), \\+ {module}:closure_cover(C, N)")
+    assert kb.taxonomy.cover(S + "PouringVessel") == kb.ask(
+        f"{module}:closure_cover('{S}PouringVessel', N)")[0]["N"] > 1
+
+
 def test_the_model_goes_into_its_own_graph_and_sparql_asks_what_it_concludes(model, tmp_path):
     from semrob.export.activity_rdf import model_quads
     with KnowledgeBase.open(tmp_path / "kb", create=True) as kb:

@@ -54,6 +54,29 @@ def test_incremental_equals_rebuild(first, second):
         assert grown.descendants(n) == rebuilt.descendants(n)
 
 
+def naive_cover(edges, node, nodes):
+    """Distinct equivalence groups among the classes below ``node``, by search."""
+    below = [n for n in nodes if node in naive_ancestors(edges, n)]
+    return len({frozenset(m for m in below if n in naive_ancestors(edges, m)
+                          and m in naive_ancestors(edges, n)) for n in below})
+
+
+@settings(max_examples=80, deadline=None)
+@given(graphs, graphs)
+def test_cover_counts_kinds_once_one_class_at_a_time_and_all_at_once(first, second):
+    e1 = [(NS + f"C{a}", NS + f"C{b}") for a, b in first]
+    e2 = [(NS + f"C{a}", NS + f"C{b}") for a, b in second]
+    grown = Taxonomy.from_edges(e1)
+    grown.cover(vocab.OWL_THING)  # a cached cover must not outlive a change
+    grown.add_edges(e2)
+    nodes = sorted({n for e in e1 + e2 for n in e} | {vocab.OWL_THING})
+    edges = e1 + e2 + [(n, vocab.OWL_THING) for n in nodes]
+    expected = {n: naive_cover(edges, n, nodes) for n in nodes}
+    assert {n: grown.cover(n) for n in nodes} == expected
+    assert dict(Taxonomy.from_edges(e1 + e2).cover_pairs()) == expected
+    assert grown.cover(NS + "unknown") == 0
+
+
 @pytest.mark.parametrize("dense_limit", [10**6, 0])
 def test_batch_equals_single(monkeypatch, dense_limit):
     monkeypatch.setattr(taxonomy_module, "DENSE_LIMIT", dense_limit)

@@ -107,7 +107,6 @@ class CompiledRecogniser:
             self._tables.append((motion, objects))
         self._k = k
         self._fallbacks: dict[tuple, tuple[int, dict[str, str]] | None] = {}
-        self._covers: dict[str, int] = {}
         # A step can fall back only if one of its rules tests a class strictly below the
         # level. Rules learned from generalised objects test the level itself or classes
         # outside it (the basic step always), so the common case costs nothing.
@@ -250,20 +249,10 @@ class CompiledRecogniser:
             if (not tax.subsumes(above, level) or tax.subsumes(level, above)
                     or not any(tax.subsumes(c, above) for c in classes)):
                 continue
-            cover = self._cover(above)
+            cover = tax.cover(above)
             if best is None or (cover, above) < best:
                 best = (cover, above)
         return best
-
-    def _cover(self, cls: str) -> int:
-        """How many named classes ``cls`` covers, itself included, equivalent names counted
-        once (its generality: knowrob:Knife ≡ semrob:Knife is one kind of thing)."""
-        if cls not in self._covers:
-            tax = self.taxonomy
-            kinds = {min(e for e in tax.ancestors(d, strict=False) if tax.subsumes(e, d))
-                     for d in tax.descendants(cls, strict=False)}
-            self._covers[cls] = len(kinds)
-        return self._covers[cls]
 
     def recognise(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                   ) -> Recognised:

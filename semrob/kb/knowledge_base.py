@@ -33,6 +33,8 @@ GENERATION_FILE = "generation"
 CACHE_DIR = "cache"
 FORMAT_VERSION = 1
 LOCK_FILE = "lock"
+# The shape of the Prolog fact module (2: kb_cover/2 added); a cached .qlf of another is rebuilt.
+PROLOG_FACTS_VERSION = 2
 STORE_DIR = "store"
 
 
@@ -194,7 +196,7 @@ class KnowledgeBase:
         entry = self._derived.get(name)
         if entry is not None:
             return entry[0]
-        tag = f"generation {self._generation}"
+        tag = f"facts {PROLOG_FACTS_VERSION}, generation {self._generation}"
         cache = self._derived_cache(name)
         index = saved = None
         if cache is not None and self._generation is not None:
@@ -211,7 +213,7 @@ class KnowledgeBase:
     def _save_derived(self) -> None:
         if self._generation is None:
             return
-        tag = f"generation {self._generation}"
+        tag = f"facts {PROLOG_FACTS_VERSION}, generation {self._generation}"
         for name, entry in self._derived.items():
             cache = self._derived_cache(name)
             if cache is not None and entry[1] != tag:
@@ -331,7 +333,7 @@ class KnowledgeBase:
         """The class closure, computed on first use and kept up to date."""
         if self._taxonomy is None:
             cache = self._taxonomy_cache()
-            tag = f"generation {self._generation}"
+            tag = f"facts {PROLOG_FACTS_VERSION}, generation {self._generation}"
             if cache is not None and self._generation is not None:
                 self._taxonomy = Taxonomy.load(cache, tag=tag)
                 self._saved_tag = tag if self._taxonomy is not None else None
@@ -344,7 +346,7 @@ class KnowledgeBase:
         cache = self._taxonomy_cache()
         if cache is None or self._taxonomy is None or self._generation is None:
             return
-        tag = f"generation {self._generation}"
+        tag = f"facts {PROLOG_FACTS_VERSION}, generation {self._generation}"
         if self._saved_tag != tag:
             cache.parent.mkdir(exist_ok=True)
             self._taxonomy.save(cache, tag=tag)
@@ -420,7 +422,7 @@ class KnowledgeBase:
             return
         source = self.path / CACHE_DIR / "prolog-facts.pl"
         compiled, tag_file = source.with_suffix(".qlf"), source.with_suffix(".tag")
-        tag = f"generation {self._generation}"
+        tag = f"facts {PROLOG_FACTS_VERSION}, generation {self._generation}"
         if compiled.is_file() and tag_file.is_file() and tag_file.read_text() == tag:
             if engine.load_compiled_facts("semrob_kb", compiled):
                 return
@@ -457,13 +459,16 @@ class KnowledgeBase:
 
 
 def prolog_facts(kb: KnowledgeBase) -> dict[str, list[tuple[Any, ...]]]:
-    """The knowledge base as Prolog fact rows: closure, typings, triples and prefixes."""
+    """The knowledge base as Prolog fact rows: closure, covers, typings, triples, prefixes."""
     tax = kb.taxonomy
     triples = []
     for q in kb.store.quads(None, None, None, None):
         triples.append((_prolog_node(q.subject), q.predicate.value, _prolog_object(q.object)))
     return {
         "kb_subclass": list(tax.closure_pairs()),
+        # How many kinds each class covers: the exported rules' fallback cost, a lookup here
+        # instead of a count over the closure per candidate class.
+        "kb_cover": list(tax.cover_pairs()),
         "kb_type": list(tax.instance_pairs()),
         "kb_triple": list(dict.fromkeys(triples)),
         "kb_prefix": sorted(vocab.PREFIXES.items()),

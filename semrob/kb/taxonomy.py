@@ -60,6 +60,7 @@ class Taxonomy:
         self._descendants: dict[int, frozenset[int]] = {}
         self._batch: _BatchIndex | None = None
         self._members: _MemberIndex | None = None
+        self._covers: dict[int, int] = {}
         # Counts changes to the closure, so what was compiled from it can tell it is stale;
         # retired_: the knowledge base has dropped it for a rebuilt one.
         self.revision_ = 0
@@ -134,6 +135,7 @@ class Taxonomy:
         self.revision_ += 1
         self._ancestor_iris.clear()
         self._descendants = {}
+        self._covers = {}
         self._batch = None
         self._members = None
 
@@ -322,6 +324,42 @@ class Taxonomy:
             found.sort()
             self._descendants[idx] = found
         return found
+
+    def cover(self, iri: str) -> int:
+        """How many kinds of thing a class covers, itself included, equivalent names counted
+        once (its generality: knowrob:Knife ≡ semrob:Knife is one kind); 0 when unknown."""
+        idx = self.index_.get(iri)
+        if idx is None or not _named(iri):
+            return 0
+        found = self._covers.get(idx)
+        if found is None:
+            found = len({self._kind(d) for d in self._descendant_ids(idx).tolist()
+                         if _named(self.classes_[d])})
+            self._covers[idx] = found
+        return found
+
+    def cover_pairs(self) -> Iterable[tuple[str, int]]:
+        """(class, cover) for every named class, in one pass over the closure."""
+        names, counts, kinds = self.classes_, [0] * len(self.classes_), set()
+        for d, ancestors in enumerate(self._ancestors):
+            if not _named(names[d]):
+                continue
+            kind = self._kind(d)
+            if kind in kinds:
+                continue  # an equivalent name of a kind already counted
+            kinds.add(kind)
+            for a in ancestors:
+                counts[a] += 1
+        for idx, key in enumerate(names):
+            if _named(key):
+                self._covers[idx] = counts[idx]
+                yield key, counts[idx]
+
+    def _kind(self, idx: int) -> int:
+        """The kind a class is: the first of its named equivalents (itself when it has none)."""
+        ancestors = self._ancestors
+        return min(e for e in ancestors[idx]
+                   if idx in ancestors[e] and _named(self.classes_[e]))
 
     def instances(self, iri: str) -> list[str]:
         """Individuals typed with the class or any subclass of it (each once)."""

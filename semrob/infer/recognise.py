@@ -46,8 +46,10 @@ class CompiledRecogniser:
     """The model's rules against a taxonomy, as lookup tables over class ids.
 
     For every rule and object attribute, one boolean per taxonomy class says whether an object
-    of that class passes the rule's test (the closure answers it once, at compile time); a
-    state then costs a few table lookups per rule, with no per-state call into anything.
+    of that class passes the rule's test (the closure answers it once, at compile time); the
+    classes that pass the same tests share a signature, and each step's first fitting rule is
+    tabled per motion and pair of signatures, so a state costs three table lookups, with no
+    per-state call into anything.
     """
 
     def __init__(self, model: ActivityRecogniser, taxonomy) -> None:
@@ -106,6 +108,7 @@ class CompiledRecogniser:
                 objects[attribute] = table
             self._tables.append((motion, objects))
         self._k = k
+        self._tabulate_first_rules(k)
         self._fallbacks: dict[tuple, tuple[int, dict[str, str]] | None] = {}
         # A step can fall back only if one of its rules tests a class strictly below the
         # level. Rules learned from generalised objects test the level itself or classes
@@ -118,6 +121,35 @@ class CompiledRecogniser:
                       for attribute, values in rule.conditions.items() if attribute != "motion"
                       for v in values)
             for step in ("basic", "granular")}
+
+    def _tabulate_first_rules(self, k: int) -> None:
+        # Classes that pass the same tests are alike to every rule: each attribute's classes
+        # fall into a few signatures (which rules they pass), and each step's first matching
+        # rule is tabled over (motion, acted-on signature, in-hand signature). A state then
+        # costs two signature lookups and one table lookup per step, however many rules.
+        n_rules = len(self.rules)
+        self._signature_of: dict[str, np.ndarray] = {}
+        passes = {}
+        for attribute in ("acted_on", "in_hand"):
+            matrix = np.ones((k + 2, n_rules), dtype=bool)  # untested: every object passes
+            for r, (_, objects) in enumerate(self._tables):
+                if attribute in objects:
+                    matrix[:, r] = objects[attribute]
+            signatures, of_class = np.unique(matrix, axis=0, return_inverse=True)
+            self._signature_of[attribute] = of_class.reshape(-1).astype(np.int64)
+            passes[attribute] = signatures
+        motion_ok = np.array([m for m, _ in self._tables], dtype=bool).reshape(n_rules, 3).T
+        acted, held = passes["acted_on"], passes["in_hand"]
+        self._n_held = len(held)
+        fits = acted[None, :, None, :] & held[None, None, :, :]  # (1, acted, held, rule)
+        self._first_rule = {}
+        for step in ("basic", "granular"):
+            of_step = np.array([rule.step == step for rule in self.rules], dtype=bool)
+            ok = fits & of_step
+            if step == "basic":  # the granular step does not test the motion
+                ok = ok & motion_ok[:, None, None, :]
+            first = np.where(ok.any(axis=-1), ok.argmax(axis=-1), -1)
+            self._first_rule[step] = first.reshape(-1).astype(np.int64)
 
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -142,18 +174,12 @@ class CompiledRecogniser:
         if self._stale():
             raise ValidationError("the taxonomy changed after these states were encoded; "
                                   "encode them again", where="CompiledRecogniser")
-        columns = {"acted_on": np.asarray(acted_on) + 2, "in_hand": np.asarray(in_hand) + 2}
         n = len(motion)
-        basic = np.full(n, -1)
-        granular = np.full(n, -1)
-        for index, (rule, (motion_ok, objects)) in enumerate(zip(self.rules, self._tables)):
-            target = basic if rule.step == "basic" else granular
-            ok = target < 0
-            if rule.step == "basic":
-                ok &= motion_ok[motion]
-            for attribute, table in objects.items():
-                ok &= table[columns[attribute]]
-            target[ok] = index
+        objects = (self._signature_of["acted_on"][np.asarray(acted_on) + 2]
+                   * self._n_held + self._signature_of["in_hand"][np.asarray(in_hand) + 2])
+        granular = self._first_rule["granular"][objects]
+        basic_table = self._first_rule["basic"]
+        basic = basic_table[np.asarray(motion) * (len(basic_table) // 3) + objects]
         generalised = np.zeros(n, dtype=bool)
         self._fall_back("basic", basic, generalised, basic < 0, motion, acted_on, in_hand)
         conclusions = np.array([r.activity for r in self.rules] + [UNKNOWN], dtype=object)

@@ -26,6 +26,8 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
 def _check_store(kb, store_name: str | None) -> None:
     """Refuse ``--store`` before any work when there is no knowledge base on disk to hold it."""
     from semrob.errors import KnowledgeBasePathError
+    if store_name is not None and not store_name.strip():
+        raise ValidationError("the graph needs a name (model/NAME)", where="--store")
     if store_name and kb.path is None:
         raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
                                      "with `semrob init`, or give --kb)", where="--store")
@@ -68,7 +70,11 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
     from semrob.infer.online import rule_text
     for rule in model.rules_:
         click.echo(f"{rule.step}: {rule_text(rule)}")
-    click.echo(str(out))
+    click.echo(f"model: {out}")
+    if rules is not None:
+        click.echo(f"rules: {rules}")
+    if store_name:
+        click.echo(f"graph: model/{store_name}")
 
 
 @activity.command()
@@ -116,6 +122,9 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
     if dependencies:
         for line in table.lines():
             click.echo(line)
+    if not result.accuracy:
+        click.echo(f"note: {demo} has no annotations (truth/), so nothing is scored", err=True)
+        return
     for hand, acc in result.accuracy.items():
         click.echo(f"{hand}_accuracy={100 * acc:.2f}")
     overall = sum(result.accuracy.values()) / len(result.accuracy)
@@ -140,13 +149,17 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
-    model = ActivityRecogniser.load(model_path)
+    before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
-        model = wa.label(kb, model, demo, hand=hand, start=start, end=end, activity=name,
+        model = wa.label(kb, before, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
         _save_model(kb, model, model_path, rules, store_name)
+    for old in before.labels_:
+        if old not in model.labels_:
+            click.echo(f"replaced the earlier label {old.activity} of {old.hand} "
+                       f"{old.start:g}-{old.end:g} s in {old.source}")
     step = next(rule.step for rule in model.rules_ if rule.activity == concluded)
     click.echo(f"relearned the {step} rules from the training rows and the labelled states:")
     for rule in model.rules_:
@@ -168,6 +181,8 @@ def evaluate(ctx, out, figures, seed, fmt) -> None:
     import json
     import tempfile
     from semrob.workflows import activity as wa
+    if figures.exists() and not figures.is_dir():  # checked before minutes of evaluation
+        raise ValidationError("is a file, not a folder for the figures", where=str(figures))
     with _knowledge(ctx) as kb, tempfile.TemporaryDirectory(prefix="semrob-eval-") as tmp:
         result = wa.evaluate(kb, out or tmp, seed=seed)
     written = wa.write_figures(result, figures)

@@ -49,6 +49,8 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
             click.echo(f"predicted={target.classes[p] if p >= 0 else '?'}")
     known = ~np.isnan(target.y)
     accuracy = float((predicted[known] == target.y[known]).mean()) if known.any() else 0.0
+    if test is None:
+        click.echo("(no --test: the accuracy is on the training data)")
     click.echo(f"accuracy={100 * accuracy:.2f}")
 
 

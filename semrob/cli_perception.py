@@ -118,8 +118,7 @@ def generate(scenario: str, out: Path, seed: int, only: str | None) -> None:
     if out.exists() and not out.is_dir():
         raise ValidationError("is a file, not a folder", where=str(out))
     for name, _ in chosen:
-        if (out / name).exists() and not (out / name).is_dir():
-            raise ValidationError("is a file, not a demonstration folder", where=str(out / name))
+        standin.check_target(out / name, scenario)
     for i, (name, variation) in enumerate(chosen):
         folder = standin.generate(scenario, out / name, seed=seed * 1000 + i,
                                   variation=variation, name=name)

@@ -23,10 +23,14 @@ from semrob.errors import PrologError, ValidationError
 from semrob.kb.knowledge_base import KnowledgeBase
 
 TRAIN = (("sandwich", "s1-normal"), ("sandwich", "s2-normal"), ("pancake", "s1-normal"))
+# With the published figure of the same protocol, where there is one: the stand-in pancake
+# recording holds both a pour (published 84.42) and a flip (79.18), and the four published
+# packing figures are of other demonstrations, so packing compares as an average (83.15).
 HELD_OUT = (("sandwich", "s3-normal", 0.9064), ("sandwich", "s1-rolling", 0.9432),
-            ("sandwich", "s2-left", 0.7541), ("pancake", "s2-normal", 0.8442),
-            ("packing", "s1-normal", 0.8315), ("packing", "s2-normal", 0.8315),
-            ("packing", "s3-normal", 0.8315))
+            ("sandwich", "s2-left", 0.7541), ("pancake", "s2-normal", None),
+            ("packing", "s1-normal", None), ("packing", "s2-normal", None),
+            ("packing", "s3-normal", None))
+PACKING_PUBLISHED_AVERAGE = 0.8315
 MODEL_NAME = "demo-activities"
 
 
@@ -104,16 +108,22 @@ def run(path: Path, say: Callable[[str], None]) -> None:
 
         say("Online recognition of held-out demonstrations (perceived states, both hands)")
         say(f"  {'demonstration':<22} {'semrob':>7}  {'published':>9}")
-        truth, recognised, timeline = [], [], None
+        truth, recognised, timeline, packing = [], [], None, []
         for scenario, name, paper in HELD_OUT:
             result = wa.recognise(kb, model, sets[scenario][name], perceived=True, online=True)
-            note = "  (transfer, no retraining)" if scenario == "packing" else ""
+            note = ("  (transfer, no retraining)" if scenario == "packing" else
+                    "  (pour and flip)" if scenario == "pancake" else "")
+            published = "—" if paper is None else f"{100 * paper:.2f}"
             say(f"  {scenario + '/' + name:<22} {100 * result.overall_accuracy:7.2f}  "
-                f"{100 * paper:9.2f}{note}")
+                f"{published:>9}{note}")
+            if scenario == "packing":
+                packing.append(result.overall_accuracy)
             for hand in result.activities:
                 truth.append(result.labels[hand])
                 recognised.append(result.activities[hand])
             timeline = timeline or (f"{scenario}/{name}", result)
+        say(f"  {'packing average':<22} {100 * float(np.mean(packing)):7.2f}  "
+            f"{100 * PACKING_PUBLISHED_AVERAGE:9.2f}")
         say("")
 
         compiled = CompiledRecogniser(model, kb.taxonomy)

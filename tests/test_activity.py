@@ -345,6 +345,52 @@ def test_labelling_a_new_activity_adds_a_branch_and_keeps_the_old_accuracy(kb, t
     assert bad.returncode == 1 and "no states" in bad.stderr
 
 
+def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tmp_path):
+    import shutil
+    from conftest import semrob_cli
+    pancake = standin.generate("pancake", tmp_path / "p", seed=33)
+    pour = next(s for s in read_truth(pancake).activities["annotator1"] if s[3] == "Pour")
+    # A new recording carries no annotations: it is recognised and labelled all the same.
+    unannotated = tmp_path / "new"
+    shutil.copytree(pancake, unannotated)
+    shutil.rmtree(unannotated / "truth")
+    seen = wa.recognise(kb, model, unannotated)
+    assert seen.accuracy == {} and seen.overall_accuracy is None and seen.frames > 1000
+    hand, start, end = pour[:3]
+    once = wa.label(kb, model, unannotated, hand=hand, start=start, end=end, activity="Pour")
+    assert model.labels_ == [] and len(once.labels_) == 1  # the model given is left alone
+    twice = wa.label(kb, once, unannotated, hand=hand, start=start, end=end, activity="Pour")
+    assert twice.training_ == once.training_ and twice.rules_ == once.rules_
+    assert len(twice.labels_) == 1
+    # A mistake put right: the stretch is Flip now, and no Pour of it is left.
+    flip = wa.label(kb, twice, unannotated, hand=hand, start=start, end=end, activity="Flip")
+    granular = {r.activity for r in flip.rules_ if r.step == "granular"}
+    assert "Flip" in granular and "Pour" not in granular
+    assert [label.activity for label in flip.labels_] == ["Flip"]
+    assert {row[3] for row in flip.training_} == {row[3] for row in model.training_} | {"Flip"}
+    path = tmp_path / "flip.json"
+    flip.save(path)
+    assert ActivityRecogniser.load(path).labels_ == flip.labels_
+    # A label the relearned rules still give to something else is refused, not half-kept.
+    with pytest.raises(ValidationError, match="even relearned.*GranularActivity.*Reach"):
+        wa.label(kb, model, unannotated, hand=hand, start=start, end=end, activity="Reach")
+    # Through the command line: no accuracy without annotations, and the replaced label named.
+    model_path = tmp_path / "model.json"
+    model.save(model_path)
+    run = semrob_cli("activity", "recognise", str(unannotated), "--model", str(model_path))
+    assert run.returncode == 0 and "accuracy" not in run.stdout, run.stderr
+    assert "no annotations" in run.stderr
+    args = ["label", str(unannotated), "--model", str(model_path), "--hand", hand,
+            "--from", str(start), "--to", str(end), "--activity"]
+    assert semrob_cli(*args, "Pour").returncode == 0
+    again = semrob_cli(*args, "Flip")
+    assert again.returncode == 0 and "replaced the earlier label Pour" in again.stdout
+    before = model_path.read_bytes()
+    refused = semrob_cli(*args, "Reach")
+    assert refused.returncode == 1 and refused.stderr.count("\n") == 1, refused.stderr
+    assert f"{hand} {start:g}-{end:g} s" in refused.stderr and model_path.read_bytes() == before
+
+
 def test_cli_eval_runs_every_published_protocol(tmp_path):
     from conftest import semrob_cli
     result = semrob_cli("eval", "--format", "json", "--out", str(tmp_path / "sets"),

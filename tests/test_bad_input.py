@@ -196,6 +196,41 @@ def test_a_rules_file_that_would_act_on_the_machine_is_refused(learned, tmp_path
         assert not marker.exists()
 
 
+def test_a_rules_file_that_exhausts_the_stack_is_one_short_line(learned, tmp_path):
+    rules = tmp_path / "deep.pl"
+    rules.write_text(":- module(deep, [activity_batch/2]).\n"
+                     "activity_batch(S, A) :- grow(0, S, A).\n"
+                     "grow(N, S, A) :- N1 is N + 1, grow(N1, S, A0), atom_concat(A0, x, A).\n")
+    result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
+                        str(rules))
+    _one_line(result, "deep:activity_batch/2", "Stack limit")
+    assert len(result.stderr) < 300  # not the goals on the stack, with the whole input
+
+
+def test_learning_and_labelling_refuse_what_would_be_silently_wrong(learned, tmp_path):
+    before = _state(learned)
+    demo, kb = str(learned["sandwich"]), learned["kb"]
+    out = str(tmp_path / "m.json")
+    _one_line(semrob_cli("activity", "learn", demo, "--out", out, "--store", "", kb=kb),
+              "--store", "needs a name")
+    _one_line(semrob_cli("activity", "learn", demo, demo + "/", "--out", out, kb=kb),
+              "given twice")
+    _one_line(semrob_cli("activity", "recognise", demo, "--model", str(tmp_path / "no.json")),
+              "no.json", "no such model file")
+    _one_line(semrob_cli("label", demo, "--model", str(learned["model"]), "--hand",
+                         "right_hand", "--from", "5", "--to", "4", "--activity", "Pour", kb=kb),
+              "must end after it starts")
+    assert not (tmp_path / "m.json").exists() and _state(learned) == before
+
+
+def test_python_dash_m_runs_the_same_command_line():
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-m", "semrob", "--version"], capture_output=True,
+                         text=True, timeout=60)
+    assert run.returncode == 0 and run.stdout.startswith("semrob, version")
+
+
 def test_the_demo_never_removes_what_it_did_not_write(tmp_path):
     mine = tmp_path / "mine"
     (mine / "kb").mkdir(parents=True)
@@ -314,6 +349,27 @@ def test_perceive_and_generate_fail_before_they_overwrite(learned, tmp_path):
     assert sorted(p.name for p in folder.iterdir()) == ["s1-fast", "s1-normal"]
     _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "n"),
                          "--seed", "-5"), "--seed")
+    # Variations share names across scenarios: a pancake set must not land on a sandwich one,
+    # nor any set on a folder of someone else's files.
+    _one_line(semrob_cli("datasets", "generate", "pancake", "--out", str(folder), "--variation",
+                         "s1-normal"), "s1-normal", "holds a sandwich demonstration")
+    assert _fingerprint(folder / "s1-normal" / "mocap.csv") == kept
+    mine = tmp_path / "mine" / "s1-normal"
+    mine.mkdir(parents=True)
+    (mine / "notes.txt").write_text("mine")
+    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(mine.parent)),
+              "not a demonstration")
+    assert sorted(p.name for p in mine.parent.iterdir()) == ["s1-normal"]
+    # eval checks every folder it would write before it writes one, and its figures folder.
+    evaluation = tmp_path / "eval"
+    (evaluation / "packing" / "s1-normal").mkdir(parents=True)
+    (evaluation / "packing" / "s1-normal" / "demonstration.json").write_text('{"mine": 1}')
+    _one_line(semrob_cli("eval", "--out", str(evaluation), "--figures", str(tmp_path / "f")),
+              "packing", "not a demonstration")
+    assert sorted(p.name for p in evaluation.iterdir()) == ["packing"]
+    (tmp_path / "figures.png").write_text("x")
+    _one_line(semrob_cli("eval", "--figures", str(tmp_path / "figures.png")), "figures.png",
+              "not a folder")
 
 
 def test_export_and_query_refuse_what_they_cannot_give(learned, tmp_path):

@@ -88,6 +88,7 @@ def test_demo_runs_the_main_job(tmp_path):
     text = result.stdout
     assert "semrob:Bread ⊑ semrob:Food" in text and "semrob:Something" in text
     assert "→ Reach" in text and "→ Cut" in text and "packing/s1-normal" in text
+    assert "packing average" in text and "83.15" in text
     assert "Orange ⊑ Fruit ⊑ Food ⊑ Something" in text
     assert "Prolog and compiled paths agree on 7/7" in text and "knowledge-base fallback" in text
     assert "Pick_Fruit = [Reach(Something)]" in text

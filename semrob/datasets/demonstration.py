@@ -264,6 +264,11 @@ def _number(text: str | None, path: Path, number: int, column: str) -> float:
     return value
 
 
+def has_truth(root: Path | str) -> bool:
+    """Whether a demonstration folder carries a ground-truth sidecar (annotated recordings do)."""
+    return (Path(root) / TRUTH_DIR / "states.csv").is_file()
+
+
 def read_truth(root: Path | str) -> Truth:
     """Read the ground-truth sidecar of a generated demonstration, checked against its manifest.
 

@@ -583,8 +583,34 @@ def variations(scenario: str) -> list[tuple[str, Variation]]:
     return out
 
 
+def check_target(folder: Path | str, scenario: str) -> None:
+    """Raise ValidationError unless a scenario's demonstration may be written to ``folder``:
+    new, empty, or holding a demonstration of the same scenario (regenerated in place).
+
+    Variations share names across scenarios (s1-normal), so another scenario's demonstration,
+    or a folder of anything else, is never written over.
+    """
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ValidationError("is a file, not a demonstration folder", where=str(folder))
+    if not folder.is_dir() or not any(folder.iterdir()):
+        return
+    try:
+        held = json.loads((folder / fmt.MANIFEST).read_text(encoding="utf-8")).get("scenario")
+    except (OSError, ValueError, AttributeError):
+        held = None
+    if held != scenario:
+        what = (f"a {held} demonstration" if isinstance(held, str) else
+                "files that are not a demonstration")
+        raise ValidationError(f"holds {what}; generating {scenario} here would write over it "
+                              "(choose another folder)", where=str(folder))
+
+
 def generate_set(scenario: str, out: Path | str, *, seed: int = 1) -> list[Path]:
-    """Every standard variation of a scenario, each in its own folder under ``out``."""
+    """Every standard variation of a scenario, each in its own folder under ``out`` (every
+    folder checked by :func:`check_target` before the first is written)."""
+    for name, _ in variations(scenario):
+        check_target(Path(out) / name, scenario)
     folders = []
     for i, (name, variation) in enumerate(variations(scenario)):
         folders.append(generate(scenario, Path(out) / name, seed=seed * 1000 + i,
@@ -592,5 +618,5 @@ def generate_set(scenario: str, out: Path | str, *, seed: int = 1) -> list[Path]
     return folders
 
 
-__all__ = ["SCENARIOS", "Variation", "Subject", "generate", "generate_set", "play",
-           "truth_states", "variations"]
+__all__ = ["SCENARIOS", "Variation", "Subject", "check_target", "generate", "generate_set",
+           "play", "truth_states", "variations"]

@@ -173,7 +173,8 @@ class SegmentExplanation:
     def text(self) -> str:
         """One line: hand, interval, frames, state, then the explanation."""
         first, last = self.frames
-        state = ", ".join(_short(v) for v in self.state)
+        state = ", ".join(f"{name}={_short(v)}"
+                          for name, v in zip(("motion", "acted_on", "in_hand"), self.state))
         return (f"{self.hand} {self.segment.start:.2f}-{self.segment.end:.2f} "
                 f"frames {first}-{last} ({self.support} in state {state}): "
                 f"{self.explanation.text()}")

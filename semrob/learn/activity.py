@@ -46,6 +46,23 @@ class Rule:
     errors: float
 
 
+@dataclass(frozen=True)
+class LabelledSegment:
+    """A stretch of a demonstration a person named (active learning), and the training rows
+    it added: ``(motion, acted-on class, in-hand class, count)``."""
+
+    source: str
+    hand: str
+    start: float
+    end: float
+    activity: str
+    rows: tuple[tuple[str, str, str, int], ...]
+
+    def overlaps(self, source: str, hand: str, start: float, end: float) -> bool:
+        """Whether it names some of the same frames: same demonstration and hand, times met."""
+        return self.source == source and self.hand == hand and self.start < end and start < self.end
+
+
 @dataclass
 class ActivityRecogniser:
     """Two-step C4.5 activity recogniser (scikit-learn style: ``fit`` returns self)."""
@@ -58,6 +75,8 @@ class ActivityRecogniser:
     # Distinct training rows (motion, acted-on class, in-hand class, label) and their counts,
     # kept so that labelling something new retrains on everything seen so far.
     training_: list[tuple[str, str, str, str, int]] = field(default_factory=list)
+    # The segments people labelled, so that naming a stretch again replaces what it said.
+    labels_: list[LabelledSegment] = field(default_factory=list)
 
     def fit(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
             labels: Sequence[str], *, generalise: Callable[[str], str],
@@ -95,11 +114,14 @@ class ActivityRecogniser:
             context = {"acted_on": acted_on[granular], "in_hand": in_hand[granular]}
             self.rules_ += self._learn("granular", context, labels[granular])
         self.source_ = source
+        self.labels_ = []  # a model learned afresh holds no one's labels
         return self
 
     def add_activity(self, motion: Sequence[str], acted_on: Sequence[str],
                      in_hand: Sequence[str], activity: str, *, generalise: Callable[[str], str],
-                     is_granular: Callable[[str], bool]) -> "ActivityRecogniser":
+                     is_granular: Callable[[str], bool],
+                     segment: tuple[str, str, float, float] | None = None
+                     ) -> "ActivityRecogniser":
         """Active learning: states a person labelled ``activity`` join the training rows, and
         the tree of the step the activity belongs to is learned again from all of them.
 
@@ -109,6 +131,10 @@ class ActivityRecogniser:
         tree. The other step's rules stay as they are, so the old activities keep their
         answers wherever the new branch does not reach (METHODS.md §1: a branch is added,
         without losing accuracy on the old activities). The model is unchanged on error.
+
+        ``segment`` (source, hand, start, end) says where the states came from: the rows of
+        earlier labels of the same frames are taken out first, so a stretch labelled again,
+        or relabelled to correct a mistake, counts once, with its latest name.
         """
         motion, acted_on, in_hand = (np.asarray(a, dtype=object) for a in
                                      (motion, acted_on, in_hand))
@@ -122,9 +148,20 @@ class ActivityRecogniser:
             raise ValidationError(f"unknown motion {bad[0]!r}", where="motion")
         counts: dict[tuple[str, str, str, str], int] = {tuple(r[:4]): r[4]
                                                         for r in self.training_}
+        replaced = ([label for label in self.labels_ if label.overlaps(*segment)]
+                    if segment is not None else [])
+        for label in replaced:
+            for m, a, h, c in label.rows:
+                key = (m, a, h, label.activity)
+                counts[key] = counts.get(key, 0) - c
+                if counts[key] <= 0:
+                    del counts[key]
+        added: dict[tuple[str, str, str], int] = {}
         for m, a, h in zip(motion, acted_on, in_hand):
-            key = (str(m), str(a), str(h), activity)
-            counts[key] = counts.get(key, 0) + 1
+            state = (str(m), str(a), str(h))
+            added[state] = added.get(state, 0) + 1
+        for state, c in added.items():
+            counts[(*state, activity)] = counts.get((*state, activity), 0) + c
         training = sorted(counts.items())
         rows = np.array([k for k, _ in training], dtype=object).reshape(-1, 4)
         weight = np.array([v for _, v in training])
@@ -157,6 +194,11 @@ class ActivityRecogniser:
                                   "activity", where="add_activity")
         self.rules_ = rules
         self.training_ = [(*k, v) for k, v in training]
+        if segment is not None:
+            source, hand, start, end = segment
+            self.labels_ = [label for label in self.labels_ if label not in replaced] + [
+                LabelledSegment(source, hand, float(start), float(end), activity,
+                                tuple((*state, c) for state, c in sorted(added.items())))]
         return self
 
     def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray
@@ -183,7 +225,9 @@ class ActivityRecogniser:
         doc = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "level": self.level,
                "confidence": self.confidence, "min_leaf": self.min_leaf, "source": self.source_,
                "rules": [asdict(r) for r in self.rules_],
-               "training": [list(row) for row in self.training_]}
+               "training": [list(row) for row in self.training_],
+               "labels": [{**asdict(label), "rows": [list(r) for r in label.rows]}
+                          for label in self.labels_]}
         return json.dumps(doc, indent=1) + "\n"
 
     def save(self, path: Path | str) -> Path:
@@ -200,8 +244,13 @@ class ActivityRecogniser:
         path = Path(path)
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ValidationError(f"not a model file ({exc})", where=str(path)) from None
+        except FileNotFoundError:
+            raise ValidationError("no such model file", where=str(path)) from None
+        except IsADirectoryError:
+            raise ValidationError("is a folder, not a model file", where=str(path)) from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+            raise ValidationError(f"not a model file ({reason})", where=str(path)) from None
         if not isinstance(doc, dict) or doc.get("format") != MODEL_FORMAT:
             raise ValidationError(f"not a {MODEL_FORMAT} file", where=str(path))
         if doc.get("version") != MODEL_VERSION:
@@ -213,6 +262,11 @@ class ActivityRecogniser:
             model.source_ = str(doc.get("source", ""))
             model.training_ = [(str(m), str(a), str(h), str(y), int(c))
                                for m, a, h, y, c in doc.get("training", [])]
+            model.labels_ = [LabelledSegment(
+                str(d["source"]), str(d["hand"]), float(d["start"]), float(d["end"]),
+                str(d["activity"]), tuple((str(m), str(a), str(h), int(c))
+                                          for m, a, h, c in d["rows"]))
+                for d in doc.get("labels", [])]
             model.rules_ = [Rule(step=str(r["step"]),
                                  conditions={str(k): tuple(map(str, v))
                                              for k, v in r["conditions"].items()},

@@ -304,7 +304,7 @@ class PrologEngine:
         if status == "ok":
             return out
         error = PrologTimeoutError if status == "timeout" else PrologError
-        raise error(out, where=f"{module}:{name}/2")
+        raise error(_brief(out), where=f"{module}:{name}/2")
 
     def _call_text(self, module: str, name: str, text: str) -> str:
         pred = self._ffi.predicate(name.encode(), 2, module.encode())
@@ -541,6 +541,13 @@ def _located(message: str, path: Path, line: int | None) -> tuple[str, int | Non
     if prefix and Path(prefix["file"]).resolve() == path.resolve():
         return message[prefix.end():], line or int(prefix["line"])
     return message, line
+
+
+def _brief(message: str, limit: int = 240) -> str:
+    """A Prolog error as one short line: a stack overflow's report of stack sizes and of the
+    goals on the stack (with their arguments, the whole input) is left out."""
+    text = re.split(r"\s*Stack sizes:", " ".join(message.split()), maxsplit=1)[0]
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def _first_sentence(message: str) -> str:

@@ -7,6 +7,8 @@ online recognition of other demonstrations, with the accuracy against their anno
 
 from __future__ import annotations
 
+import copy
+from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from semrob import vocab
-from semrob.datasets.demonstration import read_demonstration, read_truth
+from semrob.datasets.demonstration import has_truth, read_demonstration, read_truth
 from semrob.errors import DatasetError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
@@ -32,7 +34,7 @@ class LabelledStates:
     motion: np.ndarray
     acted_on: np.ndarray  # object class IRIs or "none"
     in_hand: np.ndarray
-    labels: np.ndarray
+    labels: np.ndarray  # None on frames of a demonstration without annotations
     times: np.ndarray
     hands: np.ndarray
     sources: np.ndarray
@@ -95,14 +97,28 @@ def annotator_agreement(kb, folder: Path | str, recognition: Recognition, *,
 
 
 def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = False,
-                    annotator: str = "annotator1") -> LabelledStates:
-    """Each demonstration's states (truth, or ``perceived``) with the annotator's labels."""
+                    annotator: str = "annotator1", require_labels: bool = True
+                    ) -> LabelledStates:
+    """Each demonstration's states (truth, or ``perceived``) with the annotator's labels.
+
+    Without ``require_labels`` a demonstration recorded with no annotations (no ``truth/``)
+    is read too, its perceived states labelled None.
+    """
     parts = {k: [] for k in ("motion", "acted_on", "in_hand", "labels", "times", "hands",
                              "sources")}
+    seen: dict[Path, Path] = {}
     for folder in folders:
         folder = Path(folder)
-        demo, truth = read_demonstration(folder), read_truth(folder)
-        annotated = annotated_segments(kb, folder, truth, annotator)
+        first = seen.get(folder.resolve())
+        if first is not None:
+            again = "given twice" if first == folder else f"the same demonstration as {first}"
+            raise ValidationError(f"{again} (each demonstration may be given once)",
+                                  where=str(folder))
+        seen[folder.resolve()] = folder
+        demo = read_demonstration(folder)
+        unannotated = perceived and not require_labels and not has_truth(folder)
+        truth = None if unannotated else read_truth(folder)
+        annotated = None if unannotated else annotated_segments(kb, folder, truth, annotator)
         classes = {}
         for name, cls in demo.objects.items():
             try:
@@ -118,13 +134,14 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
             per_hand = {h: (truth.times, rows) for h, rows in truth.states.items()}
         for hand, (times, rows) in per_hand.items():
             times = np.asarray(times, dtype=np.float64)
-            segs = [segment for segment in annotated if segment[0] == hand]
+            segs = [segment for segment in annotated or () if segment[0] == hand]
             parts["motion"].append(np.array([r[0] for r in rows], dtype=object))
             parts["acted_on"].append(np.array([classes.get(r[1], NONE) for r in rows],
                                               dtype=object))
             parts["in_hand"].append(np.array([classes.get(r[2], NONE) for r in rows],
                                              dtype=object))
-            parts["labels"].append(_label_at(segs, times))
+            parts["labels"].append(np.full(len(times), None, dtype=object) if unannotated
+                                   else _label_at(segs, times))
             parts["times"].append(times)
             parts["hands"].append(np.full(len(times), hand, dtype=object))
             parts["sources"].append(np.full(len(times), str(folder), dtype=object))
@@ -155,11 +172,17 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
 
     A granular activity (Pour ⊑ GranularActivity) is learned from the segment's states that
     the basic rules call GranularActivity, as granular training rows are; the segment's
-    reaching and taking around it stay what the basic rules say.
+    reaching and taking around it stay what the basic rules say. Labelling the same frames
+    again replaces the earlier label. The relearned model must call most of the labelled
+    states ``activity``, or ValidationError says what it calls them; ``model`` itself is
+    never changed.
     """
     name = activity_name(kb, activity)
     check_model(kb, model)
-    data = labelled_states(kb, [folder], perceived=perceived)
+    if not start < end:
+        raise ValidationError(f"the segment must end after it starts ({start:g} to {end:g} s)",
+                              where="label")
+    data = labelled_states(kb, [folder], perceived=perceived, require_labels=False)
     rows = (data.hands == hand) & (data.times >= start) & (data.times < end)
     if not rows.any():
         raise DatasetError(f"no states of {hand} between {start:g} and {end:g} s",
@@ -175,8 +198,21 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
                                f"granular activity by the basic rules, so none can be {name}",
                                where=str(folder))
         motion, acted, held = motion[working], acted[working], held[working]
-    return model.add_activity(motion, acted, held, name, generalise=generalise,
-                              is_granular=is_granular)
+    where = f"{folder}: {hand} {start:g}-{end:g} s"
+    try:
+        relearned = copy.deepcopy(model).add_activity(
+            motion, acted, held, name, generalise=generalise, is_granular=is_granular,
+            segment=(str(Path(folder).resolve()), hand, start, end))
+    except ValidationError as exc:
+        raise ValidationError(exc.message, where=where) from None
+    answers = CompiledRecogniser(relearned, kb.taxonomy).recognise(motion, acted, held).activity
+    if np.mean(answers == name) <= 0.5:
+        called, count = Counter(answers.tolist()).most_common(1)[0]
+        raise ValidationError(
+            f"even relearned, the rules call {100 * count / len(answers):.0f}% of these states "
+            f"{called} and {100 * np.mean(answers == name):.0f}% {name}: more training states "
+            f"that look the same say {called} (the model is unchanged)", where=where)
+    return relearned
 
 
 def check_model(kb, model: ActivityRecogniser) -> None:
@@ -210,9 +246,9 @@ class Recognition:
 
     activities: dict[str, np.ndarray]
     segments: dict[str, list[Segment]]
-    accuracy: dict[str, float]
+    accuracy: dict[str, float]  # per annotated hand (none for a recording without annotations)
     times: dict[str, np.ndarray]
-    labels: dict[str, np.ndarray]  # the annotator's activity per frame
+    labels: dict[str, np.ndarray]  # the annotator's activity per frame (None: not annotated)
     motion: dict[str, np.ndarray]  # the states' motion per frame
     acted_on: dict[str, np.ndarray]  # the states' object classes per frame ("none")
     in_hand: dict[str, np.ndarray]
@@ -223,10 +259,14 @@ class Recognition:
         return sum(len(a) for a in self.activities.values())
 
     @property
-    def overall_accuracy(self) -> float:
-        """The share of all frames (both hands) recognised as annotated."""
-        correct = sum(int(np.sum(self.activities[h] == self.labels[h])) for h in self.activities)
-        return correct / self.frames
+    def overall_accuracy(self) -> float | None:
+        """The share of all annotated frames (both hands) recognised as annotated; None when
+        the demonstration has no annotations."""
+        scored = [h for h in self.activities if h in self.accuracy]
+        if not scored:
+            return None
+        correct = sum(int(np.sum(self.activities[h] == self.labels[h])) for h in scored)
+        return correct / sum(len(self.activities[h]) for h in scored)
 
 
 def explain_recognition(kb, model: ActivityRecogniser, result: Recognition) -> list:
@@ -264,7 +304,8 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                               where="recognise")
     if model is not None:
         check_model(kb, model)
-    data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator)
+    data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator,
+                           require_labels=False)
     module = load_rules(kb, rules) if rules is not None else None
     compiled = CompiledRecogniser(model, kb.taxonomy) if model is not None else None
     activities, segs, accuracy, times, labels = {}, {}, {}, {}, {}
@@ -284,7 +325,8 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                                         data.in_hand[rows]).activity
         activities[hand] = answer
         segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
-        accuracy[hand] = float(np.mean(answer == data.labels[rows]))
+        if len(answer) and data.labels[rows][0] is not None:
+            accuracy[hand] = float(np.mean(answer == data.labels[rows]))
         times[hand], labels[hand] = data.times[rows], data.labels[rows]
         motion[hand], acted[hand], held[hand] = (data.motion[rows], data.acted_on[rows],
                                                  data.in_hand[rows])
@@ -340,8 +382,12 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     """Offline, online per style, pancake, and the packing transfer, as in the papers."""
     from semrob.datasets import standin
     root = Path(root)
+    scenarios = ("sandwich", "pancake", "packing")
+    for sc in scenarios:  # every folder checked before the first is written
+        for name, _ in standin.variations(sc):
+            standin.check_target(root / sc / name, sc)
     sets = {sc: {f.name: f for f in standin.generate_set(sc, root / sc, seed=seed)}
-            for sc in ("sandwich", "pancake", "packing")}
+            for sc in scenarios}
     rows: list[EvaluationRow] = []
     # Offline: the first 60% of one subject's ground-truth frames train, the rest test.
     subject = [sets["sandwich"][n] for n in ("s1-normal", "s1-fast", "s1-rolling")]
@@ -361,31 +407,42 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     # Online: learned from two subjects' common style and one pancake, perceived states.
     model = learn(kb, [sets["sandwich"]["s1-normal"], sets["sandwich"]["s2-normal"],
                        sets["pancake"]["s1-normal"]])
-    runs: list[tuple[str, Path, float | None]] = []
+    # (row, demonstration, the published figure of the same protocol, the average it joins).
+    # The papers' online average is of five figures: three sandwich styles (common, rolling,
+    # left-handed), pour and flip. The stand-in pancake recordings hold both a pour and a
+    # flip, so no single published figure is theirs, but two of them stand where the paper's
+    # two do; the fast style has no published counterpart and joins no average. The four
+    # packing figures are of demonstrations these are not, so only their average compares.
+    runs: list[tuple[str, Path, float | None, str | None]] = []
     published = {"s3-normal": 0.9064, "s1-rolling": 0.9432, "s2-left": 0.7541,
                  "s1-fast": None}
-    runs += [(f"online sandwich, {n}", sets["sandwich"][n], p) for n, p in published.items()]
-    runs += [(f"online pancake, {n}", sets["pancake"][n], 0.8442)
+    runs += [(f"online sandwich, {n}", sets["sandwich"][n], p, "online" if p else None)
+             for n, p in published.items()]
+    runs += [(f"online pancake (pour and flip), {n}", sets["pancake"][n], None, "online")
              for n in ("s2-normal", "s3-normal")]
-    runs += [(f"packing oranges (transfer), {n}", sets["packing"][n], 0.8315)
+    runs += [(f"packing oranges (transfer), {n}", sets["packing"][n], None, "packing")
              for n in ("s1-normal", "s2-normal", "s3-normal")]
     truth, recognised, timeline = [], [], None
-    for label, folder, paper in runs:
+    averaged: dict[str, list[EvaluationRow]] = {"online": [], "packing": []}
+    for label, folder, paper, average in runs:
         result = recognise(kb, model, folder, perceived=True, online=True)
         hands = sorted(result.activities)
         ceiling = per_frame_ceiling(*(np.concatenate([getattr(result, a)[h] for h in hands])
                                       for a in ("motion", "acted_on", "in_hand", "labels")))
         rows.append(EvaluationRow(label, result.overall_accuracy, paper, result.frames,
                                   ceiling, annotator_agreement(kb, folder, result)))
+        if average is not None:
+            averaged[average].append(rows[-1])
         for hand in result.activities:
             truth.append(result.labels[hand])
             recognised.append(result.activities[hand])
         if timeline is None:
             timeline, timeline_name = result, label
     # The papers average their figures per demonstration; so do these rows.
-    for name, prefix, paper in (("online average (sandwich styles, pancake)", "online", 0.848),
-                                ("packing oranges average (transfer)", "packing", 0.8315)):
-        part = [r for r in rows if r.protocol.startswith(prefix)]
+    for name, average, paper in (
+            ("online average (3 sandwich styles, 2 pancakes)", "online", 0.848),
+            ("packing oranges average (transfer)", "packing", 0.8315)):
+        part = averaged[average]
         rows.append(EvaluationRow(
             name, float(np.mean([r.accuracy for r in part])), paper,
             sum(r.frames for r in part), float(np.mean([r.ceiling for r in part])),

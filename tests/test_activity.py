@@ -371,6 +371,27 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
     path = tmp_path / "flip.json"
     flip.save(path)
     assert ActivityRecogniser.load(path).labels_ == flip.labels_
+    # Only the frames labelled again change their label: a later span that overlaps part of
+    # an earlier one leaves the earlier label's other frames as they were.
+    middle = (start + end) / 2
+    first = wa.label(kb, model, unannotated, hand=hand, start=start, end=middle,
+                     activity="Pour")
+    both = wa.label(kb, first, unannotated, hand=hand, start=middle, end=end, activity="Pour")
+    again = wa.label(kb, both, unannotated, hand=hand, start=start + 0.1, end=middle + 0.1,
+                     activity="Pour")
+    pour_rows = lambda m: sum(r[4] for r in m.training_ if r[3] == "Pour")  # noqa: E731
+    assert pour_rows(again) == pour_rows(both) == pour_rows(once)
+    assert sorted(len(label.rows) for label in again.labels_) == sorted(
+        [sum(1 for r in first.labels_[0].rows if r[0] < start + 0.1),
+         sum(1 for r in both.labels_[1].rows if r[0] >= middle + 0.1),
+         sum(1 for r in once.labels_[0].rows if start + 0.1 <= r[0] < middle + 0.1)])
+    # Taking a label back relearns the step it taught: no Pour rows, no Pour rule.
+    level, generalise, is_granular = wa._taxonomy_functions(kb, model.level)
+    import copy
+    forgotten = copy.deepcopy(once).forget(str(unannotated.resolve()), hand, start, end,
+                                           generalise=generalise, is_granular=is_granular)
+    assert forgotten.labels_ == [] and pour_rows(forgotten) == 0
+    assert {r.activity for r in forgotten.rules_} == {r.activity for r in model.rules_}
     # A label the relearned rules still give to something else is refused, not half-kept.
     with pytest.raises(ValidationError, match="even relearned.*GranularActivity.*Reach"):
         wa.label(kb, model, unannotated, hand=hand, start=start, end=end, activity="Reach")
@@ -389,6 +410,12 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
     refused = semrob_cli(*args, "Reach")
     assert refused.returncode == 1 and refused.stderr.count("\n") == 1, refused.stderr
     assert f"{hand} {start:g}-{end:g} s" in refused.stderr and model_path.read_bytes() == before
+
+
+def test_a_model_without_rules_answers_unknown(kb):
+    states = (["move", "tool_use"], ["none", S + "Bread"], ["none", S + "Knife"])
+    nothing = CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).recognise(*states)
+    assert list(nothing.activity) == [UNKNOWN, UNKNOWN]
 
 
 def test_cli_eval_runs_every_published_protocol(tmp_path):

@@ -220,6 +220,11 @@ def test_learning_and_labelling_refuse_what_would_be_silently_wrong(learned, tmp
     _one_line(semrob_cli("label", demo, "--model", str(learned["model"]), "--hand",
                          "right_hand", "--from", "5", "--to", "4", "--activity", "Pour", kb=kb),
               "must end after it starts")
+    # Annotations with their states missing are an error, not a recording without them.
+    torn = _copy(learned["sandwich"], tmp_path / "torn")
+    (torn / "truth" / "states.csv").unlink()
+    _one_line(semrob_cli("activity", "recognise", str(torn), "--model", str(learned["model"])),
+              "torn", "no ground truth")
     assert not (tmp_path / "m.json").exists() and _state(learned) == before
 
 

@@ -75,6 +75,11 @@ def test_cover_counts_kinds_once_one_class_at_a_time_and_all_at_once(first, seco
     assert {n: grown.cover(n) for n in nodes} == expected
     assert dict(Taxonomy.from_edges(e1 + e2).cover_pairs()) == expected
     assert grown.cover(NS + "unknown") == 0
+    # Grown from nothing at all (owl:Thing made with the first class), the same.
+    from_empty = Taxonomy()
+    from_empty.add_edges(e1 + e2)
+    assert dict(from_empty.cover_pairs()) == (expected if e1 + e2 else {})
+    assert all(from_empty.ancestors(n) == grown.ancestors(n) for n in nodes if e1 + e2)
 
 
 @pytest.mark.parametrize("dense_limit", [10**6, 0])

@@ -265,8 +265,9 @@ def _number(text: str | None, path: Path, number: int, column: str) -> float:
 
 
 def has_truth(root: Path | str) -> bool:
-    """Whether a demonstration folder carries a ground-truth sidecar (annotated recordings do)."""
-    return (Path(root) / TRUTH_DIR / "states.csv").is_file()
+    """Whether a demonstration folder carries a ground-truth sidecar (annotated recordings do;
+    an incomplete one is still one, for read_truth to say what it lacks)."""
+    return (Path(root) / TRUTH_DIR).exists()
 
 
 def read_truth(root: Path | str) -> Truth:

@@ -148,7 +148,8 @@ class CompiledRecogniser:
             ok = fits & of_step
             if step == "basic":  # the granular step does not test the motion
                 ok = ok & motion_ok[:, None, None, :]
-            first = np.where(ok.any(axis=-1), ok.argmax(axis=-1), -1)
+            first = (np.where(ok.any(axis=-1), ok.argmax(axis=-1), -1) if n_rules
+                     else np.full(ok.shape[:-1], -1))  # no rules: nothing fits
             self._first_rule[step] = first.reshape(-1).astype(np.int64)
 
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]

@@ -162,11 +162,13 @@ class Taxonomy:
         self._invalidate()
 
     def _add_class(self, key: str) -> int:
-        idx = self._node(key)
         thing = self.index_.get(vocab.OWL_THING)
-        if thing is None:
+        if thing is None:  # an empty taxonomy: owl:Thing first, so ids and ancestors align
             thing = self._node(vocab.OWL_THING)
             self._ancestors.append(frozenset({thing}))
+            if key == vocab.OWL_THING:
+                return thing
+        idx = self._node(key)
         self._ancestors.append(frozenset({idx}))
         if _named(key) and idx != thing:
             self._link(idx, thing)

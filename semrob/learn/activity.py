@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -49,18 +49,22 @@ class Rule:
 @dataclass(frozen=True)
 class LabelledSegment:
     """A stretch of a demonstration a person named (active learning), and the training rows
-    it added: ``(motion, acted-on class, in-hand class, count)``."""
+    it added, one per frame: ``(time, motion, acted-on class, in-hand class)``."""
 
     source: str
     hand: str
     start: float
     end: float
     activity: str
-    rows: tuple[tuple[str, str, str, int], ...]
+    rows: tuple[tuple[float, str, str, str], ...]
 
-    def overlaps(self, source: str, hand: str, start: float, end: float) -> bool:
-        """Whether it names some of the same frames: same demonstration and hand, times met."""
-        return self.source == source and self.hand == hand and self.start < end and start < self.end
+    def split(self, source: str, hand: str, start: float, end: float
+              ) -> tuple[tuple, tuple]:
+        """Its rows inside the span [start, end) of that demonstration's hand, and the rest."""
+        if self.source != source or self.hand != hand:
+            return (), self.rows
+        inside = tuple(r for r in self.rows if start <= r[0] < end)
+        return inside, tuple(r for r in self.rows if not start <= r[0] < end)
 
 
 @dataclass
@@ -120,8 +124,8 @@ class ActivityRecogniser:
     def add_activity(self, motion: Sequence[str], acted_on: Sequence[str],
                      in_hand: Sequence[str], activity: str, *, generalise: Callable[[str], str],
                      is_granular: Callable[[str], bool],
-                     segment: tuple[str, str, float, float] | None = None
-                     ) -> "ActivityRecogniser":
+                     segment: tuple[str, str, float, float] | None = None,
+                     times: Sequence[float] | None = None) -> "ActivityRecogniser":
         """Active learning: states a person labelled ``activity`` join the training rows, and
         the tree of the step the activity belongs to is learned again from all of them.
 
@@ -132,9 +136,10 @@ class ActivityRecogniser:
         answers wherever the new branch does not reach (METHODS.md §1: a branch is added,
         without losing accuracy on the old activities). The model is unchanged on error.
 
-        ``segment`` (source, hand, start, end) says where the states came from: the rows of
-        earlier labels of the same frames are taken out first, so a stretch labelled again,
-        or relabelled to correct a mistake, counts once, with its latest name.
+        ``segment`` (source, hand, start, end) says where the states came from, ``times``
+        when: earlier labels of frames in that span are forgotten first (:meth:`forget`), so
+        a stretch labelled again, or relabelled to correct a mistake, counts once, with its
+        latest name.
         """
         motion, acted_on, in_hand = (np.asarray(a, dtype=object) for a in
                                      (motion, acted_on, in_hand))
@@ -146,60 +151,109 @@ class ActivityRecogniser:
         bad = sorted({m for m in motion if m not in MOTIONS})
         if bad:
             raise ValidationError(f"unknown motion {bad[0]!r}", where="motion")
-        counts: dict[tuple[str, str, str, str], int] = {tuple(r[:4]): r[4]
-                                                        for r in self.training_}
-        replaced = ([label for label in self.labels_ if label.overlaps(*segment)]
-                    if segment is not None else [])
-        for label in replaced:
-            for m, a, h, c in label.rows:
+        if segment is not None and (times is None or len(times) != len(motion)):
+            raise ValidationError("a labelled segment needs the time of every state",
+                                  where="add_activity")
+        saved = self._learned_state()
+        try:
+            if segment is not None:
+                self.forget(*segment, generalise=generalise, is_granular=is_granular)
+            counts = self._counts()
+            for m, a, h in zip(motion, acted_on, in_hand):
+                key = (str(m), str(a), str(h), activity)
+                counts[key] = counts.get(key, 0) + 1
+            step = "granular" if is_granular(activity) else "basic"
+            learned = self._relearn({step}, counts, generalise, is_granular)
+            if not any(r.activity == activity for r in learned if r.step == step):
+                raise ValidationError(f"the relearned {step} tree has no rule for {activity}: "
+                                      "too few labelled states, or states the tree gives to "
+                                      "another activity", where="add_activity")
+        except BaseException:
+            self._restore(saved)
+            raise
+        if segment is not None:
+            source, hand, start, end = segment
+            self.labels_ = self.labels_ + [LabelledSegment(
+                source, hand, float(start), float(end), activity,
+                tuple((float(t), str(m), str(a), str(h))
+                      for t, m, a, h in zip(times, motion, acted_on, in_hand)))]
+        return self
+
+    def forget(self, source: str, hand: str, start: float, end: float, *,
+               generalise: Callable[[str], str], is_granular: Callable[[str], bool]
+               ) -> "ActivityRecogniser":
+        """Take back what earlier labels said of one hand's frames in [start, end) of a
+        demonstration: their rows leave the training rows, and each step they taught is
+        learned again (a label's frames outside the span keep their label)."""
+        counts = self._counts()
+        steps, kept = set(), []
+        for label in self.labels_:
+            inside, rest = label.split(source, hand, start, end)
+            for _, m, a, h in inside:
                 key = (m, a, h, label.activity)
-                counts[key] = counts.get(key, 0) - c
+                counts[key] = counts.get(key, 0) - 1
                 if counts[key] <= 0:
                     del counts[key]
-        added: dict[tuple[str, str, str], int] = {}
-        for m, a, h in zip(motion, acted_on, in_hand):
-            state = (str(m), str(a), str(h))
-            added[state] = added.get(state, 0) + 1
-        for state, c in added.items():
-            counts[(*state, activity)] = counts.get((*state, activity), 0) + c
-        training = sorted(counts.items())
+            if inside:
+                steps.add("granular" if is_granular(label.activity) else "basic")
+            if rest:
+                kept.append(label if not inside else replace(label, rows=rest))
+        if steps:
+            saved = self._learned_state()
+            try:
+                self._relearn(steps, counts, generalise, is_granular)
+            except BaseException:
+                self._restore(saved)
+                raise
+        self.labels_ = kept
+        return self
+
+    def _counts(self) -> dict[tuple[str, str, str, str], int]:
+        return {tuple(r[:4]): r[4] for r in self.training_}
+
+    def _learned_state(self) -> tuple:
+        return (list(self.rules_), list(self.training_), list(self.labels_),
+                dict(getattr(self, "trees_", {})))
+
+    def _restore(self, saved: tuple) -> None:
+        self.rules_, self.training_, self.labels_, self.trees_ = saved
+
+    def _relearn(self, steps: set[str], counts: dict[tuple[str, str, str, str], int],
+                 generalise: Callable[[str], str], is_granular: Callable[[str], bool]
+                 ) -> list[Rule]:
+        """Make ``counts`` the training rows and learn the given steps' trees again from them
+        (the other step's rules stay); the rules the steps learned."""
+        training = sorted((k, v) for k, v in counts.items() if v > 0)
         rows = np.array([k for k, _ in training], dtype=object).reshape(-1, 4)
-        weight = np.array([v for _, v in training])
+        weight = np.array([v for _, v in training], dtype=np.int64)
         # Repeated by count: the tree sees every state as often as it was seen.
         m, a, h, y = (np.repeat(rows[:, i], weight) for i in range(4))
         # Which rows are granular goes by the taxonomy, as in fit: a granular activity the
         # tree pruned away is still granular, never a basic class.
         granular_labels = sorted(label for label in set(y.tolist()) if is_granular(label))
-        self.trees_ = getattr(self, "trees_", {})  # a loaded model has rules, not trees
-        trees = dict(self.trees_)
-        if is_granular(activity):
-            step = "granular"
-            keep = np.isin(y, granular_labels)
-            learned = self._learn("granular", {"acted_on": a[keep], "in_hand": h[keep]}, y[keep])
-            rules = [r for r in self.rules_ if r.step == "basic"] + learned
-        else:
-            step = "basic"
+        self.trees_ = dict(getattr(self, "trees_", {}))  # a loaded model has rules, not trees
+        rules = {step: [r for r in self.rules_ if r.step == step] for step in ("basic", "granular")}
+        learned: list[Rule] = []
+        if "basic" in steps:
             labels = np.where(np.isin(y, granular_labels), GRANULAR, y)
             columns = {"motion": m,
                        "acted_on": np.array([NONE if v == NONE else generalise(v) for v in a],
                                             dtype=object),
                        "in_hand": np.array([NONE if v == NONE else generalise(v) for v in h],
                                            dtype=object)}
-            learned = self._learn("basic", columns, labels)
-            rules = learned + [r for r in self.rules_ if r.step == "granular"]
-        if not any(r.activity == activity for r in learned):
-            self.trees_ = trees
-            raise ValidationError(f"the relearned {step} tree has no rule for {activity}: too "
-                                  "few labelled states, or states the tree gives to another "
-                                  "activity", where="add_activity")
-        self.rules_ = rules
+            rules["basic"] = self._learn("basic", columns, labels)
+            learned += rules["basic"]
+        if "granular" in steps:
+            keep = np.isin(y, granular_labels)
+            rules["granular"] = (self._learn("granular", {"acted_on": a[keep],
+                                                          "in_hand": h[keep]}, y[keep])
+                                 if keep.any() else [])
+            if not keep.any():
+                self.trees_.pop("granular", None)
+            learned += rules["granular"]
+        self.rules_ = rules["basic"] + rules["granular"]
         self.training_ = [(*k, v) for k, v in training]
-        if segment is not None:
-            source, hand, start, end = segment
-            self.labels_ = [label for label in self.labels_ if label not in replaced] + [
-                LabelledSegment(source, hand, float(start), float(end), activity,
-                                tuple((*state, c) for state, c in sorted(added.items())))]
-        return self
+        return learned
 
     def _learn(self, step: str, columns: dict[str, np.ndarray], labels: np.ndarray
                ) -> list[Rule]:
@@ -264,8 +318,8 @@ class ActivityRecogniser:
                                for m, a, h, y, c in doc.get("training", [])]
             model.labels_ = [LabelledSegment(
                 str(d["source"]), str(d["hand"]), float(d["start"]), float(d["end"]),
-                str(d["activity"]), tuple((str(m), str(a), str(h), int(c))
-                                          for m, a, h, c in d["rows"]))
+                str(d["activity"]), tuple((float(t), str(m), str(a), str(h))
+                                          for t, m, a, h in d["rows"]))
                 for d in doc.get("labels", [])]
             model.rules_ = [Rule(step=str(r["step"]),
                                  conditions={str(k): tuple(map(str, v))

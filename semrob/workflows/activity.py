@@ -172,8 +172,8 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
 
     A granular activity (Pour ⊑ GranularActivity) is learned from the segment's states that
     the basic rules call GranularActivity, as granular training rows are; the segment's
-    reaching and taking around it stay what the basic rules say. Labelling the same frames
-    again replaces the earlier label. The relearned model must call most of the labelled
+    reaching and taking around it stay what the basic rules say. Frames labelled again lose
+    what earlier labels said of them (:meth:`ActivityRecogniser.forget`). The relearned model must call most of the labelled
     states ``activity``, or ValidationError says what it calls them; ``model`` itself is
     never changed.
     """
@@ -189,25 +189,36 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
                            where=str(folder))
     level, generalise, is_granular = _taxonomy_functions(kb, model.level)
     motion, acted, held = data.motion[rows], data.acted_on[rows], data.in_hand[rows]
+    times = data.times[rows]
+    segment = (str(Path(folder).resolve()), hand, start, end)
+    where = f"{folder}: {hand} {start:g}-{end:g} s"
+    # Earlier labels of these frames are taken back first, so the basic rules that pick the
+    # granular states below are those the earlier labels did not teach.
+    working_model = copy.deepcopy(model)
+    try:
+        working_model.forget(*segment, generalise=generalise, is_granular=is_granular)
+    except ValidationError as exc:
+        raise ValidationError(exc.message, where=where) from None
     if is_granular(name):
-        basic = CompiledRecogniser(model, kb.taxonomy).recognise(motion, acted, held).basic_rule
-        working = np.array([b >= 0 and model.rules_[b].activity == GRANULAR for b in basic],
-                           dtype=bool)
+        basic = CompiledRecogniser(working_model, kb.taxonomy).recognise(
+            motion, acted, held).basic_rule
+        working = np.array([b >= 0 and working_model.rules_[b].activity == GRANULAR
+                            for b in basic], dtype=bool)
         if not working.any():
             raise DatasetError(f"no state of {hand} between {start:g} and {end:g} s is a "
                                f"granular activity by the basic rules, so none can be {name}",
                                where=str(folder))
-        motion, acted, held = motion[working], acted[working], held[working]
-    where = f"{folder}: {hand} {start:g}-{end:g} s"
+        motion, acted, held, times = (motion[working], acted[working], held[working],
+                                      times[working])
     try:
-        relearned = copy.deepcopy(model).add_activity(
+        relearned = working_model.add_activity(
             motion, acted, held, name, generalise=generalise, is_granular=is_granular,
-            segment=(str(Path(folder).resolve()), hand, start, end))
+            segment=segment, times=times)
     except ValidationError as exc:
         raise ValidationError(exc.message, where=where) from None
     answers = CompiledRecogniser(relearned, kb.taxonomy).recognise(motion, acted, held).activity
     if np.mean(answers == name) <= 0.5:
-        called, count = Counter(answers.tolist()).most_common(1)[0]
+        called, count = Counter(a for a in answers.tolist() if a != name).most_common(1)[0]
         raise ValidationError(
             f"even relearned, the rules call {100 * count / len(answers):.0f}% of these states "
             f"{called} and {100 * np.mean(answers == name):.0f}% {name}: more training states "

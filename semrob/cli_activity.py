@@ -156,15 +156,13 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
         _save_model(kb, model, model_path, rules, store_name)
+    source = str(Path(demo).resolve())
     for old in before.labels_:
-        if old in model.labels_:
-            continue
-        kept = next((len(new.rows) for new in model.labels_
-                     if (new.source, new.hand, new.start, new.end, new.activity) ==
-                     (old.source, old.hand, old.start, old.end, old.activity)), 0)
-        click.echo(f"replaced the earlier label {old.activity} of {old.hand} "
-                   f"{old.start:g}-{old.end:g} s in {old.source} on "
-                   f"{len(old.rows) - kept} of its {len(old.rows)} frames")
+        inside, _ = old.split(source, hand, start, end)
+        if inside:
+            click.echo(f"replaced the earlier label {old.activity} of {old.hand} "
+                       f"{old.start:g}-{old.end:g} s on {len(inside)} of its "
+                       f"{len(old.rows)} frames")
     step = next(rule.step for rule in model.rules_ if rule.activity == concluded)
     click.echo(f"relearned the {step} rules from the training rows and the labelled states:")
     for rule in model.rules_:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 import subprocess
 
@@ -392,6 +393,17 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
                                            generalise=generalise, is_granular=is_granular)
     assert forgotten.labels_ == [] and pour_rows(forgotten) == 0
     assert {r.activity for r in forgotten.rules_} == {r.activity for r in model.rules_}
+    # The basic tree learns from granular rows too (as GranularActivity) whenever it is
+    # relearned: a Pour taken back after a later basic label leaves no trace in either step.
+    reach = next(s for s in read_truth(pancake).activities["annotator1"]
+                 if s[0] == hand and s[3] == "Reach")
+    only_reach = wa.label(kb, model, unannotated, hand=hand, start=reach[1], end=reach[2],
+                          activity="Reach")
+    both = wa.label(kb, once, unannotated, hand=hand, start=reach[1], end=reach[2],
+                    activity="Reach")
+    undone = copy.deepcopy(both).forget(str(unannotated.resolve()), hand, start, end,
+                                        generalise=generalise, is_granular=is_granular)
+    assert undone.training_ == only_reach.training_ and undone.rules_ == only_reach.rules_
     # A label the relearned rules still give to something else is refused, not half-kept.
     with pytest.raises(ValidationError, match="even relearned.*GranularActivity.*Reach"):
         wa.label(kb, model, unannotated, hand=hand, start=start, end=end, activity="Reach")
@@ -406,6 +418,7 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
     assert semrob_cli(*args, "Pour").returncode == 0
     again = semrob_cli(*args, "Flip")
     assert again.returncode == 0 and "replaced the earlier label Pour" in again.stdout
+    assert re.search(r"on (\d+) of its \1 frames", again.stdout), again.stdout
     before = model_path.read_bytes()
     refused = semrob_cli(*args, "Reach")
     assert refused.returncode == 1 and refused.stderr.count("\n") == 1, refused.stderr

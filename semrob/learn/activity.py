@@ -154,6 +154,9 @@ class ActivityRecogniser:
         if segment is not None and (times is None or len(times) != len(motion)):
             raise ValidationError("a labelled segment needs the time of every state",
                                   where="add_activity")
+        if segment is not None and not all(segment[2] <= t < segment[3] for t in times):
+            raise ValidationError(f"the states' times must lie in the segment [{segment[2]:g}, "
+                                  f"{segment[3]:g}) s", where="add_activity")
         saved = self._learned_state()
         try:
             if segment is not None:
@@ -183,8 +186,13 @@ class ActivityRecogniser:
                generalise: Callable[[str], str], is_granular: Callable[[str], bool]
                ) -> "ActivityRecogniser":
         """Take back what earlier labels said of one hand's frames in [start, end) of a
-        demonstration: their rows leave the training rows, and each step they taught is
-        learned again (a label's frames outside the span keep their label)."""
+        demonstration: their rows leave the training rows, and the steps they trained are
+        learned again (a label's frames outside the span keep their label).
+
+        Every row trains the basic tree (a granular one as GranularActivity, whenever that
+        tree was last learned), so the basic step is always learned again; the granular step
+        too when a granular label lost rows.
+        """
         counts = self._counts()
         steps, kept = set(), []
         for label in self.labels_:
@@ -195,7 +203,7 @@ class ActivityRecogniser:
                 if counts[key] <= 0:
                     del counts[key]
             if inside:
-                steps.add("granular" if is_granular(label.activity) else "basic")
+                steps |= {"basic", "granular"} if is_granular(label.activity) else {"basic"}
             if rest:
                 kept.append(label if not inside else replace(label, rows=rest))
         if steps:
@@ -316,11 +324,7 @@ class ActivityRecogniser:
             model.source_ = str(doc.get("source", ""))
             model.training_ = [(str(m), str(a), str(h), str(y), int(c))
                                for m, a, h, y, c in doc.get("training", [])]
-            model.labels_ = [LabelledSegment(
-                str(d["source"]), str(d["hand"]), float(d["start"]), float(d["end"]),
-                str(d["activity"]), tuple((float(t), str(m), str(a), str(h))
-                                          for t, m, a, h in d["rows"]))
-                for d in doc.get("labels", [])]
+            model.labels_ = [_labelled_segment(d, path) for d in doc.get("labels", [])]
             model.rules_ = [Rule(step=str(r["step"]),
                                  conditions={str(k): tuple(map(str, v))
                                              for k, v in r["conditions"].items()},
@@ -341,6 +345,17 @@ class ActivityRecogniser:
             if problem:
                 raise ValidationError(f"rule {number} has an unknown {problem}", where=str(path))
         return model
+
+
+def _labelled_segment(doc: dict, path: Path) -> LabelledSegment:
+    """One entry of a model file's "labels": its frames as [time, motion, acted_on, in_hand]."""
+    try:
+        rows = tuple((float(t), str(m), str(a), str(h)) for t, m, a, h in doc["rows"])
+    except (TypeError, ValueError):
+        raise ValidationError("a labelled segment's rows must be [time, motion, acted_on, "
+                              "in_hand]", where=str(path)) from None
+    return LabelledSegment(str(doc["source"]), str(doc["hand"]), float(doc["start"]),
+                           float(doc["end"]), str(doc["activity"]), rows)
 
 
 def _within_training_context(rule: Rule, columns: dict[str, np.ndarray]) -> Rule:

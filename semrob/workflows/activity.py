@@ -451,7 +451,7 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
             timeline, timeline_name = result, label
     # The papers average their figures per demonstration; so do these rows.
     for name, average, paper in (
-            ("online average (3 sandwich styles, 2 pancakes)", "online", 0.848),
+            ("online average (3 sandwich, 2 pancake demos)", "online", 0.848),
             ("packing oranges average (transfer)", "packing", 0.8315)):
         part = averaged[average]
         rows.append(EvaluationRow(

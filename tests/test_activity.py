@@ -566,6 +566,7 @@ def test_the_fallback_counts_a_kind_once_whatever_its_names_and_follows_a_growin
         compiled = CompiledRecogniser(tools_model, kb.taxonomy)
         online = OnlineRecogniser(compiled)
         first = compiled.recognise(*state).activity[0]
+        early = compiled.encode(*state)  # ids as the taxonomy is now
         assert online.push("tool_use", S + "PancakeMaker", E + "Ladle") == first
         # Other names for the bottle are no new kind of thing: the answer stays.
         kb.add([q for i in range(4) for q in (
@@ -580,6 +581,10 @@ def test_the_fallback_counts_a_kind_once_whatever_its_names_and_follows_a_growin
         fresh = CompiledRecogniser(tools_model, kb.taxonomy).recognise(*state).activity[0]
         assert fresh != first
         assert compiled.recognise(*state).activity[0] == fresh
+        # Ids encoded before the change stay refused, even once newer states were encoded.
+        with pytest.raises(ValidationError, match="encode them again"):
+            compiled.recognise_ids(*early)
+        assert compiled.recognise_ids(*compiled.encode(*state)).activity[0] == fresh
         assert online.push("tool_use", S + "PancakeMaker", E + "Ladle") == fresh
         path = tmp_path / "rules.pl"
         path.write_text(to_prolog(tools_model, module="growing_rules"))

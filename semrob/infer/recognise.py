@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -36,6 +37,15 @@ class Recognised:
     granular_rule: np.ndarray
     # True where a rule fired only through the knowledge-base fallback (objects generalised).
     generalised: np.ndarray | None = None
+
+
+class EncodedStates(NamedTuple):
+    """States as the compiled path takes them, and the taxonomy stamp they were encoded at."""
+
+    motion: np.ndarray
+    acted_on: np.ndarray
+    in_hand: np.ndarray
+    stamp: tuple
 
 
 MOTION_CODES = {"not_move": 0, "move": 1, "tool_use": 2}
@@ -153,8 +163,9 @@ class CompiledRecogniser:
             self._first_rule[step] = first.reshape(-1).astype(np.int64)
 
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """States as arrays: motion codes and taxonomy ids (NONE_ID for "none", -1 unknown)."""
+               ) -> "EncodedStates":
+        """States as arrays: motion codes and taxonomy ids (NONE_ID for "none", -1 unknown),
+        stamped with the taxonomy they were encoded against (``recognise_ids(*encoded)``)."""
         if self._stale():
             self._compile()  # the knowledge base's classes changed since
         try:
@@ -167,12 +178,16 @@ class CompiledRecogniser:
             out = self.taxonomy.ids(values)
             out[np.array([v == NONE for v in values], dtype=bool)] = NONE_ID
             return out
-        return codes, ids(acted_on), ids(in_hand)
+        return EncodedStates(codes, ids(acted_on), ids(in_hand), self.stamp)
 
-    def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray
-                      ) -> Recognised:
-        """The compiled path proper: arrays in (see :meth:`encode`), activity per state out."""
-        if self._stale():
+    def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray,
+                      stamp: tuple | None = None) -> Recognised:
+        """The compiled path proper: arrays in (see :meth:`encode`), activity per state out.
+
+        ``stamp`` (encode's): the ids must have been encoded against the taxonomy as it is
+        now; a class the taxonomy learned since would be unknown in them.
+        """
+        if self._stale() or (stamp is not None and stamp != self.stamp):
             raise ValidationError("the taxonomy changed after these states were encoded; "
                                   "encode them again", where="CompiledRecogniser")
         n = len(motion)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import click
@@ -91,10 +92,13 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
               help="Print the dependency table of both hands and its execution constraints.")
 @click.option("--explain", is_flag=True,
               help="Explain every segment: its frames, the rule, the subsumption chain (--model).")
+@click.option("--format", "fmt", type=click.Choice(["text", "json"]), default="text",
+              show_default=True, help="json: one document with the segments, the dependency "
+              "table, the accuracy (null without annotations) and any explanations.")
 @click.pass_context
 @_fail_cleanly
 def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies,
-              explain) -> None:
+              explain, fmt) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
     from semrob.learn.activity import ActivityRecogniser
@@ -111,14 +115,18 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
                               rules=rules_path)
         why = wa.explain_recognition(kb, model, result) if explain else []
+    table = dependency_table(result.segments)
+    if figure is not None:
+        DependencyDisplay.from_table(table).savefig(figure)
+    if fmt == "json":
+        click.echo(json.dumps(_recognition_json(demo, result, table, why, path=(
+            "online" if online else "prolog" if rules_path else "compiled")), indent=1))
+        return
     for hand, segs in result.segments.items():
         for seg in segs:
             click.echo(f"{hand} {seg.start:.2f} {seg.end:.2f} {seg.activity}")
     for line in why:
         click.echo(f"why {line.text()}")
-    table = dependency_table(result.segments)
-    if figure is not None:
-        DependencyDisplay.from_table(table).savefig(figure)
     if dependencies:
         for line in table.lines():
             click.echo(line)
@@ -129,6 +137,30 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         click.echo(f"{hand}_accuracy={100 * acc:.2f}")
     overall = sum(result.accuracy.values()) / len(result.accuracy)
     click.echo(f"accuracy={100 * overall:.2f}")
+
+
+def _recognition_json(demo: Path, result, table, why, *, path: str) -> dict:
+    """A recognised demonstration as one JSON document (what the text form prints); times in
+    seconds to the microsecond (a segment ends one frame period after its last frame)."""
+    def t(x: float) -> float:
+        return round(float(x), 6)
+
+    overall = result.overall_accuracy
+    return {
+        "demonstration": str(demo), "path": path,
+        "segments": {hand: [{"start": t(s.start), "end": t(s.end), "activity": s.activity}
+                            for s in segs] for hand, segs in result.segments.items()},
+        "steps": [{"index": s.index, "hand": s.hand, "activity": s.activity,
+                   "start": t(s.start), "end": t(s.end)} for s in table.steps],
+        "constraints": [{"kind": c.kind, "a": c.a, "b": c.b} for c in table.constraints],
+        "accuracy": dict(result.accuracy) or None,
+        "overall_accuracy": overall,
+        "explanations": [{"hand": w.hand, "start": t(w.segment.start), "end": t(w.segment.end),
+                          "activity": w.segment.activity, "frames": list(w.frames),
+                          "state": dict(zip(("motion", "acted_on", "in_hand"), w.state)),
+                          "support": w.support, "generalised": w.explanation.generalised,
+                          "text": w.explanation.text()} for w in why],
+    }
 
 
 @click.command()
@@ -181,7 +213,6 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
 @_fail_cleanly
 def evaluate(ctx, out, figures, seed, fmt) -> None:
     """The protocols of METHODS.md §1 on stand-in demonstrations, beside the published figures."""
-    import json
     import tempfile
     from semrob.workflows import activity as wa
     if figures.exists() and not figures.is_dir():  # checked before minutes of evaluation

@@ -291,6 +291,15 @@ def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
     assert told.returncode == 0 and len(why) == len(segs) > 10, told.stderr
     cut = next(l for l in why if "→ Cut" in l)
     assert "frames " in cut and "in_hand: Knife ⊑ Tool ⊑ Something" in cut
+    # The same as one JSON document, for scripts: what the text said, and the same figures.
+    doc = json.loads(semrob_cli("activity", "recognise", str(test), "--model", str(model),
+                                "--explain", "--format", "json").stdout)
+    assert doc["path"] == "compiled" and set(doc["segments"]) == {"left_hand", "right_hand"}
+    assert sum(map(len, doc["segments"].values())) == len(segs) == len(doc["explanations"])
+    assert round(100 * doc["overall_accuracy"], 2) == float(told.stdout.splitlines()[-1][9:])
+    cut_json = next(e for e in doc["explanations"] if e["activity"] == "Cut")
+    assert cut_json["state"]["motion"] == "tool_use" and "Knife ⊑ Tool" in cut_json["text"]
+    assert any(c["kind"] == "together" for c in doc["constraints"])
     refused = semrob_cli("activity", "recognise", str(test), "--rules", str(rules), "--explain")
     assert refused.returncode == 1 and "--explain needs --model" in refused.stderr
     assert figure.read_bytes()[:4] == b"\x89PNG"
@@ -413,6 +422,10 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
     run = semrob_cli("activity", "recognise", str(unannotated), "--model", str(model_path))
     assert run.returncode == 0 and "accuracy" not in run.stdout, run.stderr
     assert "no annotations" in run.stderr
+    unscored = json.loads(semrob_cli("activity", "recognise", str(unannotated), "--model",
+                                     str(model_path), "--format", "json").stdout)
+    assert unscored["accuracy"] is None and unscored["overall_accuracy"] is None
+    assert unscored["segments"]["right_hand"]
     args = ["label", str(unannotated), "--model", str(model_path), "--hand", hand,
             "--from", str(start), "--to", str(end), "--activity"]
     assert semrob_cli(*args, "Pour").returncode == 0

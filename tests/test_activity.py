@@ -442,6 +442,9 @@ def test_a_model_without_rules_answers_unknown(kb):
     states = (["move", "tool_use"], ["none", S + "Bread"], ["none", S + "Knife"])
     nothing = CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).recognise(*states)
     assert list(nothing.activity) == [UNKNOWN, UNKNOWN]
+    with pytest.raises(ValidationError, match="unknown motion 'fly'"):
+        CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).encode(
+            iter(["move", "fly"]), ["none"] * 2, ["none"] * 2)
 
 
 def test_cli_eval_runs_every_published_protocol(tmp_path):

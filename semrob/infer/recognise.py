@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import repeat
 from typing import NamedTuple
 
 import numpy as np
@@ -118,6 +119,7 @@ class CompiledRecogniser:
                 objects[attribute] = table
             self._tables.append((motion, objects))
         self._k = k
+        self._ids = {**taxonomy.index_, NONE: NONE_ID}  # names as encode() gives them
         self._tabulate_first_rules(k)
         self._fallbacks: dict[tuple, tuple[int, dict[str, str]] | None] = {}
         # A step can fall back only if one of its rules tests a class strictly below the
@@ -168,16 +170,18 @@ class CompiledRecogniser:
         stamped with the taxonomy they were encoded against (``recognise_ids(*encoded)``)."""
         if self._stale():
             self._compile()  # the knowledge base's classes changed since
-        try:
-            codes = np.array([MOTION_CODES[m] for m in motion], dtype=np.int64)
-        except KeyError as exc:
-            raise ValidationError(f"unknown motion {exc.args[0]!r}", where="states") from None
+        # map() with a default calls dict.get in C: a third of the time of a generator.
+        motion = motion if isinstance(motion, (list, tuple, np.ndarray)) else list(motion)
+        codes = np.fromiter(map(MOTION_CODES.get, motion, repeat(-1)), dtype=np.int64,
+                            count=len(motion))
+        if (codes < 0).any():
+            bad = motion[int(np.flatnonzero(codes < 0)[0])]
+            raise ValidationError(f"unknown motion {bad!r}", where="states")
+        get = self._ids.get
 
         def ids(values):
-            values = list(values)
-            out = self.taxonomy.ids(values)
-            out[np.array([v == NONE for v in values], dtype=bool)] = NONE_ID
-            return out
+            values = values if isinstance(values, (list, tuple, np.ndarray)) else list(values)
+            return np.fromiter(map(get, values, repeat(-1)), dtype=np.int64, count=len(values))
         return EncodedStates(codes, ids(acted_on), ids(in_hand), self.stamp)
 
     def recognise_ids(self, motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndarray,

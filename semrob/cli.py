@@ -233,17 +233,23 @@ def classes(ctx: click.Context, under: str, full_iri: bool) -> None:
             click.echo(iri if full_iri else vocab.compact(iri))
 
 
+# What `export` writes when no --format is given: what `load` reads from that extension.
+EXPORT_EXTENSIONS = {".ttl": "turtle", ".owl": "rdfxml", ".rdf": "rdfxml", ".xml": "rdfxml",
+                     ".nt": "ntriples", ".nq": "nquads", ".trig": "trig"}
+
+
 @cli.command()
 @click.argument("out", type=click.Path(path_type=Path, allow_dash=True))
 @click.option("--format", "fmt", type=click.Choice(["turtle", "rdfxml", "ntriples", "nquads",
                                                     "trig"]),
-              default="turtle", show_default=True)
+              help="Default: from OUT's extension (.ttl .owl .rdf .nt .nq .trig), else turtle.")
 @click.option("--graph", help="Export only this named graph.")
 @click.pass_context
 @_fail_cleanly
-def export(ctx: click.Context, out: Path, fmt: str, graph: str | None) -> None:
+def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) -> None:
     """Write the knowledge base (or one graph) to OUT ('-' for stdout)."""
     from semrob.kb.store import RdfSyntax
+    fmt = fmt or EXPORT_EXTENSIONS.get(out.suffix.lower(), "turtle")
     with _open(ctx) as kb:
         if str(out) == "-":
             kb.export(sys.stdout.buffer, RdfSyntax(fmt), graph=graph)

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from pathlib import Path
 
 import click
 
 from semrob.cli_common import _fail_cleanly, _open, _stderr_console
+from semrob.errors import ValidationError
 
 FORMATS = ("table", "json")
 
@@ -72,10 +74,20 @@ def _grid(title: str, per_context: dict[str, float]) -> None:
     Console().print(table)
 
 
-def _store(ctx: click.Context, evaluation) -> None:
-    from semrob.workflows import behaviour as wf
+@contextmanager
+def _store_target(ctx: click.Context, store_kb: bool):
+    """The knowledge base ``--store`` writes into, opened (and locked) before the evaluation
+    runs, so a missing or busy one is refused before minutes of work; None without it."""
+    if not store_kb:
+        yield None
+        return
     with _open(ctx) as kb:
-        stored = wf.store(kb, evaluation)
+        yield kb
+
+
+def _store(kb, evaluation) -> None:
+    from semrob.workflows import behaviour as wf
+    stored = wf.store(kb, evaluation)
     for graph, n in stored.graphs.items():
         click.echo(f"stored {n} quads in <{graph}>", err=True)
 
@@ -132,8 +144,15 @@ def group(data_dir, fmt, behaviours, modalities, seed, show_quirks) -> None:
 @_fail_cleanly
 def categorise(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, store_kb) -> None:
     """Category recognition of objects never seen in training (object-based 5-fold CV)."""
-    evaluation = _run(data_dir, ["categorise"], behaviours, modalities, seed)
+    with _store_target(ctx, store_kb) as kb:
+        evaluation = _run(data_dir, ["categorise"], behaviours, modalities, seed)
+        _categorise_output(evaluation, fmt, show_quirks)
+        if kb is not None:
+            _store(kb, evaluation)
 
+
+def _categorise_output(evaluation, fmt: str, show_quirks: bool) -> None:
+    """Print the categorisation: per-context grid, F-measures, accuracy=NN.NN last."""
     def table(ev):
         c = ev.categorisation
         _grid("category recognition accuracy (%) per context", c.per_context)
@@ -141,8 +160,6 @@ def categorise(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, st
             click.echo(f"f_measure {category} {f:.3f}")
         click.echo(f"accuracy={100 * c.accuracy:.2f}")
     _emit(evaluation, fmt, show_quirks, table)
-    if store_kb:
-        _store(ctx, evaluation)
 
 
 @behaviour.command()
@@ -156,17 +173,22 @@ def categorise(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, st
 def order(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, properties,
           store_kb) -> None:
     """Pairwise ordering by weight and height (SVM per context, accuracy-weighted vote)."""
-    evaluation = _run(data_dir, ["order"], behaviours, modalities, seed,
-                      properties=properties or ("weight", "height"))
+    with _store_target(ctx, store_kb) as kb:
+        evaluation = _run(data_dir, ["order"], behaviours, modalities, seed,
+                          properties=properties or ("weight", "height"))
+        _order_output(evaluation, fmt, show_quirks)
+        if kb is not None:
+            _store(kb, evaluation)
 
+
+def _order_output(evaluation, fmt: str, show_quirks: bool) -> None:
+    """Print each ordering: per-context grid, then its accuracy and pairs."""
     def table(ev):
         for prop, o in ev.orderings.items():
             _grid(f"ordering by {prop}: accuracy (%) per context", o.per_context)
             click.echo(f"{prop}_accuracy={100 * o.accuracy:.2f} pairs={o.pairs} "
                        f"sets={len(o.sets)}")
     _emit(evaluation, fmt, show_quirks, table)
-    if store_kb:
-        _store(ctx, evaluation)
 
 
 @behaviour.command()
@@ -183,9 +205,12 @@ def order(ctx, data_dir, fmt, behaviours, modalities, seed, show_quirks, propert
 def report(ctx, data_dir, out, seed, repeats, store_kb) -> None:
     """Run all four evaluations and write a Markdown report with tables and PNG figures."""
     from semrob.workflows import behaviour as wf
-    evaluation = _run(data_dir, wf.TASKS, (), (), seed, repeats=repeats)
-    _report_quirks(evaluation, False)
-    if store_kb:
-        _store(ctx, evaluation)
+    if out.exists() and not out.is_dir():  # refused before the data is read
+        raise ValidationError("is a file, not a folder for the report", where=str(out))
+    with _store_target(ctx, store_kb) as kb:
+        evaluation = _run(data_dir, wf.TASKS, (), (), seed, repeats=repeats)
+        _report_quirks(evaluation, False)
+        if kb is not None:
+            _store(kb, evaluation)
     path = wf.write_report(evaluation, out)
     click.echo(str(path))

@@ -9,17 +9,23 @@ from pathlib import Path
 import click
 
 from semrob.cli_common import _fail_cleanly, check_writable, _kb_path, _open
-from semrob.errors import ValidationError
+from semrob.errors import KnowledgeBasePathError, ValidationError
 
 
 @contextmanager
 def _knowledge(ctx: click.Context):
     """The --kb knowledge base if there is one, else semrob's own ontology in memory."""
     from semrob.kb.knowledge_base import MARKER, KnowledgeBase
-    if (_kb_path(ctx) / MARKER).is_file():
+    path = _kb_path(ctx)
+    if (path / MARKER).is_file():
         with _open(ctx) as kb:
             yield kb
         return
+    if path.is_file() or (path.is_dir() and any(path.iterdir())):
+        # Something else is there: falling back to semrob's ontology would hide the mistake.
+        raise KnowledgeBasePathError("is not a semrob knowledge base (name one with --kb, or "
+                                     "no existing path to use semrob's own ontology)",
+                                     where=str(path))
     kb = KnowledgeBase.in_memory()
     kb.load_semrob_ontology()
     try:

@@ -21,6 +21,8 @@ def _pairs(items: tuple[str, ...], option: str) -> dict[str, str]:
         key, sep, value = item.partition("=")
         if not sep or not key or not value:
             raise ValidationError(f"expected ROLE=VALUE, not {item!r}", where=option)
+        if key.strip() in out:  # the later would silently win
+            raise ValidationError(f"role {key.strip()!r} is given twice", where=option)
         out[key.strip()] = value.strip()
     return out
 
@@ -164,9 +166,14 @@ def stop(ctx, discard) -> None:
 @_fail_cleanly
 def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -> None:
     """Perceive, recognise and record a demonstration as a task, in one go."""
+    import math
     from semrob.learn.activity import ActivityRecogniser
     from semrob.tasks.store import TaskStore
     from semrob.workflows.tasks import record_demonstration
+    for option, value in (("--start", start), ("--end", end)):
+        if value is not None and not math.isfinite(value):
+            raise ValidationError(f"{value} is not a time (seconds on the demonstration's "
+                                  "timeline)", where=option)
     model = ActivityRecogniser.load(model_path)
     with _open(ctx) as kb:
         store = TaskStore(kb)
@@ -188,6 +195,12 @@ def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -
 def edit(ctx, name, deletions, moves, relabels) -> None:
     """Edit the recording (no NAME) or a saved task (saved as its next version)."""
     from semrob.tasks.store import TaskStore
+    if not (deletions or moves or relabels):
+        raise ValidationError("nothing to edit: give --delete, --move or --relabel",
+                              where="task edit")
+    twice = sorted({k for k in deletions if deletions.count(k) > 1})
+    if twice:  # the second would delete the step that moved into its place
+        raise ValidationError(f"step {twice[0]} is given twice", where="--delete")
     with _open(ctx) as kb:
         store = TaskStore(kb)
         task_ = store.get(name) if name else _read_draft(ctx)
@@ -205,6 +218,9 @@ def edit(ctx, name, deletions, moves, relabels) -> None:
         for k in sorted(deletions, reverse=True):
             task_ = task_.without(k)
         if name:
+            if not task_.steps:
+                raise TaskError(f"task {name!r} would have no steps; `task delete` removes a "
+                                "task", where="task edit")
             task_ = store.save(task_)
     if not name:
         _write_draft(ctx, task_)
@@ -373,6 +389,8 @@ def import_plan(ctx, files, plan_iri, catalog, name, new_version) -> None:
     """Import a KnowRob plan class (subAction steps, orderings) as a task."""
     from semrob.tasks.store import TaskStore
     from semrob.workflows.tasks import import_plan as read
+    if name is not None and not name.strip():  # '' would quietly fall back to the plan's name
+        raise ValidationError("an empty name cannot name a task", where="--name")
     task_, total = read(files, plan_iri, catalog=catalog, name=name)
     with _open(ctx) as kb:
         store = TaskStore(kb)

@@ -86,7 +86,9 @@ _PREFIXED = re.compile(r"^([A-Za-z_][A-Za-z0-9_.\-]*)?:(.*)$")
 
 
 def _graph_local(name: str) -> str:
-    if not name or _FORBIDDEN.search(name) or "/" in name or "#" in name:
+    if not name:
+        raise InvalidNameError("an empty name cannot name a graph (give it a name)")
+    if _FORBIDDEN.search(name) or "/" in name or "#" in name:
         raise InvalidNameError(f"{name!r} cannot name a graph (no spaces, '/', '#' or <>\"{{}}|^`\\)")
     return name
 

@@ -132,3 +132,18 @@ def test_cli_report_writes_markdown_and_figures(cy101_dir, tmp_path):
     assert "hold_haptics.txt:402" in text
     for png in ("context_curve.png", "embedding.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_store_and_report_targets_are_checked_before_the_work(cy101_dir, kb_dir, tmp_path):
+    # A busy knowledge base, or a report folder that is a file, is refused before the data is
+    # read: no tables printed, no minutes spent.
+    with KnowledgeBase.open(kb_dir):
+        for command in ("categorise", "order"):
+            busy = semrob_cli("behaviour", command, str(cy101_dir), "--store", kb=kb_dir)
+            assert busy.returncode == 1 and "is locked" in busy.stderr, busy.stderr
+            assert busy.stdout == ""
+    taken = tmp_path / "report"
+    taken.write_text("mine")
+    refused = semrob_cli("behaviour", "report", str(cy101_dir), "--out", str(taken))
+    assert refused.returncode == 1 and "not a folder for the report" in refused.stderr
+    assert taken.read_text() == "mine"

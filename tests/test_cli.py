@@ -126,6 +126,10 @@ BAD_INPUTS = {
     "missing file": (["load", "{nowhere}"], "file not found"),
     "prolog error": (["ask", "X is foo + 1"], "Arithmetic"),
     "unsafe goal": (["ask", "--safe", "shell('touch /tmp/semrob-pwned')"], "refused"),
+    # Even without --safe: halt would end semrob without a word (exit 0, no answer).
+    "halt": (["ask", "true, halt"], "halt would end semrob's process"),
+    "halt with a status": (["ask", "findall(x, halt(3), _)"], "halt would end"),
+    "empty goal": (["ask", ""], "empty goal"),
 }
 
 
@@ -169,6 +173,34 @@ def test_kb_path_that_is_a_file(tmp_path):
     result = semrob_cli("query", "ASK {}", kb=f)
     assert result.returncode == 1 and "is a file" in result.stderr
     assert f.read_text() == "x"
+    # Commands that can do without a knowledge base do not quietly ignore a wrong one.
+    demo = Path(__file__).resolve().parents[1] / "datasets" / "sandwich" / "s1-normal"
+    perceived = semrob_cli("perceive", str(demo), "--out", str(tmp_path / "s.csv"), kb=f)
+    assert perceived.returncode == 1 and "not a semrob knowledge base" in perceived.stderr
+    assert not (tmp_path / "s.csv").exists()
+
+
+def test_a_knowledge_base_whose_store_is_gone_is_refused_not_answered_from_its_cache(kb_dir):
+    import shutil
+    assert semrob_cli("subsumes", "Bread", "Food", kb=kb_dir).stdout == "true\n"
+    shutil.rmtree(kb_dir / "store")
+    result = semrob_cli("subsumes", "Bread", "Food", kb=kb_dir)
+    assert result.returncode == 1 and "store/) is missing" in result.stderr
+    assert not (kb_dir / "store").exists()
+
+
+def test_export_writes_what_the_extension_says_and_load_reads_it_back(kb_dir, tmp_path):
+    for name, first in (("kb.owl", "<?xml"), ("kb.ttl", "@prefix"), ("kb.nt", "<http")):
+        assert semrob_cli("export", str(tmp_path / name), kb=kb_dir).returncode == 0
+        assert (tmp_path / name).read_text().startswith(first), name
+    # A .owl file that holds Turtle loads too: the first character tells.
+    turtle_owl = tmp_path / "turtle.owl"
+    assert semrob_cli("export", str(turtle_owl), "--format", "turtle", kb=kb_dir).returncode == 0
+    other = tmp_path / "other"
+    assert semrob_cli("init", kb=other).returncode == 0
+    for name in ("kb.owl", "turtle.owl"):
+        loaded = semrob_cli("load", str(tmp_path / name), kb=other)
+        assert loaded.returncode == 0, loaded.stderr
 
 
 def test_missing_kb(tmp_path):

@@ -411,6 +411,18 @@ BAD = {
     "bad edit": (["task", "edit", "Place_Fruit_inBox", "--delete", "9"], "no step 9"),
     "stop without start": (["task", "stop"], "no task is being recorded"),
     "bad task name": (["task", "start", "two words"], "cannot name a graph"),
+    "empty task name": (["task", "start", ""], "empty name"),
+    "empty imported name": (["task", "import-plan", "{cycle}", "--plan",
+                             "http://example.org/plan#Absent", "--name", ""], "empty name"),
+    "edit to no steps": (["task", "edit", "Place_Fruit_inBox", "--delete", "0"],
+                         "would have no steps"),
+    "edit nothing": (["task", "edit", "Place_Fruit_inBox"], "nothing to edit"),
+    "delete one step twice": (["task", "edit", "Pick_Fruit", "--delete", "0", "--delete", "0"],
+                              "step 0 is given twice"),
+    "role given twice": (["task", "run", "Place_Fruit_inBox", "--bind", "something=orange_1",
+                          "--bind", "something=orange_2"], "role 'something' is given twice"),
+    "start at no time": (["task", "record", "T", "--from", "x", "--model", "m.json", "--start",
+                          "nan"], "--start: nan is not a time"),
 }
 
 

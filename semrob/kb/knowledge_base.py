@@ -79,6 +79,12 @@ class KnowledgeBase:
                 marker.write_text(json.dumps({"format": "semrob-kb", "version": FORMAT_VERSION}) + "\n")
             else:
                 _check_marker(marker)
+                # Its caches would answer for triples that are gone, and a new, empty store
+                # would hide the loss: a base without its store is refused.
+                if not (path / STORE_DIR).is_dir():
+                    raise KnowledgeBasePathError(
+                        f"its triple store ({STORE_DIR}/) is missing; restore it, or create a "
+                        "new knowledge base", where=str(path))
             store = OxigraphStore(path / STORE_DIR)
         except BaseException:
             lock.close()

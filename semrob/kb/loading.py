@@ -41,7 +41,6 @@ class DocumentSyntax(str, enum.Enum):
 _EXTENSIONS = {".ttl": DocumentSyntax.TURTLE, ".nt": DocumentSyntax.NTRIPLES,
                ".nq": DocumentSyntax.NQUADS, ".trig": DocumentSyntax.TRIG,
                ".owx": DocumentSyntax.OWLXML}
-_XML_EXTENSIONS = {".owl", ".rdf", ".xml", ".rdfs"}
 
 
 @dataclass
@@ -76,7 +75,8 @@ def detect_syntax(path: Path) -> DocumentSyntax:
             head = fh.read(4096).decode("utf-8", "replace")
     except OSError as exc:
         raise ParseError(f"cannot read: {exc.strerror}", where=str(path)) from exc
-    if ext in _XML_EXTENSIONS or head.lstrip().startswith("<"):
+    # .owl files are RDF/XML, OWL/XML or, not rarely, Turtle: the first character tells.
+    if head.lstrip("\ufeff \t\r\n").startswith("<"):
         return DocumentSyntax.OWLXML if _looks_like_owlxml(head) else DocumentSyntax.RDFXML
     return DocumentSyntax.TURTLE
 

@@ -78,8 +78,8 @@ class DetectorConfig:
             raise ValidationError("skin_threshold must lie in [0, 1] (the mean of proximity "
                                   "and force)", where="skin_threshold")
         if not 0 < self.cutoff_hz < rate / 2:
-            raise ValidationError(f"cut-off {self.cutoff_hz} Hz must lie below the Nyquist "
-                                  f"rate {rate / 2:g} Hz", where="cutoff_hz")
+            raise ValidationError(f"cut-off {self.cutoff_hz:g} Hz must be positive and below "
+                                  f"the Nyquist rate {rate / 2:g} Hz", where="cutoff_hz")
         for name in ("speed_threshold", "acted_on_distance", "in_hand_distance",
                      "approach_speed", "heading_cosine", "release_speed", "min_duration"):
             if getattr(self, name) < 0:

@@ -558,7 +558,8 @@ def _first_sentence(message: str) -> str:
 def _answer_error(result: dict[str, Any], goal: str) -> PrologError:
     status = result.get("status")
     message = " ".join(str(result.get("message", "")).split())  # one line, whatever Prolog wrote
-    where = goal if len(goal) <= 80 else goal[:77] + "..."
+    goal = " ".join(goal.split())
+    where = (goal if len(goal) <= 80 else goal[:77] + "...") or None
     if status == "syntax_error":
         pos = result.get("position")
         at = f" at character {pos}" if isinstance(pos, int) else ""

@@ -92,7 +92,7 @@ parse_goal(Text, Module, Goal, Bindings, SyntaxError) :-
     catch(term_string(Goal, Text, [variable_names(Bindings), module(Module)]),
           error(syntax_error(What), Context),
           syntax_dict(What, Context, Text, SyntaxError)),
-    (   nonvar(SyntaxError) -> true ; nonvar(Goal) ).
+    (   nonvar(SyntaxError) -> true ; nonvar(Goal), Goal \== end_of_file ).  % "" reads as that
 
 syntax_dict(What, Context, _Text, _{status: syntax_error, message: Msg, position: Pos}) :-
     format(string(Msg), "~w", [What]),
@@ -100,6 +100,11 @@ syntax_dict(What, Context, _Text, _{status: syntax_error, message: Msg, position
 
 % Safe mode: library(sandbox) must accept the goal, and the goal may not change the database
 % (sandbox allows asserting into dynamic predicates; a remote client must not).
+check_safe(_, _, Goal, Unsafe) :-
+    % Even an unsafe ask answers: halt/0,1 would end semrob itself, without a word.
+    calls_halt(Goal),
+    !,
+    Unsafe = _{status: unsafe, message: "halt would end semrob's process"}.
 check_safe(false, _, _, _) :- !.
 check_safe(true, Module, Goal, Unsafe) :-
     (   modifies_database(Goal, Culprit)
@@ -110,6 +115,22 @@ check_safe(true, Module, Goal, Unsafe) :-
               E,
               ( message_text(E, Msg), Unsafe = _{status: unsafe, message: Msg} ))
     ).
+
+% halt/0,1 as a goal, through the control constructs and common meta-calls (a halt built at
+% run time is not seen: an unsafe ask runs what it is given).
+calls_halt(G) :- var(G), !, fail.
+calls_halt(halt).
+calls_halt(halt(_)).
+calls_halt(_:G) :- calls_halt(G).
+calls_halt(G) :-
+    compound(G),
+    G \= _:_,
+    compound_name_arity(G, Name, Arity),
+    memberchk(Name/Arity, [','/2, ';'/2, '->'/2, '*->'/2, '\\+'/1, call/_, once/1, ignore/1,
+                           findall/3, findall/4, forall/2, aggregate_all/3, catch/3,
+                           setup_call_cleanup/3, call_cleanup/2, limit/2, time/1]),
+    arg(_, G, Sub),
+    calls_halt(Sub).
 
 modifies_database(Goal, Name/Arity) :-
     sub_term(Sub, Goal),
@@ -247,7 +268,10 @@ batch_goal(Module, false, Text, Result) :-
     term_string(Goal, Text, [variable_names(Bindings), module(Module)]),  % errors: error_dict
     nonvar(Goal),
     !,
-    (   Module:Goal
+    check_safe(false, Module, Goal, Unsafe),
+    (   nonvar(Unsafe)
+    ->  dict_json(Unsafe, Result)
+    ;   Module:Goal
     ->  batch_bindings(Bindings, Result)
     ;   Result = false
     ).

@@ -309,6 +309,21 @@ def test_a_task_doing_one_activity_twice_exports_as_a_plan(tmp_path, memory_kb):
                                                                    "Take"))] == [True] * 4
 
 
+def test_an_exported_plan_imports_back_as_the_same_task(tmp_path):
+    from semrob.workflows.tasks import export_plan, import_plan
+    task = Task("Place_Fruit_inBox", (
+        Step.of("Take", "right_hand", object_in_hand="Fruit"),
+        Step.of("PutSomethingSomewhere", "right_hand", object_in_hand="Fruit", target="Box"),
+        Step.of("Release", object_in_hand="Fruit"), Step.of("Reach", "left_hand",
+                                                             acted_on="Orange")),
+        before=((0, 1), (1, 2), (0, 3)))
+    path = tmp_path / "plan.owl"
+    path.write_bytes(export_plan(task))
+    back, total = import_plan([path], vocab.TASK + "Place_Fruit_inBox/plan", name="Again")
+    # Activities (not the plan's minted step classes), roles and hands come back, in order.
+    assert back.steps == task.steps and set(back.before) == set(task.before) and not total
+
+
 # --- the CLI --------------------------------------------------------------------------------
 def test_cli_records_edits_lists_shows_and_runs(packing, kb_dir):
     _, model_path, demo, _ = packing

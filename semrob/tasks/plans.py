@@ -39,7 +39,7 @@ _RESTRICTION_PATH = ("(rdfs:subClassOf|owl:equivalentClass)"
                      "/(owl:intersectionOf/rdf:rest*/rdf:first)*")
 
 _EXPORT_PREFIXES = {"rdf": vocab.RDF, "rdfs": vocab.RDFS, "owl": vocab.OWL, "xsd": vocab.XSD,
-                    "knowrob": KNOWROB}
+                    "knowrob": KNOWROB, "semrob": vocab.SEMROB}
 
 
 @dataclass(frozen=True)
@@ -211,11 +211,14 @@ def _find_cycle(n: int, successors: list[set[int]], left: set[int]) -> list[int]
 # --- writing ----------------------------------------------------------------------------------
 def plan_rdfxml(plan: str, steps: Sequence[str], before: Iterable[tuple[int, int]], *,
                 label: str | None = None, super_class: str = KNOWROB + "Action",
-                step_superclasses: Mapping[str, str] | None = None) -> bytes:
+                step_superclasses: Mapping[str, str] | None = None,
+                step_annotations: Mapping[str, Sequence[tuple[str, str]]] | None = None
+                ) -> bytes:
     """The plan as a KnowRob-style OWL class in RDF/XML, ready for ``KnowledgeBase.load``.
 
     ``step_superclasses`` declares step classes minted for this plan as subclasses of their
-    activity (how a plan that does one activity twice is written down).
+    activity (how a plan that does one activity twice is written down); ``step_annotations``
+    gives them (annotation property IRI, IRI) pairs, which OWL readers and KnowRob ignore.
     """
     plan_iri = vocab.expand(plan)
     step_iris = [vocab.expand(s) for s in steps]
@@ -272,5 +275,7 @@ def plan_rdfxml(plan: str, steps: Sequence[str], before: Iterable[tuple[int, int
             say(iri(step), rdf_type, owl_class)  # declared, as pancake-making.owl does
         if step_superclasses and step in step_superclasses:
             say(iri(step), sub_class_of, iri(vocab.expand(step_superclasses[step])))
+        for prop, value in (step_annotations or {}).get(step, ()):
+            say(iri(step), iri(prop), iri(vocab.expand(value)))
     triples = [ox.Triple(s, p, o) for s, pos in about.items() for p, o in pos]
     return ox.serialize(triples, format=ox.RdfFormat.RDF_XML, prefixes=_EXPORT_PREFIXES)

@@ -108,10 +108,12 @@ def _provenance(q, node, demonstration, start, end):
 
 
 def _hand_class(hand: str) -> str:
-    return {"left_hand": "LeftHand", "right_hand": "RightHand"}[hand]
+    return HAND_CLASS[hand][len(S):]
 
 
-HAND_OF = {S + "LeftHand": "left_hand", S + "RightHand": "right_hand"}
+HAND_PROPERTY = S + "roleHand"
+HAND_CLASS = {"left_hand": S + "LeftHand", "right_hand": S + "RightHand"}
+HAND_OF = {iri: hand for hand, iri in HAND_CLASS.items()}
 
 
 def task_from_quads(quads: Iterable[ox.Quad]) -> Task:

@@ -12,14 +12,16 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
+import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.datasets.demonstration import read_demonstration
 from semrob.errors import DatasetError, TaskError, ValidationError
 from semrob.kb.knowledge_base import KnowledgeBase
 from semrob.learn.activity import NONE, ActivityRecogniser
-from semrob.tasks.model import Provenance, Step, Task
+from semrob.tasks.model import ROLES, Provenance, Step, Task
 from semrob.tasks.plans import plan_rdfxml, read_plan
+from semrob.tasks.rdf import BY_ROLE_IRI, HAND_CLASS, HAND_OF, HAND_PROPERTY
 from semrob.tasks.recording import TaskRecorder
 from semrob.workflows import activity as wa
 
@@ -101,10 +103,27 @@ def import_plan(files: Iterable[Path | str], plan: str, *, catalog: Path | str |
     with KnowledgeBase.in_memory() as scratch:
         scratch.load(list(files), catalog=catalog)
         imported = read_plan(scratch, plan)
+        steps = tuple(_imported_step(scratch, s) for s in imported.steps)
     local = vocab.expand(plan).rsplit("#", 1)[-1].rsplit("/", 1)[-1]
-    task = Task(name or local, tuple(Step(s) for s in imported.steps), imported.before,
-                provenance=Provenance(plan=imported.plan))
+    task = Task(name or local, steps, imported.before, provenance=Provenance(plan=imported.plan))
     return task, imported.total
+
+
+def _imported_step(scratch: KnowledgeBase, step_class: str) -> Step:
+    """A plan's step class as a task step. A step class semrob minted in `export_plan` (under
+    the task namespace) stands for its activity, and carries its roles and hand; any other
+    (a KnowRob plan's own) is the activity itself."""
+    if not step_class.startswith(vocab.TASK):
+        return Step(step_class)
+    parents = scratch.taxonomy.parents(step_class)
+    activity = next((c for c in parents if c != vocab.OWL_THING), step_class)
+    node = ox.NamedNode(step_class)
+    roles = tuple(sorted((BY_ROLE_IRI[q.predicate.value], q.object.value)
+                         for q in scratch.store.quads(node, None, None, None)
+                         if q.predicate.value in BY_ROLE_IRI))
+    hands = [HAND_OF.get(q.object.value) for q in
+             scratch.store.quads(node, ox.NamedNode(HAND_PROPERTY), None, None)]
+    return Step(activity, roles, hands[0] if hands else None)
 
 
 def export_plan(task: Task) -> bytes:
@@ -112,5 +131,10 @@ def export_plan(task: Task) -> bytes:
     activity, so a task may do one activity twice), ordering scoped to the plan."""
     plan = f"{vocab.TASK}{task.name}/plan"
     steps = [f"{plan}#step{k}_{s.activity.rsplit('#', 1)[-1]}" for k, s in enumerate(task.steps)]
+    # Roles and hand as annotations of the step class: import_plan reads them back.
+    annotations = {iri: [(ROLES[role], value) for role, value in step.roles]
+                   + ([(HAND_PROPERTY, HAND_CLASS[step.hand])] if step.hand else [])
+                   for iri, step in zip(steps, task.steps)}
     return plan_rdfxml(plan, steps, task.before, label=task.name,
-                       step_superclasses=dict(zip(steps, (s.activity for s in task.steps))))
+                       step_superclasses=dict(zip(steps, (s.activity for s in task.steps))),
+                       step_annotations=annotations)

@@ -83,6 +83,25 @@ def test_import_already_in_the_kb_needs_no_file(tmp_path):
     assert kb.ontologies() == ["http://example.org/base", "http://example.org/top"]
 
 
+def test_an_import_already_in_the_kb_is_not_read_again_even_where_it_resolves(tmp_path):
+    # KnowRob-style: pancake-making imports knowrob by package://, which a catalog maps to the
+    # file. Read again, knowrob's blank nodes (restrictions, lists) would be copied a second time.
+    base = write(tmp_path / "base.ttl", ontology("http://example.org/base") +
+                 "<http://example.org/A> rdfs:subClassOf [ a owl:Restriction ] .\n")
+    top = write(tmp_path / "top.ttl", ontology("http://example.org/top", ["package://x/base"]))
+    catalog = tmp_path / "catalog-v001.xml"
+    catalog.write_text('<?xml version="1.0"?>\n<catalog xmlns="urn:oasis:names:tc:entity:xmlns:'
+                       f'xml:catalog">\n  <uri name="package://x/base" uri="{base.as_uri()}"/>'
+                       "\n</catalog>\n")
+    kb = KnowledgeBase.in_memory()
+    first = kb.load([top], catalog=catalog)
+    assert [d.name for d in first.documents] == ["base.ttl", "top.ttl"]
+    size = len(snapshot(kb))
+    kb2_report = kb.load([top], catalog=catalog)
+    assert [d.name for d in kb2_report.documents] == ["top.ttl"]
+    assert len(snapshot(kb)) == size  # nothing of base copied again
+
+
 @pytest.mark.parametrize("case", ["cycle", "unresolvable", "missing_file", "malformed_turtle",
                                   "malformed_rdfxml", "missing_root", "malformed_catalog"])
 def test_bad_loads_change_nothing(tmp_path, case):

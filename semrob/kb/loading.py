@@ -190,6 +190,7 @@ class _Resolver:
                  known_ontologies: set[str]) -> None:
         self.catalog = catalog
         self.graph = graph
+        self.in_kb = frozenset(known_ontologies)
         self.known = set(known_ontologies)
         self.documents: dict[Path, Document] = {}
         self.order: list[Document] = []
@@ -213,6 +214,10 @@ class _Resolver:
         chain = chain + [doc.path]
         catalog = self._catalog_for(doc.path)
         for iri in doc.imports:
+            if iri in self.in_kb:
+                # Imported again, its blank nodes (restrictions, lists) would be new copies of
+                # what the knowledge base holds: an import already loaded is not read again.
+                continue
             target = local_file(iri, catalog, doc.path)
             if target is None:
                 if iri in self.known:
@@ -228,11 +233,13 @@ class _Resolver:
             if not target.is_file():
                 raise OntologyImportError(
                     f"owl:imports <{iri}> maps to {target}, which does not exist", where=str(doc.path))
-            doc.resolved_imports.append(target)
             child = self.documents.get(target)
             if child is None:
                 child = parse_document(target, self.graph)
                 self.documents[target] = child
+            if child.ontology_iri in self.in_kb:
+                continue  # imported by another name (package://...): the same ontology
+            doc.resolved_imports.append(target)
             self._visit(child, chain)
         self.order.append(doc)
 

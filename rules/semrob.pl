@@ -31,12 +31,16 @@
 %!  iri(+Name, -IRI) is det.
 %
 %   IRI is the full IRI for Name: an atom is taken as it is, Prefix:Local is expanded with the
-%   knowledge base's prefix table. A variable stays a variable.
+%   knowledge base's prefix table. A variable stays a variable. An unknown prefix is an
+%   existence error, not a silent failure: knowrb:'Bread' is a typo, not a class with no
+%   subclasses.
 iri(Name, IRI) :- var(Name), !, IRI = Name.
 iri(Prefix:Local, IRI) :- !,
     atom(Prefix), atom(Local),
-    semrob_kb:kb_prefix(Prefix, Namespace),
-    atom_concat(Namespace, Local, IRI).
+    (   semrob_kb:kb_prefix(Prefix, Namespace)
+    ->  atom_concat(Namespace, Local, IRI)
+    ;   existence_error(prefix, Prefix)
+    ).
 iri(IRI, IRI).
 
 %!  subclass_of(?Sub, ?Super) is nondet.

@@ -8,6 +8,9 @@ import shutil
 import subprocess
 from dataclasses import dataclass
 from importlib import metadata
+from pathlib import Path
+
+WEKA_JAR = "/usr/share/java/weka.jar"
 
 
 @dataclass(frozen=True)
@@ -54,4 +57,15 @@ def checks() -> list[Check]:
         Check("rdflib", _package("rdflib"), f"{pip} rdflib"),
         Check("numpy", _package("numpy"), f"{pip} numpy"),
         Check("scipy", _package("scipy"), f"{pip} scipy"),
+        Check("scikit-learn", _package("scikit-learn"), f"{pip} scikit-learn"),
+        Check("OpenCV", _package("opencv-python-headless") or _package("opencv-python"),
+              f"{pip} opencv-python-headless"),
+        Check("matplotlib", _package("matplotlib"), f"{pip} matplotlib"),
+        Check("click", _package("click"), f"{pip} click"),
+        Check("rich", _package("rich"), f"{pip} rich"),
+        # Weka's J48 is the reference the tests and benchmarks compare C4.5 with; semrob itself
+        # never runs it.
+        Check("Weka", "installed" if Path(WEKA_JAR).is_file() else None,
+              "apt-get install weka (the J48 reference of the tests and benchmarks)",
+              required=False),
     ]

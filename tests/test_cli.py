@@ -76,7 +76,8 @@ def test_help_everywhere():
 def test_doctor_lists_versions():
     result = semrob_cli("doctor")
     assert result.returncode == 0, result.stdout
-    for name in ["Python", "SWI-Prolog", "pyswip", "Java", "pyoxigraph", "owlready2"]:
+    for name in ["Python", "SWI-Prolog", "pyswip", "Java", "pyoxigraph", "owlready2",
+                 "scikit-learn", "OpenCV", "matplotlib", "Weka"]:
         assert name in result.stdout
     assert "MISSING" not in result.stdout
 
@@ -130,6 +131,8 @@ BAD_INPUTS = {
     "halt": (["ask", "true, halt"], "halt would end semrob's process"),
     "halt with a status": (["ask", "findall(x, halt(3), _)"], "halt would end"),
     "empty goal": (["ask", ""], "empty goal"),
+    "unknown prefix in prolog": (["ask", "subclass_of(knowrb:'Bread', C)"],
+                                 "prefix `knowrb' does not exist"),
 }
 
 

@@ -72,8 +72,10 @@ def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, grap
             if progress.live.is_started:  # stopping a bar never drawn prints a blank line
                 progress.stop()
         # Files repeat one another's triples (declarations, imports): say what was new too.
+        into = ", ".join(vocab.compact(g) for g in [graph_iri] + [
+            g for g in report.graphs if g != graph_iri])
         click.echo(f"loaded {report.quads} triples from {len(report.documents)} files into "
-                   f"{vocab.compact(graph_iri)} ({len(kb) - before} new)")
+                   f"{into} ({len(kb) - before} new)")
         for path in report.documents:
             click.echo(f"  {path}")
 
@@ -93,9 +95,16 @@ def query(ctx: click.Context, sparql: str, fmt: str) -> None:
     from semrob.kb.store import RdfSyntax, ResultFormat
     with _open(ctx) as kb:
         if is_update(sparql):
+            if fmt not in ("table", "json"):
+                raise ValidationError(f"an update gives no result to write as {fmt} (use "
+                                      "table or json)", where="--format")
             before = len(kb)
             kb.update(sparql)
-            click.echo(f"ok: {before} -> {len(kb)} quads")
+            if fmt == "json":
+                click.echo(json.dumps({"update": "ok", "quads_before": before,
+                                       "quads_after": len(kb)}))
+            else:
+                click.echo(f"ok: {before} -> {len(kb)} quads")
             return
         if fmt == "table":
             _print_table(kb.query(sparql))

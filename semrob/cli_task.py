@@ -271,7 +271,7 @@ def list_(ctx, involving, recent) -> None:
 @click.pass_context
 @_fail_cleanly
 def show(ctx, name, version, fmt) -> None:
-    """One task: its steps, roles, constraints and provenance."""
+    """One task: its steps, roles and constraints (json and turtle: its provenance too)."""
     from semrob.tasks.store import TaskStore
     with _open(ctx) as kb:
         task_ = TaskStore(kb).get(name, version=version)
@@ -296,17 +296,18 @@ def show(ctx, name, version, fmt) -> None:
 def _prolog_text(task_) -> str:
     """The task as the facts ``task/1``, ``task_step/3``, ``task_role/4`` and friends give."""
     from semrob.prolog import terms
+    from semrob.tasks.rdf import HAND_CLASS
     name = terms.atom(task_.name)
-    lines = [f"task({name})."]
-    for k, step in enumerate(task_.steps):
-        lines.append(f"task_step({name}, {k}, {terms.atom(step.activity)}).")
-        for role, value in step.roles:
-            lines.append(f"task_role({name}, {k}, {role}, {terms.atom(value)}).")
-        if step.hand:
-            hand = vocab.SEMROB + ("LeftHand" if step.hand == "left_hand" else "RightHand")
-            lines.append(f"task_role({name}, {k}, hand, {terms.atom(hand)}).")
-    lines += [f"task_before({name}, {i}, {j})." for i, j in task_.before]
-    lines += [f"task_together({name}, {i}, {j})." for i, j in task_.together]
+    # Each predicate's clauses together, so swipl loads the file without discontiguity warnings.
+    steps = [f"task_step({name}, {k}, {terms.atom(step.activity)})."
+             for k, step in enumerate(task_.steps)]
+    roles = [f"task_role({name}, {k}, {role}, {terms.atom(value)})."
+             for k, step in enumerate(task_.steps)
+             for role, value in (*step.roles,
+                                 *((("hand", HAND_CLASS[step.hand]),) if step.hand else ()))]
+    lines = [f"task({name}).", *steps, *roles,
+             *(f"task_before({name}, {i}, {j})." for i, j in task_.before),
+             *(f"task_together({name}, {i}, {j})." for i, j in task_.together)]
     return "\n".join(lines) + "\n"
 
 

@@ -183,6 +183,25 @@ def test_kb_path_that_is_a_file(tmp_path):
     assert not (tmp_path / "s.csv").exists()
 
 
+def test_named_graphs_keep_their_names_in_and_out(kb_dir, tmp_path):
+    trig = tmp_path / "g.trig"
+    trig.write_text("@prefix ex: <http://example.org/> .\nex:g1 { ex:a ex:b ex:c . }\n"
+                    "ex:d ex:e ex:f .\n")
+    loaded = semrob_cli("load", str(trig), kb=kb_dir)
+    assert "into graph:asserted, http://example.org/g1 (2 new)" in loaded.stdout, loaded.stdout
+    quads = semrob_cli("export", "-", "--graph", "http://example.org/g1", "--format", "nquads",
+                       kb=kb_dir).stdout
+    assert quads.strip() == ("<http://example.org/a> <http://example.org/b> "
+                             "<http://example.org/c> <http://example.org/g1> .")
+    update = semrob_cli("query", "INSERT DATA { <http://e/a> <http://e/b> <http://e/c> }",
+                        "--format", "json", kb=kb_dir)
+    doc = json.loads(update.stdout)
+    assert doc["update"] == "ok" and doc["quads_after"] == doc["quads_before"] + 1
+    refused = semrob_cli("query", "INSERT DATA { <http://e/a> <http://e/b> <http://e/d> }",
+                         "--format", "csv", kb=kb_dir)
+    assert refused.returncode == 1 and "an update gives no result" in refused.stderr
+
+
 def test_a_knowledge_base_whose_store_is_gone_is_refused_not_answered_from_its_cache(kb_dir):
     import shutil
     assert semrob_cli("subsumes", "Bread", "Food", kb=kb_dir).stdout == "true\n"

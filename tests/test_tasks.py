@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -351,6 +352,13 @@ def test_cli_records_edits_lists_shows_and_runs(packing, kb_dir):
                       kb=kb_dir).stdout.split("\t")[0] == "Pick_Fruit"
     prolog = semrob_cli("task", "show", "Pick_Fruit", "--format", "prolog", kb=kb_dir).stdout
     assert "task_step('Pick_Fruit', 0, 'http://semrob.org/ontology/semrob.owl#Reach')." in prolog
+    # Plain swipl loads the facts of a many-step task without a warning.
+    facts = kb_dir.parent / "place.pl"
+    facts.write_text(semrob_cli("task", "show", "Place_Fruit_inBox", "--format", "prolog",
+                                kb=kb_dir).stdout)
+    loaded = subprocess.run(["swipl", "-q", "-g", f"consult('{facts}'), halt"],
+                            capture_output=True, text=True, timeout=60)
+    assert loaded.returncode == 0 and "Warning" not in loaded.stderr, loaded.stderr
     turtle = semrob_cli("task", "show", "Pick_Fruit", "--format", "turtle", kb=kb_dir).stdout
     assert "semrob:Task" in turtle and "semrob:stepActivity semrob:Reach" in turtle
     ran = semrob_cli("task", "run", "Place_Fruit_inBox", "--bind", "something=orange_1",

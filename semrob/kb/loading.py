@@ -63,6 +63,8 @@ class LoadReport:
     ontologies: tuple[str, ...]
     quads: int
     graph: str
+    # Every graph written: ``graph``, and the named graphs a TriG or N-Quads file gives its own.
+    graphs: tuple[str, ...] = ()
 
 
 def detect_syntax(path: Path) -> DocumentSyntax:
@@ -280,5 +282,11 @@ def write_documents(store: Store, documents: list[Document], *, graph: str,
         bulk_extend(all_quads())
     else:
         store.add(list(all_quads()))
+    graphs = {graph}
+    for doc in documents:
+        if doc.syntax in (DocumentSyntax.TRIG, DocumentSyntax.NQUADS):
+            graphs.update(q.graph_name.value for q in doc.quads
+                          if isinstance(q.graph_name, ox.NamedNode))
     return LoadReport(tuple(d.path for d in documents),
-                      tuple(d.ontology_iri for d in documents if d.ontology_iri), total, graph)
+                      tuple(d.ontology_iri for d in documents if d.ontology_iri), total, graph,
+                      tuple(sorted(graphs)))

@@ -237,7 +237,11 @@ class OxigraphStore:
         """Serialise one graph, or all graphs (quads syntaxes) / their union as triples."""
         fmt = RDF_FORMATS[syntax]
         try:
-            if graph is not None:
+            if graph is not None and syntax in _QUAD_SYNTAXES:
+                # A quads syntax names the graph: the quads of that one graph, with its name.
+                ox.serialize(self._store.quads_for_pattern(None, None, None, graph), out, fmt,
+                             prefixes=vocab.PREFIXES)
+            elif graph is not None:
                 self._store.dump(out, fmt, from_graph=graph, prefixes=vocab.PREFIXES)
             elif syntax in _QUAD_SYNTAXES:
                 self._store.dump(out, fmt, prefixes=vocab.PREFIXES)

@@ -147,3 +147,16 @@ def test_cli_store_and_report_targets_are_checked_before_the_work(cy101_dir, kb_
     refused = semrob_cli("behaviour", "report", str(cy101_dir), "--out", str(taken))
     assert refused.returncode == 1 and "not a folder for the report" in refused.stderr
     assert taken.read_text() == "mine"
+
+
+def test_recognition_needs_no_weights_and_heights_but_ordering_does(cy101_dir, tmp_path):
+    folder = tmp_path / "cy101"
+    folder.mkdir()
+    for entry in cy101_dir.iterdir():
+        if entry.name != "objects_weight_height.txt":
+            (folder / entry.name).symlink_to(entry)
+    recognised = semrob_cli("behaviour", "recognise", str(folder), "--behaviour", "look")
+    assert recognised.returncode == 0, recognised.stderr
+    assert recognised.stdout.strip().splitlines()[-1].startswith("accuracy=")
+    ordered = semrob_cli("behaviour", "order", str(folder), "--behaviour", "look")
+    assert ordered.returncode == 1 and "objects_weight_height.txt: missing file" in ordered.stderr

@@ -156,15 +156,20 @@ def _checked(names: Iterable[str] | None, known: list[str], what: str) -> set[st
 
 
 def load(root: Path | str, *, behaviours: Iterable[str] | None = None,
-         modalities: Iterable[str] | None = None) -> CY101:
-    """Read a CY101 folder: the chosen contexts, the objects and their properties, every quirk."""
+         modalities: Iterable[str] | None = None, properties: bool = True) -> CY101:
+    """Read a CY101 folder: the chosen contexts, the objects and their properties, every quirk.
+
+    Without ``properties`` (nothing will be ordered by weight or height) a folder without the
+    properties file is read too, with no weights and heights.
+    """
     root = Path(root)
     if not root.is_dir():
         raise DatasetError("no such data folder", where=str(root))
     quirks: list[Quirk] = []
     objects = _read_objects(root / OBJECTS_FILE, quirks)
     known = set(objects)
-    weights, heights = _read_properties(root / PROPERTIES_FILE, known, quirks)
+    weights, heights = (_read_properties(root / PROPERTIES_FILE, known, quirks)
+                        if properties or (root / PROPERTIES_FILE).is_file() else ({}, {}))
     words = _read_words(root / LABELS_FILE, known, quirks)
     contexts = {}
     for behaviour, modality in select_contexts(root, behaviours, modalities):

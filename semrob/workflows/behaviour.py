@@ -61,7 +61,8 @@ def evaluate(root: Path | str, *, tasks: Iterable[str] = TASKS,
     say = progress or (lambda _: None)
     clock = time.perf_counter()
     say("reading the CY101 files")
-    data = cy101.load(root, behaviours=behaviours, modalities=modalities)
+    data = cy101.load(root, behaviours=behaviours, modalities=modalities,
+                      properties="order" in tasks)
     rows = cy101.interactions(data)
     result = Evaluation(data=data, contexts=sorted(rows.X))
     result.seconds["load"] = time.perf_counter() - clock

@@ -117,6 +117,8 @@ BAD_INPUTS = {
     "unknown prefix": (["subsumes", "knowrb:Bread", "semrob:Food"], "unknown prefix 'knowrb'"),
     "sparql syntax": (["query", "SELEKT ?x WHERE { ?x ?p ?o }"], "SPARQL syntax error"),
     "sparql update syntax": (["query", "INSERT DATA { semrob:a semrob:b }"], "SPARQL update"),
+    "sparql unknown prefix": (["query", 'SELECT ?x WHERE { ?x rdfs:label "a:b" ; a foo:Bar }'],
+                              "unknown prefix 'foo'"),
     "prolog syntax": (["ask", "subclass_of(X"], "syntax error"),
     "hostile name": (["subsumes", "bread'), halt, ('x", "Something"], "not a valid IRI"),
     "hostile class": (["classes", "--under", "x'),shell('touch /tmp/semrob-pwned'),('y"],

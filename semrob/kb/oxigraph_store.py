@@ -95,9 +95,23 @@ class OxigraphStore:
             return self._store.query(sparql, prefixes=self._prefixes,
                                      use_default_graph_as_union=union)
         except SyntaxError as exc:
-            raise QueryError(f"SPARQL syntax error: {exc}", where="query") from exc
+            raise QueryError(f"SPARQL syntax error: {self._syntax(sparql, exc)}",
+                             where="query") from exc
         except (ValueError, OSError, RuntimeError) as exc:
             raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
+
+    def _syntax(self, sparql: str, exc: SyntaxError) -> str:
+        """oxigraph's message, or for an undeclared prefix (which it reports as a list of the
+        characters it expected) the prefix by name."""
+        if "Prefix not found" not in str(exc):
+            return str(exc)
+        text = re.sub(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*", " ", sparql)
+        declared = set(re.findall(r"(?i)\bPREFIX\s+([A-Za-z][\w.-]*)?:", text))
+        for name in re.findall(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:", text):
+            if name not in self._prefixes and name not in declared:
+                return (f"unknown prefix {name!r}: declare it (PREFIX {name}: <...>) or use "
+                        f"one semrob knows ({', '.join(sorted(self._prefixes))})")
+        return str(exc)
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query and materialise its answer."""
@@ -142,7 +156,8 @@ class OxigraphStore:
         try:
             self._store.update(sparql, prefixes=self._prefixes)
         except SyntaxError as exc:
-            raise QueryError(f"SPARQL update syntax error: {exc}", where="update") from exc
+            raise QueryError(f"SPARQL update syntax error: {self._syntax(sparql, exc)}",
+                             where="update") from exc
         except (ValueError, OSError, RuntimeError) as exc:
             raise QueryError(f"SPARQL update failed: {exc}", where="update") from exc
 

@@ -154,6 +154,20 @@ def test_inconsistent_ontology_is_explained_and_changes_nothing(tmp_path: Path) 
     assert sorted(map(str, kb.store.quads(None, None, None, None))) == quads_before
 
 
+def test_a_literal_hermit_cannot_read_is_named_with_its_triple(tmp_path: Path) -> None:
+    from semrob.errors import ReasonerError
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    kb.add([ox.Quad(ox.NamedNode("http://example.org/x"), ox.NamedNode("http://example.org/n"),
+                    ox.Literal("abc", datatype=ox.NamedNode(vocab.XSD + "integer")),
+                    ox.NamedNode(vocab.GRAPH_ASSERTED))])
+    size = len(kb)
+    with pytest.raises(ReasonerError) as info:
+        kb.reason(timeout=120)
+    assert '"abc"' in str(info.value) and "<http://example.org/x>" in str(info.value)
+    assert "not a valid xsd:integer" in str(info.value) and len(kb) == size
+
+
 def test_timeout_kills_java(knowrob_owl: Path) -> None:
     kb = KnowledgeBase.in_memory()
     kb.load([knowrob_owl])

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -90,6 +91,13 @@ def classify(store: Store, taxonomy: Taxonomy, *, timeout: float = 300.0,
         if "OutOfMemoryError" in message:
             raise ReasonerTimeoutError(
                 f"Java ran out of its {memory_mb} MB heap (pass a larger memory_mb)", where=WHERE)
+        if "could not read the reasoner input" in message:
+            bad = _ill_typed_literal(store)
+            if bad is not None:  # the usual cause, and the parser does not say which triple
+                raise ReasonerError(f"the literal {bad.object} of <{bad.subject.value}> "
+                                    f"<{bad.predicate.value}> is not a valid "
+                                    f"{vocab.compact(bad.object.datatype.value)}; HermiT "
+                                    "cannot read the knowledge base", where=WHERE)
         raise ReasonerError(message or "the reasoner failed without a message", where=WHERE)
     triples = tuple(t for t in _parse_lines(result.get("triples", []))
                     if not _asserted(store, t))
@@ -97,6 +105,31 @@ def classify(store: Store, taxonomy: Taxonomy, *, timeout: float = 300.0,
                           unsatisfiable=tuple(result.get("unsatisfiable", [])),
                           seconds=round(time.monotonic() - t0, 3),
                           java=str(result.get("java", "")))
+
+
+# Lexical forms of the XSD datatypes OWL readers parse strictly (XSD 1.1 Part 2).
+_INTEGER = r"[+-]?[0-9]+"
+_LEXICAL = {
+    **{vocab.XSD + t: re.compile(_INTEGER) for t in (
+        "integer", "int", "long", "short", "byte", "nonNegativeInteger", "positiveInteger",
+        "nonPositiveInteger", "negativeInteger", "unsignedInt", "unsignedLong",
+        "unsignedShort", "unsignedByte")},
+    vocab.XSD + "decimal": re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)"),
+    **{vocab.XSD + t: re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?|[+-]?INF|NaN")
+       for t in ("double", "float")},
+    vocab.XSD + "boolean": re.compile(r"true|false|1|0"),
+}
+
+
+def _ill_typed_literal(store: Store) -> ox.Triple | None:
+    """The first input triple whose literal is not of its numeric or boolean datatype."""
+    for triple in _input_triples(store):
+        obj = triple.object
+        if isinstance(obj, ox.Literal):
+            pattern = _LEXICAL.get(obj.datatype.value)
+            if pattern is not None and not pattern.fullmatch(obj.value):
+                return triple
+    return None
 
 
 def _input_triples(store: Store) -> Iterator[ox.Triple]:

@@ -115,8 +115,8 @@ _LEXICAL = {
         "nonPositiveInteger", "negativeInteger", "unsignedInt", "unsignedLong",
         "unsignedShort", "unsignedByte")},
     vocab.XSD + "decimal": re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)"),
-    **{vocab.XSD + t: re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?|[+-]?INF|NaN")
-       for t in ("double", "float")},
+    **{vocab.XSD + t: re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]+)?"
+                                 r"|[+-]?INF|NaN") for t in ("double", "float")},
     vocab.XSD + "boolean": re.compile(r"true|false|1|0"),
 }
 

@@ -173,9 +173,9 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
     A granular activity (Pour ⊑ GranularActivity) is learned from the segment's states that
     the basic rules call GranularActivity, as granular training rows are; the segment's
     reaching and taking around it stay what the basic rules say. Frames labelled again lose
-    what earlier labels said of them (:meth:`ActivityRecogniser.forget`). The relearned model must call most of the labelled
-    states ``activity``, or ValidationError says what it calls them; ``model`` itself is
-    never changed.
+    what earlier labels said of them (:meth:`ActivityRecogniser.forget`). The relearned
+    model must call most of the labelled states ``activity``, or ValidationError says what it
+    calls them; ``model`` itself is never changed.
     """
     name = activity_name(kb, activity)
     check_model(kb, model)

@@ -274,6 +274,7 @@ def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
                          str(rules))
     assert learned.returncode == 0, learned.stderr
     assert "→ Reach" in learned.stdout and rules.read_text().startswith("% Activity rules")
+    assert learned.stdout.splitlines()[-2:] == [f"model: {model}", f"rules: {rules}"]
     figure = tmp_path / "deps.png"
     run = semrob_cli("activity", "recognise", str(test), "--model", str(model), "--online",
                      "--figure", str(figure), "--dependencies")
@@ -291,6 +292,7 @@ def test_cli_learns_rules_and_recognises_a_demonstration(tmp_path):
     assert told.returncode == 0 and len(why) == len(segs) > 10, told.stderr
     cut = next(l for l in why if "→ Cut" in l)
     assert "frames " in cut and "in_hand: Knife ⊑ Tool ⊑ Something" in cut
+    assert "in state motion=tool_use, acted_on=Bread, in_hand=Knife" in cut, cut
     # The same as one JSON document, for scripts: what the text said, and the same figures.
     doc = json.loads(semrob_cli("activity", "recognise", str(test), "--model", str(model),
                                 "--explain", "--format", "json").stdout)

@@ -122,6 +122,9 @@ def test_cli_train_prints_tree_predictions_and_accuracy_last(tmp_path):
     assert sum(line.startswith("predicted=") for line in lines) == 810
     cv = semrob_cli("c45", "cv", str(_example("iris")), "--folds", "10", "--seed", "1")
     assert cv.returncode == 0 and cv.stdout.strip().splitlines()[-1] == "accuracy=96.00"
+    # Without --test the accuracy is on the training data, and the line before says so.
+    own = semrob_cli("c45", "train", str(_example("iris"))).stdout.strip().splitlines()
+    assert own[-1].startswith("accuracy=") and "on the training data" in own[-2]
 
 
 @pytest.mark.parametrize("content, message", [

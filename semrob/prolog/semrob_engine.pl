@@ -117,20 +117,37 @@ check_safe(true, Module, Goal, Unsafe) :-
     ).
 
 % halt/0,1 as a goal, through the control constructs and common meta-calls (a halt built at
-% run time is not seen: an unsafe ask runs what it is given).
-calls_halt(G) :- var(G), !, fail.
+% run time is not seen: an unsafe ask runs what it is given). Called on a bound goal; the
+% clauses and control/2 are indexed on their first argument, so an ordinary goal costs a
+% lookup or two (ask_batch checks every goal it is given).
 calls_halt(halt).
 calls_halt(halt(_)).
-calls_halt(_:G) :- calls_halt(G).
+calls_halt(_:G) :- nonvar(G), calls_halt(G).
 calls_halt(G) :-
     compound(G),
-    G \= _:_,
     compound_name_arity(G, Name, Arity),
-    memberchk(Name/Arity, [','/2, ';'/2, '->'/2, '*->'/2, '\\+'/1, call/_, once/1, ignore/1,
-                           findall/3, findall/4, forall/2, aggregate_all/3, catch/3,
-                           setup_call_cleanup/3, call_cleanup/2, limit/2, time/1]),
+    control(Name, Arity),
     arg(_, G, Sub),
+    nonvar(Sub),
     calls_halt(Sub).
+
+control(',', 2).
+control(;, 2).
+control(->, 2).
+control(*->, 2).
+control(\+, 1).
+control(call, _).
+control(once, 1).
+control(ignore, 1).
+control(findall, 3).
+control(findall, 4).
+control(forall, 2).
+control(aggregate_all, 3).
+control(catch, 3).
+control(setup_call_cleanup, 3).
+control(call_cleanup, 2).
+control(limit, 2).
+control(time, 1).
 
 modifies_database(Goal, Name/Arity) :-
     sub_term(Sub, Goal),

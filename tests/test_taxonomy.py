@@ -28,10 +28,15 @@ def naive_ancestors(edges, node):
 graphs = st.lists(st.tuples(st.integers(0, 14), st.integers(0, 14)), max_size=40)
 
 
+def iris(edge_ids):
+    """Edges between numbered classes as (sub, super) IRI pairs."""
+    return [(NS + f"C{a}", NS + f"C{b}") for a, b in edge_ids]
+
+
 @settings(max_examples=150, deadline=None)
 @given(graphs)
 def test_closure_matches_search(edge_ids):
-    edges = [(NS + f"C{a}", NS + f"C{b}") for a, b in edge_ids]
+    edges = iris(edge_ids)
     tax = Taxonomy.from_edges(edges)
     nodes = sorted({n for e in edges for n in e})
     for a in nodes:
@@ -44,8 +49,8 @@ def test_closure_matches_search(edge_ids):
 @settings(max_examples=60, deadline=None)
 @given(graphs, graphs)
 def test_incremental_equals_rebuild(first, second):
-    e1 = [(NS + f"C{a}", NS + f"C{b}") for a, b in first]
-    e2 = [(NS + f"C{a}", NS + f"C{b}") for a, b in second]
+    e1 = iris(first)
+    e2 = iris(second)
     grown = Taxonomy.from_edges(e1)
     grown.add_edges(e2)
     rebuilt = Taxonomy.from_edges(e1 + e2)
@@ -64,8 +69,8 @@ def naive_cover(edges, node, nodes):
 @settings(max_examples=80, deadline=None)
 @given(graphs, graphs)
 def test_cover_counts_kinds_once_one_class_at_a_time_and_all_at_once(first, second):
-    e1 = [(NS + f"C{a}", NS + f"C{b}") for a, b in first]
-    e2 = [(NS + f"C{a}", NS + f"C{b}") for a, b in second]
+    e1 = iris(first)
+    e2 = iris(second)
     grown = Taxonomy.from_edges(e1)
     grown.cover(vocab.OWL_THING)  # a cached cover must not outlive a change
     grown.add_edges(e2)

@@ -90,7 +90,7 @@ def task_quads(task: Task) -> Iterator[ox.Quad]:
         for role, value in step.roles:
             yield q(node, ROLE_NODES[role], ox.NamedNode(value))
         if step.hand:
-            yield q(node, P["roleHand"], ox.NamedNode(S + _hand_class(step.hand)))
+            yield q(node, P["roleHand"], ox.NamedNode(HAND_CLASS[step.hand]))
         yield from _provenance(q, node, None, step.start, step.end)
     for i, j in task.before:
         yield q(steps[i], P["stepBefore"], steps[j])
@@ -105,10 +105,6 @@ def _provenance(q, node, demonstration, start, end):
         yield q(node, P["fromTime"], ox.Literal(repr(float(start)), datatype=XSD_DOUBLE))
     if end is not None:
         yield q(node, P["toTime"], ox.Literal(repr(float(end)), datatype=XSD_DOUBLE))
-
-
-def _hand_class(hand: str) -> str:
-    return HAND_CLASS[hand][len(S):]
 
 
 HAND_PROPERTY = S + "roleHand"

@@ -293,12 +293,8 @@ def test_table_setting_is_also_written_in_the_tum_kitchen_format(tmp_path):
                                np.nanmean(hand, axis=0), atol=0.01)
 
 
-def test_derivatives_split_at_unknown_samples_like_np_gradient_on_each_run():
-    from semrob.perception.detector import _derivative, _objects_by_axis
-    rng = np.random.default_rng(3)
-    rows = rng.normal(size=(3, 40))
-    rows[0, [5, 6, 12, 14, 39]] = np.nan  # runs of 7, 5, 1, 24 samples, then unknown
-    rows[1, [0, 2, 3, 37]] = np.nan  # runs of 1, 33 and 2 samples
+def _assert_derivatives_match_np_gradient_per_run(rows: np.ndarray) -> None:
+    from semrob.perception.detector import _derivative
     central, causal = _derivative(rows, 100.0, central=True), _derivative(rows, 100.0, False)
     for r, row in enumerate(rows):
         known = np.isfinite(row)
@@ -311,6 +307,61 @@ def test_derivatives_split_at_unknown_samples_like_np_gradient_on_each_run():
             assert np.array_equal(central[r, start:stop], expected)
             backward = np.concatenate([[0.0], np.diff(run) * 100.0])
             assert np.allclose(causal[r, start:stop], backward, rtol=0, atol=1e-9)
+        assert np.array_equal(np.isnan(causal[r]), ~known)
+
+
+def test_derivatives_split_at_unknown_samples_like_np_gradient_on_each_run():
+    from semrob.perception.detector import _derivative, _objects_by_axis
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(3, 40))
+    rows[0, [5, 6, 12, 14, 39]] = np.nan  # runs of 7, 5, 1, 24 samples, then unknown
+    rows[1, [0, 2, 3, 37]] = np.nan  # runs of 1, 33 and 2 samples
+    _assert_derivatives_match_np_gradient_per_run(rows)
+    # One signal is one row; one sample has no neighbour to differ from.
+    single = _derivative(rows[1], 100.0, central=True)
+    assert np.array_equal(single, _derivative(rows[1:2], 100.0, central=True)[0], equal_nan=True)
+    assert np.array_equal(_derivative(np.array([[2.0], [np.nan]]), 100.0, central=True),
+                          np.array([[0.0], [np.nan]]), equal_nan=True)
     # The transposing copy, block by block, is the plain transpose.
     objects = rng.normal(size=(20_000, 4, 3))
     assert np.array_equal(_objects_by_axis(objects), objects.transpose(1, 2, 0))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_derivatives_match_np_gradient_under_any_pattern_of_unknown_samples(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 60))
+    rows = rng.normal(size=(4, n))
+    rows[rng.random(rows.shape) < rng.uniform(0.05, 0.6)] = np.nan
+    rows[3, rng.integers(0, n)] = np.inf  # not finite is unknown too
+    rows[2] = np.nan  # an object never seen
+    _assert_derivatives_match_np_gradient_per_run(rows)
+
+
+def _two_objects_in_one_hand(n: int = 900) -> Frames:
+    # The hand holds a from frame 100; b joins it nearer at frame 300. The hand keeps a.
+    t = np.arange(n) / 100.0
+    hand = np.column_stack([0.2 * np.sin(t * 0.8), 0.1 * t, 0.1 + 0 * t])
+    objects = np.tile(np.array([[0.4, 0.4, 0.0], [-0.4, 0.4, 0.0]]), (n, 1, 1))
+    objects[100:, 0] = hand[100:] + [0.04, 0.0, 0.0]
+    objects[300:, 1] = hand[300:] + [0.0, 0.02, 0.0]
+    return Frames(t, hand, objects, ["a", "b"], np.array([False, False]), np.full(n, np.nan))
+
+
+@pytest.mark.parametrize("block", [1, 2, 7, 100])
+def test_classifying_block_by_block_gives_the_whole_recording_s_states(standin_sets, kb,
+                                                                        monkeypatch, block):
+    # The latches and holds carry over block edges; any block size gives the same states.
+    from semrob.perception import detector
+    demo = read_demonstration(standin_sets["sandwich"][0])
+    recordings = [*pw.frames_of(demo, pw.tool_flags(kb, demo.objects)).values(),
+                  _random_frames(block), _two_objects_in_one_hand()]
+    for zero_phase in (True, False):
+        whole = [AtomicPropertyDetector(zero_phase=zero_phase).detect(f) for f in recordings]
+        monkeypatch.setattr(detector, "CLASSIFY_BLOCK", block)
+        for frames, expected in zip(recordings, whole):
+            np.testing.assert_array_equal(
+                AtomicPropertyDetector(zero_phase=zero_phase).detect(frames).codes(),
+                expected.codes())
+        monkeypatch.undo()
+    assert (whole[-1].in_hand[350:] == 0).all()  # a, held first, though b is nearer

@@ -232,29 +232,42 @@ def _derivative(values: np.ndarray, rate: float, central: bool) -> np.ndarray:
     Offline, central differences with one-sided ones at the ends of each run, exactly as
     ``np.gradient`` on the run; causally, backward differences, 0 at the first sample of a run.
     """
-    known = np.isfinite(values)
-    out = np.full(values.shape, np.nan)
-    if values.shape[-1] < 2:
-        out[known] = 0.0
-        return out
-    forward = (values[..., 1:] - values[..., :-1]) * rate  # NaN unless both samples known
-    before = np.zeros_like(known)  # the sample before is known
-    before[..., 1:] = known[..., :-1]
-    run_start = known & ~before
+    matrix = values[None, :] if values.ndim == 1 else values
+    k, n = matrix.shape
+    out = np.empty(matrix.shape)
+    if n < 2:
+        out[:] = np.where(np.isfinite(matrix), 0.0, np.nan)
+        return out.reshape(values.shape)
+    forward = (matrix[:, 1:] - matrix[:, :-1]) * rate  # NaN unless both samples known
     if central:
-        after = np.zeros_like(known)
-        after[..., :-1] = known[..., 1:]
-        out[..., 1:-1] = (values[..., 2:] - values[..., :-2]) / 2.0 * rate
-        out[~(known & before & after)] = np.nan
-        start_only = run_start & after
-        out[..., :-1][start_only[..., :-1]] = forward[start_only[..., :-1]]
-        end_only = known & before & ~after
-        out[..., 1:][end_only[..., 1:]] = forward[end_only[..., 1:]]
-        out[run_start & ~after] = 0.0  # a run of one sample
+        out[:, 1:-1] = (matrix[:, 2:] - matrix[:, :-2]) / 2.0 * rate
     else:
-        out[..., 1:] = forward
-        out[run_start] = 0.0
-    return out
+        out[:, 1:] = forward
+    # Unknown samples are few: only the samples beside them, and the two ends of each row,
+    # can be the end of a run. Those few are worked out one by one, the rest are done.
+    rows, cols = np.nonzero(~np.isfinite(matrix))
+    out[rows, cols] = np.nan
+    edge_rows = np.concatenate([rows, rows, np.arange(k), np.arange(k)])
+    edge_cols = np.concatenate([cols - 1, cols + 1, np.zeros(k, np.intp), np.full(k, n - 1)])
+    inside = (edge_cols >= 0) & (edge_cols < n)
+    edge_rows, edge_cols = edge_rows[inside], edge_cols[inside]
+    known = np.isfinite(matrix[edge_rows, edge_cols])
+    edge_rows, edge_cols = edge_rows[known], edge_cols[known]
+    before = edge_cols > 0
+    before[before] = np.isfinite(matrix[edge_rows[before], edge_cols[before] - 1])
+    if central:
+        after = edge_cols < n - 1
+        after[after] = np.isfinite(matrix[edge_rows[after], edge_cols[after] + 1])
+        value = out[edge_rows, edge_cols]  # both neighbours known: the central difference
+        start_only = after & ~before
+        value[start_only] = forward[edge_rows[start_only], edge_cols[start_only]]
+        end_only = before & ~after
+        value[end_only] = forward[edge_rows[end_only], edge_cols[end_only] - 1]
+        value[~before & ~after] = 0.0  # a run of one sample
+    else:
+        value = np.where(before, out[edge_rows, edge_cols], 0.0)
+    out[edge_rows, edge_cols] = value
+    return out.reshape(values.shape)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -322,20 +335,60 @@ def _as_is(b, a, values: np.ndarray) -> np.ndarray:
     return values
 
 
-def _latch(set_: np.ndarray, reset: np.ndarray) -> np.ndarray:
+def _latch(set_: np.ndarray, reset: np.ndarray, carried: np.ndarray) -> np.ndarray:
     """True from a frame where ``set_`` holds until the next frame where ``reset`` holds.
 
-    Frames run along the last axis (``(objects, frames)`` arrays, contiguous per object).
+    Frames run along the last axis (``(objects, frames)`` arrays, contiguous per object);
+    ``carried`` says per row whether the latch was already set before the first frame.
     """
-    idx = np.arange(set_.shape[-1], dtype=np.int32)
-    last_set = np.where(set_, idx, np.int32(-1))
+    # Frame i is index i + 1, so a latch carried in from before the block is a set at index 0.
+    idx = np.arange(1, set_.shape[-1] + 1, dtype=np.int32)
+    last_set = np.where(set_, idx, np.where(carried, np.int32(0), np.int32(-1))[:, None])
     np.maximum.accumulate(last_set, axis=-1, out=last_set)
     last_reset = np.where(reset & ~set_, idx, np.int32(-1))
     np.maximum.accumulate(last_reset, axis=-1, out=last_reset)
     return last_set > last_reset
 
 
-def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown):
+# Frames per block of the per-frame classification: a block's (objects, frames) planes stay in
+# cache, which runs about a third faster than whole-recording arrays.
+CLASSIFY_BLOCK = 32768
+
+
+@dataclass
+class _Carry:
+    """What the per-frame classification carries from one block of frames into the next."""
+
+    holding: np.ndarray  # (objects,) bool: latched at the block's last frame
+    engaged: np.ndarray
+    working: np.ndarray
+    held_since: np.ndarray  # (objects,) int32: the frame the current hold began, else -1
+
+    @classmethod
+    def none(cls, k: int) -> "_Carry":
+        return cls(np.zeros(k, bool), np.zeros(k, bool), np.zeros(k, bool),
+                   np.full(k, -1, dtype=np.int32))
+
+
+def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown,
+              block: int | None = None):
+    """Motion, acted-on and in-hand codes per frame, classified a block of frames at a time."""
+    k, n = distances.shape
+    block = block or CLASSIFY_BLOCK
+    motion = np.empty(n, np.int8)
+    acted_on = np.empty(n, np.int16)
+    in_hand = np.empty(n, np.int16)
+    carry = _Carry.none(k)
+    for first in range(0, n, block):
+        frames = slice(first, first + block)
+        motion[frames], acted_on[frames], in_hand[frames] = _classify_block(
+            cfg, speed[frames], distances[:, frames], approach[:, frames], seen[:, frames],
+            skin[frames], tools, unknown[frames], carry, first)
+    return motion, acted_on, in_hand
+
+
+def _classify_block(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools, unknown,
+                    carry: _Carry, first: int):
     # Objects by frames, each object's frames contiguous: the latches accumulate along rows,
     # and picking one object per frame is k passes over n values (5× faster than columns).
     k, n = distances.shape
@@ -345,18 +398,24 @@ def _classify(cfg: DetectorConfig, speed, distances, approach, seen, skin, tools
     leaving = approach > cfg.release_speed
     held_by_skin = skin > cfg.skin_threshold
     # In hand: near and moving with the hand; kept through occlusion while the palm feels it.
-    holding = _latch(settled, (seen & (~near | leaving)) | (~seen & ~held_by_skin))
-    in_hand = _held_longest(holding, distances)
+    holding = _latch(settled, (seen & (~near | leaving)) | (~seen & ~held_by_skin),
+                     carry.holding)
+    in_hand = _held_longest(holding, distances, carry, first)
     close = seen & (distances < cfg.acted_on_distance)
     acquire = close & (approach < -cfg.approach_speed) & moving
     # Acted on from an approach until the object is out of reach, or reached (once it is at
     # the hand it is held, or just let go), or an empty hand leaves it: a tool sawing back and
     # forth keeps its work piece, a hand withdrawing from what it put down does not.
     leaving_free = (approach > cfg.approach_speed) & (in_hand < 0)
-    engaged = _latch(acquire, ~close | near | leaving_free)
+    engaged = _latch(acquire, ~close | near | leaving_free, carry.engaged)
     # Working on it: the approach has ended (the distance stopped falling) and the object is
     # still in reach. Carrying a knife to the bread is not yet cutting it.
-    working = _latch(engaged & (approach >= 0), ~engaged)
+    working = _latch(engaged & (approach >= 0), ~engaged, carry.working)
+    if k:
+        # The latches carry on from the block's last frame, before the holding hand's own
+        # object is taken out of what is acted on.
+        carry.holding, carry.engaged, carry.working = (
+            holding[:, -1].copy(), engaged[:, -1].copy(), working[:, -1].copy())
     frames = np.arange(n)
     if k:
         engaged[np.maximum(in_hand, 0), frames] &= in_hand < 0
@@ -395,18 +454,23 @@ def _first_smallest(keys: np.ndarray) -> np.ndarray:
     return best
 
 
-def _held_longest(holding: np.ndarray, distances: np.ndarray) -> np.ndarray:
+def _held_longest(holding: np.ndarray, distances: np.ndarray, carry: _Carry,
+                  first: int) -> np.ndarray:
     """Per frame, the object held since the earliest frame (ties: the nearest), else NONE.
 
     A hand keeps what it holds: another object passing close (the knife in the other hand)
-    does not take its place. Arrays are (objects, frames).
+    does not take its place. Arrays are (objects, frames) of a block starting at frame
+    ``first``; ``carry`` holds when each hold still running at the block's start began.
     """
     k, n = holding.shape
     if k == 0:
         return np.full(n, NONE, dtype=np.int16)
-    began = np.concatenate([holding[:, :1], holding[:, 1:] & ~holding[:, :-1]], axis=1)
-    start = np.where(began, np.arange(n, dtype=np.int32), np.int32(-1))
+    began = np.concatenate([holding[:, :1] & ~carry.holding[:, None],
+                            holding[:, 1:] & ~holding[:, :-1]], axis=1)
+    start = np.where(began, np.arange(first, first + n, dtype=np.int32),
+                     carry.held_since[:, None])
     np.maximum.accumulate(start, axis=-1, out=start)
+    carry.held_since = start[:, -1].copy()
     key = np.where(holding, start + np.where(np.isnan(distances), 0.5, distances / 10.0), np.inf)
     return _first_smallest(key)
 

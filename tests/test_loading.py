@@ -147,3 +147,60 @@ def test_large_loads_take_the_bulk_path_and_report_progress(tmp_path, monkeypatc
     assert seen[-1] == (100, 100)
     assert kb.subsumes("http://example.org/a#C0", "http://example.org/a#C100")
     assert set(kb.store.graphs()) == {__import__("pyoxigraph").NamedNode(vocab.GRAPH_ASSERTED)}
+
+
+def _restrictions(kb: KnowledgeBase) -> dict[str, set[str]]:
+    rows = kb.query("PREFIX owl: <http://www.w3.org/2002/07/owl#> SELECT ?c ?p WHERE { "
+                    "?c rdfs:subClassOf ?r . ?r owl:onProperty ?p }")
+    out: dict[str, set[str]] = {}
+    for row in rows.bindings():
+        out.setdefault(row["c"].value, set()).add(row["p"].value)
+    return out
+
+
+BLANK_XML = ('<?xml version="1.0"?>\n<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax'
+             '-ns#" xmlns:rdfs="http://www.w3.org/2000/01/rdf-schema#" xmlns:owl="http://www.w3.'
+             'org/2002/07/owl#">\n<owl:Class rdf:about="http://example.org/a#{c}"><rdfs:subClassOf>'
+             '<owl:Restriction><owl:onProperty rdf:resource="http://example.org/a#{p}"/>'
+             '</owl:Restriction></rdfs:subClassOf></owl:Class>\n</rdf:RDF>\n')
+
+
+def test_blank_nodes_of_different_files_never_meet_even_under_one_label(tmp_path):
+    # Both files call their restriction _:r (or rdf:nodeID="r"); they are two restrictions.
+    kb = KnowledgeBase.in_memory()
+    a = write(tmp_path / "a.ttl", PREFIX + "ex:A rdfs:subClassOf _:r . _:r owl:onProperty ex:p .")
+    b = write(tmp_path / "b.ttl", PREFIX + "ex:B rdfs:subClassOf _:r . _:r owl:onProperty ex:q .")
+    c = write(tmp_path / "c.rdf", BLANK_XML.replace("<owl:Restriction>",
+                                                    '<owl:Restriction rdf:nodeID="r">')
+              .format(c="C", p="s"))
+    kb.load([a])
+    kb.load([b, c])
+    ex = "http://example.org/a#"
+    assert _restrictions(kb) == {ex + "A": {ex + "p"}, ex + "B": {ex + "q"}, ex + "C": {ex + "s"}}
+
+
+@pytest.mark.parametrize("name, text", [
+    ("anonymous.ttl", PREFIX + "ex:A rdfs:subClassOf [ owl:onProperty ex:p ] , _:r . "
+                               "_:r owl:onProperty ex:q ."),
+    ("anonymous.rdf", BLANK_XML.format(c="A", p="p")),
+    ("anonymous.nq", "_:r <http://www.w3.org/2002/07/owl#onProperty> <http://example.org/a#p> "
+                     "_:g .\n<http://example.org/a#A> <http://www.w3.org/2000/01/rdf-schema#"
+                     "subClassOf> _:r _:g .\n"),
+    ("anonymous.owx", '<?xml version="1.0"?>\n<Ontology xmlns="http://www.w3.org/2002/07/owl#" '
+                      'ontologyIRI="http://example.org/x"><SubClassOf><Class IRI="http://example.'
+                      'org/a#A"/><ObjectSomeValuesFrom><ObjectProperty IRI="http://example.org/a#'
+                      'p"/><Class IRI="http://example.org/a#B"/></ObjectSomeValuesFrom></SubClassOf>'
+                      '</Ontology>\n')])
+def test_loading_an_unchanged_file_again_adds_nothing(tmp_path, name, text):
+    kb = KnowledgeBase.in_memory()
+    path = write(tmp_path / name, text)
+    kb.load([path])
+    before = snapshot(kb)
+    kb.load([path])
+    assert snapshot(kb) == before
+    # A copy of the file holds the same statements, so it adds nothing either; an edited file
+    # is another document, and its nodes are its own.
+    kb.load([write(tmp_path / ("copy-" + name), text)])
+    assert snapshot(kb) == before
+    kb.load([write(tmp_path / ("edited-" + name), text + "\n")])
+    assert len(snapshot(kb).splitlines()) > len(before.splitlines())

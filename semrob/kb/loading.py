@@ -9,6 +9,7 @@ knowledge base exactly as it was.
 from __future__ import annotations
 
 import enum
+import hashlib
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,10 +102,11 @@ def parse_document(path: Path, graph: ox.NamedNode,
     if not path.is_file():
         raise ParseError("file not found", where=str(path))
     syntax = syntax or detect_syntax(path)
+    blanks = _DocumentBlankNodes(path)
     if syntax is DocumentSyntax.OWLXML:
-        quads = _parse_owlxml(path, graph)
+        quads = _parse_owlxml(path, graph, blanks)
     else:
-        quads = _parse_rdf(path, RdfSyntax(syntax.value), graph)
+        quads = _parse_rdf(path, RdfSyntax(syntax.value), graph, blanks)
     imports, ontology_iri = [], None
     for q in quads:
         p = q.predicate.value
@@ -129,34 +131,73 @@ def _check_well_formed_xml(path: Path) -> None:
         raise ParseError(f"malformed XML: {exc}", where=f"{path}:{exc.lineno}") from exc
 
 
-def _parse_rdf(path: Path, syntax: RdfSyntax, graph: ox.NamedNode) -> list[ox.Quad]:
+class _DocumentBlankNodes:
+    """The blank nodes of one document, named after its content and their order of appearance.
+
+    A parser keeps a label written in the file (``_:b0``, ``rdf:nodeID="genid1"``) and gives
+    unlabelled nodes random ones. Kept as they are, two files that both say ``_:b0`` would
+    share one node in the store, and every load of a file would add new copies of its
+    restrictions and lists. Named from the file's digest instead, the nodes of different files
+    never meet, and loading an unchanged file again adds nothing.
+    """
+
+    def __init__(self, path: Path) -> None:
+        digest = hashlib.blake2b(digest_size=8)
+        with path.open("rb") as fh:
+            while chunk := fh.read(1 << 20):
+                digest.update(chunk)
+        self._prefix = f"b{digest.hexdigest()}n"
+        self._nodes: dict[str, ox.BlankNode] = {}
+
+    def __call__(self, label: str) -> ox.BlankNode:
+        """The document's node for a label the parser gave."""
+        node = self._nodes.get(label)
+        if node is None:
+            node = self._nodes[label] = ox.BlankNode(f"{self._prefix}{len(self._nodes)}")
+        return node
+
+
+def _parse_rdf(path: Path, syntax: RdfSyntax, graph: ox.NamedNode,
+               blanks: _DocumentBlankNodes) -> list[ox.Quad]:
     if syntax is RdfSyntax.RDFXML:
         _check_well_formed_xml(path)
     try:
         parsed = ox.parse(path=str(path), format=RDF_FORMATS[syntax], base_iri=path.resolve().as_uri())
-        if syntax in (RdfSyntax.NQUADS, RdfSyntax.TRIG):
-            return [q if not isinstance(q.graph_name, ox.DefaultGraph)
-                    else ox.Quad(q.subject, q.predicate, q.object, graph) for q in parsed]
-        return [ox.Quad(t.subject, t.predicate, t.object, graph) for t in parsed]
+        named_graphs = syntax in (RdfSyntax.NQUADS, RdfSyntax.TRIG)
+        quads = []
+        blank, quad = ox.BlankNode, ox.Quad
+        for q in parsed:
+            subject, obj = q.subject, q.object
+            if type(subject) is blank:
+                subject = blanks(subject.value)
+            if type(obj) is blank:
+                obj = blanks(obj.value)
+            name = graph
+            if named_graphs and not isinstance(q.graph_name, ox.DefaultGraph):
+                name = q.graph_name
+                if type(name) is blank:
+                    name = blanks(name.value)
+            quads.append(quad(subject, q.predicate, obj, name))
+        return quads
     except SyntaxError as exc:
         raise ParseError(f"malformed {syntax.value}: {exc}", where=str(path)) from exc
     except (ValueError, OSError, UnicodeDecodeError) as exc:
         raise ParseError(f"cannot parse {syntax.value}: {exc}", where=str(path)) from exc
 
 
-def _parse_owlxml(path: Path, graph: ox.NamedNode) -> list[ox.Quad]:
+def _parse_owlxml(path: Path, graph: ox.NamedNode,
+                  blanks: _DocumentBlankNodes) -> list[ox.Quad]:
     # owlready2 ships the one maintained OWL/XML reader in Python; its callbacks give plain
     # strings, which we turn into pyoxigraph terms ourselves.
     from owlready2 import owlxml_2_ntriples
     from owlready2.base import OwlReadyOntologyParsingError
 
     quads: list[ox.Quad] = []
-    blanks: dict[str, ox.BlankNode] = {}
     counter = 0
 
     def node(text: str) -> ox.NamedNode | ox.BlankNode:
         if text.startswith("_"):
-            return blanks.setdefault(text, ox.BlankNode())
+            return blanks(text)
         return ox.NamedNode(text)
 
     def new_blank() -> str:

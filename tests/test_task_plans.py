@@ -293,6 +293,25 @@ def test_exported_subplan_adds_steps_to_a_knowrob_plan(knowrob_path, tmp_path):
         kb.close()
 
 
+def test_two_exported_plans_keep_their_own_steps_in_one_knowledge_base(tmp_path):
+    # Every exported plan names its restrictions rdf:nodeID="step1", "ordering1", ...: loaded
+    # together, the two files' nodes must stay apart, or each plan would gain the other's steps.
+    steps = {"A": [KNOWROB + "OpeningADoor", KNOWROB + "ClosingADoor"],
+             "B": [KNOWROB + "PickingUpAnObject", KNOWROB + "PuttingDownAnObject"]}
+    files = []
+    for name, plan_steps in steps.items():
+        files.append(tmp_path / f"{name}.owl")
+        files[-1].write_bytes(plan_rdfxml(EX + name, plan_steps, [(0, 1)]))
+    kb = KnowledgeBase.in_memory()
+    try:
+        kb.load(files)
+        for name, plan_steps in steps.items():
+            plan = read_plan(kb, EX + name)
+            assert (list(plan.steps), list(plan.before)) == (plan_steps, [(0, 1)])
+    finally:
+        kb.close()
+
+
 def test_inherited_orderings_can_close_a_cycle(knowrob_path, tmp_path):
     # Putting down before picking up contradicts the put-away it inherits.
     steps = [KNOWROB + "PuttingDownAnObject", KNOWROB + "PickingUpAnObject"]

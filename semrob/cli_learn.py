@@ -27,7 +27,7 @@ def c45() -> None:
 
 @c45.command()
 @click.argument("train", type=click.Path(path_type=Path))
-@click.option("--test", type=click.Path(path_type=Path), help="Evaluate on this ARFF file.")
+@click.option("--test", type=click.Path(path_type=Path), help="Evaluate on this ARFF file (rows without a class value are only classified).")
 @click.option("--predictions", is_flag=True, help="Print predicted=LABEL per test row.")
 @_tree_options
 @_fail_cleanly
@@ -36,22 +36,29 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
     """Print the tree, then (with --predictions) one prediction per row, then accuracy=NN.NN."""
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
+    from semrob.learn.c45 import classify, evaluated
     data = ca.table(read_arff(train), source=str(train))
     target = data
     if test is not None:  # read and checked before anything is printed
-        target = ca.table(read_arff(test), source=str(test))
+        target = ca.table(read_arff(test), source=str(test), labelled=False)
         ca.check_compatible(data, target)
     model = ca.fit(data, confidence=confidence, min_leaf=min_leaf, unpruned=unpruned)
-    predicted = model.predict(target.X)
+    # As Weka: each row's printed class is classifyInstance's, the accuracy is Evaluation's
+    # (the two can differ on probabilities tied within 1e-6).
+    proba = model.predict_proba(target.X)
     click.echo(model.to_text(data.values))
     if predictions:
-        for p in predicted:
-            click.echo(f"predicted={target.classes[p] if p >= 0 else '?'}")
+        for p in classify(proba):
+            click.echo(f"predicted={target.classes[p]}")
     known = ~np.isnan(target.y)
-    accuracy = float((predicted[known] == target.y[known]).mean()) if known.any() else 0.0
     if test is None:
         click.echo("(no --test: the accuracy is on the training data)")
-    click.echo(f"accuracy={100 * accuracy:.2f}")
+    if not known.any():  # a file of rows to classify, as Weka's -T with -p takes
+        click.echo("(no test row has a class value: there is no accuracy)")
+        click.echo("accuracy=nan")
+        return
+    scored = evaluated(proba)
+    click.echo(f"accuracy={100 * float((scored[known] == target.y[known]).mean()):.2f}")
 
 
 @c45.command()

@@ -153,3 +153,141 @@ def test_cli_refuses_a_test_value_training_never_declared(tmp_path):
     test.write_text("@relation r\n@attribute a {x,y,w}\n@attribute c {p,q}\n@data\nw,p\n")
     result = semrob_cli("c45", "train", str(train), "--test", str(test))
     assert result.returncode == 1 and "value 'w'" in result.stderr
+
+
+# --- found by fuzzing against J48 (6,000 random data sets): each case is one Weka rule ---------
+def _arff(attributes: list[str], rows: list[str], classes: str) -> str:
+    head = "".join(f"@attribute {a}\n" for a in attributes)
+    return (f"@relation fuzz\n\n{head}@attribute class {{{classes}}}\n\n@data\n"
+            + "\n".join(rows) + "\n")
+
+
+def _weka_predictions(output: str) -> list[str]:
+    # `-p 0` rows: "inst#  actual  predicted  error  prediction", classes as "k:label".
+    return [m.group(1) for m in (re.match(r"\s*\d+\s+\S+\s+\d+:(\S+)", line)
+                                 for line in output.splitlines()) if m]
+
+
+SMOREQ_CASES = {
+    # Two training values less than 1e-6 apart: Weka's split point is the first, and the
+    # other (above it by 1e-6) still goes left, as the split counted it.
+    "recursion": (["a1 numeric"], ["62.73975381522008,c2", "62.740752083734655,c3",
+                                   "62.73975466529179,c0"], "c0,c1,c2,c3", ("-C", "0.5", "-M", "1")),
+    "structure": (["a1 numeric"], ["-60.268687022483775,c1", "-60.26857281568833,c0",
+                                   "-60.270134848974514,c0", "-60.268683466884184,c0",
+                                   "-60.26869097029384,c1", "-60.26839968417167,c0",
+                                   "-60.268692742380665,c1", "-60.26864630673968,c0",
+                                   "-60.26864582774253,c1"], "c0,c1", ("-U",)),
+}
+
+
+@pytest.mark.parametrize("case", sorted(SMOREQ_CASES))
+def test_a_value_within_1e6_above_the_split_point_goes_left_as_in_j48(weka, tmp_path, case):
+    attributes, rows, classes, options = SMOREQ_CASES[case]
+    path = tmp_path / "train.arff"
+    path.write_text(_arff(attributes, rows, classes))
+    data = ca.table(read_arff(path))
+    params = {"unpruned": "-U" in options}
+    if "-C" in options:
+        params.update(confidence=float(options[options.index("-C") + 1]),
+                      min_leaf=int(options[options.index("-M") + 1]))
+    ours = ca.fit(data, **params).to_text(data.values).strip()
+    assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
+
+
+def test_printed_predictions_are_classify_instance_s_and_the_accuracy_evaluation_s(weka, tmp_path):
+    # A missing value splits the weight 0.6/0.4 and the two classes tie, but for the last bit:
+    # J48's classifyInstance (which `-p` prints) keeps the first within 1e-6, while Weka's
+    # Evaluation scores the strictly larger. semrob prints and scores as Weka does.
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(["a7 {v0,v1,v2,v3,v4}"], ["v1,c0", "v3,c1", "v1,c0", "v1,c2", "v3,c2"],
+                           "c0,c1,c2,c3"))
+    test.write_text(_arff(["a7 {v0,v1,v2,v3,v4}"], ["?,c0"], "c0,c1,c2,c3"))
+    theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-U", "-p", "0"))
+    evaluation = weka("-t", str(train), "-T", str(test), "-U")
+    on_test = evaluation[evaluation.index("Error on test data"):]
+    correct = float(re.search(r"Correctly Classified Instances\s+\d+\s+([\d.]+)", on_test).group(1))
+    result = semrob_cli("c45", "train", str(train), "--test", str(test), "-U", "--predictions")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert [line.split("=", 1)[1] for line in lines if line.startswith("predicted=")] == theirs
+    assert theirs == ["c0"] and lines[-1] == f"accuracy={correct:.2f}" == "accuracy=0.00"
+    data, target = ca.table(read_arff(train)), ca.table(read_arff(test))
+    assert [data.classes[p] for p in ca.fit(data, unpruned=True).predict(target.X)] == theirs
+
+
+def test_a_test_file_without_class_values_is_classified_as_weka_does(weka, tmp_path):
+    train, test = tmp_path / "train.arff", tmp_path / "unlabelled.arff"
+    train.write_text(_arff(["a numeric", "b {x,y}"],
+                           [f"{i % 7},{'xy'[i % 2]},{'pq'[(i % 7 > 3) ^ (i % 2)]}" for i in range(40)],
+                           "p,q"))
+    test.write_text(_arff(["a numeric", "b {x,y}"], ["1,x,?", "5,y,?", "?,x,?", "6,?,?"], "p,q"))
+    theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0"))
+    result = semrob_cli("c45", "train", str(train), "--test", str(test), "--predictions")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert [line.split("=", 1)[1] for line in lines if line.startswith("predicted=")] == theirs
+    assert len(theirs) == 4 and lines[-1] == "accuracy=nan" and "no accuracy" in lines[-2]
+
+
+def _random_relation(rng: np.random.Generator, n: int) -> tuple[list[str], list[str], str]:
+    """Attributes, rows and classes of a random relation: nominal and numeric attributes (ties,
+    near-ties, missing values), a class that depends on the first two, and label noise."""
+    kinds = rng.choice(["nominal", "integer", "real", "near"], size=int(rng.integers(1, 6)))
+    columns, attributes = [], []
+    for j, kind in enumerate(kinds):
+        if kind == "nominal":
+            k = int(rng.integers(2, 6))
+            col = [f"v{v}" for v in rng.integers(0, k, n)]
+            attributes.append(f"a{j} {{{','.join(f'v{v}' for v in range(k))}}}")
+        else:
+            values = {"integer": lambda: rng.integers(-3, 8, n).astype(float),
+                      "real": lambda: rng.normal(0, 10, n),
+                      "near": lambda: 5 + rng.normal(0, 1e-6, n)}[kind]()
+            col = [repr(float(v)) for v in values]
+            attributes.append(f"a{j} numeric")
+        missing = rng.random(n) < rng.choice([0.0, 0.05, 0.2])
+        columns.append(["?" if m else v for v, m in zip(col, missing)])
+    n_classes = int(rng.integers(2, 5))
+    rule: dict[tuple[str, ...], int] = {}
+    labels = []
+    for i in range(n):
+        key = tuple(c[i] for c in columns[:2])
+        if key not in rule:
+            rule[key] = int(rng.integers(0, n_classes))
+        noisy = rng.random() < 0.15
+        labels.append(f"c{int(rng.integers(0, n_classes)) if noisy else rule[key]}")
+    rows = [",".join([*(c[i] for c in columns), labels[i]]) for i in range(n)]
+    return attributes, rows, ",".join(f"c{c}" for c in range(n_classes))
+
+
+def _leaf_weights_within_a_hundredth(ours: str, theirs: str) -> bool:
+    # Weka sums a leaf's weights one instance at a time, semrob by arrays: a weight on an
+    # exact .xx5 can print 0.01 apart (88 of 30,000 random trees). Shape and classes are equal.
+    number = re.compile(r"\((\d+\.?\d*)(?:/(\d+\.?\d*))?\)")
+    if number.sub("()", ours) != number.sub("()", theirs):
+        return False
+    pairs = zip(number.findall(ours), number.findall(theirs))
+    return all(abs(float(a or 0) - float(b or 0)) <= 0.0100001
+               for x, y in pairs for a, b in zip(x, y))
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(8, 400))
+    attributes, rows, classes = _random_relation(rng, n + 60)
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(attributes, rows[:n], classes))
+    test.write_text(_arff(attributes, rows[n:], classes))
+    options = [(), ("-U",), ("-C", "0.1", "-M", "5")][seed % 3]
+    params = {"unpruned": "-U" in options}
+    if "-C" in options:
+        params.update(confidence=0.1, min_leaf=5)
+    data = ca.table(read_arff(train))
+    model = ca.fit(data, **params)
+    assert _leaf_weights_within_a_hundredth(model.to_text(data.values).strip(),
+                                            _weka_tree(weka("-t", str(train), "-no-cv", *options)))
+    target = ca.table(read_arff(test), labelled=False)
+    theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
+    assert [data.classes[p] for p in model.predict(target.X)] == theirs

@@ -55,6 +55,28 @@ def _log_func(x: np.ndarray | float):
     return out
 
 
+def classify(proba: np.ndarray) -> np.ndarray:
+    """ClassifierTree.classifyInstance per row: the first class more than EPS likelier than
+    every class before it (class 0 when none has weight), so last-bit differences do not
+    decide."""
+    best = np.zeros(len(proba), dtype=np.int64)
+    best_p = np.full(len(proba), -1.0)
+    for c in range(proba.shape[1]):
+        better = proba[:, c] - best_p > EPS
+        best[better] = c
+        best_p[better] = proba[better, c]
+    return best
+
+
+def evaluated(proba: np.ndarray) -> np.ndarray:
+    """The class Weka's Evaluation scores per row: the first strictly largest probability,
+    -1 (unclassified, counted wrong) when none is above 0. It can differ from
+    :func:`classify` on ties within EPS, as Weka's own accuracy and ``-p`` output do."""
+    best = np.argmax(proba, axis=1)
+    best[proba.max(axis=1) <= 0] = -1
+    return best
+
+
 # ================================================================================================
 # Distributions (Weka's weka.classifiers.trees.j48.Distribution)
 # ================================================================================================
@@ -202,7 +224,10 @@ class _Split:
         out = np.full(len(values), -1, dtype=np.int64)
         known = ~np.isnan(values)
         if self.numeric:
-            out[known] = np.where(values[known] <= self.point, 0, 1)
+            # C45Split.whichSubset: left when Utils.smOrEq(value, point), so a value less than
+            # EPS above the point goes left, as the split's distribution counted it.
+            v = values[known]
+            out[known] = np.where((v - self.point < EPS) | (v <= self.point), 0, 1)
         else:
             out[known] = values[known].astype(np.int64)
         return out
@@ -565,11 +590,8 @@ class C45:
                 self._probs(child, X, rows[here], weight[here], out)
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """Class index per row (the first of the most probable; -1 when none has weight)."""
-        proba = self.predict_proba(X)
-        best = np.argmax(proba, axis=1)
-        best[proba.max(axis=1) <= 0] = -1
-        return best
+        """Class index per row, as J48's classifyInstance (what ``weka ... -p`` prints)."""
+        return classify(self.predict_proba(X))
 
     # --- J48's text ---------------------------------------------------------------------------
     def num_leaves(self, node: Node | None = None) -> int:

@@ -8,7 +8,7 @@ import numpy as np
 
 from semrob.datasets.arff import ArffData
 from semrob.errors import DatasetError, ValidationError
-from semrob.learn.c45 import C45
+from semrob.learn.c45 import C45, evaluated
 
 
 @dataclass
@@ -25,10 +25,12 @@ class Table:
     class_name: str
 
 
-def table(data: ArffData, class_index: int = -1, *, source: str | None = None) -> Table:
+def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
+          labelled: bool = True) -> Table:
     """Features (nominal as value indices, NaN missing) and class codes of an ARFF relation.
 
-    Errors name ``source`` (the file) when given, else the relation.
+    Errors name ``source`` (the file) when given, else the relation. Data to learn from must
+    have a class value somewhere; data only to predict (``labelled=False``) need not.
     """
     where = source or data.relation
     if not data.attributes:
@@ -56,7 +58,7 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None) -
     classes = {v: k for k, v in enumerate(target.values)}
     y = np.array([np.nan if row[t_index] is None else classes[row[t_index]]
                   for row in data.rows], dtype=np.float64)
-    if np.isnan(y).all():
+    if labelled and np.isnan(y).all():
         raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
                            where=where)
     return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
@@ -151,7 +153,7 @@ def cross_validate(t: Table, folds: int = 10, seed: int = 1, **params) -> float:
         model = C45(**params).fit(t.X[train], t.y[train], kinds=t.kinds, n_values=t.n_values,
                                   classes=t.classes, names=t.names)
         known = ~np.isnan(t.y[test])
-        predicted = model.predict(t.X[test[known]])
+        predicted = evaluated(model.predict_proba(t.X[test[known]]))
         right += int((predicted == t.y[test[known]]).sum())
         total += int(known.sum())
     return right / total if total else 0.0

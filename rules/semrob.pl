@@ -1,8 +1,8 @@
 /*  semrob: the Prolog predicates semrob offers over its knowledge base.
 
     Load it in semrob (it is consulted automatically) or in plain swipl beside a fact module
-    written by semrob (module semrob_kb, exporting kb_subclass/2, kb_cover/2, kb_type/2,
-    kb_triple/3 and kb_prefix/2).
+    written by semrob (module semrob_kb, exporting kb_subclass/2, kb_cover/2,
+    kb_subproperty/2, kb_type/2, kb_triple/3 and kb_prefix/2).
 
     Class and individual names are full IRIs as atoms, or Prefix:Local terms with a known
     prefix, e.g.  ?- subclass_of(knowrob:'Bread', C).   (quote local names that start with an
@@ -10,12 +10,15 @@
 
     The subclass relation is the knowledge base's precomputed reflexive-transitive closure of
     rdfs:subClassOf (owl:equivalentClass counted both ways), so every call is an indexed
-    lookup, never a search.
+    lookup, never a search; so is the sub-property relation (rdfs:subPropertyOf,
+    owl:equivalentProperty both ways).
 */
 :- module(semrob,
           [ subclass_of/2,          % ?Sub, ?Super
             instance_of/2,          % ?Individual, ?Class
             triple/3,               % ?Subject, ?Predicate, ?Object
+            subproperty_of/2,       % ?Sub, ?Super
+            holds/3,                % ?Subject, ?Property, ?Object (sub-properties too)
             iri/2,                  % +Name, -IRI
             rdfs_subclass_of/2,     % KnowRob-era alias of subclass_of/2
             owl_subclass_of/2,      % KnowRob-era alias of subclass_of/2
@@ -73,6 +76,34 @@ triple(Subject, Predicate, Object) :-
     iri(Predicate, P),
     object_iri(Object, O),
     semrob_kb:kb_triple(S, P, O).
+
+%!  subproperty_of(?Sub, ?Super) is nondet.
+%
+%   Sub is Super or a sub-property of it, through any chain of rdfs:subPropertyOf and
+%   owl:equivalentProperty axioms. Properties that take part in no such axiom and are not
+%   declared are not listed.
+subproperty_of(Sub, Super) :-
+    iri(Sub, S),
+    iri(Super, P),
+    semrob_kb:kb_subproperty(S, P).
+
+%!  holds(?Subject, ?Property, ?Object) is nondet.
+%
+%   A triple of the knowledge base with Property or any of its sub-properties, as KnowRob's
+%   holds/3 and rdf_has/3 read one: with hasPart below hasComponent, every hasPart triple
+%   also holds for hasComponent. Each answer is given once.
+holds(Subject, Property, Object) :-
+    iri(Subject, S),
+    iri(Property, P),
+    object_iri(Object, O),
+    (   nonvar(P)
+    ->  distinct(S-O, ( semrob_kb:kb_triple(S, P, O)
+                      ; semrob_kb:kb_subproperty(Sub, P), Sub \== P,
+                        semrob_kb:kb_triple(S, Sub, O) ))
+    ;   distinct(S-P-O, ( semrob_kb:kb_triple(S, Asserted, O),
+                          ( P = Asserted
+                          ; semrob_kb:kb_subproperty(Asserted, P), P \== Asserted ) ))
+    ).
 
 object_iri(O, O) :- var(O), !.
 object_iri(literal(L), literal(L)) :- !.

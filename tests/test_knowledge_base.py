@@ -66,3 +66,48 @@ def test_prolog_facts_are_compiled_once_and_refreshed_after_a_change(tmp_path):
     assert run_child(code.replace("'Orange'", "'Tangerine'")) == "True"
     assert run_child(code.replace("'Orange', semrob:'Fruit'", "'Tangerine', semrob:'Tool'")) \
         == "False"
+
+
+EX = "http://example.org/k#"
+
+
+def test_a_knowledge_base_without_individuals_answers_instance_of_with_no_solutions():
+    # Its kb_type/2 table is empty: the fact module still exports kb_type/2 (it used to export
+    # kb_type/0, and every instance_of/2 raised an unknown-procedure error).
+    kb = KnowledgeBase.in_memory()
+    kb.update(f"INSERT DATA {{ <{A}> rdfs:subClassOf <{B}> }}")
+    assert kb.ask(f"instance_of(X, '{B}')").solutions == []
+    assert kb.ask("holds(S, P, literal(x))").solutions == []
+    assert kb.ask(f"subclass_of('{A}', '{B}')").solutions == [{}]
+
+
+def test_sub_properties_follow_writes_and_reach_prolog(tmp_path):
+    path = tmp_path / "kb"
+    with KnowledgeBase.open(path, create=True) as kb:
+        kb.update(f"""INSERT DATA {{ <{EX}hasPart> rdfs:subPropertyOf <{EX}hasComponent> .
+                    <{EX}contains> owl:equivalentProperty <{EX}holdsInside> .
+                    <{EX}car> <{EX}hasPart> <{EX}wheel> . <{EX}car> <{EX}hasComponent> <{EX}engine> .
+                    <{EX}box> <{EX}contains> <{EX}orange> . }}""")
+        assert kb.subproperty(EX + "hasPart", EX + "hasComponent")
+        assert not kb.subproperty(EX + "hasComponent", EX + "hasPart")
+        assert kb.subproperty(EX + "holdsInside", EX + "contains")  # equivalence, both ways
+        answers = kb.ask(f"holds('{EX}car', '{EX}hasComponent', O)").solutions
+        assert sorted(a["O"] for a in answers) == [EX + "engine", EX + "wheel"]
+        assert kb.ask(f"triple('{EX}car', '{EX}hasComponent', '{EX}wheel')").solutions == []
+        assert kb.ask(f"holds('{EX}box', '{EX}holdsInside', '{EX}orange')").solutions == [{}]
+        every = kb.ask(f"holds('{EX}car', P, '{EX}wheel')").solutions
+        assert sorted(a["P"] for a in every) == [EX + "hasComponent", EX + "hasPart"]
+        # A write through the Python API is followed in place, a removal too.
+        import pyoxigraph as ox
+        axiom = ox.Quad(ox.NamedNode(EX + "hasComponent"), ox.NamedNode(
+            "http://www.w3.org/2000/01/rdf-schema#subPropertyOf"), ox.NamedNode(EX + "related"),
+            ox.NamedNode("http://semrob.org/graph/asserted"))
+        kb.add([axiom])
+        assert kb.subproperty(EX + "hasPart", EX + "related")
+        assert len(kb.ask(f"holds('{EX}car', '{EX}related', O)").solutions) == 2
+    with KnowledgeBase.open(path) as kb:  # from the cache, then after a removal
+        assert kb.subproperty(EX + "hasPart", EX + "related")
+        assert kb.ask(f"subproperty_of('{EX}hasPart', '{EX}related')").solutions == [{}]
+        kb.remove([axiom])
+        assert not kb.subproperty(EX + "hasPart", EX + "related")
+        assert kb.ask(f"holds('{EX}car', '{EX}related', O)").solutions == []

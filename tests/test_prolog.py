@@ -214,3 +214,13 @@ def _capture(errors, fn):
         fn()
     except Exception as exc:  # noqa: BLE001
         errors.append(exc)
+
+
+def test_an_empty_fact_table_needs_its_arity_and_then_fails_quietly(engine):
+    from semrob.errors import PrologError
+    with pytest.raises(PrologError, match="empty and has no arity"):
+        engine.load_facts("test_empty", {"te_none": []})
+    engine.load_facts("test_empty", {"te_none": [], "te_one": [("a",)]}, arities={"te_none": 2})
+    assert engine.ask("test_empty:te_none(X, Y)").solutions == []
+    with pytest.raises(PrologError, match="must have arity 1"):
+        engine.load_facts("test_empty", {"te_one": [("a",), ("b", "c")]})

@@ -25,6 +25,7 @@ from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, Sto
 from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
+from semrob.kb.properties import PropertyHierarchy
 from semrob.kb.store import QueryResult, RdfSyntax, ResultFormat, Store
 from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
 
@@ -33,8 +34,11 @@ GENERATION_FILE = "generation"
 CACHE_DIR = "cache"
 FORMAT_VERSION = 1
 LOCK_FILE = "lock"
-# The shape of the Prolog fact module (2: kb_cover/2 added); a cached .qlf of another is rebuilt.
-PROLOG_FACTS_VERSION = 2
+# The shape of the Prolog fact module (2: kb_cover/2 added; 3: kb_subproperty/2 added, empty
+# tables declared); a cached .qlf of another is rebuilt.
+PROLOG_FACTS_VERSION = 3
+PROLOG_FACT_ARITIES = {"kb_subclass": 2, "kb_cover": 2, "kb_subproperty": 2, "kb_type": 2,
+                       "kb_triple": 3, "kb_prefix": 2}
 STORE_DIR = "store"
 
 
@@ -370,6 +374,15 @@ class KnowledgeBase:
         sups = tax.ids(vocab.expand(p) for _, p in pairs)
         return tax.subsumes_batch(subs, sups)
 
+    @property
+    def properties(self) -> PropertyHierarchy:
+        """The property closure (rdfs:subPropertyOf, equivalences both ways), kept up to date."""
+        return self.derived("properties", PropertyHierarchy)
+
+    def subproperty(self, sub: str, sup: str) -> bool:
+        """True when property ``sub`` is ``sup`` or a sub-property of it (names may be prefixed)."""
+        return self.properties.subsumes(vocab.expand(sub), vocab.expand(sup))
+
     def require_class(self, name: str, *, kind_of: str | None = None) -> str:
         """The IRI of a class the taxonomy knows, or ``UnknownTermError``.
 
@@ -424,7 +437,8 @@ class KnowledgeBase:
         # a later process loads them in a fraction of a second instead of rebuilding them.
         header = "Facts of a semrob knowledge base, written by semrob; regenerated on change."
         if self.path is None or self._generation is None:
-            engine.load_facts("semrob_kb", prolog_facts(self), header=header)
+            engine.load_facts("semrob_kb", prolog_facts(self), header=header,
+                              arities=PROLOG_FACT_ARITIES)
             return
         source = self.path / CACHE_DIR / "prolog-facts.pl"
         compiled, tag_file = source.with_suffix(".qlf"), source.with_suffix(".tag")
@@ -435,7 +449,7 @@ class KnowledgeBase:
         source.parent.mkdir(exist_ok=True)
         tag_file.unlink(missing_ok=True)
         engine.load_facts("semrob_kb", prolog_facts(self), header=header, path=source,
-                          compile=True)
+                          compile=True, arities=PROLOG_FACT_ARITIES)
         tag_file.write_text(tag)
         source.unlink(missing_ok=True)  # the .qlf is what later processes load
 
@@ -475,6 +489,7 @@ def prolog_facts(kb: KnowledgeBase) -> dict[str, list[tuple[Any, ...]]]:
         # How many kinds each class covers: the exported rules' fallback cost, a lookup here
         # instead of a count over the closure per candidate class.
         "kb_cover": list(tax.cover_pairs()),
+        "kb_subproperty": kb.properties.closure_pairs(),
         "kb_type": list(tax.instance_pairs()),
         "kb_triple": list(dict.fromkeys(triples)),
         "kb_prefix": sorted(vocab.PREFIXES.items()),

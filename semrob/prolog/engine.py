@@ -399,23 +399,36 @@ class PrologEngine:
 
     def load_facts(self, module: str, facts: dict[str, Iterable[Sequence[object]]],
                    *, header: str = "", path: Path | None = None,
-                   compile: bool = False) -> ConsultReport:
+                   compile: bool = False, arities: dict[str, int] | None = None
+                   ) -> ConsultReport:
         """Replace the clauses of a fact module: ``{predicate_name: rows}``, all quoted here.
 
         The module file goes to ``path`` (default: the engine's own temporary folder); with
         ``compile`` a quick-load ``.qlf`` is written beside it, for later processes to load.
+        A table that may be empty needs its arity in ``arities``: the module still exports
+        the predicate, so a goal on it fails instead of raising an unknown-procedure error.
         """
         path = path or self._facts_dir / f"{module}.pl"
-        self._unload_module_source(module)
         tables = {name: list(rows) for name, rows in facts.items()}
-        indicators = [f"{terms.atom(name)}/{len(rows[0]) if rows else 0}"
-                      for name, rows in tables.items()]
+        indicators = []
+        for name, rows in tables.items():
+            arity = (arities or {}).get(name, len(rows[0]) if rows else None)
+            if arity is None:
+                raise PrologError(f"the fact table {name} is empty and has no arity given",
+                                  where=module)
+            if any(len(row) != arity for row in rows):
+                raise PrologError(f"every row of {name} must have arity {arity}",
+                                  where=module)
+            indicators.append(f"{terms.atom(name)}/{arity}")
+        self._unload_module_source(module)
         with path.open("w", encoding="utf-8") as fh:
             if header:
                 fh.writelines(f"% {line}\n" for line in header.splitlines())
             fh.write(f":- module({terms.atom(module)}, [{', '.join(indicators)}]).\n")
             fh.write(":- set_prolog_flag(generate_debug_info, false).\n")
             fh.writelines(f":- discontiguous({pi}).\n" for pi in indicators)
+            fh.writelines(f":- dynamic({pi}).\n" for pi, rows in zip(indicators, tables.values())
+                          if not rows)
             for name, rows in tables.items():
                 fh.writelines(terms.fact_lines(name, rows))
         report = self.consult(path, compile=compile)

@@ -33,7 +33,8 @@ def c45() -> None:
 @_fail_cleanly
 def train(train: Path, test: Path | None, predictions: bool, confidence: float, min_leaf: int,
           unpruned: bool) -> None:
-    """Print the tree, then (with --predictions) one prediction per row, then accuracy=NN.NN."""
+    """Print the tree, then (with --predictions) one prediction per row, then accuracy=NN.NN
+    (accuracy=nan when no test row has a class value)."""
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
     from semrob.learn.c45 import classify, evaluated

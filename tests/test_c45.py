@@ -291,3 +291,44 @@ def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
     target = ca.table(read_arff(test), labelled=False)
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
     assert [data.classes[p] for p in model.predict(target.X)] == theirs
+
+
+def _weka_cv_percent(output: str) -> float:
+    cv = output[output.index("Stratified cross-validation"):]
+    return float(re.search(r"Correctly Classified Instances\s+\d+\s+([\d.]+)", cv).group(1))
+
+
+def test_each_fold_trains_on_the_rows_in_weka_s_order(weka, tmp_path):
+    # The two c0 values lie 6e-7 apart: J48's split point is the first it meets, so training
+    # on the rows in file order (not trainCV's shuffled order) moves the split and a test row.
+    path = tmp_path / "cv.arff"
+    path.write_text(_arff(["a0 numeric"], [
+        "7.578860692652905e-05,c1", "-4.935678782006686e-05,c1", "6.945354426982909e-05,c1",
+        "0.00011248851867165346,c1", "6.305580667536579e-05,c1", "-6.570688734390026e-05,c0",
+        "-6.630957191839996e-05,c0", "-6.490879870881787e-05,c0"], "c0,c1"))
+    theirs = _weka_cv_percent(weka("-t", str(path), "-x", "8", "-s", "75", "-C", "0.1"))
+    ours = 100 * ca.cross_validate(ca.table(read_arff(path)), 8, 75, confidence=0.1)
+    assert f"{ours:.2f}" == f"{theirs:.2f}" == "87.50"
+
+
+def test_a_fold_with_no_class_value_to_learn_from_classifies_nothing(weka, tmp_path):
+    path = tmp_path / "cv.arff"
+    path.write_text(_arff(["a3 numeric"], ["67.42632200771388,c0", "69.2371964424849,?"],
+                          "c0,c1,c2,c3"))
+    theirs = _weka_cv_percent(weka("-t", str(path), "-x", "2", "-s", "38", "-U"))
+    result = semrob_cli("c45", "cv", str(path), "--folds", "2", "--seed", "38", "-U")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == f"accuracy={theirs:.2f}" == "accuracy=0.00"
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_relations_cross_validate_as_j48_does(weka, tmp_path, seed):
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(10, 300))
+    attributes, rows, classes = _random_relation(rng, n)
+    path = tmp_path / "cv.arff"
+    path.write_text(_arff(attributes, rows, classes))
+    folds, weka_seed = int(rng.integers(2, 11)), int(rng.integers(0, 100))
+    theirs = _weka_cv_percent(weka("-t", str(path), "-x", str(folds), "-s", str(weka_seed)))
+    ours = 100 * ca.cross_validate(ca.table(read_arff(path)), folds, weka_seed)
+    assert f"{ours:.2f}" == f"{theirs:.2f}"

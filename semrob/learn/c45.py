@@ -48,6 +48,11 @@ def _sm(a: float, b: float) -> bool:
     return b - a > EPS
 
 
+def _sm_or_eq(values: np.ndarray, point: float) -> np.ndarray:
+    # Utils.smOrEq, term for term: (a - b < SMALL) || (a <= b), the second for infinities.
+    return (values - point < EPS) | (values <= point)
+
+
 def _log_func(x: np.ndarray | float):
     x = np.asarray(x, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -56,9 +61,9 @@ def _log_func(x: np.ndarray | float):
 
 
 def classify(proba: np.ndarray) -> np.ndarray:
-    """ClassifierTree.classifyInstance per row: the first class more than EPS likelier than
-    every class before it (class 0 when none has weight), so last-bit differences do not
-    decide."""
+    """ClassifierTree.classifyInstance per row: walking the classes in order, a class takes
+    the place of the best so far only when more than EPS likelier (Utils.gr), so last-bit
+    differences do not decide; class 0 when none has weight."""
     best = np.zeros(len(proba), dtype=np.int64)
     best_p = np.full(len(proba), -1.0)
     for c in range(proba.shape[1]):
@@ -90,7 +95,7 @@ def weka_split_point(values: np.ndarray, point: float) -> float:
     exceeds every value before it, so only those running records are walked here.
     """
     known = values[~np.isnan(values)]
-    known = known[(known - point < EPS) | (known <= point)]  # Utils.smOrEq, term for term
+    known = known[_sm_or_eq(known, point)]
     if not len(known):
         return -math.inf
     before = np.maximum.accumulate(np.concatenate([[-np.inf], known[:-1]]))
@@ -226,8 +231,7 @@ class _Split:
         if self.numeric:
             # C45Split.whichSubset: left when Utils.smOrEq(value, point), so a value less than
             # EPS above the point goes left, as the split's distribution counted it.
-            v = values[known]
-            out[known] = np.where((v - self.point < EPS) | (v <= self.point), 0, 1)
+            out[known] = np.where(_sm_or_eq(values[known], self.point), 0, 1)
         else:
             out[known] = values[known].astype(np.int64)
         return out

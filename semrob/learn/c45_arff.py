@@ -113,13 +113,23 @@ class JavaRandom:
                 return value
 
 
-def weka_folds(y: np.ndarray, folds: int, seed: int) -> list[np.ndarray]:
-    """The test rows of each fold, as Weka's Evaluation.crossValidateModel makes them."""
+def _randomize(rows: list[int], random: JavaRandom) -> None:
+    """Instances.randomize: Fisher-Yates from the end, drawing from ``random``."""
+    for j in range(len(rows) - 1, 0, -1):
+        k = random.next_int(j + 1)
+        rows[j], rows[k] = rows[k], rows[j]
+
+
+def weka_folds(y: np.ndarray, folds: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(training rows, test rows) of each fold, in the order Weka's
+    Evaluation.crossValidateModel gives them to the classifier.
+
+    The order of the training rows matters: where two values lie within 1e-6 of each other, the
+    split point J48 picks is the first it meets.
+    """
     order = list(range(len(y)))
     random = JavaRandom(seed)
-    for j in range(len(order) - 1, 0, -1):  # Instances.randomize
-        k = random.next_int(j + 1)
-        order[j], order[k] = order[k], order[j]
+    _randomize(order, random)
     # Instances.stratify: group by class (a stable selection sort of Weka's own), then deal.
     index = 1
     while index < len(order):
@@ -139,21 +149,31 @@ def weka_folds(y: np.ndarray, folds: int, seed: int) -> list[np.ndarray]:
         size = n // folds + (1 if fold < n % folds else 0)
         offset = fold if fold < n % folds else n % folds
         first = fold * (n // folds) + offset
-        out.append(np.array(dealt[first:first + size], dtype=np.int64))
+        # Instances.trainCV: the rows before the fold, those after it, then shuffled by the
+        # same Random, which runs on from fold to fold.
+        train = dealt[:first] + dealt[first + size:]
+        _randomize(train, random)
+        out.append((np.array(train, dtype=np.int64),
+                    np.array(dealt[first:first + size], dtype=np.int64)))
     return out
 
 
 def cross_validate(t: Table, folds: int = 10, seed: int = 1, **params) -> float:
-    """Accuracy over Weka's stratified folds (rows with a missing class left out)."""
+    """Accuracy over Weka's stratified folds (rows with a missing class left out).
+
+    As Weka's Evaluation: a test row is right when its strictly likeliest class is its own; a
+    fold whose training rows have no class value gets an empty tree, which classifies nothing.
+    """
     if folds < 2 or folds > len(t.y):
         raise ValidationError(f"folds must lie in 2..{len(t.y)}", where="--folds")
     right = total = 0
-    for test in weka_folds(t.y, folds, seed):
-        train = np.setdiff1d(np.arange(len(t.y)), test)
+    for train, test in weka_folds(t.y, folds, seed):
+        known = ~np.isnan(t.y[test])
+        total += int(known.sum())
+        if np.isnan(t.y[train]).all():
+            continue
         model = C45(**params).fit(t.X[train], t.y[train], kinds=t.kinds, n_values=t.n_values,
                                   classes=t.classes, names=t.names)
-        known = ~np.isnan(t.y[test])
         predicted = evaluated(model.predict_proba(t.X[test[known]]))
         right += int((predicted == t.y[test[known]]).sum())
-        total += int(known.sum())
     return right / total if total else 0.0

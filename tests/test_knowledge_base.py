@@ -81,7 +81,8 @@ def test_a_knowledge_base_without_individuals_answers_instance_of_with_no_soluti
     assert kb.ask(f"subclass_of('{A}', '{B}')").solutions == [{}]
 
 
-def test_sub_properties_follow_writes_and_reach_prolog(tmp_path):
+def test_sub_properties_follow_writes_and_reach_prolog(tmp_path, monkeypatch):
+    from semrob.kb.properties import PropertyHierarchy
     path = tmp_path / "kb"
     with KnowledgeBase.open(path, create=True) as kb:
         kb.update(f"""INSERT DATA {{ <{EX}hasPart> rdfs:subPropertyOf <{EX}hasComponent> .
@@ -105,8 +106,13 @@ def test_sub_properties_follow_writes_and_reach_prolog(tmp_path):
         kb.add([axiom])
         assert kb.subproperty(EX + "hasPart", EX + "related")
         assert len(kb.ask(f"holds('{EX}car', '{EX}related', O)").solutions) == 2
+    builds = []
+    original = PropertyHierarchy.build.__func__
+    monkeypatch.setattr(PropertyHierarchy, "build",
+                        classmethod(lambda cls, kb: builds.append(1) or original(cls, kb)))
     with KnowledgeBase.open(path) as kb:  # from the cache, then after a removal
-        assert kb.subproperty(EX + "hasPart", EX + "related")
+        assert kb.subproperty(EX + "hasPart", EX + "related") and builds == []
+        assert not kb.subproperty(EX + "typo", EX + "typo")  # reflexive for known ones only
         assert kb.ask(f"subproperty_of('{EX}hasPart', '{EX}related')").solutions == [{}]
         kb.remove([axiom])
         assert not kb.subproperty(EX + "hasPart", EX + "related")

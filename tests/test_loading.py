@@ -198,9 +198,34 @@ def test_loading_an_unchanged_file_again_adds_nothing(tmp_path, name, text):
     before = snapshot(kb)
     kb.load([path])
     assert snapshot(kb) == before
-    # A copy of the file holds the same statements, so it adds nothing either; an edited file
-    # is another document, and its nodes are its own.
-    kb.load([write(tmp_path / ("copy-" + name), text)])
-    assert snapshot(kb) == before
-    kb.load([write(tmp_path / ("edited-" + name), text + "\n")])
-    assert len(snapshot(kb).splitlines()) > len(before.splitlines())
+    # A copy elsewhere or an edited file is another document, and its nodes are its own.
+    for other in (tmp_path / ("copy-" + name), path):
+        kb.load([write(other, text + ("\n" if other == path else ""))])
+        assert len(snapshot(kb).splitlines()) > len(before.splitlines())
+        before = snapshot(kb)
+
+
+def test_identical_files_with_relative_iris_keep_their_own_blank_nodes(tmp_path):
+    # <#A> resolves against each file's own location: two documents that say different things.
+    text = PREFIX + "<#A> rdfs:subClassOf _:r . _:r owl:onProperty <#p> ."
+    (tmp_path / "x").mkdir()
+    (tmp_path / "y").mkdir()
+    a, b = write(tmp_path / "x" / "o.ttl", text), write(tmp_path / "y" / "o.ttl", text)
+    kb = KnowledgeBase.in_memory()
+    kb.load([a, b])
+    assert _restrictions(kb) == {f.as_uri() + "#A": {f.as_uri() + "#p"} for f in (a, b)}
+
+
+def test_blank_nodes_inside_triple_terms_are_the_document_s_too(tmp_path):
+    path = write(tmp_path / "star.ttl", "@prefix ex: <http://example.org/a#> .\n"
+                 "_:b0 ex:p ex:o . ex:s ex:q <<( _:b0 ex:p ex:o )>> . ex:s ex:q <<( [] ex:p ex:o )>> .")
+    kb = KnowledgeBase.in_memory()
+    kb.load([path])
+    before = snapshot(kb)
+    kb.load([path])
+    assert snapshot(kb) == before and len(before.splitlines()) == 3
+    inner = {q.object.subject for q in kb.store.quads(None, None, None, None)
+             if q.predicate.value == "http://example.org/a#q"}
+    outer = {q.subject for q in kb.store.quads(None, None, None, None)
+             if q.predicate.value == "http://example.org/a#p"}
+    assert len(inner) == 2 and outer < inner  # _:b0 is one node, inside the term and out

@@ -137,12 +137,13 @@ class _DocumentBlankNodes:
     A parser keeps a label written in the file (``_:b0``, ``rdf:nodeID="genid1"``) and gives
     unlabelled nodes random ones. Kept as they are, two files that both say ``_:b0`` would
     share one node in the store, and every load of a file would add new copies of its
-    restrictions and lists. Named from the file's digest instead, the nodes of different files
-    never meet, and loading an unchanged file again adds nothing.
+    restrictions and lists. Named from a digest of the file's location (its relative IRIs
+    resolve against it) and bytes instead, the nodes of different documents never meet, and
+    loading an unchanged file again adds nothing.
     """
 
     def __init__(self, path: Path) -> None:
-        digest = hashlib.blake2b(digest_size=8)
+        digest = hashlib.blake2b(path.resolve().as_uri().encode() + b"\0", digest_size=8)
         with path.open("rb") as fh:
             while chunk := fh.read(1 << 20):
                 digest.update(chunk)
@@ -156,6 +157,14 @@ class _DocumentBlankNodes:
             node = self._nodes[label] = ox.BlankNode(f"{self._prefix}{len(self._nodes)}")
         return node
 
+    def term(self, term):
+        """A subject, object or graph name with the document's nodes, inside triple terms too."""
+        if type(term) is ox.BlankNode:
+            return self(term.value)
+        if type(term) is ox.Triple:
+            return ox.Triple(self.term(term.subject), term.predicate, self.term(term.object))
+        return term
+
 
 def _parse_rdf(path: Path, syntax: RdfSyntax, graph: ox.NamedNode,
                blanks: _DocumentBlankNodes) -> list[ox.Quad]:
@@ -165,18 +174,16 @@ def _parse_rdf(path: Path, syntax: RdfSyntax, graph: ox.NamedNode,
         parsed = ox.parse(path=str(path), format=RDF_FORMATS[syntax], base_iri=path.resolve().as_uri())
         named_graphs = syntax in (RdfSyntax.NQUADS, RdfSyntax.TRIG)
         quads = []
-        blank, quad = ox.BlankNode, ox.Quad
+        named, literal, quad, rename = ox.NamedNode, ox.Literal, ox.Quad, blanks.term
         for q in parsed:
             subject, obj = q.subject, q.object
-            if type(subject) is blank:
-                subject = blanks(subject.value)
-            if type(obj) is blank:
-                obj = blanks(obj.value)
+            if type(subject) is not named:
+                subject = rename(subject)
+            if type(obj) is not named and type(obj) is not literal:
+                obj = rename(obj)
             name = graph
             if named_graphs and not isinstance(q.graph_name, ox.DefaultGraph):
-                name = q.graph_name
-                if type(name) is blank:
-                    name = blanks(name.value)
+                name = rename(q.graph_name)
             quads.append(quad(subject, q.predicate, obj, name))
         return quads
     except SyntaxError as exc:
@@ -258,8 +265,8 @@ class _Resolver:
         catalog = self._catalog_for(doc.path)
         for iri in doc.imports:
             if iri in self.in_kb:
-                # Imported again, its blank nodes (restrictions, lists) would be new copies of
-                # what the knowledge base holds: an import already loaded is not read again.
+                # An import already loaded is not read again: under another name or from an
+                # edited file its blank nodes (restrictions, lists) would be new copies.
                 continue
             target = local_file(iri, catalog, doc.path)
             if target is None:

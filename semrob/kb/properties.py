@@ -19,11 +19,15 @@ import pyoxigraph as ox
 
 from semrob import vocab
 
-PROPERTY_CLASSES = frozenset({vocab.RDF + "Property", vocab.OWL + "ObjectProperty",
-                              vocab.OWL + "DatatypeProperty", vocab.OWL + "AnnotationProperty",
-                              vocab.OWL + "TransitiveProperty", vocab.OWL + "SymmetricProperty",
-                              vocab.OWL + "FunctionalProperty",
-                              vocab.OWL + "InverseFunctionalProperty"})
+# Every class of properties RDF, RDFS and OWL 2 define: a property typed with any of them alone
+# is declared.
+PROPERTY_CLASSES = frozenset(
+    [vocab.RDF + "Property", vocab.RDFS + "ContainerMembershipProperty"]
+    + [vocab.OWL + c for c in ("ObjectProperty", "DatatypeProperty", "AnnotationProperty",
+                               "OntologyProperty", "DeprecatedProperty", "TransitiveProperty",
+                               "SymmetricProperty", "AsymmetricProperty", "ReflexiveProperty",
+                               "IrreflexiveProperty", "FunctionalProperty",
+                               "InverseFunctionalProperty")])
 _EDGE_PREDICATES = (vocab.RDFS_SUBPROPERTY_OF, vocab.OWL + "equivalentProperty")
 
 
@@ -112,8 +116,9 @@ class PropertyHierarchy:
         return iri in self._ancestors
 
     def subsumes(self, sub: str, sup: str) -> bool:
-        """True when property ``sub`` is ``sup`` or a sub-property of it."""
-        return sub == sup or sup in self._ancestors.get(sub, ())
+        """True when property ``sub`` is ``sup`` or a sub-property of it (reflexive only for
+        properties the hierarchy lists, as Prolog's subproperty_of/2)."""
+        return sup in self._ancestors.get(sub, ())
 
     def ancestors(self, iri: str) -> list[str]:
         """The super-properties of a property, itself excluded."""

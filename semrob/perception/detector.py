@@ -243,21 +243,21 @@ def _derivative(values: np.ndarray, rate: float, central: bool) -> np.ndarray:
         out[:, 1:-1] = (matrix[:, 2:] - matrix[:, :-2]) / 2.0 * rate
     else:
         out[:, 1:] = forward
-    # Unknown samples are few: only the samples beside them, and the two ends of each row,
-    # can be the end of a run. Those few are worked out one by one, the rest are done.
-    rows, cols = np.nonzero(~np.isfinite(matrix))
-    out[rows, cols] = np.nan
+    # Runs of known samples are few: only their first and last samples (beside a change from
+    # known to unknown, or at the ends of a row) need one-sided differences. Those few are
+    # worked out one by one; the rest are done.
+    finite = np.isfinite(matrix)
+    np.copyto(out, np.nan, where=~finite)
+    rows, cols = np.nonzero(finite[:, 1:] != finite[:, :-1])  # between cols and cols + 1
     edge_rows = np.concatenate([rows, rows, np.arange(k), np.arange(k)])
-    edge_cols = np.concatenate([cols - 1, cols + 1, np.zeros(k, np.intp), np.full(k, n - 1)])
-    inside = (edge_cols >= 0) & (edge_cols < n)
-    edge_rows, edge_cols = edge_rows[inside], edge_cols[inside]
-    known = np.isfinite(matrix[edge_rows, edge_cols])
+    edge_cols = np.concatenate([cols, cols + 1, np.zeros(k, np.intp), np.full(k, n - 1)])
+    known = finite[edge_rows, edge_cols]
     edge_rows, edge_cols = edge_rows[known], edge_cols[known]
     before = edge_cols > 0
-    before[before] = np.isfinite(matrix[edge_rows[before], edge_cols[before] - 1])
+    before[before] = finite[edge_rows[before], edge_cols[before] - 1]
     if central:
         after = edge_cols < n - 1
-        after[after] = np.isfinite(matrix[edge_rows[after], edge_cols[after] + 1])
+        after[after] = finite[edge_rows[after], edge_cols[after] + 1]
         value = out[edge_rows, edge_cols]  # both neighbours known: the central difference
         start_only = after & ~before
         value[start_only] = forward[edge_rows[start_only], edge_cols[start_only]]

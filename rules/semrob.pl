@@ -70,7 +70,8 @@ instance_of(Individual, Class) :-
 %
 %   A triple of any graph of the knowledge base. Literals are literal(Value) for plain
 %   strings, literal(type(Datatype, Lexical)) and literal(lang(Language, Lexical)), as in
-%   SWI-Prolog's semweb; blank nodes are atoms starting with '_:'.
+%   SWI-Prolog's semweb; blank nodes are atoms starting with '_:'; an RDF 1.2 triple term is
+%   triple(Subject, Predicate, Object).
 triple(Subject, Predicate, Object) :-
     iri(Subject, S),
     iri(Predicate, P),

@@ -116,4 +116,13 @@ def test_sub_properties_follow_writes_and_reach_prolog(tmp_path, monkeypatch):
         assert kb.ask(f"subproperty_of('{EX}hasPart', '{EX}related')").solutions == [{}]
         kb.remove([axiom])
         assert not kb.subproperty(EX + "hasPart", EX + "related")
+        # An RDF 1.2 triple term as the object of a typing is no property declaration.
+        term = ox.Triple(ox.NamedNode(EX + "car"), ox.NamedNode(EX + "hasPart"),
+                         ox.NamedNode(EX + "wheel"))
+        kb.add([ox.Quad(ox.NamedNode(EX + "claim"), ox.NamedNode(
+            "http://www.w3.org/1999/02/22-rdf-syntax-ns#type"), term,
+            ox.NamedNode("http://semrob.org/graph/asserted"))])
+        assert kb.subproperty(EX + "hasPart", EX + "hasComponent")
+        assert kb.ask(f"triple('{EX}claim', rdf:type, triple(S, P, O))").solutions == [
+            {"S": EX + "car", "P": EX + "hasPart", "O": EX + "wheel"}]
         assert kb.ask(f"holds('{EX}car', '{EX}related', O)").solutions == []

@@ -509,6 +509,9 @@ def _prolog_object(term):
         if term.datatype.value == vocab.XSD + "string":
             return compound("literal", term.value)
         return compound("literal", compound("type", term.datatype.value, term.value))
+    if isinstance(term, ox.Triple):  # an RDF 1.2 triple term, as a compound triple(S, P, O)
+        return compound("triple", _prolog_node(term.subject), term.predicate.value,
+                        _prolog_object(term.object))
     return _prolog_node(term)
 
 

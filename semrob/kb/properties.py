@@ -37,7 +37,8 @@ def _named(quad: ox.Quad) -> bool:
 
 def _relevant(quad: ox.Quad) -> bool:
     p = quad.predicate.value
-    return p in _EDGE_PREDICATES or (p == vocab.RDF_TYPE and quad.object.value in PROPERTY_CLASSES)
+    return p in _EDGE_PREDICATES or (p == vocab.RDF_TYPE and isinstance(quad.object, ox.NamedNode)
+                                     and quad.object.value in PROPERTY_CLASSES)
 
 
 class PropertyHierarchy:

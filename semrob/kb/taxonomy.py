@@ -547,7 +547,8 @@ def taxonomy_triples(quads: Iterable[ox.Quad]) -> tuple[list[tuple[str, str]], s
     classes: set[str] = set()
     types: list[tuple[str, str]] = []
     for q in quads:
-        if isinstance(q.object, ox.Literal):
+        # A literal or an RDF 1.2 triple term says nothing of classes.
+        if isinstance(q.object, (ox.Literal, ox.Triple)) or isinstance(q.subject, ox.Triple):
             continue
         p = q.predicate.value
         if p == sub_of:

@@ -125,4 +125,9 @@ def test_sub_properties_follow_writes_and_reach_prolog(tmp_path, monkeypatch):
         assert kb.subproperty(EX + "hasPart", EX + "hasComponent")
         assert kb.ask(f"triple('{EX}claim', rdf:type, triple(S, P, O))").solutions == [
             {"S": EX + "car", "P": EX + "hasPart", "O": EX + "wheel"}]
+        claim = ox.Quad(ox.NamedNode(EX + "claim"), ox.NamedNode(
+            "http://www.w3.org/1999/02/22-rdf-syntax-ns#type"), term,
+            ox.NamedNode("http://semrob.org/graph/asserted"))
+        kb.remove([claim])  # as a SPARQL data block this was a syntax error
+        assert claim not in set(kb.store.quads(None, None, None, None))
         assert kb.ask(f"holds('{EX}car', '{EX}related', O)").solutions == []

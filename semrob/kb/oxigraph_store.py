@@ -209,7 +209,7 @@ class OxigraphStore:
             self.add(tx.quads("add"))
             return
         touched = tx.quads("add") + tx.quads("remove")
-        if not any(isinstance(t, ox.BlankNode) for q in touched
+        if not any(isinstance(t, (ox.BlankNode, ox.Triple)) for q in touched
                    for t in (q.subject, q.object, q.graph_name)):
             # One SPARQL update, operations in the order queued: Oxigraph applies it atomically.
             parts = []
@@ -222,8 +222,9 @@ class OxigraphStore:
             if parts:
                 self.update(" ;\n".join(parts))
             return
-        # SPARQL data blocks cannot name existing blank nodes: apply step by step, undoing the
-        # quad changes made so far if a later step fails.
+        # SPARQL data blocks cannot name existing blank nodes, and Oxigraph's update parser
+        # takes no RDF 1.2 triple terms: apply step by step, undoing the quad changes made so
+        # far if a later step fails.
         undo: list[tuple[str, list[ox.Quad]]] = []
         try:
             for kind, payload in tx.operations:

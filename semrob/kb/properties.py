@@ -18,6 +18,7 @@ from pathlib import Path
 import pyoxigraph as ox
 
 from semrob import vocab
+from semrob.kb.taxonomy import reachable
 
 # Every class of properties RDF, RDFS and OWL 2 define: a property typed with any of them alone
 # is declared.
@@ -53,15 +54,7 @@ class PropertyHierarchy:
         parents: dict[str, set[str]] = {p: set() for p in self.properties_}
         for sub, sup in self.edges_:
             parents[sub].add(sup)
-        self._ancestors: dict[str, frozenset[str]] = {}
-        for prop in self.properties_:
-            seen, todo = {prop}, [prop]
-            while todo:
-                for sup in parents[todo.pop()]:
-                    if sup not in seen:
-                        seen.add(sup)
-                        todo.append(sup)
-            self._ancestors[prop] = frozenset(seen)
+        self._ancestors = {prop: frozenset(reachable(prop, parents)) for prop in self.properties_}
 
     # --- the DerivedIndex protocol ---------------------------------------------------------------
     @classmethod

@@ -39,6 +39,17 @@ def _named(key: str) -> bool:
     return not key.startswith("_:")
 
 
+def reachable(start, adjacency) -> set:
+    """``start`` and every node reached from it along ``adjacency[node]`` (lists or sets)."""
+    seen, stack = {start}, [start]
+    while stack:
+        for nxt in adjacency[stack.pop()]:
+            if nxt not in seen:
+                seen.add(nxt)
+                stack.append(nxt)
+    return seen
+
+
 class Taxonomy:
     """Class closure and instance index computed from a store; refreshed as classes are added."""
 
@@ -157,7 +168,7 @@ class Taxonomy:
             if b in self._ancestors[a]:
                 continue
             gained = self._ancestors[b]
-            for d in self._reach(a, self._children):  # everything below a, a included
+            for d in reachable(a, self._children):  # everything below a, a included
                 self._ancestors[d] = self._ancestors[d] | gained
         self._invalidate()
 
@@ -199,16 +210,6 @@ class Taxonomy:
         with_parents = {sub for sub, _ in edges}
         self.add_edges([(a, b) for a, b in edges if _named(b) or b in with_parents], classes)
         self.add_instances(types)
-
-    @staticmethod
-    def _reach(start: int, adjacency: list[list[int]]) -> set[int]:
-        seen, stack = {start}, [start]
-        while stack:
-            for nxt in adjacency[stack.pop()]:
-                if nxt not in seen:
-                    seen.add(nxt)
-                    stack.append(nxt)
-        return seen
 
     # --- persisting -----------------------------------------------------------------------------
     def save(self, path: Path, *, tag: str) -> None:
@@ -322,7 +323,7 @@ class Taxonomy:
         if found is None:
             if len(self._descendants) >= 256:
                 self._descendants.clear()
-            found = np.fromiter(self._reach(idx, self._children), dtype=np.int64)
+            found = np.fromiter(reachable(idx, self._children), dtype=np.int64)
             found.sort()
             self._descendants[idx] = found
         return found

@@ -41,6 +41,16 @@ def _example(name: str) -> Path:
     return path
 
 
+def _params(options) -> dict:
+    """semrob's fit parameters for J48's -U, -C and -M options."""
+    params = {"unpruned": "-U" in options}
+    if "-C" in options:
+        params["confidence"] = float(options[options.index("-C") + 1])
+    if "-M" in options:
+        params["min_leaf"] = int(options[options.index("-M") + 1])
+    return params
+
+
 def _weka_tree(output: str) -> str:
     return output[output.index("J48 "):output.index("Time taken")].strip()
 
@@ -63,12 +73,7 @@ def test_the_tree_is_j48s_tree(weka, name):
 def test_options_give_j48s_tree_too(weka, name, options):
     path = _example(name)
     data = ca.table(read_arff(path))
-    params = {"unpruned": "-U" in options}
-    if "-C" in options:
-        params["confidence"] = float(options[options.index("-C") + 1])
-    if "-M" in options:
-        params["min_leaf"] = int(options[options.index("-M") + 1])
-    ours = ca.fit(data, **params).to_text(data.values).strip()
+    ours = ca.fit(data, **_params(options)).to_text(data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
 
 
@@ -187,11 +192,7 @@ def test_a_value_within_1e6_above_the_split_point_goes_left_as_in_j48(weka, tmp_
     path = tmp_path / "train.arff"
     path.write_text(_arff(attributes, rows, classes))
     data = ca.table(read_arff(path))
-    params = {"unpruned": "-U" in options}
-    if "-C" in options:
-        params.update(confidence=float(options[options.index("-C") + 1]),
-                      min_leaf=int(options[options.index("-M") + 1]))
-    ours = ca.fit(data, **params).to_text(data.values).strip()
+    ours = ca.fit(data, **_params(options)).to_text(data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
 
 
@@ -281,11 +282,8 @@ def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
     train.write_text(_arff(attributes, rows[:n], classes))
     test.write_text(_arff(attributes, rows[n:], classes))
     options = [(), ("-U",), ("-C", "0.1", "-M", "5")][seed % 3]
-    params = {"unpruned": "-U" in options}
-    if "-C" in options:
-        params.update(confidence=0.1, min_leaf=5)
     data = ca.table(read_arff(train))
-    model = ca.fit(data, **params)
+    model = ca.fit(data, **_params(options))
     assert _leaf_weights_within_a_hundredth(model.to_text(data.values).strip(),
                                             _weka_tree(weka("-t", str(train), "-no-cv", *options)))
     target = ca.table(read_arff(test), labelled=False)

@@ -141,6 +141,57 @@ def test_online_push_gives_the_batch_answers_and_segments_merge_short_runs(model
         ("Reach", 0.0, 0.7), ("Take", 0.7, 1.0)]
 
 
+def test_segments_tile_uneven_frames_keep_runs_of_the_minimum_and_refuse_time_going_back():
+    from semrob.infer.online import segments
+    rng = np.random.default_rng(5)
+    times = np.arange(200) / 100 + rng.uniform(-0.003, 0.003, 200)
+    acts = [["Idle", "Reach", "Take"][i // 70] for i in range(200)]
+    got = segments(times, acts, min_duration=0.1)
+    assert [s.activity for s in got] == ["Idle", "Reach", "Take"]
+    assert got[0].start == times[0] and got[1].start == times[70] and got[2].start == times[140]
+    assert got[0].end == got[1].start and got[1].end == got[2].start  # no overlap, no gap
+    assert got[-1].end == pytest.approx(times[-1] + np.median(np.diff(times)))
+    # Frames nobody tracked leave a gap at an activity's end rather than time it never saw.
+    gap = np.r_[np.arange(50), np.arange(100, 150)] / 100
+    got = segments(gap, ["Reach"] * 50 + ["Take"] * 50)
+    assert [(s.activity, round(s.start, 2), round(s.end, 2)) for s in got] == [
+        ("Reach", 0.0, 0.5), ("Take", 1.0, 1.5)]
+    # Ten frames at 100 Hz last the minimum duration wherever they fall.
+    for first in range(0, 400, 7):
+        acts = ["Idle"] * first + ["Reach"] * 10 + ["Take"] * (420 - first)
+        assert "Reach" in [s.activity for s in segments(np.arange(430) / 100, acts)], first
+    for times, problem in (([0.0, 0.2, 0.1], "backwards"), ([0.0, 0.1, 0.1], "repeats"),
+                           ([0.0, np.nan, 0.2], "not finite")):
+        with pytest.raises(ValidationError, match=problem):
+            segments(times, ["Idle"] * 3)
+
+
+def test_an_untracked_frame_is_unknown_on_every_path(tools_model, kb, tmp_path):
+    from semrob.infer.online import OnlineRecogniser
+    compiled = CompiledRecogniser(tools_model, kb.taxonomy)
+    motion, acted, held = (["unknown", "move", "unknown"], ["none", S + "Bread", S + "Bread"],
+                           ["none", "none", S + "Knife"])
+    assert list(compiled.recognise(motion, acted, held).activity) == [UNKNOWN, "Reach", UNKNOWN]
+    online = OnlineRecogniser(compiled)
+    assert [online.push(*state) for state in zip(motion, acted, held)] == [
+        UNKNOWN, "Reach", UNKNOWN]
+    path = tmp_path / "rules.pl"
+    path.write_text(to_prolog(tools_model, module="untracked_rules"), encoding="utf-8")
+    module = wa.load_rules(kb, path)
+    assert list(recognise_prolog(kb.prolog, module, motion, acted, held)) == [
+        UNKNOWN, "Reach", UNKNOWN]
+    # Names with spaces or line breaks are no classes: Prolog's batch answers them as the
+    # compiled path does (it used to split them into fields and fail).
+    odd = (["move"] * 4, [S + "Bread ", "a b\nc", "none", S + "Bread"],
+           ["none", "none", "no ne", S + "Knife\n"])
+    expected = list(compiled.recognise(*odd).activity)
+    assert list(recognise_prolog(kb.prolog, module, *odd)) == expected
+    assert expected[2] == UNKNOWN and "Reach" not in expected
+    assert list(recognise_prolog(kb.prolog, module, ["move "], ["none"], ["none"])) == [UNKNOWN]
+    with pytest.raises(ValidationError, match="unknown motion 'walk'"):
+        compiled.recognise(["walk"], ["none"], ["none"])
+
+
 def test_every_answer_is_explained_with_its_rule_and_subsumption_chain(model, kb):
     from semrob.infer.online import explain
     compiled = CompiledRecogniser(model, kb.taxonomy)
@@ -404,8 +455,9 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
                                            generalise=generalise, is_granular=is_granular)
     assert forgotten.labels_ == [] and pour_rows(forgotten) == 0
     assert {r.activity for r in forgotten.rules_} == {r.activity for r in model.rules_}
-    # The basic tree learns from granular rows too (as GranularActivity) whenever it is
-    # relearned: a Pour taken back after a later basic label leaves no trace in either step.
+    # A granular label's rows teach the granular step alone, so the model depends on the
+    # labels it holds, not their order: a Pour taken back after a later basic label leaves
+    # no trace in either step.
     reach = next(s for s in read_truth(pancake).activities["annotator1"]
                  if s[0] == hand and s[3] == "Reach")
     only_reach = wa.label(kb, model, unannotated, hand=hand, start=reach[1], end=reach[2],
@@ -438,6 +490,69 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
     refused = semrob_cli(*args, "Reach")
     assert refused.returncode == 1 and refused.stderr.count("\n") == 1, refused.stderr
     assert f"{hand} {start:g}-{end:g} s" in refused.stderr and model_path.read_bytes() == before
+
+
+def test_what_the_labels_teach_does_not_depend_on_their_order_or_repetition(kb, model,
+                                                                            tmp_path):
+    pancake = standin.generate("pancake", tmp_path / "p", seed=33)
+    truth = read_truth(pancake).activities["annotator1"]
+    pour, flip = (next(s for s in truth if s[3] == name)[:3] for name in ("Pour", "Flip"))
+
+    def labelled(start_model, *segments):
+        for hand, start, end, name in segments:
+            start_model = wa.label(kb, start_model, pancake, hand=hand, start=start, end=end,
+                                   activity=name)
+        return start_model
+
+    both = labelled(model, (*pour, "Pour"), (*flip, "Flip"))
+    # The same segment named again (once with its states' times as they were) is no change;
+    # it used to relearn the basic tree with the granular rows, and states it never saw
+    # (tool use with nothing in hand) went from unknown to GranularActivity.
+    again = labelled(both, (*flip, "Flip"))
+    assert again.rules_ == both.rules_ and again.training_ == both.training_
+    assert again.labels_ == both.labels_
+    reversed_ = labelled(model, (*flip, "Flip"), (*pour, "Pour"))
+    assert sorted(map(repr, reversed_.rules_)) == sorted(map(repr, both.rules_))
+    # A granular label corrected to another name leaves the basic rules as they were.
+    corrected = labelled(both, (*flip, "Pour"), (*flip, "Flip"))
+    assert [r for r in corrected.rules_ if r.step == "basic"] == [
+        r for r in model.rules_ if r.step == "basic"]
+    assert sorted(map(repr, corrected.rules_)) == sorted(map(repr, both.rules_))
+    states = (["tool_use"] * 2, ["none"] * 2, ["none", S + "Table"])
+    for m in (both, again, corrected):
+        assert list(CompiledRecogniser(m, kb.taxonomy).recognise(*states).activity) == [
+            UNKNOWN, UNKNOWN]
+
+
+def test_explanations_name_the_recordings_frames_across_a_tracking_dropout(kb, tools_model,
+                                                                           tmp_path):
+    import csv
+    from semrob.workflows import perceive as pw
+    folder = standin.generate("sandwich", tmp_path / "s3", seed=3)
+    # The right hand goes untracked for a second: empty cells, as a tracker writes them.
+    mocap = folder / "mocap.csv"
+    rows = list(csv.reader(mocap.open(newline="")))
+    columns = [i for i, name in enumerate(rows[0]) if name.startswith("right_hand_")]
+    for row in rows[1:]:
+        if 5.0 <= float(row[0]) < 6.0:
+            for i in columns:
+                row[i] = ""
+    with mocap.open("w", newline="") as out:
+        csv.writer(out).writerows(rows)
+    result = wa.recognise(kb, tools_model, folder)
+    states = pw.perceive(folder, kb).states
+    hand = "right_hand"
+    recording = states[hand].times
+    untracked = np.array([states[hand].names(i)[0] == "unknown" for i in range(len(recording))])
+    assert untracked.sum() > 10 and len(result.times[hand]) == (~untracked).sum()
+    assert (recording[result.frame_numbers[hand]] == result.times[hand]).all()
+    explained = wa.explain_recognition(kb, tools_model, result)
+    after = [w for w in explained if w.segment.start > recording[untracked][-1]]
+    assert after
+    for why in explained:
+        first, last = why.frames
+        assert why.segment.start <= recording[first] <= recording[last] < why.segment.end
+        assert f"frames {first}-{last}" in why.text()
 
 
 def test_a_model_without_rules_answers_unknown(kb):

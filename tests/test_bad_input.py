@@ -106,7 +106,10 @@ def _copy(demo: Path, to: Path) -> Path:
     (",knife_1,", ",spoon_9,", ("spoon_9", "states.csv:", "does not declare")),
     ("\n0,left_hand,", "\n0,third_hand,", ("third_hand", "states.csv:2")),
     (",move,", ",fly,", ("'fly'", "states.csv:")),
-    (",right_hand,", ",left_hand,", ("other frames",)),
+    ("\n0.01,right_hand,", "\n0.015,right_hand,", ("other frames",)),
+    (",right_hand,", ",left_hand,", ("time goes backwards", "for left_hand")),
+    ("\n0.02,left_hand,", "\n0.005,left_hand,", ("states.csv:4", "time goes backwards",
+                                                  "0.005 after 0.01")),
 ])
 def test_ground_truth_states_that_name_what_the_manifest_does_not_are_refused(
         learned, tmp_path, old, new, words):

@@ -297,8 +297,14 @@ def read_truth(root: Path | str) -> Truth:
             if row[column] not in objects:
                 raise DatasetError(f"{column} names {row[column]!r}, which the manifest does "
                                    "not declare", where=f"{path}:{number}")
+        time = _number(row["time"], path, number, "time")
+        column = times.setdefault(hand, [])
+        if column and not time > column[-1]:
+            # As the sensor streams are: a segment would otherwise end before it starts.
+            raise DatasetError(f"time goes backwards (or repeats) for {hand}: {row['time']} "
+                               f"after {column[-1]:g}", where=f"{path}:{number}")
         states.setdefault(hand, []).append((motion, row["acted_on"], row["in_hand"]))
-        times.setdefault(hand, []).append(_number(row["time"], path, number, "time"))
+        column.append(time)
     missing = sorted(hands - set(states))
     if missing:
         raise DatasetError(f"no states of {missing[0]}", where=str(path))

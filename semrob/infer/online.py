@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from semrob.errors import ValidationError
 from semrob.infer.recognise import MOTION_CODES, UNKNOWN, CompiledRecogniser
 from semrob.learn.activity import GRANULAR, NONE, Rule
 
@@ -52,24 +53,47 @@ class Segment:
 
 def segments(times: Sequence[float], activities: Sequence[str], *, min_duration: float = 0.1
              ) -> list[Segment]:
-    """Runs of one activity; a run shorter than ``min_duration`` joins the one before it."""
+    """Runs of one activity; a run shorter than ``min_duration`` joins the one before it.
+
+    A run ends where the next frame begins, so the segments tile the frames' time however
+    unevenly they come; across a gap of more than 1.5 frame steps (the median step: frames
+    nobody tracked), and after the last frame, it ends one step after its own last frame, so
+    no segment claims time at its end that no frame saw. Durations are compared with a
+    nanosecond of slack: ten frames at 100 Hz last ``min_duration=0.1`` wherever they fall.
+    """
     times = np.asarray(times, dtype=np.float64)
     if len(times) == 0:
         return []
-    step = float(np.median(np.diff(times))) if len(times) > 1 else 0.0
+    if len(times) != len(activities):
+        raise ValidationError(f"{len(times)} times for {len(activities)} activities",
+                              where="segments")
+    if not np.isfinite(times).all():
+        raise ValidationError("a frame's time is not finite", where="segments")
+    steps = np.diff(times)
+    if (steps <= 0).any():
+        i = int(np.flatnonzero(steps <= 0)[0]) + 1
+        raise ValidationError(f"time goes backwards (or repeats) at frame {i}: "
+                              f"{times[i]:g} after {times[i - 1]:g}", where="segments")
+    step = float(np.median(steps)) if len(steps) else 0.0
+    ends = np.append(np.where(steps <= 1.5 * step, times[1:], times[:-1] + step),
+                     times[-1] + step)
     runs: list[list] = []
-    for t, a in zip(times, activities):
+    for t, end, a in zip(times.tolist(), ends.tolist(), activities):
         if runs and runs[-1][2] == a:
-            runs[-1][1] = t + step
+            runs[-1][1] = end
         else:
-            runs.append([t, t + step, a])
+            runs.append([t, end, a])
+
+    def short(run: list) -> bool:
+        return run[1] - run[0] < min_duration - 1e-9
+
     merged: list[list] = []
     for run in runs:
-        if merged and (run[1] - run[0] < min_duration or merged[-1][2] == run[2]):
+        if merged and (short(run) or merged[-1][2] == run[2]):
             merged[-1][1] = run[1]
         else:
             merged.append(run)
-    if len(merged) > 1 and merged[0][1] - merged[0][0] < min_duration:
+    if len(merged) > 1 and short(merged[0]):
         merged[1][0] = merged[0][0]
         merged.pop(0)
     return [Segment(float(s), float(e), str(a)) for s, e, a in merged]
@@ -182,10 +206,16 @@ class SegmentExplanation:
 
 def explain_segments(compiled: CompiledRecogniser, hand: str, times: Sequence[float],
                      motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
-                     activities: Sequence[str], found: Sequence[Segment]
+                     activities: Sequence[str], found: Sequence[Segment], *,
+                     frame_numbers: Sequence[int] | None = None
                      ) -> list[SegmentExplanation]:
-    """Each segment of one hand explained by the frames in it that carry its activity."""
+    """Each segment of one hand explained by the frames in it that carry its activity.
+
+    ``frame_numbers``: each state's frame in the recording (default: its position here), as
+    the explanation names the segment's first and last frame.
+    """
     times = np.asarray(times, dtype=np.float64)
+    numbers = np.arange(len(times)) if frame_numbers is None else np.asarray(frame_numbers)
     activities = np.asarray(activities, dtype=object)
     out = []
     for seg in found:
@@ -199,6 +229,7 @@ def explain_segments(compiled: CompiledRecogniser, hand: str, times: Sequence[fl
             key = (str(motion[i]), str(acted_on[i]), str(in_hand[i]))
             counts[key] = counts.get(key, 0) + 1
         state, support = max(counts.items(), key=lambda kv: kv[1])
-        out.append(SegmentExplanation(hand, seg, (int(inside[0]), int(inside[-1])), state,
+        out.append(SegmentExplanation(hand, seg, (int(numbers[inside[0]]),
+                                                  int(numbers[inside[-1]])), state,
                                       support, explain(compiled, *state)))
     return out

@@ -50,7 +50,15 @@ class EncodedStates(NamedTuple):
 
 
 MOTION_CODES = {"not_move": 0, "move": 1, "tool_use": 2}
+# The detector's motion for a frame it could not see (a tracking dropout): no rule fits it,
+# nothing is generalised for it, and it is ``unknown`` on every path (the Prolog rules fit no
+# clause to it either). Any other name is refused.
+UNTRACKED = "unknown"
+UNTRACKED_CODE = -1
 NONE_ID = -2  # "none" among taxonomy ids; -1 is a class the taxonomy does not know
+
+
+_ENCODED_MOTIONS = {**MOTION_CODES, UNTRACKED: UNTRACKED_CODE}
 
 
 class CompiledRecogniser:
@@ -172,10 +180,10 @@ class CompiledRecogniser:
             self._compile()  # the knowledge base's classes changed since
         # map() with a default calls dict.get in C: a third of the time of a generator.
         motion = motion if isinstance(motion, (list, tuple, np.ndarray)) else list(motion)
-        codes = np.fromiter(map(MOTION_CODES.get, motion, repeat(-1)), dtype=np.int64,
+        codes = np.fromiter(map(_ENCODED_MOTIONS.get, motion, repeat(-2)), dtype=np.int64,
                             count=len(motion))
-        if (codes < 0).any():
-            bad = motion[int(np.flatnonzero(codes < 0)[0])]
+        if (codes < UNTRACKED_CODE).any():
+            bad = motion[int(np.flatnonzero(codes < UNTRACKED_CODE)[0])]
             raise ValidationError(f"unknown motion {bad!r}", where="states")
         get = self._ids.get
 
@@ -197,11 +205,15 @@ class CompiledRecogniser:
         n = len(motion)
         objects = (self._signature_of["acted_on"][np.asarray(acted_on) + 2]
                    * self._n_held + self._signature_of["in_hand"][np.asarray(in_hand) + 2])
+        motion = np.asarray(motion)
+        tracked = motion != UNTRACKED_CODE
         granular = self._first_rule["granular"][objects]
         basic_table = self._first_rule["basic"]
-        basic = basic_table[np.asarray(motion) * (len(basic_table) // 3) + objects]
+        basic = np.where(tracked, basic_table[np.where(tracked, motion, 0)
+                                              * (len(basic_table) // 3) + objects], -1)
         generalised = np.zeros(n, dtype=bool)
-        self._fall_back("basic", basic, generalised, basic < 0, motion, acted_on, in_hand)
+        self._fall_back("basic", basic, generalised, (basic < 0) & tracked, motion, acted_on,
+                        in_hand)
         conclusions = np.array([r.activity for r in self.rules] + [UNKNOWN], dtype=object)
         activity = conclusions[basic]  # -1 picks UNKNOWN
         self._fall_back("granular", granular, generalised, (activity == GRANULAR) & (granular < 0),
@@ -325,10 +337,19 @@ def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Seque
     states = np.array(list(map(" ".join, zip(motion, acted_on, in_hand))), dtype=object)
     if not len(states):
         return states  # nothing to ask (activity_batch/2 reads "" as one malformed state)
-    distinct, inverse = np.unique(states, return_inverse=True)
+    distinct, first, inverse = np.unique(states, return_index=True, return_inverse=True)
+    lines = distinct.tolist()
+    for j, line in enumerate(lines):
+        if line.count(" ") != 2 or "\n" in line:
+            # activity_batch/2 splits its input at spaces and line breaks, which no class
+            # IRI holds: such a value names no class, and "" stands for it (both paths answer
+            # it as an object the taxonomy does not know; as a motion it fits no rule).
+            i = int(first[j])
+            lines[j] = " ".join("" if " " in v or "\n" in v else v
+                                for v in map(str, (motion[i], acted_on[i], in_hand[i])))
     limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(distinct)) if untrusted
              else None)
-    text = engine.call_text(module, "activity_batch", "\n".join(distinct),
+    text = engine.call_text(module, "activity_batch", "\n".join(lines),
                             untrusted_time_limit=limit)
     answers = np.array(text.split("\n") if text else [], dtype=object)
     if len(answers) != len(distinct):

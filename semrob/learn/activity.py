@@ -139,7 +139,8 @@ class ActivityRecogniser:
         ``segment`` (source, hand, start, end) says where the states came from, ``times``
         when: earlier labels of frames in that span are forgotten first (:meth:`forget`), so
         a stretch labelled again, or relabelled to correct a mistake, counts once, with its
-        latest name.
+        latest name. The same segment labelled again with the same name and states changes
+        nothing.
         """
         motion, acted_on, in_hand = (np.asarray(a, dtype=object) for a in
                                      (motion, acted_on, in_hand))
@@ -157,6 +158,14 @@ class ActivityRecogniser:
         if segment is not None and not all(segment[2] <= t < segment[3] for t in times):
             raise ValidationError(f"the states' times must lie in the segment [{segment[2]:g}, "
                                   f"{segment[3]:g}) s", where="add_activity")
+        if segment is not None:
+            source, hand, start, end = segment
+            labelled = LabelledSegment(
+                source, hand, float(start), float(end), activity,
+                tuple((float(t), str(m), str(a), str(h))
+                      for t, m, a, h in zip(times, motion, acted_on, in_hand)))
+            if labelled in self.labels_:
+                return self
         saved = self._learned_state()
         try:
             if segment is not None:
@@ -175,11 +184,7 @@ class ActivityRecogniser:
             self._restore(saved)
             raise
         if segment is not None:
-            source, hand, start, end = segment
-            self.labels_ = self.labels_ + [LabelledSegment(
-                source, hand, float(start), float(end), activity,
-                tuple((float(t), str(m), str(a), str(h))
-                      for t, m, a, h in zip(times, motion, acted_on, in_hand)))]
+            self.labels_ = self.labels_ + [labelled]
         return self
 
     def forget(self, source: str, hand: str, start: float, end: float, *,
@@ -189,9 +194,11 @@ class ActivityRecogniser:
         demonstration: their rows leave the training rows, and the steps they trained are
         learned again (a label's frames outside the span keep their label).
 
-        Every row trains the basic tree (a granular one as GranularActivity, whenever that
-        tree was last learned), so the basic step is always learned again; the granular step
-        too when a granular label lost rows.
+        The step each lost label trained is learned again: the basic step for a basic
+        activity, the granular step for a granular one. A granular label's rows train the
+        granular tree only (see :meth:`_relearn`), so taking back or correcting one never
+        moves the basic rules, and what the model answers depends on its training rows and
+        the labels it holds, not on the order they came in.
         """
         counts = self._counts()
         steps, kept = set(), []
@@ -203,17 +210,17 @@ class ActivityRecogniser:
                 if counts[key] <= 0:
                     del counts[key]
             if inside:
-                steps |= {"basic", "granular"} if is_granular(label.activity) else {"basic"}
+                steps.add("granular" if is_granular(label.activity) else "basic")
             if rest:
                 kept.append(label if not inside else replace(label, rows=rest))
+        saved = self._learned_state()
+        self.labels_ = kept
         if steps:
-            saved = self._learned_state()
             try:
                 self._relearn(steps, counts, generalise, is_granular)
             except BaseException:
                 self._restore(saved)
                 raise
-        self.labels_ = kept
         return self
 
     def _counts(self) -> dict[tuple[str, str, str, str], int]:
@@ -230,10 +237,24 @@ class ActivityRecogniser:
                  generalise: Callable[[str], str], is_granular: Callable[[str], bool]
                  ) -> list[Rule]:
         """Make ``counts`` the training rows and learn the given steps' trees again from them
-        (the other step's rules stay); the rules the steps learned."""
+        (the other step's rules stay); the rules the steps learned.
+
+        The basic tree learns from every row but those of granular labels (the labels the
+        model holds): a person names a granular activity on states the basic rules already
+        call GranularActivity, so those rows teach the granular step alone, and adding or
+        taking one back never needs the basic step learned again.
+        """
         training = sorted((k, v) for k, v in counts.items() if v > 0)
         rows = np.array([k for k, _ in training], dtype=object).reshape(-1, 4)
         weight = np.array([v for _, v in training], dtype=np.int64)
+        basic_weight = weight.copy()
+        position = {k: i for i, (k, _) in enumerate(training)}
+        for label in self.labels_:
+            if is_granular(label.activity):
+                for row in label.rows:  # (time, motion, acted-on, in-hand)
+                    i = position.get((*row[1:], label.activity))
+                    if i is not None:
+                        basic_weight[i] -= 1
         # Repeated by count: the tree sees every state as often as it was seen.
         m, a, h, y = (np.repeat(rows[:, i], weight) for i in range(4))
         # Which rows are granular goes by the taxonomy, as in fit: a granular activity the
@@ -243,11 +264,13 @@ class ActivityRecogniser:
         rules = {step: [r for r in self.rules_ if r.step == step] for step in ("basic", "granular")}
         learned: list[Rule] = []
         if "basic" in steps:
-            labels = np.where(np.isin(y, granular_labels), GRANULAR, y)
-            columns = {"motion": m,
-                       "acted_on": np.array([NONE if v == NONE else generalise(v) for v in a],
+            bm, ba, bh, by = (np.repeat(rows[:, i], np.maximum(basic_weight, 0))
+                              for i in range(4))
+            labels = np.where(np.isin(by, granular_labels), GRANULAR, by)
+            columns = {"motion": bm,
+                       "acted_on": np.array([NONE if v == NONE else generalise(v) for v in ba],
                                             dtype=object),
-                       "in_hand": np.array([NONE if v == NONE else generalise(v) for v in h],
+                       "in_hand": np.array([NONE if v == NONE else generalise(v) for v in bh],
                                            dtype=object)}
             rules["basic"] = self._learn("basic", columns, labels)
             learned += rules["basic"]

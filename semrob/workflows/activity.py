@@ -38,6 +38,7 @@ class LabelledStates:
     times: np.ndarray
     hands: np.ndarray
     sources: np.ndarray
+    frames: np.ndarray  # each state's frame number in its hand's recording (from 0)
 
 
 def activity_name(kb, activity: str) -> str:
@@ -105,7 +106,7 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
     is read too, its perceived states labelled None.
     """
     parts = {k: [] for k in ("motion", "acted_on", "in_hand", "labels", "times", "hands",
-                             "sources")}
+                             "sources", "frames")}
     seen: dict[Path, Path] = {}
     for folder in folders:
         folder = Path(folder)
@@ -145,6 +146,7 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
             parts["times"].append(times)
             parts["hands"].append(np.full(len(times), hand, dtype=object))
             parts["sources"].append(np.full(len(times), str(folder), dtype=object))
+            parts["frames"].append(np.arange(len(times)))
     if not parts["motion"]:
         raise DatasetError("no demonstrations given", where="learn")
     joined = {k: np.concatenate(v) for k, v in parts.items()}
@@ -263,6 +265,9 @@ class Recognition:
     motion: dict[str, np.ndarray]  # the states' motion per frame
     acted_on: dict[str, np.ndarray]  # the states' object classes per frame ("none")
     in_hand: dict[str, np.ndarray]
+    # Each state's frame number in the recording: frames the detector could not see (motion
+    # "unknown") are neither recognised nor scored, so these may skip.
+    frame_numbers: dict[str, np.ndarray]
 
     @property
     def frames(self) -> int:
@@ -285,7 +290,8 @@ def explain_recognition(kb, model: ActivityRecogniser, result: Recognition) -> l
     compiled = CompiledRecogniser(model, kb.taxonomy)
     return [line for hand in result.activities for line in explain_segments(
         compiled, hand, result.times[hand], result.motion[hand], result.acted_on[hand],
-        result.in_hand[hand], result.activities[hand], result.segments[hand])]
+        result.in_hand[hand], result.activities[hand], result.segments[hand],
+        frame_numbers=result.frame_numbers[hand])]
 
 
 def load_rules(kb, path: Path | str) -> str:
@@ -319,7 +325,7 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                            require_labels=False)
     module = load_rules(kb, rules) if rules is not None else None
     compiled = CompiledRecogniser(model, kb.taxonomy) if model is not None else None
-    activities, segs, accuracy, times, labels = {}, {}, {}, {}, {}
+    activities, segs, accuracy, times, labels, numbers = {}, {}, {}, {}, {}, {}
     motion, acted, held = {}, {}, {}
     for hand in sorted(set(data.hands)):
         rows = data.hands == hand
@@ -339,9 +345,10 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
         if len(answer) and data.labels[rows][0] is not None:
             accuracy[hand] = float(np.mean(answer == data.labels[rows]))
         times[hand], labels[hand] = data.times[rows], data.labels[rows]
+        numbers[hand] = data.frames[rows]
         motion[hand], acted[hand], held[hand] = (data.motion[rows], data.acted_on[rows],
                                                  data.in_hand[rows])
-    return Recognition(activities, segs, accuracy, times, labels, motion, acted, held)
+    return Recognition(activities, segs, accuracy, times, labels, motion, acted, held, numbers)
 
 
 # ================================================================================================

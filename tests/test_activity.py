@@ -518,10 +518,14 @@ def test_what_the_labels_teach_does_not_depend_on_their_order_or_repetition(kb, 
     assert [r for r in corrected.rules_ if r.step == "basic"] == [
         r for r in model.rules_ if r.step == "basic"]
     assert sorted(map(repr, corrected.rules_)) == sorted(map(repr, both.rules_))
-    states = (["tool_use"] * 2, ["none"] * 2, ["none", S + "Table"])
-    for m in (both, again, corrected):
-        assert list(CompiledRecogniser(m, kb.taxonomy).recognise(*states).activity) == [
-            UNKNOWN, UNKNOWN]
+    rng = np.random.default_rng(3)
+    pool = np.array([c for c in kb.taxonomy.classes_ if c.startswith(S)] + ["none"] * 30,
+                    dtype=object)
+    states = (rng.choice(["move", "not_move", "tool_use"], 5000).astype(object),
+              rng.choice(pool, 5000), rng.choice(pool, 5000))
+    answers = CompiledRecogniser(both, kb.taxonomy).recognise(*states).activity
+    for m in (again, corrected):
+        assert (CompiledRecogniser(m, kb.taxonomy).recognise(*states).activity == answers).all()
 
 
 def test_explanations_name_the_recordings_frames_across_a_tracking_dropout(kb, tools_model,

@@ -47,10 +47,12 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     """The module text: ``activity/4``, ``basic_activity/5``, ``granular_activity/4``,
     ``rule_support/3``."""
     when = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    # The header's text comes from the model file and folder names: it must not end its line.
     lines = [
-        f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
-        f"-M {model.min_leaf}) at {when}.",
-        f"% Source: {model.source_ or 'unspecified'}. Objects generalised to {model.level}.",
+        _comment(f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
+                 f"-M {model.min_leaf}) at {when}."),
+        _comment(f"% Source: {model.source_ or 'unspecified'}. Objects generalised to "
+                 f"{model.level}."),
         "% Object tests use the knowledge base's subsumption closure (semrob_kb:kb_subclass/2,",
         "% which semrob:subclass_of/2 reads too).",
         f":- module({terms.atom(module)}, [activity/4, activity_batch/2, basic_activity/5,",
@@ -58,7 +60,9 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "",
         "%!  activity(+Motion, +ActedOn, +InHand, -Activity) is semidet.",
         "%   The basic activity; when it is GranularActivity, the granular one if a rule fits.",
-        "activity(Motion, ActedOn, InHand, Activity) :-",
+        "activity(Motion, ActedOn0, InHand0, Activity) :-",
+        "    object_iri(ActedOn0, ActedOn),",
+        "    object_iri(InHand0, InHand),",
         "    (   basic_activity(_, Motion, ActedOn, InHand, Basic0)",
         "    ->  Basic = Basic0",
         "    ;   fallback_rule(basic, Motion, ActedOn, InHand, Index),",
@@ -155,6 +159,16 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "    kb_subclass_of(Object, Class),",
         "    !.",
         "",
+        "% A Prefix:Local name as its full IRI, where rules/semrob.pl is loaded to expand it, so",
+        "% the rules and the fallback read both spellings alike.",
+        "object_iri(Object, IRI) :-",
+        "    compound(Object),",
+        "    catch(semrob:iri(Object, IRI0), error(existence_error(_, _), _), fail),",
+        "    atom(IRI0),",
+        "    !,",
+        "    IRI = IRI0.",
+        "object_iri(Object, Object).",
+        "",
         "% The knowledge base's subsumption, where one is loaded; without it nothing is a kind of",
         "% anything (the file still loads and answers in a plain swipl).",
         "% Full IRIs go straight to the closure facts; Prefix:Local names through semrob's",
@@ -192,8 +206,15 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
             if attribute != "motion":
                 facts["rule_test"].append(terms.term(terms.compound(
                     "rule_test", index, attribute, list(values))) + ".")
+    # A table with no rows still gets a clause (one that fails), so the module defines every
+    # predicate it exports or calls: a model whose rules test no object, or have no rules.
+    if not any(r.step == "basic" for r in model.rules_):
+        lines.append(_no_rows("basic_activity", 5))
     if not any(r.step == "granular" for r in model.rules_):
-        lines.append("granular_activity(_, _, _, _) :- fail.")
+        lines.append(_no_rows("granular_activity", 4))
+    support = support or [_no_rows("rule_support", 3)]
+    for name, arity in (("rule_head", 3), ("rule_motion", 2), ("rule_test", 3)):
+        facts[name] = facts[name] or [_no_rows(name, arity)]
     tested = sorted({(rule.step, value) for rule in model.rules_
                      for attribute, values in rule.conditions.items() if attribute != "motion"
                      for value in values if value not in (NONE, model.level)})
@@ -203,6 +224,15 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     data = [line for name in facts for line in facts[name]]
     lines += ["", *support, "", "% The rules as data, for the fallback.", *data, ""]
     return "\n".join(lines)
+
+
+def _no_rows(name: str, arity: int) -> str:
+    return f"{name}({', '.join(['_'] * arity)}) :- fail."
+
+
+def _comment(text: str) -> str:
+    """Text safe inside a ``%`` comment line: what could end the line is written escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _complete(rule: Rule, variables: dict[str, str]) -> Rule:

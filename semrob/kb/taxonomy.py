@@ -279,7 +279,9 @@ class Taxonomy:
         return [] if idx is None else [self.classes_[p] for p in self._parents[idx]]
 
     def chain(self, sub: str, sup: str) -> list[str]:
-        """A shortest path of direct subclass steps from ``sub`` up to ``sup`` ([] if none)."""
+        """A shortest path of direct subclass steps from ``sub`` up to ``sup`` ([] if none),
+        through named classes only: an anonymous class on the way (a restriction) is left out,
+        and the steps either side of it still hold, by transitivity."""
         start, goal = self.index_.get(sub), self.index_.get(sup)
         if start is None or goal is None or not self.subsumes(sub, sup):
             return []
@@ -299,7 +301,7 @@ class Taxonomy:
         while node != -1:
             path.append(self.classes_[node])
             node = previous[node]
-        return path[::-1]
+        return [c for c in path[::-1] if _named(c)]
 
     def ancestors(self, iri: str, *, strict: bool = True) -> list[str]:
         """Named superclasses of a class, sorted (``strict`` leaves the class itself out)."""

@@ -404,7 +404,11 @@ def _within_training_context(rule: Rule, columns: dict[str, np.ndarray]) -> Rule
 
 def _paths(node: Node, conditions: dict, names, values, classes, step: str,
            out: list[Rule]) -> None:
-    """One rule per path; sibling leaves with the same conclusion become one rule."""
+    """One rule per path; sibling leaves with the same conclusion become one rule.
+
+    A leaf no training row reached (J48 prints it with weight 0) concludes what its parent's
+    rows were most, as the tree classifies it, so it is a path like any other.
+    """
     if node.is_leaf:
         d = node.dist
         out.append(Rule(step, {k: tuple(v) for k, v in conditions.items()},
@@ -415,7 +419,7 @@ def _paths(node: Node, conditions: dict, names, values, classes, step: str,
     merged: dict[str, list[int]] = {}
     order: list[str] = []
     for i, child in enumerate(node.children):
-        if child.is_leaf and child.dist.total > 0:
+        if child.is_leaf:
             label = classes[node.split.dist.max_class(i)]
             if label not in merged:
                 order.append(label)
@@ -424,7 +428,7 @@ def _paths(node: Node, conditions: dict, names, values, classes, step: str,
     for i, child in enumerate(node.children):
         if i in done:
             continue
-        if child.is_leaf and child.dist.total > 0:
+        if child.is_leaf:
             label = classes[node.split.dist.max_class(i)]
             group = merged[label]
             done.update(group)

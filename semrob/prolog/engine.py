@@ -395,7 +395,8 @@ class PrologEngine:
         raise PrologError(f"the {what} defines no {entry} in a module{hint}", where=str(path))
 
     def _unload(self, path: Path) -> None:
-        self.ask(terms.goal("unload_file", str(path.resolve())), time_limit=None)
+        self.ask("semrob_engine:" + terms.goal("unload_untrusted", str(path.resolve())),
+                 time_limit=None)
 
     def load_facts(self, module: str, facts: dict[str, Iterable[Sequence[object]]],
                    *, header: str = "", path: Path | None = None,

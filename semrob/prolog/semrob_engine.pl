@@ -9,6 +9,7 @@
             ask_batch_json/4,  % +GoalsText, +Module, +Safe, -Json
             consult_json/3,    % +File, +Module, -Json
             sandboxed_consult_json/3,  % +File, +Module, -Json
+            unload_untrusted/1,  % +File
             untrusted_call_text/6,  % +Module, +Name, +TimeLimit, +In, -Status, -Out
             goal_safety/2,     % :Goal, -Problem
             qcompile_json/3,   % +File, +Module, -Json
@@ -409,11 +410,28 @@ module_name_problem(M, _, "the module name is not an atom") :- \+ atom(M), !.
 module_name_problem(M, File, Problem) :-
     current_module(M),
     \+ module_property(M, file(File)),
+    \+ released_module(M),
     !,
     format(string(Problem), "module ~q already exists here", [M]).
 module_name_problem(M, _, Problem) :-
     absolute_file_name(library(M), _, [file_type(prolog), access(read), file_errors(fail)]),
     format(string(Problem), "module ~q is the name of a library", [M]).
+
+%!  unload_untrusted(+File) is det.
+%   Unload a file loaded by sandboxed_consult_json/3. SWI-Prolog keeps its module, empty and
+%   tied to no file; it is remembered as released, so another untrusted file may define a
+%   module of that name again (any other module that exists is still refused).
+unload_untrusted(File) :-
+    forall(module_property(M, file(File)), assertz_released(M)),
+    unload_file(File).
+
+released_module(M) :-
+    released(M),
+    \+ module_property(M, file(_)).
+
+:- dynamic released/1.
+
+assertz_released(M) :- ( released(M) -> true ; assertz(released(M)) ).
 
 % The flags library(sandbox) allows a sandboxed goal to set (sandbox:safe_prolog_flag/2).
 kept_flags(Flags) :-

@@ -41,8 +41,7 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
     data = ca.table(read_arff(train), source=str(train))
     target = data
     if test is not None:  # read and checked before anything is printed
-        target = ca.table(read_arff(test), source=str(test), labelled=False)
-        ca.check_compatible(data, target)
+        target = ca.aligned(data, ca.table(read_arff(test), source=str(test), labelled=False))
     model = ca.fit(data, confidence=confidence, min_leaf=min_leaf, unpruned=unpruned)
     # As Weka: each row's printed class is classifyInstance's, the accuracy is Evaluation's
     # (the two can differ on probabilities tied within 1e-6).

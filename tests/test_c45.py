@@ -77,6 +77,29 @@ def test_options_give_j48s_tree_too(weka, name, options):
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
 
 
+def test_a_tree_deeper_than_pythons_stack_limit_is_grown_as_j48_grows_it(weka, tmp_path):
+    # A chain: row k has k ones, then zeros, and the class alternates, so every attribute
+    # splits one row off and the unpruned tree is as deep as there are attributes.
+    import sys
+    width = 120
+    path = tmp_path / "chain.arff"
+    path.write_text("@relation chain\n" + "".join(f"@attribute a{j} {{0,1}}\n"
+                                                  for j in range(width))
+                    + "@attribute class {p,q}\n@data\n"
+                    + "".join(",".join(["1"] * k + ["0"] * (width - k)) + f",{'pq'[k % 2]}\n"
+                              for k in range(width + 1)))
+    data = ca.table(read_arff(path))
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(250)  # stands in for a deeper chain under the default 1,000
+    try:
+        model = ca.fit(data, unpruned=True, min_leaf=1)
+        ours = model.to_text(data.values).strip()
+        assert (model.predict(data.X) == data.y).all()
+    finally:
+        sys.setrecursionlimit(limit)
+    assert ours == _weka_tree(weka("-t", str(path), "-no-cv", "-U", "-M", "1"))
+
+
 def test_per_instance_predictions_agree_with_j48_on_segment(weka):
     train, test = _example("segment-challenge"), _example("segment-test")
     data, target = ca.table(read_arff(train)), ca.table(read_arff(test))
@@ -158,6 +181,28 @@ def test_cli_refuses_a_test_value_training_never_declared(tmp_path):
     test.write_text("@relation r\n@attribute a {x,y,w}\n@attribute c {p,q}\n@data\nw,p\n")
     result = semrob_cli("c45", "train", str(train), "--test", str(test))
     assert result.returncode == 1 and "value 'w'" in result.stderr
+
+
+def test_a_test_header_declaring_values_in_another_order_is_read_by_name(tmp_path):
+    train = tmp_path / "train.arff"
+    train.write_text("@relation r\n@attribute c {a,b,c}\n@attribute class {p,q,r}\n@data\n"
+                     "a,p\na,p\nb,q\nb,q\nc,r\nc,r\n")
+    for header, rows, expected in (
+            ("@attribute c {c,b,a}\n@attribute class {p,q,r}", "a,p\nb,q\nc,r\n", "pqr"),
+            ("@attribute c {c}\n@attribute class {r,p}", "c,r\n", "r")):
+        test = tmp_path / "test.arff"
+        test.write_text(f"@relation r\n{header}\n@data\n{rows}")
+        result = semrob_cli("c45", "train", str(train), "--test", str(test), "--predictions")
+        assert result.returncode == 0, result.stderr
+        lines = result.stdout.strip().splitlines()
+        # Coded by position, {c,b,a} tested a as c: predictions r, q, p and 33.33%.
+        assert [line[len("predicted="):] for line in lines if line.startswith("predicted=")
+                ] == list(expected)
+        assert lines[-1] == "accuracy=100.00"
+    test.write_text("@relation r\n@attribute c {a,b,c}\n@attribute class {p,q,s}\n@data\n"
+                    "a,p\n")
+    result = semrob_cli("c45", "train", str(train), "--test", str(test))
+    assert result.returncode == 1 and "the class 'class' has value 's'" in result.stderr
 
 
 # --- found by fuzzing against J48 (6,000 random data sets): each case is one Weka rule ---------

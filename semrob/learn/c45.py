@@ -23,7 +23,9 @@ confidence factor is rounded to a float as J48 stores it. The tree prints in J48
 
 from __future__ import annotations
 
+import functools
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -435,6 +437,32 @@ class Node:
 # ================================================================================================
 # The estimator
 # ================================================================================================
+# Python frames one tree level costs at most (the deepest walk is growing: _grow → _grow).
+_FRAMES_PER_LEVEL = 8
+
+
+def _deep(method):
+    """Run a method that walks the tree with room on Python's stack for the deepest tree.
+
+    J48's recursion (Java) grows a chain of hundreds of binary attributes; Python's default
+    limit of 1,000 frames does not. From Python 3.11 on, Python frames live on the heap, so a
+    deeper limit costs memory, not a crash; a tree is no deeper than it has training rows.
+    """
+    @functools.wraps(method)
+    def walking(self, *args, **kwargs):
+        rows = len(args[0]) if method.__name__ == "fit" else getattr(self, "_rows", 0)
+        needed = 200 + _FRAMES_PER_LEVEL * rows
+        old = sys.getrecursionlimit()
+        if needed > old:
+            sys.setrecursionlimit(needed)
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            if needed > old:
+                sys.setrecursionlimit(old)
+    return walking
+
+
 class C45:
     """J48's C4.5 (gain ratio, multiway nominal, binary numeric, fractional missing values,
     collapse, confidence-factor pruning with subtree raising)."""
@@ -446,6 +474,7 @@ class C45:
         self.unpruned = unpruned
         self.subtree_raising = subtree_raising
 
+    @_deep
     def fit(self, X: np.ndarray, y: np.ndarray, *, kinds: Sequence[str],
             n_values: Sequence[int], classes: Sequence[str], names: Sequence[str],
             weights: np.ndarray | None = None) -> "C45":
@@ -468,6 +497,7 @@ class C45:
         yi = np.where(keep, y, 0).astype(np.int64)
         self._tree = _Tree(X, yi, self.kinds_, self.n_values_, len(self.classes_),
                            self.min_leaf, all_rows)
+        self._rows = int(keep.sum())
         root_data = _Data(all_rows[keep], w[keep])
         self.root_ = self._grow(root_data)
         self._collapse(self.root_)
@@ -560,6 +590,7 @@ class C45:
             self._prune(node)
 
     # --- prediction ---------------------------------------------------------------------------
+    @_deep
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities per row, J48's getProbs (missing values split the weight)."""
         X = np.asarray(X, dtype=np.float64)
@@ -598,16 +629,19 @@ class C45:
         return classify(self.predict_proba(X))
 
     # --- J48's text ---------------------------------------------------------------------------
+    @_deep
     def num_leaves(self, node: Node | None = None) -> int:
         """Leaves of the tree."""
         node = node or self.root_
         return 1 if node.is_leaf else sum(self.num_leaves(c) for c in node.children)
 
+    @_deep
     def num_nodes(self, node: Node | None = None) -> int:
         """Nodes of the tree, leaves included."""
         node = node or self.root_
         return 1 if node.is_leaf else 1 + sum(self.num_nodes(c) for c in node.children)
 
+    @_deep
     def to_text(self, values: Sequence[Sequence[str]]) -> str:
         """The tree in J48's format (``values``: the nominal values of each attribute)."""
         title = "J48 unpruned tree" if self.unpruned else "J48 pruned tree"

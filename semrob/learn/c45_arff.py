@@ -66,18 +66,39 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
                  target.name)
 
 
-def check_compatible(train: Table, test: Table) -> None:
-    """The test relation must have the training relation's attributes, kinds and values."""
+def aligned(train: Table, test: Table) -> Table:
+    """The test relation in the training relation's terms: the same attributes and kinds, and
+    each nominal value (the class's too) coded as training codes it.
+
+    Values are matched by name, so a test header that declares them in another order, or only
+    some of them, reads as the training header does (Weka refuses such a header; coding by
+    position would silently test other values). A value training never declared is refused.
+    """
     if train.names != test.names or train.kinds != test.kinds:
         raise ValidationError("test attributes differ from the training attributes",
                               where="--test")
-    for name, a, b in zip(train.names, train.values, test.values):
-        extra = [v for v in b if v not in a]
-        if extra:
-            raise ValidationError(f"attribute {name!r} has value {extra[0]!r}, which training "
-                                  "never declared", where="--test")
-    if tuple(train.classes) != tuple(test.classes):
-        raise ValidationError("test class values differ from training", where="--test")
+    X = test.X.copy()
+    for j, (name, a, b) in enumerate(zip(train.names, train.values, test.values)):
+        if train.kinds[j] != "nominal":
+            continue
+        X[:, j] = _recoded(test.X[:, j], a, b, f"attribute {name!r}")
+    y = _recoded(test.y, train.classes, test.classes, f"the class {train.class_name!r}")
+    return Table(X, y, train.kinds, train.n_values, train.values, train.names, train.classes,
+                 train.class_name)
+
+
+def _recoded(codes: np.ndarray, training: tuple[str, ...], declared: tuple[str, ...],
+             what: str) -> np.ndarray:
+    position = {v: k for k, v in enumerate(training)}
+    extra = [v for v in declared if v not in position]
+    if extra:
+        raise ValidationError(f"{what} has value {extra[0]!r}, which training never declared",
+                              where="--test")
+    to_training = np.array([position[v] for v in declared], dtype=np.float64)
+    out = np.full(len(codes), np.nan)
+    known = ~np.isnan(codes)
+    out[known] = to_training[codes[known].astype(np.int64)] if len(to_training) else np.nan
+    return out
 
 
 def fit(t: Table, **params) -> C45:

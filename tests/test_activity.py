@@ -559,13 +559,71 @@ def test_explanations_name_the_recordings_frames_across_a_tracking_dropout(kb, t
         assert f"frames {first}-{last}" in why.text()
 
 
-def test_a_model_without_rules_answers_unknown(kb):
+def test_a_model_without_rules_answers_unknown(kb, tmp_path):
     states = (["move", "tool_use"], ["none", S + "Bread"], ["none", S + "Knife"])
     nothing = CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).recognise(*states)
     assert list(nothing.activity) == [UNKNOWN, UNKNOWN]
+    # Its rules file loads (sandboxed, and in plain swipl without warnings) and answers so too.
+    path = tmp_path / "nothing.pl"
+    path.write_text(to_prolog(ActivityRecogniser(), module="no_rules"), encoding="utf-8")
+    assert list(recognise_prolog(kb.prolog, wa.load_rules(kb, path), *states)) == [
+        UNKNOWN, UNKNOWN]
+    run = subprocess.run(["swipl", "-q", "-g", f"consult('{path}'), no_rules:activity(move, "
+                          "none, none, A), write(A)", "-t", "halt"], capture_output=True,
+                         text=True, timeout=60)
+    assert run.stdout == UNKNOWN and run.stderr == "", run.stderr
     with pytest.raises(ValidationError, match="unknown motion 'fly'"):
         CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).encode(
             iter(["move", "fly"]), ["none"] * 2, ["none"] * 2)
+
+
+def test_a_class_below_another_the_rules_test_goes_by_its_own_branch_on_both_paths(tmp_path):
+    # The tree splits on the classes as they were: with a rule for bottles and one for wine
+    # bottles, a wine bottle (and any kind of it) goes by the wine-bottle rule, wherever it
+    # comes in the rules' order; and so does a table outside the model's level under a
+    # place rule. The superclass's rule used to swallow them, against the tree.
+    import pyoxigraph as ox
+    from semrob.infer.online import explain
+    E = "http://example.org/kitchen#"
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    sub = ox.NamedNode("http://www.w3.org/2000/01/rdf-schema#subClassOf")
+    kind = ox.NamedNode("http://www.w3.org/1999/02/22-rdf-syntax-ns#type")
+    owl_class = ox.NamedNode("http://www.w3.org/2002/07/owl#Class")
+    edges = {"Bottle": S + "Something", "WineBottle": E + "Bottle", "Port": E + "WineBottle",
+             "Soda": E + "Bottle", "Glass": S + "Something", "Place": S + "SpatialThing",
+             "Table": E + "Place", "Desk": E + "Table"}
+    kb.add([q for c, parent in edges.items()
+            for q in (ox.Quad(ox.NamedNode(E + c), kind, owl_class),
+                      ox.Quad(ox.NamedNode(E + c), sub, ox.NamedNode(parent)))])
+    kb.update(f"INSERT DATA {{ <{S}Decant> rdfs:subClassOf <{S}GranularActivity> }}")
+    level, generalise, is_granular = wa._taxonomy_functions(kb, S + "Something")
+    rows = ([("tool_use", E + "Glass", E + "Bottle", "Pour")] * 20
+            + [("tool_use", E + "Glass", E + "WineBottle", "Decant")] * 20
+            + [("not_move", E + "Place", "none", "Idle")] * 20
+            + [("not_move", E + "Table", "none", "Reach")] * 20
+            + [("move", "none", "none", "Release")] * 20)
+    motion, acted, held, labels = (np.array(c, dtype=object) for c in zip(*rows))
+    model = ActivityRecogniser(level=level).fit(motion, acted, held, labels,
+                                                generalise=generalise, is_granular=is_granular)
+    compiled = CompiledRecogniser(model, kb)
+    assert (compiled.recognise(motion, acted, held).activity == labels).all()
+    unseen = (["tool_use"] * 3 + ["not_move"] * 2, [E + "Glass"] * 3 + [E + "Desk", E + "Place"],
+              [E + "Port", E + "Soda", E + "WineBottle", "none", "none"])
+    assert list(compiled.recognise(*unseen).activity) == ["Decant", "Pour", "Decant", "Reach",
+                                                            "Idle"]
+    why = explain(compiled, "tool_use", E + "Glass", E + "Port")
+    assert why.chains["in_hand"] == [E + "Port", E + "WineBottle"], why.text()
+    path = tmp_path / "rules.pl"
+    path.write_text(to_prolog(model, module="kinds_rules"), encoding="utf-8")
+    module = wa.load_rules(kb, path)
+    rng = np.random.default_rng(11)
+    pool = np.array([E + c for c in edges] + [S + "Bread", "none", "none"], dtype=object)
+    states = (rng.choice(["move", "not_move", "tool_use"], 3000).astype(object),
+              rng.choice(pool, 3000), rng.choice(pool, 3000))
+    states = tuple(np.r_[a, b] for a, b in zip(states, unseen))
+    assert (recognise_prolog(kb.prolog, module, *states)
+            == compiled.recognise(*states).activity).all()
 
 
 def test_cli_eval_runs_every_published_protocol(tmp_path):

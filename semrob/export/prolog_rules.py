@@ -21,8 +21,9 @@ from semrob.prolog import terms
 MODULE = "semrob_activity_model"
 
 
-def _object_test(variable: str, values: Sequence[str]) -> str:
-    return f"object_in({variable}, {terms.term(list(values))})"
+def _object_test(step: str, attribute: str, variable: str, values: Sequence[str]) -> str:
+    return (f"object_in({terms.atom(step)}, {terms.atom(attribute)}, {variable}, "
+            f"{terms.term(list(values))})")
 
 
 def _clause(head: str, index: int, rule: Rule, variables: dict[str, str]) -> str:
@@ -37,7 +38,7 @@ def _clause(head: str, index: int, rule: Rule, variables: dict[str, str]) -> str
         elif attribute == "motion":
             tests.append(f"memberchk({var}, {terms.term(list(values))})")
         else:
-            tests.append(_object_test(var, values))
+            tests.append(_object_test(rule.step, attribute, var, values))
     args = ", ".join([str(index)] + [variables[a] for a in variables] + [terms.atom(rule.activity)])
     body = ",\n    ".join(tests) if tests else "true"
     return f"{head}({args}) :-\n    {body}."
@@ -101,13 +102,16 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "",
         "test_cost(I, Attribute, Value, Cost) :-",
         "    (   rule_test(I, Attribute, Values)",
-        "    ->  value_cost(Value, Values, Cost)",
+        "    ->  rule_head(I, Step, _),",
+        "        value_cost(Step, Attribute, Value, Values, Cost)",
         "    ;   Cost = 0",
         "    ).",
         "",
-        f"value_cost({terms.atom(NONE)}, Values, 0) :- !, memberchk({terms.atom(NONE)}, Values).",
-        "value_cost(Object, Values, 0) :- object_in(Object, Values), !.",
-        "value_cost(Object, Values, Cost) :-",
+        f"value_cost(_, _, {terms.atom(NONE)}, Values, 0) :- !, "
+        f"memberchk({terms.atom(NONE)}, Values).",
+        "value_cost(Step, Attribute, Object, Values, 0) :-",
+        "    object_in(Step, Attribute, Object, Values), !.",
+        "value_cost(_, _, Object, Values, Cost) :-",
         "    atom(Object),",
         "    model_level(Level),",
         "    semrob_kb:kb_subclass(Object, Level),  % else all it could become is above it",
@@ -152,11 +156,19 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
         "    activity(Motion, ActedOn, InHand, Activity),",
         "    batch_answers(Rest, Answers).",
         "",
-        f"object_in({terms.atom(NONE)}, Values) :- !, memberchk({terms.atom(NONE)}, Values).",
-        "object_in(Object, Values) :-",
+        "%   An object passes a rule's class C when it is a kind of C and of no class strictly",
+        "%   below C that the step's rules test for it elsewhere (tested_class/3): the tree split",
+        "%   on the classes as they were, so the branch of the more specific class takes it.",
+        f"object_in(_, _, {terms.atom(NONE)}, Values) :- !, memberchk({terms.atom(NONE)}, Values).",
+        "object_in(Step, Attribute, Object, Values) :-",
         "    member(Class, Values),",
         f"    Class \\== {terms.atom(NONE)},",
         "    kb_subclass_of(Object, Class),",
+        "    \\+ ( tested_class(Step, Attribute, Below),",
+        "          \\+ memberchk(Below, Values),",
+        "          kb_subclass_of(Object, Below),",
+        "          kb_subclass_of(Below, Class),",
+        "          \\+ kb_subclass_of(Class, Below) ),",
         "    !.",
         "",
         "% A Prefix:Local name as its full IRI, where rules/semrob.pl is loaded to expand it, so",
@@ -185,7 +197,7 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     support = []
     facts: dict[str, list[str]] = {
         "model_level": [terms.term(terms.compound("model_level", model.level)) + "."],
-        "rule_head": [], "rule_motion": [], "rule_test": []}
+        "rule_head": [], "rule_motion": [], "rule_test": [], "tested_class": []}
     for index, rule in enumerate(model.rules_):
         if rule.step == "basic":
             lines.append(_clause("basic_activity", index, _complete(rule, basic_vars),
@@ -213,7 +225,14 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     if not any(r.step == "granular" for r in model.rules_):
         lines.append(_no_rows("granular_activity", 4))
     support = support or [_no_rows("rule_support", 3)]
-    for name, arity in (("rule_head", 3), ("rule_motion", 2), ("rule_test", 3)):
+    facts["tested_class"] = [
+        terms.term(terms.compound("tested_class", step, attribute, value)) + "."
+        for step, attribute, value in sorted({
+            (rule.step, attribute, value) for rule in model.rules_
+            for attribute, values in rule.conditions.items() if attribute != "motion"
+            for value in values if value != NONE})]
+    for name, arity in (("rule_head", 3), ("rule_motion", 2), ("rule_test", 3),
+                        ("tested_class", 3)):
         facts[name] = facts[name] or [_no_rows(name, arity)]
     tested = sorted({(rule.step, value) for rule in model.rules_
                      for attribute, values in rule.conditions.items() if attribute != "motion"

@@ -174,12 +174,11 @@ def explain(compiled: CompiledRecogniser, motion: str, acted_on: str, in_hand: s
             if (attribute == "motion" or objects.get(attribute, NONE) == NONE
                     or (index, attribute) in through):
                 continue
-            for value in values:
-                if value != NONE and taxonomy.subsumes(objects[attribute], value):
-                    # The first rule's chain is the longer one (the basic rule tests the
-                    # model's level, Something; the granular rule a kind of tool).
-                    chains.setdefault(attribute, taxonomy.chain(objects[attribute], value))
-                    break
+            value = compiled.passed_class(rule.step, attribute, objects[attribute], values)
+            if value is not None:
+                # The first rule's chain is the longer one (the basic rule tests the model's
+                # level, Something; the granular rule a kind of tool).
+                chains.setdefault(attribute, taxonomy.chain(objects[attribute], value))
     return Explanation(activity, rules, chains, generalised, paths)
 
 

@@ -1,9 +1,12 @@
 """Batch recognition on the compiled path: the rules as arrays, the taxonomy's closure.
 
 A state matches a rule when its motion is one of the rule's and each object is ``none`` where
-the rule says ``none`` or has a class subsumed by one of the rule's classes; the first matching
-rule in the model's order wins (the order the Prolog module's clauses have, so both paths give
-one answer).
+the rule says ``none`` or passes one of the rule's classes C: its class is a kind of C and of
+no class strictly below C that the step's rules test for that object elsewhere. The tree split
+on the classes as they were, so a branch of the more specific class takes the object (with a
+Bottle rule and a WineBottle rule, a wine bottle goes by the WineBottle rule, whichever comes
+first). The first matching rule in the model's order wins (the order the Prolog module's
+clauses have, so both paths give one answer).
 
 When no rule of a step matches, the knowledge-base fallback generalises the objects: an object
 of class X passes a rule's class C at the cost of the most specific class P above both (X ⊑ P,
@@ -61,6 +64,47 @@ NONE_ID = -2  # "none" among taxonomy ids; -1 is a class the taxonomy does not k
 _ENCODED_MOTIONS = {**MOTION_CODES, UNTRACKED: UNTRACKED_CODE}
 
 
+class _TestedClasses:
+    """The classes one step's rules test for one object, against one taxonomy revision.
+
+    ``under[c, j]``: class ``c`` is a kind of tested class ``j``; ``strictly_below[i, j]``:
+    tested class ``i`` is a kind of ``j`` and not the other way round.
+    """
+
+    def __init__(self, taxonomy, classes: Sequence[str]) -> None:
+        self.classes = [c for c in sorted(set(classes)) if c in taxonomy.index_]
+        self.position = {c: j for j, c in enumerate(self.classes)}
+        k = len(taxonomy.classes_)
+        ids = taxonomy.ids(self.classes)
+        all_ids = np.arange(k)
+        self.under = (np.stack([taxonomy.subsumes_batch(all_ids, np.full(k, i)) for i in ids],
+                               axis=1) if len(ids) else np.zeros((k, 0), dtype=bool))
+        among = self.under[ids] if len(ids) else np.zeros((0, 0), dtype=bool)
+        self.strictly_below = among & ~among.T
+
+    def passing(self, group: Sequence[str]) -> np.ndarray:
+        """Per taxonomy class, whether it passes a test of ``group``'s classes."""
+        inside = np.zeros(len(self.classes), dtype=bool)
+        inside[[self.position[c] for c in group if c in self.position]] = True
+        if not inside.any():
+            return np.zeros(len(self.under), dtype=bool)
+        # Blocked from g: also a kind of a class outside the group strictly below g.
+        blocked = (self.under[:, ~inside].astype(np.int32)
+                   @ self.strictly_below[np.ix_(~inside, inside)].astype(np.int32)) > 0
+        return (self.under[:, inside] & ~blocked).any(axis=1)
+
+    def passed(self, class_id: int, group: Sequence[str]) -> str | None:
+        """The first of ``group``'s classes one class passes (None: it passes none)."""
+        row = self.under[class_id]
+        outside = [j for c, j in self.position.items() if c not in group]
+        for c in group:
+            j = self.position.get(c)
+            if j is not None and row[j] and not any(row[u] and self.strictly_below[u, j]
+                                                    for u in outside):
+                return c
+        return None
+
+
 class CompiledRecogniser:
     """The model's rules against a taxonomy, as lookup tables over class ids.
 
@@ -105,7 +149,14 @@ class CompiledRecogniser:
         self._compiled_for = taxonomy
         self._revision = taxonomy.revision_
         k = len(taxonomy.classes_)
-        all_ids = np.arange(k)
+        tested: dict[tuple[str, str], set[str]] = {}
+        for rule in self.rules:
+            for attribute, values in rule.conditions.items():
+                if attribute != "motion":
+                    tested.setdefault((rule.step, attribute), set()).update(
+                        v for v in values if v != NONE)
+        self._tested = {key: _TestedClasses(taxonomy, classes)
+                        for key, classes in tested.items()}
         self._tables = []
         for rule in self.rules:
             motion = np.ones(3, dtype=bool)
@@ -117,13 +168,8 @@ class CompiledRecogniser:
                 # Indexed by id + 2: 0 is "none" (NONE_ID), 1 a class the taxonomy does not
                 # know (-1), then the taxonomy's classes.
                 table = np.zeros(k + 2, dtype=bool)
-                for value in values:
-                    if value == NONE:
-                        table[0] = True
-                        continue
-                    sup = taxonomy.ids([value])[0]
-                    if sup >= 0:
-                        table[2:] |= taxonomy.subsumes_batch(all_ids, np.full(k, sup))
+                table[0] = NONE in values
+                table[2:] = self._tested[(rule.step, attribute)].passing(values)
                 objects[attribute] = table
             self._tables.append((motion, objects))
         self._k = k
@@ -278,7 +324,7 @@ class CompiledRecogniser:
             for attribute, values in rule.conditions.items():
                 if attribute == "motion":
                     continue
-                passed = self._generalise(objects[attribute], values)
+                passed = self._generalise(step, attribute, objects[attribute], values)
                 if passed is None:
                     break
                 cost += passed[0]
@@ -289,7 +335,16 @@ class CompiledRecogniser:
                     best = (cost, index, became)
         return None if best is None else (best[1], best[2])
 
-    def _generalise(self, value: str, values: tuple[str, ...]) -> tuple[int, str | None] | None:
+    def passed_class(self, step: str, attribute: str, value: str, values: Sequence[str]
+                     ) -> str | None:
+        """The first of a rule's ``values`` that an object of class ``value`` passes as it is
+        (see the module's text), or None."""
+        tested = self._tested.get((step, attribute))
+        index = self.taxonomy.index_.get(value)
+        return None if tested is None or index is None else tested.passed(index, values)
+
+    def _generalise(self, step: str, attribute: str, value: str, values: tuple[str, ...]
+                    ) -> tuple[int, str | None] | None:
         """(cost, class the value became, None if it passed as it is), or None: cannot pass."""
         if value == NONE:
             return (0, None) if NONE in values else None
@@ -297,7 +352,7 @@ class CompiledRecogniser:
         if value not in tax.index_:
             return None
         classes = [v for v in values if v != NONE]
-        if any(tax.subsumes(value, c) for c in classes):
+        if self.passed_class(step, attribute, value, values) is not None:
             return 0, None
         level = self.model.level
         if not tax.subsumes(value, level):  # every class it could become is above the level

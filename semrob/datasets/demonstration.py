@@ -31,6 +31,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -94,34 +95,120 @@ def _manifest(root: Path) -> dict[str, Any]:
         manifest = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise DatasetError(f"not JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
+    except RecursionError:
+        raise DatasetError("not JSON a manifest can be: nested too deeply",
+                           where=str(path)) from None
+    except ValueError as exc:  # an integer longer than Python converts
+        raise DatasetError(f"not JSON a manifest can be: {str(exc).split(';')[0]}",
+                           where=str(path)) from None
+    if not isinstance(manifest, dict):
+        raise DatasetError(f"the manifest must be a JSON object, not {_shown(manifest)}",
+                           where=str(path))
     if manifest.get("format") != FORMAT:
         raise DatasetError(f"format must be {FORMAT!r}", where=f"{path} key format")
-    if manifest.get("version") != VERSION:
-        raise DatasetError(f"version {manifest.get('version')!r} is not {VERSION}",
+    version = manifest.get("version")
+    if isinstance(version, bool) or version != VERSION:  # true == 1 in Python, not in JSON
+        raise DatasetError(f"version {_shown(version)} is not {VERSION}",
                            where=f"{path} key version")
     for key, kind in (("hands", list), ("objects", dict), ("sensors", list)):
         if not isinstance(manifest.get(key), kind) or not manifest[key]:
             raise DatasetError(f"key {key} must be a non-empty {kind.__name__}",
                                where=f"{path} key {key}")
+    _check_descriptions(manifest, path)
+    _check_entities(manifest, path)
     for i, sensor in enumerate(manifest["sensors"]):
-        for key in ("name", "file", "kind", "rate_hz"):
-            if key not in sensor:
-                raise DatasetError(f"sensor {i} has no {key!r}", where=f"{path} key sensors")
-        for key in ("rate_hz", "clock_offset_s"):
-            value = sensor.get(key, 0.0)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                    value == value and abs(value) != float("inf")):
-                raise DatasetError(f"sensor {sensor['name']!r}: {key} must be a number, not "
-                                   f"{value!r}", where=f"{path} key sensors")
-        if sensor["rate_hz"] <= 0:
-            raise DatasetError(f"sensor {sensor['name']!r}: rate_hz must be positive",
-                               where=f"{path} key sensors")
-        if sensor["kind"] not in SENSOR_KINDS:
-            raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
-                               where=f"{path} key sensors")
+        _check_sensor(sensor, f"{path} key sensors[{i}]")
     if not any(s["kind"] == "positions" for s in manifest["sensors"]):
         raise DatasetError("no positions sensor", where=f"{path} key sensors")
     return manifest
+
+
+def _shown(value: Any) -> str:
+    """A JSON value as the manifest spells it, cut short for a one-line message."""
+    text = json.dumps(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _text(value: Any, what: str, where: str) -> str:
+    """``value`` if it is a non-empty string, else a DatasetError saying what it must be."""
+    if not isinstance(value, str) or not value.strip():
+        raise DatasetError(f"{what} must be a non-empty string, not {_shown(value)}",
+                           where=where)
+    return value
+
+
+def _finite(value: Any, what: str, where: str) -> float:
+    """``value`` as a float if it is a finite JSON number, else a DatasetError."""
+    try:
+        # JSON has integers of any length; beyond a float's range they are no usable number.
+        number = float(value) if isinstance(value, (int, float)) else None
+    except OverflowError:
+        number = None
+    if isinstance(value, bool) or number is None or not math.isfinite(number):
+        raise DatasetError(f"{what} must be a number, not {_shown(value)}", where=where)
+    return number
+
+
+def _check_descriptions(manifest: dict[str, Any], path: Path) -> None:
+    """The optional keys that describe a demonstration have the types the format gives."""
+    for key in ("scenario", "name"):
+        if key in manifest:
+            _text(manifest[key], key, f"{path} key {key}")
+    if "seed" in manifest and (isinstance(manifest["seed"], bool)
+                               or not isinstance(manifest["seed"], int)):
+        raise DatasetError(f"seed must be a whole number, not {_shown(manifest['seed'])}",
+                           where=f"{path} key seed")
+    if "variation" in manifest and not isinstance(manifest["variation"], dict):
+        raise DatasetError(f"variation must be an object, not {_shown(manifest['variation'])}",
+                           where=f"{path} key variation")
+    if "truth_rate_hz" in manifest:
+        _rate(manifest["truth_rate_hz"], "truth_rate_hz", f"{path} key truth_rate_hz")
+    if "video" in manifest:
+        video = manifest["video"]
+        if not isinstance(video, dict):
+            raise DatasetError(f"video must be an object, not {_shown(video)}",
+                               where=f"{path} key video")
+        for key in ("file", "config"):
+            _text(video.get(key), key, f"{path} key video")
+
+
+def _check_entities(manifest: dict[str, Any], path: Path) -> None:
+    """Hands are distinct names; objects map distinct names to class names."""
+    hands = manifest["hands"]
+    for i, hand in enumerate(hands):
+        _text(hand, f"hand {i}", f"{path} key hands")
+        if hands.index(hand) != i:
+            raise DatasetError(f"hand {hand!r} is listed twice", where=f"{path} key hands")
+    for name, cls in manifest["objects"].items():
+        _text(name, "an object's name", f"{path} key objects")
+        _text(cls, f"the class of object {name!r}", f"{path} key objects")
+        if name in hands:
+            raise DatasetError(f"{name!r} is both a hand and an object",
+                               where=f"{path} key objects")
+
+
+def _check_sensor(sensor: Any, where: str) -> None:
+    """One entry of ``sensors``: an object with every key it needs, each of its type."""
+    if not isinstance(sensor, dict):
+        raise DatasetError(f"a sensor must be an object, not {_shown(sensor)}", where=where)
+    for key in ("name", "file", "kind", "rate_hz"):
+        if key not in sensor:
+            raise DatasetError(f"sensor has no {key!r}", where=where)
+    for key in ("name", "file", "kind"):
+        _text(sensor[key], key, where)
+    if sensor["kind"] not in SENSOR_KINDS:
+        raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
+                           where=where)
+    _rate(sensor["rate_hz"], "rate_hz", where)
+    _finite(sensor.get("clock_offset_s", 0.0), "clock_offset_s", where)
+
+
+def _rate(value: Any, what: str, where: str) -> float:
+    """A sampling rate: a finite, positive number."""
+    rate = _finite(value, what, where)
+    if rate <= 0:
+        raise DatasetError(f"{what} must be positive, not {_shown(value)}", where=where)
+    return rate
 
 
 def read_demonstration(root: Path | str) -> Demonstration:

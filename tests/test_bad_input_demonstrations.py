@@ -1,0 +1,133 @@
+"""Bad demonstration folders: one line naming the file and the problem, a non-zero exit, and
+nothing changed.
+
+Each case copies one generated demonstration, breaks one thing in it and runs the real
+``semrob`` console script on the copy; "nothing changed" is checked byte for byte on the model
+and rules files and on the knowledge base's N-Quads.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from semrob.datasets import standin
+
+from conftest import semrob_cli
+
+
+def _one_line(result, *words: str) -> None:
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 1 and len(lines) == 1, result.stderr
+    assert lines[0].startswith("semrob: error: ") and "Traceback" not in result.stderr
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory) -> dict[str, Path]:
+    """A knowledge base with a model stored, its model and rules files, one demonstration."""
+    root = tmp_path_factory.mktemp("demos")
+    kb = root / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    demo = standin.generate("sandwich", root / "sandwich", seed=3)
+    model, rules = root / "model.json", root / "rules.pl"
+    done = semrob_cli("activity", "learn", str(demo), "--out", str(model), "--rules",
+                      str(rules), "--store", "kitchen", kb=kb)
+    assert done.returncode == 0, done.stderr
+    return {"root": root, "kb": kb, "demo": demo, "model": model, "rules": rules}
+
+
+def _state(learned: dict[str, Path]) -> tuple:
+    files = [hashlib.sha1(learned[k].read_bytes()).hexdigest() for k in ("model", "rules")]
+    return files, semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
+
+
+def _broken(learned: dict[str, Path], tmp_path: Path, edit: Callable[[Path], None]) -> Path:
+    """A copy of the module's demonstration (in a folder of its own), ``edit`` applied."""
+    demo = tmp_path / "set" / "demo"
+    shutil.copytree(learned["demo"], demo)
+    edit(demo)
+    return demo
+
+
+def _manifest(change: Callable[[dict], None]) -> Callable[[Path], None]:
+    def edit(demo: Path) -> None:
+        path = demo / "demonstration.json"
+        doc = json.loads(path.read_text())
+        change(doc)
+        path.write_text(json.dumps(doc))
+    return edit
+
+
+def _learning_refuses(learned: dict[str, Path], demo: Path, *words: str) -> None:
+    """``activity learn`` storing into the knowledge base fails, changing nothing."""
+    before = _state(learned)
+    _one_line(semrob_cli("activity", "learn", str(demo), "--out", str(learned["model"]),
+                         "--rules", str(learned["rules"]), "--store", "kitchen",
+                         kb=learned["kb"]), *words)
+    assert _state(learned) == before
+
+
+def _validate_refuses(demo: Path, *words: str) -> None:
+    _one_line(semrob_cli("datasets", "validate", str(demo.parent)), *words)
+
+
+# --- the manifest ----------------------------------------------------------------------------
+@pytest.mark.parametrize("text", ["[]", '"sandwich"', "3", "null"])
+def test_a_manifest_that_is_json_but_not_an_object_is_refused(learned, tmp_path, text):
+    demo = _broken(learned, tmp_path, lambda d: (d / "demonstration.json").write_text(text))
+    _learning_refuses(learned, demo, "demonstration.json", "must be a JSON object")
+    _validate_refuses(demo, "demonstration.json", "must be a JSON object")
+
+
+@pytest.mark.parametrize("text, words", [
+    ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+    ('{"seed": ' + "1" * 5000 + "}", "4300 digits"),
+], ids=["deep", "long-integer"])
+def test_json_that_python_cannot_hold_is_refused(learned, tmp_path, text, words):
+    demo = _broken(learned, tmp_path, lambda d: (d / "demonstration.json").write_text(text))
+    _validate_refuses(demo, "demonstration.json", words)
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda m: m.update(sensors=[1]), ("key sensors[0]", "a sensor must be an object, not 1")),
+    (lambda m: m["sensors"][0].update(file=5), ("key sensors[0]", "file must be", "not 5")),
+    (lambda m: m["sensors"][0].update(name=None), ("key sensors[0]", "name must be")),
+    (lambda m: m["sensors"][0].update(kind=["positions"]), ("key sensors[0]", "kind")),
+    (lambda m: m["sensors"][0].update(clock_offset_s="0"),
+     ("key sensors[0]", "clock_offset_s must be a number")),
+    (lambda m: m["objects"].update(bread_1=5), ("key objects", "'bread_1'", "not 5")),
+    (lambda m: m["objects"].update(bread_1=None), ("key objects", "'bread_1'", "not null")),
+    (lambda m: m.update(hands=["left_hand", 7]), ("key hands", "hand 1", "not 7")),
+    (lambda m: m.update(hands=["left_hand", "left_hand"]), ("key hands", "listed twice")),
+    (lambda m: m["objects"].update(left_hand="semrob:Plate"),
+     ("key objects", "both a hand and an object")),
+    (lambda m: m.update(version=True), ("key version", "true is not 1")),
+    (lambda m: m.update(name=5), ("key name", "name must be")),
+    (lambda m: m.update(scenario=["sandwich"]), ("key scenario", "scenario must be")),
+    (lambda m: m.update(seed="1"), ("key seed", "whole number")),
+    (lambda m: m.update(variation="s1"), ("key variation", "must be an object")),
+    (lambda m: m.update(truth_rate_hz=None), ("key truth_rate_hz", "must be a number")),
+    (lambda m: m.update(video={"file": 1, "config": "video.json"}), ("key video", "file")),
+], ids=[
+    "sensor-not-object", "file-number", "name-null", "kind-list", "offset-string",
+    "class-number", "class-null", "hand-number", "hand-twice", "hand-and-object",
+    "version-true", "name-number", "scenario-list", "seed-string", "variation-string",
+    "truth-rate-null", "video-file-number"])
+def test_every_manifest_field_is_type_checked_by_name(learned, tmp_path, change, words):
+    demo = _broken(learned, tmp_path, _manifest(change))
+    _validate_refuses(demo, "demonstration.json", *words)
+
+
+def test_wrongly_typed_sensors_and_classes_stop_learning_without_a_change(learned, tmp_path):
+    for i, change in enumerate((lambda m: m.update(sensors=[1]),
+                                lambda m: m["sensors"][0].update(file=5),
+                                lambda m: m["objects"].update(bread_1=None))):
+        demo = _broken(learned, tmp_path / str(i), _manifest(change))
+        _learning_refuses(learned, demo, "demonstration.json", "must be")

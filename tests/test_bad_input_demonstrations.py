@@ -131,3 +131,10 @@ def test_wrongly_typed_sensors_and_classes_stop_learning_without_a_change(learne
                                 lambda m: m["objects"].update(bread_1=None))):
         demo = _broken(learned, tmp_path / str(i), _manifest(change))
         _learning_refuses(learned, demo, "demonstration.json", "must be")
+
+
+def test_an_object_named_none_is_refused(learned, tmp_path):
+    demo = _broken(learned, tmp_path, _manifest(lambda m: m["objects"].update(
+        none="semrob:Plate")))
+    _learning_refuses(learned, demo, "demonstration.json key objects", "'none'")
+    _validate_refuses(demo, "'none'")

@@ -49,6 +49,7 @@ MANIFEST = "demonstration.json"
 TRUTH_DIR = "truth"
 SENSOR_KINDS = ("positions", "skin")
 AXES = ("x", "y", "z")
+NO_OBJECT = "none"  # what the states name when a hand acts on or holds nothing
 
 
 @dataclass
@@ -182,6 +183,10 @@ def _check_entities(manifest: dict[str, Any], path: Path) -> None:
     for name, cls in manifest["objects"].items():
         _text(name, "an object's name", f"{path} key objects")
         _text(cls, f"the class of object {name!r}", f"{path} key objects")
+        if name == NO_OBJECT:
+            # The states would read every "no object" as this object, and this object as none.
+            raise DatasetError(f"no object may be named {NO_OBJECT!r}: that is the states' "
+                               "word for no object", where=f"{path} key objects")
         if name in hands:
             raise DatasetError(f"{name!r} is both a hand and an object",
                                where=f"{path} key objects")
@@ -365,7 +370,7 @@ def read_truth(root: Path | str) -> Truth:
     """
     root = Path(root)
     manifest = _manifest(root)
-    hands, objects = set(manifest["hands"]), set(manifest["objects"]) | {"none"}
+    hands, objects = set(manifest["hands"]), set(manifest["objects"]) | {NO_OBJECT}
     folder = root / TRUTH_DIR
     path = folder / "states.csv"
     if not path.is_file():

@@ -138,3 +138,13 @@ def test_an_object_named_none_is_refused(learned, tmp_path):
         none="semrob:Plate")))
     _learning_refuses(learned, demo, "demonstration.json key objects", "'none'")
     _validate_refuses(demo, "'none'")
+
+
+@pytest.mark.parametrize("rate", [1e12, 20_000, 0, -100])
+def test_a_sensor_rate_out_of_range_is_refused_by_name(learned, tmp_path, rate):
+    demo = _broken(learned, tmp_path, _manifest(lambda m: m["sensors"][0].update(
+        rate_hz=rate)))
+    out = tmp_path / "states.csv"
+    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)),
+              "demonstration.json key sensors[0]", "rate_hz must be above 0 and at most")
+    assert not out.exists()

@@ -49,6 +49,10 @@ MANIFEST = "demonstration.json"
 TRUTH_DIR = "truth"
 SENSOR_KINDS = ("positions", "skin")
 AXES = ("x", "y", "z")
+# Motion capture and robot joint logs run at a few hundred Hz, a few kHz at most; a faster
+# rate is a slip (a period, or kHz written as Hz). The common timeline runs at the fastest
+# rate: at 10 kHz it takes 14 MB per tracked thing and minute recorded, at 1 MHz 1.4 GB.
+MAX_RATE_HZ = 10_000.0
 NO_OBJECT = "none"  # what the states name when a hand acts on or holds nothing
 
 
@@ -209,10 +213,11 @@ def _check_sensor(sensor: Any, where: str) -> None:
 
 
 def _rate(value: Any, what: str, where: str) -> float:
-    """A sampling rate: a finite, positive number."""
+    """A sampling rate: a finite number above zero and at most ``MAX_RATE_HZ``."""
     rate = _finite(value, what, where)
-    if rate <= 0:
-        raise DatasetError(f"{what} must be positive, not {_shown(value)}", where=where)
+    if not 0 < rate <= MAX_RATE_HZ:
+        raise DatasetError(f"{what} must be above 0 and at most {MAX_RATE_HZ:g} Hz, not "
+                           f"{_shown(value)}", where=where)
     return rate
 
 

@@ -148,3 +148,42 @@ def test_a_sensor_rate_out_of_range_is_refused_by_name(learned, tmp_path, rate):
     _one_line(semrob_cli("perceive", str(demo), "--out", str(out)),
               "demonstration.json key sensors[0]", "rate_hz must be above 0 and at most")
     assert not out.exists()
+
+
+# --- the truth sidecar -----------------------------------------------------------------------
+def _cut_last_field(name: str, line: int) -> Callable[[Path], None]:
+    def edit(demo: Path) -> None:
+        path = demo / "truth" / name
+        lines = path.read_text().splitlines()
+        lines[line - 1] = lines[line - 1].rsplit(",", 1)[0]
+        path.write_text("\n".join(lines) + "\n")
+    return edit
+
+
+def test_a_short_row_of_activities_is_refused_naming_its_line(learned, tmp_path):
+    demo = _broken(learned, tmp_path, _cut_last_field("activities.csv", 3))
+    _learning_refuses(learned, demo, "activities.csv:3", "3 values for 4 columns")
+    _one_line(semrob_cli("activity", "recognise", str(demo), "--model", str(learned["model"])),
+              "activities.csv:3", "3 values for 4 columns")
+    _validate_refuses(demo, "activities.csv:3", "3 values for 4 columns")
+
+
+def test_rows_of_the_wrong_length_or_naming_no_activity_are_refused(learned, tmp_path):
+    demo = _broken(learned, tmp_path / "states", _cut_last_field("states.csv", 5))
+    _validate_refuses(demo, "states.csv:5", "4 values for 5 columns")
+
+    def long_row_after_a_blank_line(demo: Path) -> None:
+        path = demo / "truth" / "activities.csv"
+        lines = path.read_text().splitlines()
+        lines[2] += ",extra"
+        path.write_text("\n".join(lines[:1] + [""] + lines[1:]) + "\n")
+    demo = _broken(learned, tmp_path / "long", long_row_after_a_blank_line)
+    _validate_refuses(demo, "activities.csv:4", "5 values for 4 columns")
+
+    def no_activity(demo: Path) -> None:
+        path = demo / "truth" / "activities.csv"
+        lines = path.read_text().splitlines()
+        lines[1] = lines[1].rsplit(",", 1)[0] + ","
+        path.write_text("\n".join(lines) + "\n")
+    demo = _broken(learned, tmp_path / "none", no_activity)
+    _validate_refuses(demo, "activities.csv:2", "names no activity")

@@ -32,6 +32,7 @@ import csv
 import io
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -340,15 +341,21 @@ def write_truth(root: Path, truth: Truth) -> None:
 TRUTH_MOTIONS = tuple(MOTION_NAMES.values())  # the detector's motions, "unknown" included
 
 
-def _truth_rows(path: Path, columns: tuple[str, ...]):
-    """(row number, row) of a truth CSV, its header checked."""
+def _truth_rows(path: Path, columns: tuple[str, ...]) -> Iterator[tuple[int, dict[str, str]]]:
+    """(line number, row) of a truth CSV, its header checked and every row as long as it."""
     with io.StringIO(read_text(path), newline="") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in columns if c not in (reader.fieldnames or ())]
         if missing:
             raise DatasetError(f"no column {missing[0]!r}", where=f"{path}:1")
-        for number, row in enumerate(reader, start=2):
-            yield number, row
+        for row in reader:
+            # DictReader fills a short row with None and keeps a long one's rest under None.
+            if None in row or None in row.values():
+                cells = (sum(v is not None for k, v in row.items() if k is not None)
+                         + len(row.get(None) or ()))
+                raise DatasetError(f"{cells} values for {len(reader.fieldnames)} columns",
+                                   where=f"{path}:{reader.line_num}")
+            yield reader.line_num, row
 
 
 def _number(text: str | None, path: Path, number: int, column: str) -> float:
@@ -424,6 +431,8 @@ def read_truth(root: Path | str) -> Truth:
             if end < start:
                 raise DatasetError(f"the segment ends ({end:g} s) before it starts ({start:g} s)",
                                    where=f"{file}:{number}")
+            if not r["activity"].strip():
+                raise DatasetError("the segment names no activity", where=f"{file}:{number}")
             segments.append((r["hand"], start, end, r["activity"]))
         activities[annotator] = segments
     return Truth(times=np.array(times[first_hand]), states=states, activities=activities)

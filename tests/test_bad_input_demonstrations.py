@@ -187,3 +187,44 @@ def test_rows_of_the_wrong_length_or_naming_no_activity_are_refused(learned, tmp
         path.write_text("\n".join(lines) + "\n")
     demo = _broken(learned, tmp_path / "none", no_activity)
     _validate_refuses(demo, "activities.csv:2", "names no activity")
+
+
+# --- the sensor CSVs -------------------------------------------------------------------------
+def _set_cell(file: str, line: int, column: str, text: str) -> Callable[[Path], None]:
+    def edit(demo: Path) -> None:
+        path = demo / file
+        lines = path.read_text().splitlines()
+        cells = lines[line - 1].split(",")
+        cells[lines[0].split(",").index(column)] = text
+        lines[line - 1] = ",".join(cells)
+        path.write_text("\n".join(lines) + "\n")
+    return edit
+
+
+@pytest.mark.parametrize("edit, words", [
+    (_set_cell("mocap.csv", 6, "left_hand_x", "1e308"), ("mocap.csv:6 column left_hand_x",
+                                                         "'1e308' is beyond")),
+    (_set_cell("mocap.csv", 6, "bread_1_z", "-2e6"), ("mocap.csv:6 column bread_1_z",
+                                                      "beyond")),
+    (_set_cell("mocap.csv", 7, "left_hand_y", "1_000"), ("mocap.csv:7 column left_hand_y",
+                                                         "'1_000' is not a number")),
+    (_set_cell("mocap.csv", 8, "right_hand_x", "nan"), ("mocap.csv:8", "'nan' is not a number")),
+    (_set_cell("mocap.csv", 8, "right_hand_x", "inf"), ("mocap.csv:8", "'inf' is not a number")),
+    (_set_cell("mocap.csv", 9, "time", "1e11"), ("mocap.csv:9 column time", "seconds")),
+    (_manifest(lambda m: m["sensors"][0].update(clock_offset_s=1e300)),
+     ("key sensors[0]", "clock_offset_s", "seconds")),
+], ids=["1e308", "beyond-a-million", "underscore", "nan", "inf", "time", "offset"])
+def test_numbers_no_position_or_clock_can_be_are_refused_with_one_line(
+        learned, tmp_path, edit, words):
+    demo = _broken(learned, tmp_path, edit)
+    out = tmp_path / "states.csv"
+    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), *words)
+    assert not out.exists()
+
+
+def test_truth_times_are_plain_decimals_too(learned, tmp_path):
+    demo = _broken(learned, tmp_path, _set_cell("truth/activities.csv", 3, "start", "0_6"))
+    _learning_refuses(learned, demo, "activities.csv:3", "start '0_6' is not a number")
+    demo = _broken(learned, tmp_path / "states", _set_cell("truth/states.csv", 4, "time",
+                                                           "1e400"))
+    _validate_refuses(demo, "states.csv:4", "beyond")

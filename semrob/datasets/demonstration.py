@@ -32,6 +32,7 @@ import csv
 import io
 import json
 import math
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +56,16 @@ AXES = ("x", "y", "z")
 # rate: at 10 kHz it takes 14 MB per tracked thing and minute recorded, at 1 MHz 1.4 GB.
 MAX_RATE_HZ = 10_000.0
 NO_OBJECT = "none"  # what the states name when a hand acts on or holds nothing
+# Numbers as a CSV holds them: plain decimals. float() also reads "1_000" (refused by the ARFF
+# and TUM Kitchen readers too), "nan" and "inf"; here an empty cell is the one missing value.
+DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+# Positions are metres about a workspace and skin readings lie in [0, 1]: a magnitude beyond
+# 1000 km is a unit slip or a sentinel (1e308), never a place. The detector squares and
+# differentiates positions, and such values overflow there: warnings, then nonsense states.
+MAX_VALUE = 1e6
+# Clocks count seconds. Unix time (1.7e9 s) fits; milliseconds or nanoseconds since 1970 read
+# as seconds do not, and differences of times near the float limit overflow.
+MAX_TIME_S = 1e10
 
 
 @dataclass
@@ -210,7 +221,10 @@ def _check_sensor(sensor: Any, where: str) -> None:
         raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
                            where=where)
     _rate(sensor["rate_hz"], "rate_hz", where)
-    _finite(sensor.get("clock_offset_s", 0.0), "clock_offset_s", where)
+    offset = _finite(sensor.get("clock_offset_s", 0.0), "clock_offset_s", where)
+    if abs(offset) > MAX_TIME_S:
+        raise DatasetError(f"clock_offset_s {_shown(offset)} is beyond ±{MAX_TIME_S:g} s "
+                           "(offsets are seconds)", where=where)
 
 
 def _rate(value: Any, what: str, where: str) -> float:
@@ -289,20 +303,29 @@ def read_table(path: Path) -> tuple[dict[str, int], np.ndarray, np.ndarray]:
                                    where=f"{path}:{line}")
             row = []
             for name, cell in zip(header_row, cells):
-                cell = cell.strip()
-                if cell == "":
-                    row.append(np.nan)
-                    continue
-                try:
-                    row.append(float(cell))
-                except ValueError:
-                    raise DatasetError(f"{cell!r} is not a number", where=f"{path}:{line} "
-                                       f"column {name.strip()}") from None
+                name, cell = name.strip(), cell.strip()
+                row.append(np.nan if cell == "" else _cell(cell, name, f"{path}:{line}"))
             rows.append(row)
     if not rows:
         raise DatasetError("no data rows", where=str(path))
     table = np.array(rows, dtype=np.float64)
     return header, table[:, header["time"]], table
+
+
+def _cell(text: str, column: str, where: str) -> float:
+    """A number of a sensor CSV: a plain decimal, within the bounds of its column."""
+    where = f"{where} column {column}"
+    if not DECIMAL.fullmatch(text):
+        raise DatasetError(f"{text!r} is not a number", where=where)
+    value = float(text)
+    if column == "time":
+        if not abs(value) <= MAX_TIME_S:
+            raise DatasetError(f"{text!r} is beyond ±{MAX_TIME_S:g} s (times are seconds)",
+                               where=where)
+    elif not abs(value) <= MAX_VALUE:
+        raise DatasetError(f"{text!r} is beyond ±{MAX_VALUE:g}, more than any position in "
+                           "metres or skin reading", where=where)
+    return value
 
 
 def write_table(path: Path, columns: dict[str, np.ndarray]) -> None:
@@ -358,13 +381,14 @@ def _truth_rows(path: Path, columns: tuple[str, ...]) -> Iterator[tuple[int, dic
             yield reader.line_num, row
 
 
-def _number(text: str | None, path: Path, number: int, column: str) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise DatasetError(f"{column} {text!r} is not a number", where=f"{path}:{number}") from None
-    if not np.isfinite(value):
-        raise DatasetError(f"{column} {text!r} is not finite", where=f"{path}:{number}")
+def _number(text: str, path: Path, number: int, column: str) -> float:
+    """A time of a truth CSV, in seconds: a plain decimal within ``MAX_TIME_S``."""
+    if not DECIMAL.fullmatch(text.strip()):
+        raise DatasetError(f"{column} {text!r} is not a number", where=f"{path}:{number}")
+    value = float(text)
+    if not abs(value) <= MAX_TIME_S:
+        raise DatasetError(f"{column} {text!r} is beyond ±{MAX_TIME_S:g} s (times are seconds)",
+                           where=f"{path}:{number}")
     return value
 
 

@@ -228,3 +228,42 @@ def test_truth_times_are_plain_decimals_too(learned, tmp_path):
     demo = _broken(learned, tmp_path / "states", _set_cell("truth/states.csv", 4, "time",
                                                            "1e400"))
     _validate_refuses(demo, "states.csv:4", "beyond")
+
+
+def _set_column(column: str, rows: Callable[[int, int], bool], text: str = ""
+                ) -> Callable[[Path], None]:
+    """Set the cells of ``column`` in the data rows ``rows(row, count)`` picks to ``text``."""
+    def edit(demo: Path) -> None:
+        path = demo / "mocap.csv"
+        lines = path.read_text().splitlines()
+        index = lines[0].split(",").index(column)
+        for r in range(1, len(lines)):
+            if rows(r - 1, len(lines) - 1):
+                cells = lines[r].split(",")
+                cells[index] = text
+                lines[r] = ",".join(cells)
+        path.write_text("\n".join(lines) + "\n")
+    return edit
+
+
+def test_an_axis_column_with_no_values_is_refused_by_name(learned, tmp_path):
+    demo = _broken(learned, tmp_path / "empty", _set_column("left_hand_x", lambda r, n: True))
+    words = ("mocap.csv", "column left_hand_x has no values")
+    for command in (["perceive", str(demo), "--out", str(tmp_path / "states.csv")],
+                    ["activity", "recognise", str(demo), "--model", str(learned["model"])]):
+        _one_line(semrob_cli(*command), *words)
+    _learning_refuses(learned, demo, *words)
+    _validate_refuses(demo, *words)
+    demo = _broken(learned, tmp_path / "inf", _set_column("bread_1_y", lambda r, n: True, "inf"))
+    _validate_refuses(demo, "mocap.csv:2 column bread_1_y", "'inf' is not a number")
+    assert not (tmp_path / "states.csv").exists()
+
+
+def test_axes_known_only_on_different_rows_give_no_sample_and_are_refused(learned, tmp_path):
+    def split(demo: Path) -> None:
+        _set_column("right_hand_x", lambda r, n: r >= n // 2)(demo)
+        for axis in ("y", "z"):
+            _set_column(f"right_hand_{axis}", lambda r, n: r < n // 2)(demo)
+    demo = _broken(learned, tmp_path, split)
+    _one_line(semrob_cli("perceive", str(demo), "--out", str(tmp_path / "states.csv")),
+              "mocap.csv", "channel right_hand has no sample with all its values")

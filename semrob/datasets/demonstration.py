@@ -255,7 +255,8 @@ def read_demonstration(root: Path | str) -> Demonstration:
                     raise DatasetError(f"column {missing} missing (the others of {entity} are "
                                        "there)", where=str(path))
                 if all(present):
-                    channels[entity] = np.column_stack([table[:, header[c]] for c in cols])
+                    channels[entity] = np.column_stack([_column(table, header, c, path)
+                                                        for c in cols])
             unknown = [h for h in header if h != "time"
                        and h.rsplit("_", 1)[0] not in entities]
             if unknown:
@@ -265,8 +266,8 @@ def read_demonstration(root: Path | str) -> Demonstration:
             for hand in manifest["hands"]:
                 cols = (f"{hand}_proximity", f"{hand}_force")
                 if all(c in header for c in cols):
-                    channels[f"{hand}.skin"] = (table[:, header[cols[0]]]
-                                                + table[:, header[cols[1]]]) / 2.0
+                    channels[f"{hand}.skin"] = (_column(table, header, cols[0], path)
+                                                + _column(table, header, cols[1], path)) / 2.0
         if not channels:
             raise DatasetError(f"no columns for the manifest's hands or objects in sensor "
                                f"{sensor['name']!r}", where=str(path))
@@ -278,6 +279,16 @@ def read_demonstration(root: Path | str) -> Demonstration:
         if hand not in seen:
             raise DatasetError(f"no positions of hand {hand!r} in any sensor", where=str(root))
     return Demonstration(root=root, manifest=manifest, streams=streams)
+
+
+def _column(table: np.ndarray, header: dict[str, int], name: str, path: Path) -> np.ndarray:
+    """One column of a sensor CSV that a channel is made of; it must have a value somewhere."""
+    values = table[:, header[name]]
+    if not np.isfinite(values).any():
+        # A channel is resampled from its rows with every column known: with this one empty,
+        # there are none.
+        raise DatasetError(f"column {name} has no values", where=str(path))
+    return values
 
 
 def read_table(path: Path) -> tuple[dict[str, int], np.ndarray, np.ndarray]:

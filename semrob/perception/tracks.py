@@ -30,7 +30,7 @@ class SensorStream:
     source: str | None = None  # the file it came from, for messages
 
     def checked(self) -> "SensorStream":
-        """Raise DatasetError unless time runs forward and every channel has values."""
+        """Raise DatasetError unless time runs forward and every channel has a whole sample."""
         where = self.source or self.name
         times = np.asarray(self.times, dtype=np.float64)
         if times.ndim != 1 or len(times) == 0:
@@ -50,6 +50,11 @@ class SensorStream:
                                    f"{len(times)} times", where=where)
             if not np.isfinite(values).any():
                 raise DatasetError(f"channel {name} has no values (all NaN)", where=where)
+            if values.ndim > 1 and not np.isfinite(values).reshape(len(values), -1).all(
+                    axis=1).any():
+                # Resampling interpolates whole samples: one with an axis missing is none.
+                raise DatasetError(f"channel {name} has no sample with all its values "
+                                   "(each row misses one)", where=where)
         return self
 
 

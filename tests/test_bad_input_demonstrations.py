@@ -267,3 +267,15 @@ def test_axes_known_only_on_different_rows_give_no_sample_and_are_refused(learne
     demo = _broken(learned, tmp_path, split)
     _one_line(semrob_cli("perceive", str(demo), "--out", str(tmp_path / "states.csv")),
               "mocap.csv", "channel right_hand has no sample with all its values")
+
+
+def test_a_timeline_of_more_frames_than_a_recording_has_is_refused(learned, tmp_path):
+    def late_last_row(demo: Path) -> None:
+        path = demo / "mocap.csv"
+        lines = path.read_text().splitlines()
+        lines[-1] = "1e9" + lines[-1][lines[-1].index(","):]  # a time in another unit
+        path.write_text("\n".join(lines) + "\n")
+    demo = _broken(learned, tmp_path, late_last_row)
+    for command in (["perceive", str(demo), "--out", str(tmp_path / "states.csv")],
+                    ["activity", "recognise", str(demo), "--model", str(learned["model"])]):
+        _one_line(semrob_cli(*command), str(demo), "span 1e+09 s", "more than 10,000,000")

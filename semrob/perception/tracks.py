@@ -17,6 +17,10 @@ import numpy as np
 from semrob.errors import DatasetError
 
 DEFAULT_MAX_GAP = 0.2  # seconds
+# The common timeline holds frames × 3 floats per hand and object, and the detector makes several
+# arrays of that size: at ten million frames (28 h at 100 Hz) each is 240 MB. A longer timeline
+# comes from times or a clock offset in the wrong unit, not from a recording.
+MAX_FRAMES = 10_000_000
 
 
 @dataclass
@@ -76,15 +80,21 @@ class Timeline:
 
 
 def align(streams: Iterable[SensorStream], rate: float, *, max_gap: float = DEFAULT_MAX_GAP,
-          start: float | None = None, end: float | None = None) -> Timeline:
-    """Resample every channel of every stream onto one clock at ``rate`` Hz."""
+          start: float | None = None, end: float | None = None,
+          where: str = "align") -> Timeline:
+    """Resample every channel of every stream onto one clock at ``rate`` Hz; errors name where."""
     streams = [s.checked() for s in streams]
     if not streams:
-        raise DatasetError("no sensor streams to align", where="align")
+        raise DatasetError("no sensor streams to align", where=where)
     if rate <= 0:
-        raise DatasetError(f"rate must be positive, not {rate}", where="align")
+        raise DatasetError(f"rate must be positive, not {rate}", where=where)
     t0 = min(s.times[0] + s.clock_offset for s in streams) if start is None else start
     t1 = max(s.times[-1] + s.clock_offset for s in streams) if end is None else end
+    span = float(t1) - float(t0)  # Python floats: an absurd span is inf, not a warning
+    if not span * rate < MAX_FRAMES:
+        raise DatasetError(f"the sensors span {span:g} s, {span * rate:.3g} frames at "
+                           f"{rate:g} Hz: more than {MAX_FRAMES:,} (are the times in seconds?)",
+                           where=where)
     n = int(np.floor((t1 - t0) * rate + 1e-9)) + 1
     grid = t0 + np.arange(n) / rate
     timeline = Timeline(times=grid, rate=rate)

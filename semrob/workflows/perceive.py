@@ -47,7 +47,7 @@ def tool_flags(kb, objects: dict[str, str]) -> dict[str, bool]:
 def frames_of(demo: Demonstration, tools: dict[str, bool], *,
               max_gap: float = DEFAULT_MAX_GAP) -> dict[str, Frames]:
     """Each hand's detector input on the demonstration's common timeline."""
-    timeline = align(demo.streams, demo.rate, max_gap=max_gap)
+    timeline = align(demo.streams, demo.rate, max_gap=max_gap, where=str(demo.root))
     names = list(demo.objects)
     n = len(timeline)
     if n < 2:

@@ -31,6 +31,9 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
+import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,6 +51,21 @@ MANIFEST = "demonstration.json"
 TRUTH_DIR = "truth"
 SENSOR_KINDS = ("positions", "skin")
 AXES = ("x", "y", "z")
+# Motion capture and robot joint logs run at a few hundred Hz, a few kHz at most; a faster
+# rate is a slip (a period, or kHz written as Hz). The common timeline runs at the fastest
+# rate: at 10 kHz it takes 14 MB per tracked thing and minute recorded, at 1 MHz 1.4 GB.
+MAX_RATE_HZ = 10_000.0
+NO_OBJECT = "none"  # what the states name when a hand acts on or holds nothing
+# Numbers as a CSV holds them: plain decimals. float() also reads "1_000" (refused by the ARFF
+# and TUM Kitchen readers too), "nan" and "inf"; here an empty cell is the one missing value.
+DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+# Positions are metres about a workspace and skin readings lie in [0, 1]: a magnitude beyond
+# 1000 km is a unit slip or a sentinel (1e308), never a place. The detector squares and
+# differentiates positions, and such values overflow there: warnings, then nonsense states.
+MAX_VALUE = 1e6
+# Clocks count seconds. Unix time (1.7e9 s) fits; milliseconds or nanoseconds since 1970 read
+# as seconds do not, and differences of times near the float limit overflow.
+MAX_TIME_S = 1e10
 
 
 @dataclass
@@ -94,34 +112,128 @@ def _manifest(root: Path) -> dict[str, Any]:
         manifest = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
         raise DatasetError(f"not JSON: {exc.msg}", where=f"{path}:{exc.lineno}") from None
+    except RecursionError:
+        raise DatasetError("not JSON a manifest can be: nested too deeply",
+                           where=str(path)) from None
+    except ValueError as exc:  # an integer longer than Python converts
+        raise DatasetError(f"not JSON a manifest can be: {str(exc).split(';')[0]}",
+                           where=str(path)) from None
+    if not isinstance(manifest, dict):
+        raise DatasetError(f"the manifest must be a JSON object, not {_shown(manifest)}",
+                           where=str(path))
     if manifest.get("format") != FORMAT:
         raise DatasetError(f"format must be {FORMAT!r}", where=f"{path} key format")
-    if manifest.get("version") != VERSION:
-        raise DatasetError(f"version {manifest.get('version')!r} is not {VERSION}",
+    version = manifest.get("version")
+    if isinstance(version, bool) or version != VERSION:  # true == 1 in Python, not in JSON
+        raise DatasetError(f"version {_shown(version)} is not {VERSION}",
                            where=f"{path} key version")
     for key, kind in (("hands", list), ("objects", dict), ("sensors", list)):
         if not isinstance(manifest.get(key), kind) or not manifest[key]:
             raise DatasetError(f"key {key} must be a non-empty {kind.__name__}",
                                where=f"{path} key {key}")
+    _check_descriptions(manifest, path)
+    _check_entities(manifest, path)
     for i, sensor in enumerate(manifest["sensors"]):
-        for key in ("name", "file", "kind", "rate_hz"):
-            if key not in sensor:
-                raise DatasetError(f"sensor {i} has no {key!r}", where=f"{path} key sensors")
-        for key in ("rate_hz", "clock_offset_s"):
-            value = sensor.get(key, 0.0)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-                    value == value and abs(value) != float("inf")):
-                raise DatasetError(f"sensor {sensor['name']!r}: {key} must be a number, not "
-                                   f"{value!r}", where=f"{path} key sensors")
-        if sensor["rate_hz"] <= 0:
-            raise DatasetError(f"sensor {sensor['name']!r}: rate_hz must be positive",
-                               where=f"{path} key sensors")
-        if sensor["kind"] not in SENSOR_KINDS:
-            raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
-                               where=f"{path} key sensors")
+        _check_sensor(sensor, f"{path} key sensors[{i}]")
     if not any(s["kind"] == "positions" for s in manifest["sensors"]):
         raise DatasetError("no positions sensor", where=f"{path} key sensors")
     return manifest
+
+
+def _shown(value: Any) -> str:
+    """A JSON value as the manifest spells it, cut short for a one-line message."""
+    text = json.dumps(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _text(value: Any, what: str, where: str) -> str:
+    """``value`` if it is a non-empty string, else a DatasetError saying what it must be."""
+    if not isinstance(value, str) or not value.strip():
+        raise DatasetError(f"{what} must be a non-empty string, not {_shown(value)}",
+                           where=where)
+    return value
+
+
+def _finite(value: Any, what: str, where: str) -> float:
+    """``value`` as a float if it is a finite JSON number, else a DatasetError."""
+    try:
+        # JSON has integers of any length; beyond a float's range they are no usable number.
+        number = float(value) if isinstance(value, (int, float)) else None
+    except OverflowError:
+        number = None
+    if isinstance(value, bool) or number is None or not math.isfinite(number):
+        raise DatasetError(f"{what} must be a number, not {_shown(value)}", where=where)
+    return number
+
+
+def _check_descriptions(manifest: dict[str, Any], path: Path) -> None:
+    """The optional keys that describe a demonstration have the types the format gives."""
+    for key in ("scenario", "name"):
+        if key in manifest:
+            _text(manifest[key], key, f"{path} key {key}")
+    if "seed" in manifest and (isinstance(manifest["seed"], bool)
+                               or not isinstance(manifest["seed"], int)):
+        raise DatasetError(f"seed must be a whole number, not {_shown(manifest['seed'])}",
+                           where=f"{path} key seed")
+    if "variation" in manifest and not isinstance(manifest["variation"], dict):
+        raise DatasetError(f"variation must be an object, not {_shown(manifest['variation'])}",
+                           where=f"{path} key variation")
+    if "truth_rate_hz" in manifest:
+        _rate(manifest["truth_rate_hz"], "truth_rate_hz", f"{path} key truth_rate_hz")
+    if "video" in manifest:
+        video = manifest["video"]
+        if not isinstance(video, dict):
+            raise DatasetError(f"video must be an object, not {_shown(video)}",
+                               where=f"{path} key video")
+        for key in ("file", "config"):
+            _text(video.get(key), key, f"{path} key video")
+
+
+def _check_entities(manifest: dict[str, Any], path: Path) -> None:
+    """Hands are distinct names; objects map distinct names to class names."""
+    hands = manifest["hands"]
+    for i, hand in enumerate(hands):
+        _text(hand, f"hand {i}", f"{path} key hands")
+        if hands.index(hand) != i:
+            raise DatasetError(f"hand {hand!r} is listed twice", where=f"{path} key hands")
+    for name, cls in manifest["objects"].items():
+        _text(name, "an object's name", f"{path} key objects")
+        _text(cls, f"the class of object {name!r}", f"{path} key objects")
+        if name == NO_OBJECT:
+            # The states would read every "no object" as this object, and this object as none.
+            raise DatasetError(f"no object may be named {NO_OBJECT!r}: that is the states' "
+                               "word for no object", where=f"{path} key objects")
+        if name in hands:
+            raise DatasetError(f"{name!r} is both a hand and an object",
+                               where=f"{path} key objects")
+
+
+def _check_sensor(sensor: Any, where: str) -> None:
+    """One entry of ``sensors``: an object with every key it needs, each of its type."""
+    if not isinstance(sensor, dict):
+        raise DatasetError(f"a sensor must be an object, not {_shown(sensor)}", where=where)
+    for key in ("name", "file", "kind", "rate_hz"):
+        if key not in sensor:
+            raise DatasetError(f"sensor has no {key!r}", where=where)
+    for key in ("name", "file", "kind"):
+        _text(sensor[key], key, where)
+    if sensor["kind"] not in SENSOR_KINDS:
+        raise DatasetError(f"sensor {sensor['name']!r} has unknown kind {sensor['kind']!r}",
+                           where=where)
+    _rate(sensor["rate_hz"], "rate_hz", where)
+    offset = _finite(sensor.get("clock_offset_s", 0.0), "clock_offset_s", where)
+    if abs(offset) > MAX_TIME_S:
+        raise DatasetError(f"clock_offset_s {_shown(offset)} is beyond ±{MAX_TIME_S:g} s "
+                           "(offsets are seconds)", where=where)
+
+
+def _rate(value: Any, what: str, where: str) -> float:
+    """A sampling rate: a finite number above zero and at most ``MAX_RATE_HZ``."""
+    rate = _finite(value, what, where)
+    if not 0 < rate <= MAX_RATE_HZ:
+        raise DatasetError(f"{what} must be above 0 and at most {MAX_RATE_HZ:g} Hz, not "
+                           f"{_shown(value)}", where=where)
+    return rate
 
 
 def read_demonstration(root: Path | str) -> Demonstration:
@@ -143,7 +255,8 @@ def read_demonstration(root: Path | str) -> Demonstration:
                     raise DatasetError(f"column {missing} missing (the others of {entity} are "
                                        "there)", where=str(path))
                 if all(present):
-                    channels[entity] = np.column_stack([table[:, header[c]] for c in cols])
+                    channels[entity] = np.column_stack([_column(table, header, c, path)
+                                                        for c in cols])
             unknown = [h for h in header if h != "time"
                        and h.rsplit("_", 1)[0] not in entities]
             if unknown:
@@ -153,8 +266,8 @@ def read_demonstration(root: Path | str) -> Demonstration:
             for hand in manifest["hands"]:
                 cols = (f"{hand}_proximity", f"{hand}_force")
                 if all(c in header for c in cols):
-                    channels[f"{hand}.skin"] = (table[:, header[cols[0]]]
-                                                + table[:, header[cols[1]]]) / 2.0
+                    channels[f"{hand}.skin"] = (_column(table, header, cols[0], path)
+                                                + _column(table, header, cols[1], path)) / 2.0
         if not channels:
             raise DatasetError(f"no columns for the manifest's hands or objects in sensor "
                                f"{sensor['name']!r}", where=str(path))
@@ -166,6 +279,16 @@ def read_demonstration(root: Path | str) -> Demonstration:
         if hand not in seen:
             raise DatasetError(f"no positions of hand {hand!r} in any sensor", where=str(root))
     return Demonstration(root=root, manifest=manifest, streams=streams)
+
+
+def _column(table: np.ndarray, header: dict[str, int], name: str, path: Path) -> np.ndarray:
+    """One column of a sensor CSV that a channel is made of; it must have a value somewhere."""
+    values = table[:, header[name]]
+    if not np.isfinite(values).any():
+        # A channel is resampled from its rows with every column known: with this one empty,
+        # there are none.
+        raise DatasetError(f"column {name} has no values", where=str(path))
+    return values
 
 
 def read_table(path: Path) -> tuple[dict[str, int], np.ndarray, np.ndarray]:
@@ -191,20 +314,29 @@ def read_table(path: Path) -> tuple[dict[str, int], np.ndarray, np.ndarray]:
                                    where=f"{path}:{line}")
             row = []
             for name, cell in zip(header_row, cells):
-                cell = cell.strip()
-                if cell == "":
-                    row.append(np.nan)
-                    continue
-                try:
-                    row.append(float(cell))
-                except ValueError:
-                    raise DatasetError(f"{cell!r} is not a number", where=f"{path}:{line} "
-                                       f"column {name.strip()}") from None
+                name, cell = name.strip(), cell.strip()
+                row.append(np.nan if cell == "" else _cell(cell, name, f"{path}:{line}"))
             rows.append(row)
     if not rows:
         raise DatasetError("no data rows", where=str(path))
     table = np.array(rows, dtype=np.float64)
     return header, table[:, header["time"]], table
+
+
+def _cell(text: str, column: str, where: str) -> float:
+    """A number of a sensor CSV: a plain decimal, within the bounds of its column."""
+    where = f"{where} column {column}"
+    if not DECIMAL.fullmatch(text):
+        raise DatasetError(f"{text!r} is not a number", where=where)
+    value = float(text)
+    if column == "time":
+        if not abs(value) <= MAX_TIME_S:
+            raise DatasetError(f"{text!r} is beyond ±{MAX_TIME_S:g} s (times are seconds)",
+                               where=where)
+    elif not abs(value) <= MAX_VALUE:
+        raise DatasetError(f"{text!r} is beyond ±{MAX_VALUE:g}, more than any position in "
+                           "metres or skin reading", where=where)
+    return value
 
 
 def write_table(path: Path, columns: dict[str, np.ndarray]) -> None:
@@ -243,24 +375,31 @@ def write_truth(root: Path, truth: Truth) -> None:
 TRUTH_MOTIONS = tuple(MOTION_NAMES.values())  # the detector's motions, "unknown" included
 
 
-def _truth_rows(path: Path, columns: tuple[str, ...]):
-    """(row number, row) of a truth CSV, its header checked."""
+def _truth_rows(path: Path, columns: tuple[str, ...]) -> Iterator[tuple[int, dict[str, str]]]:
+    """(line number, row) of a truth CSV, its header checked and every row as long as it."""
     with io.StringIO(read_text(path), newline="") as fh:
         reader = csv.DictReader(fh)
         missing = [c for c in columns if c not in (reader.fieldnames or ())]
         if missing:
             raise DatasetError(f"no column {missing[0]!r}", where=f"{path}:1")
-        for number, row in enumerate(reader, start=2):
-            yield number, row
+        for row in reader:
+            # DictReader fills a short row with None and keeps a long one's rest under None.
+            if None in row or None in row.values():
+                cells = (sum(v is not None for k, v in row.items() if k is not None)
+                         + len(row.get(None) or ()))
+                raise DatasetError(f"{cells} values for {len(reader.fieldnames)} columns",
+                                   where=f"{path}:{reader.line_num}")
+            yield reader.line_num, row
 
 
-def _number(text: str | None, path: Path, number: int, column: str) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise DatasetError(f"{column} {text!r} is not a number", where=f"{path}:{number}") from None
-    if not np.isfinite(value):
-        raise DatasetError(f"{column} {text!r} is not finite", where=f"{path}:{number}")
+def _number(text: str, path: Path, number: int, column: str) -> float:
+    """A time of a truth CSV, in seconds: a plain decimal within ``MAX_TIME_S``."""
+    if not DECIMAL.fullmatch(text.strip()):
+        raise DatasetError(f"{column} {text!r} is not a number", where=f"{path}:{number}")
+    value = float(text)
+    if not abs(value) <= MAX_TIME_S:
+        raise DatasetError(f"{column} {text!r} is beyond ±{MAX_TIME_S:g} s (times are seconds)",
+                           where=f"{path}:{number}")
     return value
 
 
@@ -278,7 +417,7 @@ def read_truth(root: Path | str) -> Truth:
     """
     root = Path(root)
     manifest = _manifest(root)
-    hands, objects = set(manifest["hands"]), set(manifest["objects"]) | {"none"}
+    hands, objects = set(manifest["hands"]), set(manifest["objects"]) | {NO_OBJECT}
     folder = root / TRUTH_DIR
     path = folder / "states.csv"
     if not path.is_file():
@@ -327,6 +466,8 @@ def read_truth(root: Path | str) -> Truth:
             if end < start:
                 raise DatasetError(f"the segment ends ({end:g} s) before it starts ({start:g} s)",
                                    where=f"{file}:{number}")
+            if not r["activity"].strip():
+                raise DatasetError("the segment names no activity", where=f"{file}:{number}")
             segments.append((r["hand"], start, end, r["activity"]))
         activities[annotator] = segments
     return Truth(times=np.array(times[first_hand]), states=states, activities=activities)

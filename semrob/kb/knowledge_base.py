@@ -537,6 +537,8 @@ def _check_marker(marker: Path) -> None:
         info = json.loads(marker.read_text())
     except (OSError, ValueError) as exc:
         raise KnowledgeBasePathError(f"unreadable marker: {exc}", where=str(marker)) from exc
+    if not isinstance(info, dict):
+        raise KnowledgeBasePathError("unreadable marker: not a JSON object", where=str(marker))
     if info.get("format") != "semrob-kb" or info.get("version") != FORMAT_VERSION:
         raise KnowledgeBasePathError(
             f"unsupported knowledge-base format {info!r} (this semrob reads version {FORMAT_VERSION})",

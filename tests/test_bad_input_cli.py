@@ -1,0 +1,79 @@
+"""Bad input to the commands, second round: damaged knowledge bases, figures, labels, names.
+
+As in test_bad_input.py, each case runs the real ``semrob`` console script and expects one
+line naming where the problem is, exit status 1, and nothing changed on disk.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from semrob.datasets import standin
+
+from conftest import semrob_cli
+
+
+def _one_line(result, *words: str) -> str:
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 1 and len(lines) == 1, (result.returncode, result.stderr)
+    assert "Traceback" not in result.stderr and lines[0].startswith("semrob: error: ")
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    return lines[0]
+
+
+def _fingerprint(*paths: Path) -> list[str]:
+    return [hashlib.sha1(p.read_bytes()).hexdigest() if p.is_file() else
+            "folder" if p.is_dir() else "absent" for p in paths]
+
+
+def _files(root: Path) -> dict[str, str]:
+    """Every file under ``root`` and its hash, but for what each opening rewrites by design
+    (the lock file's process id, RocksDB's own diagnostic LOG)."""
+    return {str(p.relative_to(root)): hashlib.sha1(p.read_bytes()).hexdigest()
+            for p in sorted(root.rglob("*")) if p.is_file()
+            and p.name != "lock" and not p.name.startswith("LOG")}
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory):
+    """A knowledge base, two sandwich demonstrations and a pancake one, a model and rules."""
+    root = tmp_path_factory.mktemp("badcli")
+    kb = root / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    train = standin.generate("sandwich", root / "train", seed=3)
+    test = standin.generate("sandwich", root / "test", seed=5)
+    pancake = standin.generate("pancake", root / "pancake", seed=4)
+    model, rules = root / "model.json", root / "rules.pl"
+    done = semrob_cli("activity", "learn", str(train), "--out", str(model), "--rules",
+                      str(rules), kb=kb)
+    assert done.returncode == 0, done.stderr
+    return {"root": root, "kb": kb, "train": train, "test": test, "pancake": pancake,
+            "model": model, "rules": rules}
+
+
+def _kb_copy(learned, to: Path) -> Path:
+    shutil.copytree(learned["kb"], to)
+    return to
+
+
+def _recognise(learned, kb: Path, *extra: str):
+    return semrob_cli("activity", "recognise", str(learned["test"]), "--model",
+                      str(learned["model"]), *extra, kb=kb)
+
+
+# --- damaged knowledge bases -----------------------------------------------------------------
+def test_a_marker_that_is_not_a_json_object_is_one_line(learned, tmp_path):
+    kb = _kb_copy(learned, tmp_path / "kb")
+    marker = kb / "semrob-kb.json"
+    for text in ("[1]\n", '"semrob-kb"\n', "null\n"):
+        marker.write_text(text)
+        before = _files(kb)
+        _one_line(semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), str(marker), "JSON object")
+        _one_line(_recognise(learned, kb), str(marker))
+        assert _files(kb) == before

@@ -28,6 +28,10 @@ class KnowledgeBasePathError(StoreError):
     """The knowledge-base path is unusable (a file, missing, or not a semrob knowledge base)."""
 
 
+class StoreCorruptError(StoreError):
+    """The triple store on disk is damaged (files missing or unreadable); it is never repaired."""
+
+
 class KnowledgeBaseLockedError(StoreError):
     """Another process holds the knowledge base open for writing."""
 

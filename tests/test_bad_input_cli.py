@@ -68,6 +68,25 @@ def _recognise(learned, kb: Path, *extra: str):
 
 
 # --- damaged knowledge bases -----------------------------------------------------------------
+@pytest.mark.parametrize("damage", ["garbage CURRENT", "no CURRENT", "truncated tables"])
+def test_a_corrupt_store_is_one_line_and_left_as_it_is(learned, tmp_path, damage):
+    kb = _kb_copy(learned, tmp_path / "kb")
+    store = kb / "store"
+    if damage == "garbage CURRENT":
+        (store / "CURRENT").write_text("garbage\n")
+    elif damage == "no CURRENT":
+        (store / "CURRENT").unlink()
+    else:
+        for table in store.glob("*.sst"):
+            table.write_bytes(table.read_bytes()[:10])
+    before = _files(kb)
+    for command in (["query", "ASK { ?s ?p ?o }"], ["activity", "recognise",
+                                                   str(learned["test"]), "--model",
+                                                   str(learned["model"])]):
+        _one_line(semrob_cli(*command, kb=kb), str(store), "triple store is")
+        assert _files(kb) == before  # not repaired, not replaced by a new database
+
+
 def test_a_marker_that_is_not_a_json_object_is_one_line(learned, tmp_path):
     kb = _kb_copy(learned, tmp_path / "kb")
     marker = kb / "semrob-kb.json"
@@ -77,3 +96,13 @@ def test_a_marker_that_is_not_a_json_object_is_one_line(learned, tmp_path):
         _one_line(semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), str(marker), "JSON object")
         _one_line(_recognise(learned, kb), str(marker))
         assert _files(kb) == before
+
+
+def test_an_empty_store_folder_is_refused_like_a_missing_one(learned, tmp_path):
+    kb = _kb_copy(learned, tmp_path / "kb")
+    shutil.rmtree(kb / "store")
+    (kb / "store").mkdir()
+    before = _files(kb)
+    for result in (semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), _recognise(learned, kb)):
+        _one_line(result, str(kb), "store/", "missing or empty")
+        assert _files(kb) == before and not any((kb / "store").iterdir())

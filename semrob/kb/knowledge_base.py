@@ -78,18 +78,20 @@ class KnowledgeBase:
             raise KnowledgeBasePathError(f"cannot create: {exc.strerror}", where=str(path)) from exc
         lock = _acquire_lock(path)
         try:
-            if not marker.is_file():
+            created = not marker.is_file()
+            if created:
                 (path / GENERATION_FILE).write_text("clean 0\n")
                 marker.write_text(json.dumps({"format": "semrob-kb", "version": FORMAT_VERSION}) + "\n")
             else:
                 _check_marker(marker)
                 # Its caches would answer for triples that are gone, and a new, empty store
                 # would hide the loss: a base without its store is refused.
-                if not (path / STORE_DIR).is_dir():
+                store_dir = path / STORE_DIR
+                if not store_dir.is_dir() or not any(store_dir.iterdir()):
                     raise KnowledgeBasePathError(
-                        f"its triple store ({STORE_DIR}/) is missing; restore it, or create a "
-                        "new knowledge base", where=str(path))
-            store = OxigraphStore(path / STORE_DIR)
+                        f"its triple store ({STORE_DIR}/) is missing or empty; restore it, or "
+                        "create a new knowledge base", where=str(path))
+            store = OxigraphStore(path / STORE_DIR, existing=not created)
         except BaseException:
             lock.close()
             raise

@@ -18,7 +18,8 @@ from typing import IO
 import pyoxigraph as ox
 
 from semrob import vocab
-from semrob.errors import KnowledgeBaseLockedError, ParseError, QueryError, StoreError
+from semrob.errors import (KnowledgeBaseLockedError, ParseError, QueryError, StoreCorruptError,
+                           StoreError)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction)
 
@@ -66,15 +67,27 @@ class OxigraphStore:
                     | Capability.TRANSACTIONS | Capability.BULK_LOAD | Capability.PERSISTENT
                     | Capability.EXPORT)
 
-    def __init__(self, path: Path | None = None) -> None:
+    def __init__(self, path: Path | None = None, *, existing: bool = False) -> None:
+        """Open (or create) the database at ``path``; ``existing``: refuse to create one."""
         self.path = path
+        # RocksDB makes a new, empty database wherever it finds no CURRENT file, even beside
+        # the files of an old one: a store that should exist is checked first, so that its
+        # loss is reported and nothing is written over what is left of it.
+        if existing and path is not None and not (path / "CURRENT").is_file():
+            raise StoreCorruptError(
+                "the triple store is damaged (its CURRENT file is missing); restore the "
+                "knowledge base from a copy, or create a new one", where=str(path))
         try:
             self._store = ox.Store(str(path)) if path is not None else ox.Store()
         except OSError as exc:
             if "lock" in str(exc).lower():
                 raise KnowledgeBaseLockedError(
                     "the store is open in another process", where=str(path)) from exc
+            if isinstance(exc, FileNotFoundError):  # a file the database lists is gone
+                raise _corrupt(exc, path) from exc
             raise StoreError(f"cannot open the store: {exc}", where=str(path)) from exc
+        except RuntimeError as exc:  # RocksDB's "Corruption: ..." (a torn or overwritten file)
+            raise _corrupt(exc, path) from exc
         self._prefixes = vocab.sparql_prefixes()
 
     # --- reading -------------------------------------------------------------------------------
@@ -298,6 +311,12 @@ class OxigraphStore:
             except OSError:
                 pass
             self._store = None  # type: ignore[assignment]
+
+
+def _corrupt(exc: Exception, path: Path | None) -> StoreCorruptError:
+    # Opening never repairs: RocksDB's repair drops what it cannot read, silently.
+    return StoreCorruptError(f"the triple store is corrupt ({exc}); restore the knowledge base "
+                             "from a copy, or create a new one", where=str(path))
 
 
 def _quad_pattern(q: ox.Quad) -> str:

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, check_writable, staged_outputs
+from semrob.cli_common import (_fail_cleanly, check_figure, figure_bytes, staged_outputs,
+                               write_outputs)
 from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
@@ -87,7 +88,8 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 @click.option("--online", is_flag=True, help="Push state by state through the online form.")
 @click.option("--truth", is_flag=True, help="Recognise the ground-truth states, not perceived.")
 @click.option("--figure", type=click.Path(path_type=Path),
-              help="Write the dependency table of both hands as PNG.")
+              help="Write the dependency table of both hands as a figure (PNG, PDF, SVG... "
+              "by its extension).")
 @click.option("--dependencies", is_flag=True,
               help="Print the dependency table of both hands and its execution constraints.")
 @click.option("--explain", is_flag=True,
@@ -109,7 +111,7 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         raise ValidationError("--explain needs --model (explanations come from the model's "
                               "rules)", where="activity recognise")
     if figure is not None:
-        check_writable(figure)
+        check_figure(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
@@ -117,7 +119,7 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         why = wa.explain_recognition(kb, model, result) if explain else []
     table = dependency_table(result.segments)
     if figure is not None:
-        DependencyDisplay.from_table(table).savefig(figure)
+        write_outputs({figure: figure_bytes(DependencyDisplay.from_table(table).figure_, figure)})
     if fmt == "json":
         click.echo(json.dumps(_recognition_json(demo, result, table, why, path=(
             "online" if online else "prolog" if rules_path else "compiled")), indent=1))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import io
 import os
 import sys
 from pathlib import Path
@@ -52,6 +53,30 @@ def check_writable(path: Path) -> None:
         raise IsADirectoryError(21, "is a directory", str(path))
     if not path.parent.is_dir():
         raise FileNotFoundError(2, "no such folder", str(path))
+
+
+def check_figure(path: Path) -> None:
+    """Raise (one line naming ``path``) unless its extension names a format matplotlib writes
+    and a file can be written there; checked before any work, as :func:`check_writable`."""
+    from matplotlib.backend_bases import FigureCanvasBase
+    formats = FigureCanvasBase.get_supported_filetypes()
+    # Without an extension matplotlib would write PATH.png, a file the user did not name.
+    if path.suffix[1:].lower() not in formats:
+        said = f"a {path.suffix} figure" if path.suffix else "a figure without an extension"
+        raise ValidationError(f"cannot write {said}; the extension names the format: "
+                              + ", ".join(f".{f}" for f in sorted(formats)), where=str(path))
+    check_writable(path)
+
+
+def figure_bytes(figure, path: Path) -> bytes:
+    """A matplotlib figure drawn in the format ``path``'s extension names (see
+    :func:`check_figure`), to be written with the other outputs, all or nothing."""
+    buffer = io.BytesIO()
+    try:
+        figure.savefig(buffer, format=path.suffix[1:].lower())
+    except (RuntimeError, ValueError, OSError) as exc:  # e.g. .pgf with no LaTeX installed
+        raise ValidationError(f"cannot draw the figure: {exc}", where=str(path)) from None
+    return buffer.getvalue()
 
 
 @contextlib.contextmanager

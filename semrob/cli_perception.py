@@ -8,7 +8,7 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, check_writable, _kb_path, _open
+from semrob.cli_common import _fail_cleanly, check_figure, check_writable, _kb_path, _open
 from semrob.errors import KnowledgeBasePathError, ValidationError
 
 
@@ -56,16 +56,16 @@ def _settings(pairs: tuple[str, ...]):
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE",
               help="Change a detector threshold, e.g. --set speed_threshold=0.05 (repeatable).")
 @click.option("--figure", type=click.Path(path_type=Path),
-              help="Also write the timeline figure (PNG) here.")
+              help="Also write the timeline figure here (PNG, PDF, SVG... by its extension).")
 @click.pass_context
 @_fail_cleanly
 def perceive(ctx, input_path: Path, out: Path, online: bool, settings, figure) -> None:
     """Per-hand states (motion, acted-on, in-hand) of a demonstration folder or a video."""
     from semrob.workflows import perceive as pw
     config = _settings(settings)
-    for path in (out, figure):
-        if path is not None:
-            check_writable(path)
+    check_writable(out)
+    if figure is not None:
+        check_figure(figure)
     with _knowledge(ctx) as kb:
         perceived = pw.perceive_any(input_path, kb, config=config, online=online)
     tmp = out.with_name(out.name + ".part")

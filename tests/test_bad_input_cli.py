@@ -106,3 +106,21 @@ def test_an_empty_store_folder_is_refused_like_a_missing_one(learned, tmp_path):
     for result in (semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), _recognise(learned, kb)):
         _one_line(result, str(kb), "store/", "missing or empty")
         assert _files(kb) == before and not any((kb / "store").iterdir())
+
+
+# --- figures ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("name, says", [("fig.txt", "a .txt figure"),
+                                        ("fig", "without an extension")])
+def test_a_figure_format_matplotlib_cannot_write_is_refused_before_any_work(
+        learned, tmp_path, name, says):
+    figure, states = tmp_path / name, tmp_path / "states.csv"
+    states.write_text("keep")
+    for command in (["activity", "recognise", str(learned["test"]), "--model",
+                     str(learned["model"]), "--figure", str(figure)],
+                    ["perceive", str(learned["test"]), "--out", str(states), "--figure",
+                     str(figure)]):
+        result = semrob_cli(*command)
+        _one_line(result, str(figure), says, ".png")
+        assert result.stdout == ""  # refused before recognising, not after
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["states.csv"]
+    assert states.read_text() == "keep"

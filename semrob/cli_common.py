@@ -7,6 +7,7 @@ import functools
 import io
 import os
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 
 import click
@@ -55,6 +56,16 @@ def check_writable(path: Path) -> None:
         raise FileNotFoundError(2, "no such folder", str(path))
 
 
+def check_distinct(paths: Iterable[Path]) -> None:
+    """Raise (one line naming the file) if two of ``paths`` are one file, through ``..`` or
+    links: written one after the other, the second would replace the first."""
+    paths = list(paths)
+    real = [os.path.realpath(path) for path in paths]
+    if len(set(real)) != len(real):
+        raise ValidationError("two outputs name the same file", where=str(next(
+            p for p, r in zip(paths, real) if real.count(r) > 1)))
+
+
 def check_figure(path: Path) -> None:
     """Raise (one line naming ``path``) unless its extension names a format matplotlib writes
     and a file can be written there; checked before any work, as :func:`check_writable`."""
@@ -86,10 +97,7 @@ def staged_outputs(texts: dict[Path, str | bytes]):
     A path that cannot be written fails before any file is replaced; an error inside the block
     (say, the knowledge base refusing a graph) removes the ``.part`` files and changes nothing.
     """
-    real = [os.path.realpath(path) for path in texts]
-    if len(set(real)) != len(real):
-        raise ValidationError("two outputs name the same file", where=str(next(
-            p for p, r in zip(texts, real) if real.count(r) > 1)))
+    check_distinct(texts)
     for path in texts:
         check_writable(path)
     parts: dict[Path, Path] = {}

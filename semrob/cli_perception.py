@@ -8,7 +8,8 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, check_figure, check_writable, _kb_path, _open
+from semrob.cli_common import (_fail_cleanly, check_distinct, check_figure, check_writable,
+                               figure_bytes, _kb_path, _open, write_outputs)
 from semrob.errors import KnowledgeBasePathError, ValidationError
 
 
@@ -65,20 +66,16 @@ def perceive(ctx, input_path: Path, out: Path, online: bool, settings, figure) -
     config = _settings(settings)
     check_writable(out)
     if figure is not None:
+        check_distinct([out, figure])
         check_figure(figure)
     with _knowledge(ctx) as kb:
         perceived = pw.perceive_any(input_path, kb, config=config, online=online)
-    tmp = out.with_name(out.name + ".part")
-    pw.write_states(tmp, perceived.states)
-    try:
-        if figure is not None:  # the figure first: if it fails, the old states stay
-            from semrob.perception.displays import StateTimelineDisplay
-            StateTimelineDisplay.from_states(
-                perceived.states, speed_threshold=config.speed_threshold).savefig(figure)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    tmp.replace(out)
+    outputs: dict[Path, str | bytes] = {out: pw.states_csv(perceived.states)}
+    if figure is not None:
+        from semrob.perception.displays import StateTimelineDisplay
+        outputs[figure] = figure_bytes(StateTimelineDisplay.from_states(
+            perceived.states, speed_threshold=config.speed_threshold).figure_, figure)
+    write_outputs(outputs)  # both or neither
     from semrob.perception.detector import MOTION_NAMES
     for hand, s in perceived.states.items():
         counts = {name: int((s.motion == code).sum()) for code, name in MOTION_NAMES.items()}

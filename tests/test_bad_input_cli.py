@@ -124,3 +124,17 @@ def test_a_figure_format_matplotlib_cannot_write_is_refused_before_any_work(
         assert result.stdout == ""  # refused before recognising, not after
     assert sorted(p.name for p in tmp_path.iterdir()) == ["states.csv"]
     assert states.read_text() == "keep"
+
+
+def test_perceive_refuses_states_and_figure_in_one_file(learned, tmp_path):
+    same = tmp_path / "same.png"
+    (tmp_path / "sub").mkdir()
+    for figure in (same, tmp_path / "sub" / ".." / "same.png"):
+        _one_line(semrob_cli("perceive", str(learned["test"]), "--out", str(same), "--figure",
+                             str(figure)), "same.png", "same file")
+        assert not same.exists()
+    same.write_bytes(b"old")
+    _one_line(semrob_cli("perceive", str(learned["test"]), "--out", str(same), "--figure",
+                         str(same)), "same file")
+    assert same.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "same.png", "sub"]

@@ -8,6 +8,7 @@ object whose class the ontology does not know is refused by name.
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -162,14 +163,20 @@ def run_online(frames: Frames, config: DetectorConfig | None = None) -> States:
                   np.full((n, len(frames.names)), np.nan))
 
 
-def write_states(path: Path | str, states: dict[str, States]) -> None:
+def states_csv(states: dict[str, States]) -> str:
     """``time,hand,motion,acted_on,in_hand`` per hand and frame (the truth sidecar's format)."""
-    with Path(path).open("w", encoding="utf-8", newline="") as fh:
-        out = csv.writer(fh)
-        out.writerow(["time", "hand", "motion", "acted_on", "in_hand"])
-        for hand, s in states.items():
-            for i in range(len(s)):
-                out.writerow([f"{s.times[i]:.6g}", hand, *s.names(i)])
+    text = io.StringIO()
+    out = csv.writer(text)
+    out.writerow(["time", "hand", "motion", "acted_on", "in_hand"])
+    for hand, s in states.items():
+        for i in range(len(s)):
+            out.writerow([f"{s.times[i]:.6g}", hand, *s.names(i)])
+    return text.getvalue()
+
+
+def write_states(path: Path | str, states: dict[str, States]) -> None:
+    """Write :func:`states_csv` to ``path``."""
+    Path(path).write_text(states_csv(states), encoding="utf-8", newline="")
 
 
 @dataclass

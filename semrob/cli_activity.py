@@ -217,11 +217,19 @@ def evaluate(ctx, out, figures, seed, fmt) -> None:
     """The protocols of METHODS.md §1 on stand-in demonstrations, beside the published figures."""
     import tempfile
     from semrob.workflows import activity as wa
-    if figures.exists() and not figures.is_dir():  # checked before minutes of evaluation
+    # Checked before minutes of evaluation: the folder, and each figure it would hold.
+    if figures.exists() and not figures.is_dir():
         raise ValidationError("is a file, not a folder for the figures", where=str(figures))
+    if figures.is_dir():
+        for name in wa.FIGURE_FILES:
+            check_figure(figures / name)
     with _knowledge(ctx) as kb, tempfile.TemporaryDirectory(prefix="semrob-eval-") as tmp:
         result = wa.evaluate(kb, out or tmp, seed=seed)
-    written = wa.write_figures(result, figures)
+    drawn = {figures / name: figure_bytes(figure, figures / name)
+             for name, figure in wa.figures(result).items()}
+    figures.mkdir(parents=True, exist_ok=True)
+    write_outputs(drawn)  # every figure or none: no new confusion beside an old timeline
+    written = list(drawn)
     if fmt == "json":
         click.echo(json.dumps({"rows": [vars(r) for r in result.rows],
                                "figures": [str(p) for p in written]}, indent=2))

@@ -138,3 +138,15 @@ def test_perceive_refuses_states_and_figure_in_one_file(learned, tmp_path):
                          str(same)), "same file")
     assert same.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == [
         "same.png", "sub"]
+
+
+def test_eval_leaves_every_old_figure_when_one_cannot_be_written(tmp_path):
+    figures = tmp_path / "figs"
+    figures.mkdir()
+    (figures / "confusion.png").write_bytes(b"old confusion")
+    (figures / "timeline.png").mkdir()  # cannot become a file
+    result = semrob_cli("eval", "--figures", str(figures), "--out", str(tmp_path / "sets"))
+    _one_line(result, str(figures / "timeline.png"), "directory")
+    assert (figures / "confusion.png").read_bytes() == b"old confusion"
+    assert not (tmp_path / "sets").exists()  # refused before generating and evaluating
+    assert sorted(p.name for p in figures.iterdir()) == ["confusion.png", "timeline.png"]

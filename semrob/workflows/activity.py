@@ -470,17 +470,18 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
 
 
 
-def write_figures(evaluation: Evaluation, out: Path | str) -> list[Path]:
-    """The confusion matrix of every online frame and one timeline, as PNG files in ``out``."""
+# The files of :func:`figures`, for a caller to check before minutes of evaluation.
+FIGURE_FILES = ("confusion.png", "timeline.png")
+
+
+def figures(evaluation: Evaluation) -> dict[str, object]:
+    """File name → matplotlib figure: the confusion matrix of every online frame, and one
+    timeline; drawn, not written, so that a caller can write them all or none."""
     from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    confusion = out / "confusion.png"
-    confusion_figure(evaluation.truth, evaluation.recognised,
-                     title="Online recognition, all protocols (rows: annotated)"
-                     ).savefig(confusion)
+    confusion = confusion_figure(evaluation.truth, evaluation.recognised,
+                                 title="Online recognition, all protocols (rows: annotated)")
     r = evaluation.timeline
     timeline = RecognitionTimelineDisplay.from_recognition(
         r.times, r.labels, r.activities, title=f"{evaluation.timeline_name}: annotated "
-        "against recognised").savefig(out / "timeline.png")
-    return [confusion, timeline]
+        "against recognised").figure_
+    return dict(zip(FIGURE_FILES, (confusion, timeline)))

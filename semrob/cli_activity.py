@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import click
@@ -16,7 +17,10 @@ from semrob.cli_perception import _knowledge
 def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
     """The model file's text and, if asked for, the Prolog module's."""
     from semrob.export.prolog_rules import to_prolog
-    texts = {model_path: model.to_json()}
+    try:
+        texts = {model_path: model.to_json()}
+    except ValidationError as exc:
+        raise ValidationError(exc.message, where=str(model_path)) from None
     if rules is not None:
         if rules in texts:
             raise ValidationError("the model and the rules would be the same file",
@@ -183,6 +187,10 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
+    for value, option in ((start, "--from"), (end, "--to")):
+        if not math.isfinite(value):
+            raise ValidationError(f"must be a finite number of seconds, not {value}",
+                                  where=option)
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)

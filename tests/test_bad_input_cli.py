@@ -150,3 +150,45 @@ def test_eval_leaves_every_old_figure_when_one_cannot_be_written(tmp_path):
     assert (figures / "confusion.png").read_bytes() == b"old confusion"
     assert not (tmp_path / "sets").exists()  # refused before generating and evaluating
     assert sorted(p.name for p in figures.iterdir()) == ["confusion.png", "timeline.png"]
+
+
+# --- labels and model files ------------------------------------------------------------------
+def _pour(learned) -> list[str]:
+    """The options of `label` naming the pancake demonstration's pour (3.9 to 6.4 s)."""
+    from semrob.datasets.demonstration import read_truth
+    hand, start, end, _ = next(s for s in read_truth(learned["pancake"]).activities[
+        "annotator1"] if s[3] == "Pour")
+    return ["--hand", hand, "--from", str(start), "--to", str(end), "--activity", "Pour"]
+
+
+def _model_copy(learned, to: Path, **changes) -> Path:
+    doc = json.loads(learned["model"].read_text())
+    to.write_text(json.dumps({**doc, **changes}))
+    return to
+
+
+@pytest.mark.parametrize("start, end, where", [("-inf", "inf", "--from"), ("0", "inf", "--to"),
+                                               ("nan", "5", "--from")])
+def test_label_refuses_times_that_are_not_finite(learned, tmp_path, start, end, where):
+    model = _model_copy(learned, tmp_path / "model.json")
+    before = _fingerprint(model)
+    options = _pour(learned)
+    options[options.index("--from") + 1], options[options.index("--to") + 1] = start, end
+    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
+                         kb=learned["kb"]), where, "finite")
+    assert _fingerprint(model) == before
+
+
+def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path):
+    # A model file an older semrob wrote, with a label from -inf s on another recording.
+    semrob = "http://semrob.org/ontology/semrob.owl#"
+    elsewhere = {"source": str(tmp_path / "elsewhere"), "hand": "right_hand",
+                 "start": float("-inf"), "end": 1.0, "activity": "Pour",
+                 "rows": [[0.5, "tool_use", semrob + "PancakeMaker", semrob + "Bottle"]]}
+    model = _model_copy(learned, tmp_path / "model.json", labels=[elsewhere])
+    rules = tmp_path / "rules.pl"
+    rules.write_text("old rules")
+    before = _fingerprint(model, rules)
+    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
+                         "--rules", str(rules), kb=learned["kb"]), str(model), "not finite")
+    assert _fingerprint(model, rules) == before and not list(tmp_path.glob("*.part"))

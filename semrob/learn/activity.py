@@ -313,13 +313,22 @@ class ActivityRecogniser:
                "training": [list(row) for row in self.training_],
                "labels": [{**asdict(label), "rows": [list(r) for r in label.rows]}
                           for label in self.labels_]}
-        return json.dumps(doc, indent=1) + "\n"
+        try:
+            # Python would write Infinity or NaN, which no JSON reader but Python's accepts.
+            return json.dumps(doc, indent=1, allow_nan=False) + "\n"
+        except ValueError:
+            raise ValidationError("the model holds a number that is not finite (inf or nan), "
+                                  "which a model file cannot", where="model") from None
 
     def save(self, path: Path | str) -> Path:
         """Write the model file atomically (a ``.part`` renamed into place)."""
         path = Path(path)
+        try:
+            text = self.to_json()
+        except ValidationError as exc:
+            raise ValidationError(exc.message, where=str(path)) from None
         tmp = path.with_name(path.name + ".part")
-        tmp.write_text(self.to_json(), encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
         tmp.replace(path)
         return path
 

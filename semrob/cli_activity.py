@@ -8,8 +8,8 @@ from pathlib import Path
 
 import click
 
-from semrob.cli_common import (_fail_cleanly, check_figure, figure_bytes, staged_outputs,
-                               write_outputs)
+from semrob.cli_common import (_fail_cleanly, check_figure, check_name, figure_bytes,
+                               staged_outputs, write_outputs)
 from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
@@ -69,6 +69,7 @@ def activity() -> None:
 def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
     """Learn from demonstration folders; print the rules."""
     from semrob.workflows import activity as wa
+    check_name(level, "--level")
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
@@ -191,6 +192,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
         if not math.isfinite(value):
             raise ValidationError(f"must be a finite number of seconds, not {value}",
                                   where=option)
+    check_name(name, "--activity")
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)

@@ -47,6 +47,16 @@ def _fail_cleanly(fn):
     return wrapper
 
 
+def check_name(name: str, option: str) -> str:
+    """The IRI of a name given with ``option``; a malformed name or an unknown prefix is one
+    line naming the option (the name alone would not say which of several it was)."""
+    from semrob import vocab
+    try:
+        return vocab.expand(name)
+    except ValidationError as exc:
+        raise type(exc)(exc.message, where=option) from None
+
+
 def check_writable(path: Path) -> None:
     """Raise (one line naming ``path``) unless a file can be written there: not a folder, and
     in a folder that exists. Checked before any work, so a failure changes nothing."""

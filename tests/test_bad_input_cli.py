@@ -192,3 +192,19 @@ def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path
     _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
                          "--rules", str(rules), kb=learned["kb"]), str(model), "not finite")
     assert _fingerprint(model, rules) == before and not list(tmp_path.glob("*.part"))
+
+
+# --- names: every error line says where the name came from ----------------------------------
+@pytest.mark.parametrize("value, says", [("", "not a valid IRI or name"),
+                                         ("zz:Pour", "unknown prefix 'zz'")])
+def test_a_malformed_level_or_activity_names_its_option(learned, tmp_path, value, says):
+    out = tmp_path / "m.json"
+    _one_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
+                         "--level", value, kb=learned["kb"]), "error: --level: ", says)
+    model = _model_copy(learned, tmp_path / "model.json")
+    before = _fingerprint(model)
+    options = _pour(learned)
+    options[options.index("--activity") + 1] = value
+    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
+                         kb=learned["kb"]), "error: --activity: ", says)
+    assert _fingerprint(model) == before and not out.exists()

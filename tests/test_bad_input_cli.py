@@ -208,3 +208,20 @@ def test_a_malformed_level_or_activity_names_its_option(learned, tmp_path, value
     _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
                          kb=learned["kb"]), "error: --activity: ", says)
     assert _fingerprint(model) == before and not out.exists()
+
+
+def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_object(
+        learned, tmp_path):
+    demo = shutil.copytree(learned["test"], tmp_path / "demo")
+    manifest = demo / "demonstration.json"
+    doc = json.loads(manifest.read_text())
+    name = next(n for n, c in doc["objects"].items() if c == "semrob:Bread")
+    doc["objects"][name] = "nope:Bread"
+    manifest.write_text(json.dumps(doc))
+    out = tmp_path / "out"
+    for command in (["activity", "learn", str(demo), "--out", str(out)],
+                    ["activity", "recognise", str(demo), "--model", str(learned["model"])],
+                    ["perceive", str(demo), "--out", str(out)]):
+        _one_line(semrob_cli(*command, kb=learned["kb"]), str(manifest), f"object {name}",
+                  "unknown prefix 'nope'")
+    assert not out.exists()

@@ -37,8 +37,9 @@ from typing import Any
 
 import numpy as np
 
+from semrob import vocab
 from semrob.datasets.files import read_text
-from semrob.errors import DatasetError
+from semrob.errors import DatasetError, ValidationError
 from semrob.perception.detector import MOTION_NAMES
 from semrob.perception.tracks import SensorStream
 
@@ -103,6 +104,14 @@ def _manifest(root: Path) -> dict[str, Any]:
         if not isinstance(manifest.get(key), kind) or not manifest[key]:
             raise DatasetError(f"key {key} must be a non-empty {kind.__name__}",
                                where=f"{path} key {key}")
+    for name, cls in manifest["objects"].items():
+        # Said here, with the object and the file: later, the command that first asks the
+        # ontology about the class would name only the class.
+        try:
+            vocab.expand(cls if isinstance(cls, str) else "")
+        except ValidationError as exc:
+            problem = exc.message if isinstance(cls, str) else f"{cls!r} is not a class name"
+            raise DatasetError(f"object {name}: {problem}", where=f"{path} key objects") from None
     for i, sensor in enumerate(manifest["sensors"]):
         for key in ("name", "file", "kind", "rate_hz"):
             if key not in sensor:

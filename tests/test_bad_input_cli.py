@@ -225,3 +225,25 @@ def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_obje
         _one_line(semrob_cli(*command, kb=learned["kb"]), str(manifest), f"object {name}",
                   "unknown prefix 'nope'")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("field, value, says", [
+    ("confidence", "nan", "field 'confidence'"), ("confidence", 7, "field 'confidence'"),
+    ("min_leaf", -3, "field 'min_leaf'"), ("min_leaf", 2.5, "field 'min_leaf'"),
+    ("level", "semrob:Something", "field 'level'"),
+    ("rules", "not an iri", "in_hand value 'not an iri'"),
+])
+def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
+        learned, tmp_path, field, value, says):
+    if field == "rules":
+        rules = json.loads(learned["model"].read_text())["rules"]
+        rule = next(r for r in rules if "in_hand" in r["conditions"])
+        rule["conditions"]["in_hand"] = [value]
+        value = rules
+    model = _model_copy(learned, tmp_path / "model.json", **{field: value})
+    before = _fingerprint(model)
+    for command in (["activity", "recognise", str(learned["test"]), "--model", str(model)],
+                    ["label", str(learned["pancake"]), "--model", str(model),
+                     *_pour(learned)]):
+        _one_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ", says)
+    assert _fingerprint(model) == before

@@ -13,12 +13,14 @@ conclusion merged — which the exporters write as Prolog and RDF and the infere
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from semrob import vocab
 from semrob.errors import ValidationError
 from semrob.learn.c45 import C45, Node
 
@@ -376,7 +378,53 @@ class ActivityRecogniser:
                              if m not in MOTIONS), None))
             if problem:
                 raise ValidationError(f"rule {number} has an unknown {problem}", where=str(path))
+        _check_fields(doc, model, path)
         return model
+
+
+def _check_fields(doc: dict, model: ActivityRecogniser, path: Path) -> None:
+    """Raise (naming the file and the field) on settings or classes no model could hold.
+
+    Unchecked, a bad setting surfaces only when a label relearns, blamed on the
+    demonstration, and a malformed class only when the ontology is asked about it, unnamed.
+    """
+    confidence, min_leaf = doc["confidence"], doc["min_leaf"]
+    if not _finite_number(confidence) or not 0 < confidence <= 0.5:
+        raise ValidationError(f"field 'confidence' must be a number in (0, 0.5], not "
+                              f"{confidence!r}", where=str(path))
+    if isinstance(min_leaf, bool) or not isinstance(min_leaf, int) or min_leaf < 1:
+        raise ValidationError(f"field 'min_leaf' must be a whole number of at least 1, not "
+                              f"{min_leaf!r}", where=str(path))
+    if not _class_iri(model.level):
+        raise ValidationError(f"field 'level' must be a class IRI, not {model.level!r}",
+                              where=str(path))
+    for number, rule in enumerate(model.rules_):
+        for attribute in ("acted_on", "in_hand"):
+            bad = next((v for v in rule.conditions.get(attribute, ())
+                        if v != NONE and not _class_iri(v)), None)
+            if bad is not None:
+                raise ValidationError(f"rule {number}: {attribute} value {bad!r} is neither a "
+                                      f"class IRI nor {NONE!r}", where=str(path))
+    rows = [("training", n, row[1:3]) for n, row in enumerate(model.training_)] + [
+        ("labels", n, row[2:4]) for n, label in enumerate(model.labels_) for row in label.rows]
+    for field_name, number, classes in rows:
+        bad = next((v for v in classes if v != NONE and not _class_iri(v)), None)
+        if bad is not None:
+            raise ValidationError(f"field {field_name!r}, entry {number}: {bad!r} is neither a "
+                                  f"class IRI nor {NONE!r}", where=str(path))
+
+
+def _finite_number(value: object) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _class_iri(text: str) -> bool:
+    """True for an absolute IRI as the model file stores classes (not a prefixed name)."""
+    try:
+        return vocab.is_full_iri(text) and vocab.expand(text) == text
+    except ValidationError:
+        return False
 
 
 def _labelled_segment(doc: dict, path: Path) -> LabelledSegment:

@@ -32,8 +32,14 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
 def _check_store(kb, store_name: str | None) -> None:
     """Refuse ``--store`` before any work when there is no knowledge base on disk to hold it."""
     from semrob.errors import KnowledgeBasePathError
+    from semrob import vocab
     if store_name is not None and not store_name.strip():
         raise ValidationError("the graph needs a name (model/NAME)", where="--store")
+    if store_name:
+        try:
+            vocab.model_graph(store_name)
+        except ValidationError as exc:
+            raise type(exc)(exc.message, where="--store") from None
     if store_name and kb.path is None:
         raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
                                      "with `semrob init`, or give --kb)", where="--store")

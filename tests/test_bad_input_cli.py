@@ -247,3 +247,18 @@ def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
                      *_pour(learned)]):
         _one_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ", says)
     assert _fingerprint(model) == before
+
+
+@pytest.mark.parametrize("name", ["a b", "a/b", "x#y"])
+def test_a_store_name_that_cannot_name_a_graph_names_store(learned, tmp_path, name):
+    out = tmp_path / "m.json"
+    before = semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
+    _one_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
+                         "--store", name, kb=learned["kb"]), "error: --store: ", "cannot name")
+    model = _model_copy(learned, tmp_path / "model.json")
+    kept = _fingerprint(model)
+    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model),
+                         *_pour(learned), "--store", name, kb=learned["kb"]),
+              "error: --store: ")
+    assert not out.exists() and _fingerprint(model) == kept
+    assert semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout == before

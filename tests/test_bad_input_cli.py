@@ -262,3 +262,15 @@ def test_a_store_name_that_cannot_name_a_graph_names_store(learned, tmp_path, na
               "error: --store: ")
     assert not out.exists() and _fingerprint(model) == kept
     assert semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout == before
+
+
+@pytest.mark.parametrize("answer, says", [("[x]", "answered [x], not a text"),
+                                          ("7", "answered 7, not a text"),
+                                          ("_", "unbound"),
+                                          ('"Idle"', "gave 1 answers for")])
+def test_a_rules_file_answering_what_is_not_its_answers_is_named(learned, tmp_path, answer,
+                                                                 says):
+    rules = tmp_path / "odd.pl"
+    rules.write_text(f":- module(odd, [activity_batch/2]).\nactivity_batch(_, {answer}).\n")
+    _one_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
+                         kb=learned["kb"]), f"error: {rules}: odd:activity_batch/2: ", says)

@@ -353,6 +353,6 @@ def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Seque
                             untrusted_time_limit=limit)
     answers = np.array(text.split("\n") if text else [], dtype=object)
     if len(answers) != len(distinct):
-        raise PrologError(f"{module}:activity_batch/2 gave {len(answers)} answers for "
-                          f"{len(distinct)} states", where=module)
+        raise PrologError(f"gave {len(answers)} answers for {len(distinct)} states",
+                          where=f"{module}:activity_batch/2")
     return answers[inverse.reshape(-1)]

@@ -447,14 +447,19 @@ with_flags_kept(Goal) :-
 %!  untrusted_call_text(+Module, +Name, +TimeLimit, +In, -Status, -Out) is det.
 %
 %   Call Module:Name(In, Out) of a module loaded by sandboxed_consult_json/4 for at most
-%   TimeLimit seconds, putting back the flags it may set. Status is ok (Out the answer), or
-%   timeout, failed or error (Out a message).
+%   TimeLimit seconds, putting back the flags it may set. Status is ok (Out the answer, a
+%   string or an atom), or timeout, failed or error (Out a message).
 untrusted_call_text(Module, Name, TimeLimit, In, Status, Out) :-
     Goal =.. [Name, In, Out0],
     with_flags_kept(( catch(run_bounded(TimeLimit, Module:Goal), E, true) -> true
                     ; E = failed )),
-    (   var(E) -> Status = ok, Out = Out0
-    ;   E == failed -> Status = failed, format(string(Out), "~q:~q/2 failed", [Module, Name])
+    (   var(E), ( string(Out0) ; atom(Out0) ) -> Status = ok, Out = Out0
+    ;   var(E), var(Out0) -> Status = error, Out = "left its answer unbound, not a text"
+    ;   var(E)
+    ->  % A list or a number would reach Python as no text at all: say what came instead.
+        Status = error,
+        format(string(Out), "answered ~W, not a text", [Out0, [max_depth(5), quoted(true)]])
+    ;   E == failed -> Status = failed, Out = "failed"
     ;   E == time_limit_exceeded
     ->  Status = timeout, format(string(Out), "no answer within ~w s", [TimeLimit])
     ;   Status = error, message_text(E, Out)

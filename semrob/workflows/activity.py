@@ -17,7 +17,7 @@ import numpy as np
 
 from semrob import vocab
 from semrob.datasets.demonstration import has_truth, read_demonstration, read_truth
-from semrob.errors import DatasetError, UnknownTermError, ValidationError
+from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
@@ -335,8 +335,13 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                                zip(data.motion[rows], data.acted_on[rows],
                                    data.in_hand[rows])], dtype=object)
         elif module is not None:
-            answer = recognise_prolog(kb.prolog, module, data.motion[rows], data.acted_on[rows],
-                                      data.in_hand[rows], untrusted=True)
+            try:
+                answer = recognise_prolog(kb.prolog, module, data.motion[rows],
+                                          data.acted_on[rows], data.in_hand[rows],
+                                          untrusted=True)
+            except PrologError as exc:  # the module's name alone does not say which file
+                where = f"{rules}: {exc.where}" if exc.where else str(rules)
+                raise type(exc)(exc.message, where=where) from None
         else:
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity

@@ -114,14 +114,23 @@ def staged_outputs(texts: dict[Path, str | bytes]):
     try:
         for path, text in texts.items():
             parts[path] = path.with_name(path.name + ".part")  # before writing: cleaned if cut
-            parts[path].write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
+            try:
+                parts[path].write_bytes(text if isinstance(text, bytes)
+                                        else text.encode("utf-8"))
+            except OSError as exc:  # the .part is ours: the user named the path
+                raise OSError(exc.errno, exc.strerror, str(path)) from None
         yield
     except BaseException:
         for part in parts.values():
             part.unlink(missing_ok=True)
         raise
     for path, part in parts.items():
-        part.replace(path)
+        try:
+            part.replace(path)
+        except OSError as exc:
+            for left in parts.values():
+                left.unlink(missing_ok=True)
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
 
 
 def write_outputs(texts: dict[Path, str | bytes]) -> None:

@@ -274,3 +274,17 @@ def test_a_rules_file_answering_what_is_not_its_answers_is_named(learned, tmp_pa
     rules.write_text(f":- module(odd, [activity_batch/2]).\nactivity_batch(_, {answer}).\n")
     _one_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
                          kb=learned["kb"]), f"error: {rules}: odd:activity_batch/2: ", says)
+
+
+def test_an_output_that_cannot_be_written_is_named_as_given_not_as_its_part_file(learned):
+    # /sys takes no new files, even from root; its folder exists, so the early checks pass.
+    unwritable = Path("/sys")
+    if not unwritable.is_dir():
+        pytest.skip("no /sys")
+    for command, out in ((["activity", "learn", str(learned["train"]), "--out"], "m.json"),
+                         (["perceive", str(learned["test"]), "--out"], "states.csv"),
+                         (["activity", "recognise", str(learned["test"]), "--model",
+                           str(learned["model"]), "--figure"], "f.png")):
+        line = _one_line(semrob_cli(*command, str(unwritable / out), kb=learned["kb"]),
+                         f"error: {unwritable / out}: ")
+        assert ".part" not in line

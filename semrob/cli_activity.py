@@ -196,8 +196,8 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
     from semrob.workflows import activity as wa
     for value, option in ((start, "--from"), (end, "--to")):
         if not math.isfinite(value):
-            raise ValidationError(f"must be a finite number of seconds, not {value}",
-                                  where=option)
+            raise ValidationError(f"{value} is not a time (seconds on the demonstration's "
+                                  "timeline)", where=option)
     check_name(name, "--activity")
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:

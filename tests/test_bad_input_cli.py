@@ -175,7 +175,7 @@ def test_label_refuses_times_that_are_not_finite(learned, tmp_path, start, end, 
     options = _pour(learned)
     options[options.index("--from") + 1], options[options.index("--to") + 1] = start, end
     _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
-                         kb=learned["kb"]), where, "finite")
+                         kb=learned["kb"]), f"error: {where}: ", "is not a time")
     assert _fingerprint(model) == before
 
 

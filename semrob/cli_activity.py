@@ -74,8 +74,11 @@ def activity() -> None:
 @_fail_cleanly
 def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
     """Learn from demonstration folders; print the rules."""
+    from semrob.datasets.demonstration import check_folder
     from semrob.workflows import activity as wa
     check_name(level, "--level")
+    for demo in demos:  # a typo is said before the knowledge base is opened
+        check_folder(demo)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
@@ -113,6 +116,7 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies,
               explain, fmt) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
+    from semrob.datasets.demonstration import check_folder
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
@@ -121,6 +125,9 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
     if explain and model_path is None:
         raise ValidationError("--explain needs --model (explanations come from the model's "
                               "rules)", where="activity recognise")
+    check_folder(demo)  # these first: a typo is said before the knowledge base is opened
+    if rules_path is not None and not rules_path.is_file():
+        raise ValidationError("no such rules file", where=str(rules_path))
     if figure is not None:
         check_figure(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
@@ -191,6 +198,7 @@ def _recognition_json(demo: Path, result, table, why, *, path: str) -> dict:
 @_fail_cleanly
 def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, truth) -> None:
     """Active learning: name what a hand did in a segment; the model gains that activity."""
+    from semrob.datasets.demonstration import check_folder
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
@@ -199,6 +207,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
             raise ValidationError(f"{value} is not a time (seconds on the demonstration's "
                                   "timeline)", where=option)
     check_name(name, "--activity")
+    check_folder(demo)
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)

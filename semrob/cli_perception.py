@@ -64,6 +64,7 @@ def perceive(ctx, input_path: Path, out: Path, online: bool, settings, figure) -
     """Per-hand states (motion, acted-on, in-hand) of a demonstration folder or a video."""
     from semrob.workflows import perceive as pw
     config = _settings(settings)
+    pw.check_input(input_path)  # a typo is said before the knowledge base is opened
     check_writable(out)
     if figure is not None:
         check_distinct([out, figure])

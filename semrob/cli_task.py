@@ -167,6 +167,7 @@ def stop(ctx, discard) -> None:
 def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -> None:
     """Perceive, recognise and record a demonstration as a task, in one go."""
     import math
+    from semrob.datasets.demonstration import check_folder
     from semrob.learn.activity import ActivityRecogniser
     from semrob.tasks.store import TaskStore
     from semrob.workflows.tasks import record_demonstration
@@ -174,6 +175,7 @@ def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -
         if value is not None and not math.isfinite(value):
             raise ValidationError(f"{value} is not a time (seconds on the demonstration's "
                                   "timeline)", where=option)
+    check_folder(demo)  # before the knowledge base is opened
     model = ActivityRecogniser.load(model_path)
     with _open(ctx) as kb:
         store = TaskStore(kb)

@@ -288,3 +288,22 @@ def test_an_output_that_cannot_be_written_is_named_as_given_not_as_its_part_file
         line = _one_line(semrob_cli(*command, str(unwritable / out), kb=learned["kb"]),
                          f"error: {unwritable / out}: ")
         assert ".part" not in line
+
+
+# --- order: a missing input is said before the knowledge base is opened ---------------------
+def test_a_missing_input_is_said_before_the_knowledge_base_is_looked_at(learned, tmp_path):
+    not_a_kb = tmp_path / "notes.txt"  # opening this as the knowledge base would fail
+    not_a_kb.write_text("mine")
+    missing = tmp_path / "nowhere"
+    model, out = str(learned["model"]), str(tmp_path / "out.json")
+    for command in (["activity", "learn", str(learned["train"]), str(missing), "--out", out],
+                    ["activity", "recognise", str(missing), "--model", model],
+                    ["label", str(missing), "--model", model, *_pour(learned)],
+                    ["perceive", str(missing), "--out", out],
+                    ["task", "record", "T", "--from", str(missing), "--model", model]):
+        _one_line(semrob_cli(*command, kb=not_a_kb), f"error: {missing}: ",
+                  "no such demonstration folder")
+    rules = tmp_path / "nowhere.pl"
+    _one_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
+                         kb=not_a_kb), f"error: {rules}: ", "no such rules file")
+    assert not_a_kb.read_text() == "mine" and not (tmp_path / "out.json").exists()

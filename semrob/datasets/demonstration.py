@@ -85,12 +85,19 @@ class Truth:
     activities: dict[str, list[tuple[str, float, float, str]]] = field(default_factory=dict)
 
 
-def _manifest(root: Path) -> dict[str, Any]:
-    path = root / MANIFEST
+def check_folder(root: Path | str) -> None:
+    """Raise DatasetError unless ``root`` is a folder with a manifest (a cheap first check,
+    made before a knowledge base is opened)."""
+    root = Path(root)
     if not root.is_dir():
         raise DatasetError("no such demonstration folder", where=str(root))
-    if not path.is_file():
+    if not (root / MANIFEST).is_file():
         raise DatasetError(f"not a demonstration folder (no {MANIFEST})", where=str(root))
+
+
+def _manifest(root: Path) -> dict[str, Any]:
+    path = root / MANIFEST
+    check_folder(root)
     try:
         manifest = json.loads(read_text(path))
     except json.JSONDecodeError as exc:

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from semrob.datasets.demonstration import Demonstration, Truth, read_demonstration
+from semrob.datasets.demonstration import (Demonstration, Truth, check_folder,
+                                           read_demonstration)
 from semrob.errors import DatasetError, UnknownTermError
 from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
                                         Frames, OnlineDetector, States, rate_of)
@@ -89,11 +90,21 @@ def perceive_any(path: Path | str, kb, *, config: DetectorConfig | None = None,
                  online: bool = False) -> Perceived:
     """A demonstration folder, or a video file with its colour configuration beside it."""
     path = Path(path)
+    check_input(path)
+    if path.suffix.lower() in VIDEO_SUFFIXES:
+        return perceive_video(path, kb, config=config, online=online)
+    return perceive(path, kb, config=config, online=online)
+
+
+def check_input(path: Path | str) -> None:
+    """Raise DatasetError unless ``path`` is a video file or a demonstration folder (what
+    :func:`perceive_any` reads), before anything is opened."""
+    path = Path(path)
     if path.suffix.lower() in VIDEO_SUFFIXES:
         if not path.is_file():
             raise DatasetError("no such video file", where=str(path))
-        return perceive_video(path, kb, config=config, online=online)
-    return perceive(path, kb, config=config, online=online)
+        return
+    check_folder(path)
 
 
 def video_config_path(video: Path) -> Path:

@@ -31,8 +31,8 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
 
 def _check_store(kb, store_name: str | None) -> None:
     """Refuse ``--store`` before any work when there is no knowledge base on disk to hold it."""
-    from semrob.errors import KnowledgeBasePathError
     from semrob import vocab
+    from semrob.errors import KnowledgeBasePathError
     if store_name is not None and not store_name.strip():
         raise ValidationError("the graph needs a name (model/NAME)", where="--store")
     if store_name:

@@ -12,6 +12,7 @@ from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,6 +23,9 @@ from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, seg
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
 from semrob.workflows import perceive as pw
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 SOMETHING = vocab.SOMETHING
 GRANULAR_CLASS = vocab.SEMROB + "GranularActivity"
@@ -479,7 +483,7 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
 FIGURE_FILES = ("confusion.png", "timeline.png")
 
 
-def figures(evaluation: Evaluation) -> dict[str, object]:
+def figures(evaluation: Evaluation) -> dict[str, Figure]:
     """File name → matplotlib figure: the confusion matrix of every online frame, and one
     timeline; drawn, not written, so that a caller can write them all or none."""
     from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import click
 
-from semrob.cli_common import _fail_cleanly, check_writable, staged_outputs
+from semrob.cli_common import (_fail_cleanly, check_figure, check_name, figure_bytes,
+                               staged_outputs, write_outputs)
 from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
@@ -15,7 +17,10 @@ from semrob.cli_perception import _knowledge
 def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
     """The model file's text and, if asked for, the Prolog module's."""
     from semrob.export.prolog_rules import to_prolog
-    texts = {model_path: model.to_json()}
+    try:
+        texts = {model_path: model.to_json()}
+    except ValidationError as exc:
+        raise ValidationError(exc.message, where=str(model_path)) from None
     if rules is not None:
         if rules in texts:
             raise ValidationError("the model and the rules would be the same file",
@@ -26,9 +31,15 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
 
 def _check_store(kb, store_name: str | None) -> None:
     """Refuse ``--store`` before any work when there is no knowledge base on disk to hold it."""
+    from semrob import vocab
     from semrob.errors import KnowledgeBasePathError
     if store_name is not None and not store_name.strip():
         raise ValidationError("the graph needs a name (model/NAME)", where="--store")
+    if store_name:
+        try:
+            vocab.model_graph(store_name)
+        except ValidationError as exc:
+            raise type(exc)(exc.message, where="--store") from None
     if store_name and kb.path is None:
         raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
                                      "with `semrob init`, or give --kb)", where="--store")
@@ -63,7 +74,11 @@ def activity() -> None:
 @_fail_cleanly
 def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
     """Learn from demonstration folders; print the rules."""
+    from semrob.datasets.demonstration import check_folder
     from semrob.workflows import activity as wa
+    check_name(level, "--level")
+    for demo in demos:  # a typo is said before the knowledge base is opened
+        check_folder(demo)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
@@ -87,7 +102,8 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 @click.option("--online", is_flag=True, help="Push state by state through the online form.")
 @click.option("--truth", is_flag=True, help="Recognise the ground-truth states, not perceived.")
 @click.option("--figure", type=click.Path(path_type=Path),
-              help="Write the dependency table of both hands as PNG.")
+              help="Write the dependency table of both hands as a figure (PNG, PDF, SVG... "
+              "by its extension).")
 @click.option("--dependencies", is_flag=True,
               help="Print the dependency table of both hands and its execution constraints.")
 @click.option("--explain", is_flag=True,
@@ -100,6 +116,7 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
 def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependencies,
               explain, fmt) -> None:
     """Recognise a demonstration: segments per hand, accuracy per hand (accuracy=NN.NN last)."""
+    from semrob.datasets.demonstration import check_folder
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
@@ -108,8 +125,11 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
     if explain and model_path is None:
         raise ValidationError("--explain needs --model (explanations come from the model's "
                               "rules)", where="activity recognise")
+    check_folder(demo)  # these first: a typo is said before the knowledge base is opened
+    if rules_path is not None and not rules_path.is_file():
+        raise ValidationError("no such rules file", where=str(rules_path))
     if figure is not None:
-        check_writable(figure)
+        check_figure(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
@@ -117,7 +137,7 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         why = wa.explain_recognition(kb, model, result) if explain else []
     table = dependency_table(result.segments)
     if figure is not None:
-        DependencyDisplay.from_table(table).savefig(figure)
+        write_outputs({figure: figure_bytes(DependencyDisplay.from_table(table).figure_, figure)})
     if fmt == "json":
         click.echo(json.dumps(_recognition_json(demo, result, table, why, path=(
             "online" if online else "prolog" if rules_path else "compiled")), indent=1))
@@ -178,9 +198,16 @@ def _recognition_json(demo: Path, result, table, why, *, path: str) -> dict:
 @_fail_cleanly
 def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, truth) -> None:
     """Active learning: name what a hand did in a segment; the model gains that activity."""
+    from semrob.datasets.demonstration import check_folder
     from semrob.infer.online import rule_text
     from semrob.learn.activity import ActivityRecogniser
     from semrob.workflows import activity as wa
+    for value, option in ((start, "--from"), (end, "--to")):
+        if not math.isfinite(value):
+            raise ValidationError(f"{value} is not a time (seconds on the demonstration's "
+                                  "timeline)", where=option)
+    check_name(name, "--activity")
+    check_folder(demo)
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
@@ -215,11 +242,19 @@ def evaluate(ctx, out, figures, seed, fmt) -> None:
     """The protocols of METHODS.md §1 on stand-in demonstrations, beside the published figures."""
     import tempfile
     from semrob.workflows import activity as wa
-    if figures.exists() and not figures.is_dir():  # checked before minutes of evaluation
+    # Checked before minutes of evaluation: the folder, and each figure it would hold.
+    if figures.exists() and not figures.is_dir():
         raise ValidationError("is a file, not a folder for the figures", where=str(figures))
+    if figures.is_dir():
+        for name in wa.FIGURE_FILES:
+            check_figure(figures / name)
     with _knowledge(ctx) as kb, tempfile.TemporaryDirectory(prefix="semrob-eval-") as tmp:
         result = wa.evaluate(kb, out or tmp, seed=seed)
-    written = wa.write_figures(result, figures)
+    drawn = {figures / name: figure_bytes(figure, figures / name)
+             for name, figure in wa.figures(result).items()}
+    figures.mkdir(parents=True, exist_ok=True)
+    write_outputs(drawn)  # every figure or none: no new confusion beside an old timeline
+    written = list(drawn)
     if fmt == "json":
         click.echo(json.dumps({"rows": [vars(r) for r in result.rows],
                                "figures": [str(p) for p in written]}, indent=2))

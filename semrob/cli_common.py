@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import io
 import os
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 
 import click
@@ -45,6 +47,16 @@ def _fail_cleanly(fn):
     return wrapper
 
 
+def check_name(name: str, option: str) -> str:
+    """The IRI of a name given with ``option``; a malformed name or an unknown prefix is one
+    line naming the option (the name alone would not say which of several it was)."""
+    from semrob import vocab
+    try:
+        return vocab.expand(name)
+    except ValidationError as exc:
+        raise type(exc)(exc.message, where=option) from None
+
+
 def check_writable(path: Path) -> None:
     """Raise (one line naming ``path``) unless a file can be written there: not a folder, and
     in a folder that exists. Checked before any work, so a failure changes nothing."""
@@ -54,6 +66,40 @@ def check_writable(path: Path) -> None:
         raise FileNotFoundError(2, "no such folder", str(path))
 
 
+def check_distinct(paths: Iterable[Path]) -> None:
+    """Raise (one line naming the file) if two of ``paths`` are one file, through ``..`` or
+    links: written one after the other, the second would replace the first."""
+    paths = list(paths)
+    real = [os.path.realpath(path) for path in paths]
+    if len(set(real)) != len(real):
+        raise ValidationError("two outputs name the same file", where=str(next(
+            p for p, r in zip(paths, real) if real.count(r) > 1)))
+
+
+def check_figure(path: Path) -> None:
+    """Raise (one line naming ``path``) unless its extension names a format matplotlib writes
+    and a file can be written there; checked before any work, as :func:`check_writable`."""
+    from matplotlib.backend_bases import FigureCanvasBase
+    formats = FigureCanvasBase.get_supported_filetypes()
+    # Without an extension matplotlib would write PATH.png, a file the user did not name.
+    if path.suffix[1:].lower() not in formats:
+        said = f"a {path.suffix} figure" if path.suffix else "a figure without an extension"
+        raise ValidationError(f"cannot write {said}; the extension names the format: "
+                              + ", ".join(f".{f}" for f in sorted(formats)), where=str(path))
+    check_writable(path)
+
+
+def figure_bytes(figure, path: Path) -> bytes:
+    """A matplotlib figure drawn in the format ``path``'s extension names (see
+    :func:`check_figure`), to be written with the other outputs, all or nothing."""
+    buffer = io.BytesIO()
+    try:
+        figure.savefig(buffer, format=path.suffix[1:].lower())
+    except (RuntimeError, ValueError, OSError) as exc:  # e.g. .pgf with no LaTeX installed
+        raise ValidationError(f"cannot draw the figure: {exc}", where=str(path)) from None
+    return buffer.getvalue()
+
+
 @contextlib.contextmanager
 def staged_outputs(texts: dict[Path, str | bytes]):
     """Write files all or nothing: each to a ``.part`` beside it on entry, renamed in on exit.
@@ -61,24 +107,30 @@ def staged_outputs(texts: dict[Path, str | bytes]):
     A path that cannot be written fails before any file is replaced; an error inside the block
     (say, the knowledge base refusing a graph) removes the ``.part`` files and changes nothing.
     """
-    real = [os.path.realpath(path) for path in texts]
-    if len(set(real)) != len(real):
-        raise ValidationError("two outputs name the same file", where=str(next(
-            p for p, r in zip(texts, real) if real.count(r) > 1)))
+    check_distinct(texts)
     for path in texts:
         check_writable(path)
     parts: dict[Path, Path] = {}
     try:
         for path, text in texts.items():
             parts[path] = path.with_name(path.name + ".part")  # before writing: cleaned if cut
-            parts[path].write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
+            try:
+                parts[path].write_bytes(text if isinstance(text, bytes)
+                                        else text.encode("utf-8"))
+            except OSError as exc:  # the .part is ours: the user named the path
+                raise OSError(exc.errno, exc.strerror, str(path)) from None
         yield
     except BaseException:
         for part in parts.values():
             part.unlink(missing_ok=True)
         raise
     for path, part in parts.items():
-        part.replace(path)
+        try:
+            part.replace(path)
+        except OSError as exc:
+            for left in parts.values():
+                left.unlink(missing_ok=True)
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
 
 
 def write_outputs(texts: dict[Path, str | bytes]) -> None:

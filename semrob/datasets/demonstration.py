@@ -40,8 +40,9 @@ from typing import Any
 
 import numpy as np
 
+from semrob import vocab
 from semrob.datasets.files import read_text
-from semrob.errors import DatasetError
+from semrob.errors import DatasetError, ValidationError
 from semrob.perception.detector import MOTION_NAMES
 from semrob.perception.tracks import SensorStream
 
@@ -102,12 +103,19 @@ class Truth:
     activities: dict[str, list[tuple[str, float, float, str]]] = field(default_factory=dict)
 
 
-def _manifest(root: Path) -> dict[str, Any]:
-    path = root / MANIFEST
+def check_folder(root: Path | str) -> None:
+    """Raise DatasetError unless ``root`` is a folder with a manifest (a cheap first check,
+    made before a knowledge base is opened)."""
+    root = Path(root)
     if not root.is_dir():
         raise DatasetError("no such demonstration folder", where=str(root))
-    if not path.is_file():
+    if not (root / MANIFEST).is_file():
         raise DatasetError(f"not a demonstration folder (no {MANIFEST})", where=str(root))
+
+
+def _manifest(root: Path) -> dict[str, Any]:
+    path = root / MANIFEST
+    check_folder(root)
     try:
         manifest = json.loads(read_text(path))
     except json.JSONDecodeError as exc:
@@ -206,6 +214,13 @@ def _check_entities(manifest: dict[str, Any], path: Path) -> None:
         if name in hands:
             raise DatasetError(f"{name!r} is both a hand and an object",
                                where=f"{path} key objects")
+        try:
+            # Said here, with the object and the file: later, the command that first asks the
+            # ontology about the class would name only the class.
+            vocab.expand(cls)
+        except ValidationError as exc:
+            raise DatasetError(f"object {name}: {exc.message}", where=f"{path} key objects"
+                               ) from None
 
 
 def _check_sensor(sensor: Any, where: str) -> None:

@@ -12,16 +12,20 @@ from collections import Counter
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from semrob import vocab
 from semrob.datasets.demonstration import has_truth, read_demonstration, read_truth
-from semrob.errors import DatasetError, UnknownTermError, ValidationError
+from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
 from semrob.workflows import perceive as pw
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 SOMETHING = vocab.SOMETHING
 GRANULAR_CLASS = vocab.SEMROB + "GranularActivity"
@@ -335,8 +339,13 @@ def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
                                zip(data.motion[rows], data.acted_on[rows],
                                    data.in_hand[rows])], dtype=object)
         elif module is not None:
-            answer = recognise_prolog(kb.prolog, module, data.motion[rows], data.acted_on[rows],
-                                      data.in_hand[rows], untrusted=True)
+            try:
+                answer = recognise_prolog(kb.prolog, module, data.motion[rows],
+                                          data.acted_on[rows], data.in_hand[rows],
+                                          untrusted=True)
+            except PrologError as exc:  # the module's name alone does not say which file
+                where = f"{rules}: {exc.where}" if exc.where else str(rules)
+                raise type(exc)(exc.message, where=where) from None
         else:
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity
@@ -470,17 +479,18 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
 
 
 
-def write_figures(evaluation: Evaluation, out: Path | str) -> list[Path]:
-    """The confusion matrix of every online frame and one timeline, as PNG files in ``out``."""
+# The files of :func:`figures`, for a caller to check before minutes of evaluation.
+FIGURE_FILES = ("confusion.png", "timeline.png")
+
+
+def figures(evaluation: Evaluation) -> dict[str, Figure]:
+    """File name → matplotlib figure: the confusion matrix of every online frame, and one
+    timeline; drawn, not written, so that a caller can write them all or none."""
     from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    confusion = out / "confusion.png"
-    confusion_figure(evaluation.truth, evaluation.recognised,
-                     title="Online recognition, all protocols (rows: annotated)"
-                     ).savefig(confusion)
+    confusion = confusion_figure(evaluation.truth, evaluation.recognised,
+                                 title="Online recognition, all protocols (rows: annotated)")
     r = evaluation.timeline
     timeline = RecognitionTimelineDisplay.from_recognition(
         r.times, r.labels, r.activities, title=f"{evaluation.timeline_name}: annotated "
-        "against recognised").savefig(out / "timeline.png")
-    return [confusion, timeline]
+        "against recognised").figure_
+    return dict(zip(FIGURE_FILES, (confusion, timeline)))

@@ -8,12 +8,14 @@ object whose class the ontology does not know is refused by name.
 from __future__ import annotations
 
 import csv
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from semrob.datasets.demonstration import Demonstration, Truth, read_demonstration
+from semrob.datasets.demonstration import (Demonstration, Truth, check_folder,
+                                           read_demonstration)
 from semrob.errors import DatasetError, UnknownTermError
 from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
                                         Frames, OnlineDetector, States, rate_of)
@@ -88,11 +90,21 @@ def perceive_any(path: Path | str, kb, *, config: DetectorConfig | None = None,
                  online: bool = False) -> Perceived:
     """A demonstration folder, or a video file with its colour configuration beside it."""
     path = Path(path)
+    check_input(path)
+    if path.suffix.lower() in VIDEO_SUFFIXES:
+        return perceive_video(path, kb, config=config, online=online)
+    return perceive(path, kb, config=config, online=online)
+
+
+def check_input(path: Path | str) -> None:
+    """Raise DatasetError unless ``path`` is a video file or a demonstration folder (what
+    :func:`perceive_any` reads), before anything is opened."""
+    path = Path(path)
     if path.suffix.lower() in VIDEO_SUFFIXES:
         if not path.is_file():
             raise DatasetError("no such video file", where=str(path))
-        return perceive_video(path, kb, config=config, online=online)
-    return perceive(path, kb, config=config, online=online)
+        return
+    check_folder(path)
 
 
 def video_config_path(video: Path) -> Path:
@@ -162,14 +174,20 @@ def run_online(frames: Frames, config: DetectorConfig | None = None) -> States:
                   np.full((n, len(frames.names)), np.nan))
 
 
-def write_states(path: Path | str, states: dict[str, States]) -> None:
+def states_csv(states: dict[str, States]) -> str:
     """``time,hand,motion,acted_on,in_hand`` per hand and frame (the truth sidecar's format)."""
-    with Path(path).open("w", encoding="utf-8", newline="") as fh:
-        out = csv.writer(fh)
-        out.writerow(["time", "hand", "motion", "acted_on", "in_hand"])
-        for hand, s in states.items():
-            for i in range(len(s)):
-                out.writerow([f"{s.times[i]:.6g}", hand, *s.names(i)])
+    text = io.StringIO()
+    out = csv.writer(text)
+    out.writerow(["time", "hand", "motion", "acted_on", "in_hand"])
+    for hand, s in states.items():
+        for i in range(len(s)):
+            out.writerow([f"{s.times[i]:.6g}", hand, *s.names(i)])
+    return text.getvalue()
+
+
+def write_states(path: Path | str, states: dict[str, States]) -> None:
+    """Write :func:`states_csv` to ``path``."""
+    Path(path).write_text(states_csv(states), encoding="utf-8", newline="")
 
 
 @dataclass

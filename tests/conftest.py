@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -12,6 +13,34 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("SEMROB_SHARED", REPO.parent / "shared"))
 KNOWROB = SHARED / "knowrob"
+
+
+def one_error_line(result: subprocess.CompletedProcess, *words: str) -> str:
+    """Assert a command failed as every semrob command must: exit 1 (2 for a usage error, as
+    click has it), no traceback, one ``semrob: error:`` line holding every word; the line."""
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode in (1, 2) and len(lines) == 1, (result.returncode, result.stderr)
+    assert "Traceback" not in result.stderr and lines[0].startswith("semrob: error: ")
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+    return lines[0]
+
+
+def fingerprint(*paths: Path) -> list[str]:
+    """A hash per file ("folder", "absent" otherwise), to check outputs were left alone."""
+    return [hashlib.sha1(p.read_bytes()).hexdigest() if p.is_file() else
+            "folder" if p.is_dir() else "absent" for p in paths]
+
+
+def learned_kb(root: Path, demonstration: Path) -> dict[str, Path]:
+    """A knowledge base (``root/kb``) with a model learned from one demonstration stored as
+    graph "kitchen", and the model and rules files."""
+    kb, model, rules = root / "kb", root / "model.json", root / "rules.pl"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    done = semrob_cli("activity", "learn", str(demonstration), "--out", str(model), "--rules",
+                      str(rules), "--store", "kitchen", kb=kb)
+    assert done.returncode == 0, done.stderr
+    return {"root": root, "kb": kb, "model": model, "rules": rules}
 
 
 def shared_file(*parts: str) -> Path:

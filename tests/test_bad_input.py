@@ -6,7 +6,6 @@ on the files and on the knowledge base's N-Quads.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import shutil
 from pathlib import Path
@@ -16,41 +15,21 @@ import pytest
 from semrob.datasets import standin
 from semrob.datasets.demonstration import read_truth
 
-from conftest import semrob_cli
-
-
-def _one_line(result, *words: str) -> None:
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode != 0 and len(lines) == 1, result.stderr
-    assert "Traceback" not in result.stderr
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-
-
-def _fingerprint(*paths: Path) -> list[str]:
-    return [hashlib.sha1(p.read_bytes()).hexdigest() if p.exists() else "absent"
-            for p in paths]
+from conftest import fingerprint, learned_kb, one_error_line, semrob_cli
 
 
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory):
     """A knowledge base with a model stored, its model and rules files, two demonstrations."""
     root = tmp_path_factory.mktemp("bad")
-    kb = root / "kb"
-    assert semrob_cli("init", kb=kb).returncode == 0
     sandwich = standin.generate("sandwich", root / "sandwich", seed=3)
     pancake = standin.generate("pancake", root / "pancake", seed=4)
-    model, rules = root / "model.json", root / "rules.pl"
-    done = semrob_cli("activity", "learn", str(sandwich), "--out", str(model), "--rules",
-                      str(rules), "--store", "kitchen", kb=kb)
-    assert done.returncode == 0, done.stderr
-    return {"root": root, "kb": kb, "sandwich": sandwich, "pancake": pancake, "model": model,
-            "rules": rules}
+    return {**learned_kb(root, sandwich), "sandwich": sandwich, "pancake": pancake}
 
 
 def _state(learned) -> tuple:
     kb = learned["kb"]
-    return (_fingerprint(learned["model"], learned["rules"]),
+    return (fingerprint(learned["model"], learned["rules"]),
             semrob_cli("export", "-", "--format", "nquads", kb=kb).stdout)
 
 
@@ -62,7 +41,7 @@ def test_an_output_that_cannot_be_written_changes_no_file_and_no_graph(learned, 
                      str(learned["rules"])],
                     ["--out", str(tmp_path), "--rules", str(learned["rules"])]):
         result = semrob_cli("activity", "learn", demo, *outputs, "--store", "kitchen", kb=kb)
-        _one_line(result)
+        one_error_line(result)
         assert _state(learned) == before
     assert not list(learned["root"].glob("*.part")) and not list(tmp_path.parent.glob("*.part"))
     truth = read_truth(learned["pancake"])
@@ -70,7 +49,7 @@ def test_an_output_that_cannot_be_written_changes_no_file_and_no_graph(learned, 
     result = semrob_cli("label", str(learned["pancake"]), "--model", model, "--hand", pour[0],
                         "--from", str(pour[1]), "--to", str(pour[2]), "--activity", "Pour",
                         "--rules", str(tmp_path / "no" / "rules.pl"), kb=kb)
-    _one_line(result, "rules.pl")
+    one_error_line(result, "rules.pl")
     assert _state(learned) == before
 
 
@@ -92,7 +71,7 @@ def test_bad_model_files_are_one_line_naming_the_file(learned, tmp_path):
         path.write_text(json.dumps(content))
         result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--model",
                             str(path))
-        _one_line(result, words[name])
+        one_error_line(result, words[name])
         if name in ("list.json", "motion.json", "step.json"):
             assert name in result.stderr
 
@@ -123,7 +102,7 @@ def test_ground_truth_states_that_name_what_the_manifest_does_not_are_refused(
                      "--store", "kitchen"],
                     ["activity", "recognise", str(demo), "--truth", "--model",
                      str(learned["model"])]):
-        _one_line(semrob_cli(*command, kb=learned["kb"]), *words)
+        one_error_line(semrob_cli(*command, kb=learned["kb"]), *words)
     assert _state(learned) == before
 
 
@@ -133,14 +112,14 @@ def test_truth_without_a_hand_or_with_a_segment_ending_before_it_starts_is_refus
     states = demo / "truth" / "states.csv"
     states.write_text("".join(line for line in states.read_text().splitlines(keepends=True)
                               if ",right_hand," not in line))
-    _one_line(semrob_cli("datasets", "validate", str(demo.parent)), "no states of right_hand")
+    one_error_line(semrob_cli("datasets", "validate", str(demo.parent)), "no states of right_hand")
     demo = _copy(learned["sandwich"], tmp_path / "demo2")
     activities = demo / "truth" / "activities.csv"
     lines = activities.read_text().splitlines()
     hand, start, end, activity = lines[1].split(",")
     lines[1] = ",".join([hand, end, start, activity])
     activities.write_text("\n".join(lines) + "\n")
-    _one_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json")),
+    one_error_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json")),
               "activities.csv:2", "before it starts")
 
 
@@ -149,24 +128,24 @@ def test_activities_must_be_kinds_of_action(learned, tmp_path):
     pour = next(s for s in truth.activities["annotator1"] if s[3] == "Pour")
     model = tmp_path / "model.json"
     shutil.copy(learned["model"], model)
-    before = _fingerprint(model)
+    before = fingerprint(model)
     span = ["--hand", pour[0], "--from", str(pour[1]), "--to", str(pour[2])]
     knife = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
                        "--activity", "semrob:Knife")
-    _one_line(knife, "semrob:Knife is not a kind of semrob:Action")
-    assert _fingerprint(model) == before
+    one_error_line(knife, "semrob:Knife is not a kind of semrob:Action")
+    assert fingerprint(model) == before
     # A prefixed name is the same activity, and the rules that learned it are printed.
     added = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
                        "--activity", "semrob:Pour")
     assert added.returncode == 0 and "granular:" in added.stdout and "→ Pour" in added.stdout
     # A segment where no state is a granular activity cannot be Pour.
-    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), "--hand",
+    one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), "--hand",
                          pour[0], "--from", "0", "--to", "0.3", "--activity", "Pour"),
               "granular activity by the basic rules")
     demo = _copy(learned["sandwich"], tmp_path / "demo")
     activities = demo / "truth" / "activities.csv"
     activities.write_text(activities.read_text().replace(",Cut", ",Flubbering", 1))
-    _one_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json")),
+    one_error_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json")),
               "Flubbering")
     assert not (tmp_path / "m.json").exists()
 
@@ -174,7 +153,7 @@ def test_activities_must_be_kinds_of_action(learned, tmp_path):
 def test_an_activity_module_that_answers_for_too_few_states_is_refused(learned, tmp_path):
     rules = tmp_path / "short.pl"
     rules.write_text(":- module(short, [activity_batch/2]).\nactivity_batch(_, \"Idle\").\n")
-    _one_line(semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
+    one_error_line(semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
                          str(rules)), "1 answers for")
 
 
@@ -195,7 +174,7 @@ def test_a_rules_file_that_would_act_on_the_machine_is_refused(learned, tmp_path
         rules.write_text(text)
         result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
                             str(rules))
-        _one_line(result, name, says)
+        one_error_line(result, name, says)
         assert not marker.exists()
 
 
@@ -206,7 +185,7 @@ def test_a_rules_file_that_exhausts_the_stack_is_one_short_line(learned, tmp_pat
                      "grow(N, S, A) :- N1 is N + 1, grow(N1, S, A0), atom_concat(A0, x, A).\n")
     result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
                         str(rules))
-    _one_line(result, "deep:activity_batch/2", "Stack limit")
+    one_error_line(result, "deep:activity_batch/2", "Stack limit")
     assert len(result.stderr) < 300  # not the goals on the stack, with the whole input
 
 
@@ -214,19 +193,19 @@ def test_learning_and_labelling_refuse_what_would_be_silently_wrong(learned, tmp
     before = _state(learned)
     demo, kb = str(learned["sandwich"]), learned["kb"]
     out = str(tmp_path / "m.json")
-    _one_line(semrob_cli("activity", "learn", demo, "--out", out, "--store", "", kb=kb),
+    one_error_line(semrob_cli("activity", "learn", demo, "--out", out, "--store", "", kb=kb),
               "--store", "needs a name")
-    _one_line(semrob_cli("activity", "learn", demo, demo + "/", "--out", out, kb=kb),
+    one_error_line(semrob_cli("activity", "learn", demo, demo + "/", "--out", out, kb=kb),
               "given twice")
-    _one_line(semrob_cli("activity", "recognise", demo, "--model", str(tmp_path / "no.json")),
+    one_error_line(semrob_cli("activity", "recognise", demo, "--model", str(tmp_path / "no.json")),
               "no.json", "no such model file")
-    _one_line(semrob_cli("label", demo, "--model", str(learned["model"]), "--hand",
+    one_error_line(semrob_cli("label", demo, "--model", str(learned["model"]), "--hand",
                          "right_hand", "--from", "5", "--to", "4", "--activity", "Pour", kb=kb),
               "must end after it starts")
     # Annotations with their states missing are an error, not a recording without them.
     torn = _copy(learned["sandwich"], tmp_path / "torn")
     (torn / "truth" / "states.csv").unlink()
-    _one_line(semrob_cli("activity", "recognise", str(torn), "--model", str(learned["model"])),
+    one_error_line(semrob_cli("activity", "recognise", str(torn), "--model", str(learned["model"])),
               "torn", "no ground truth")
     assert not (tmp_path / "m.json").exists() and _state(learned) == before
 
@@ -243,21 +222,21 @@ def test_the_demo_never_removes_what_it_did_not_write(tmp_path):
     mine = tmp_path / "mine"
     (mine / "kb").mkdir(parents=True)
     (mine / "kb" / "thesis.txt").write_text("years of work")
-    _one_line(semrob_cli("demo", "--out", str(mine)), "no .semrob-demo")
+    one_error_line(semrob_cli("demo", "--out", str(mine)), "no .semrob-demo")
     # A real knowledge base of the user's, in a folder of the demo's own shape.
     project = tmp_path / "project"
     assert semrob_cli("init", kb=project / "kb").returncode == 0
     before = semrob_cli("export", "-", "--format", "nquads", kb=project / "kb").stdout
-    _one_line(semrob_cli("demo", "--out", str(project)), "no .semrob-demo")
+    one_error_line(semrob_cli("demo", "--out", str(project)), "no .semrob-demo")
     assert semrob_cli("export", "-", "--format", "nquads", kb=project / "kb").stdout == before
     # A folder the demo stamped, where the user has since put something of theirs.
     stamped = tmp_path / "stamped"
     stamped.mkdir()
     (stamped / ".semrob-demo").write_text("")
     (stamped / "notes.txt").write_text("mine")
-    _one_line(semrob_cli("demo", "--out", str(stamped)), "notes.txt")
+    one_error_line(semrob_cli("demo", "--out", str(stamped)), "notes.txt")
     (tmp_path / "afile").write_text("x")
-    _one_line(semrob_cli("demo", "--out", str(tmp_path / "afile")), "is a file")
+    one_error_line(semrob_cli("demo", "--out", str(tmp_path / "afile")), "is a file")
     assert (mine / "kb" / "thesis.txt").read_text() == "years of work"
     assert (stamped / "notes.txt").read_text() == "mine"
 
@@ -268,20 +247,20 @@ def test_two_outputs_naming_one_file_are_refused_before_anything_is_written(lear
     same = str(learned["root"] / "sub" / ".." / learned["model"].name)
     (learned["root"] / "sub").mkdir(exist_ok=True)
     for rules in (model, same):
-        _one_line(semrob_cli("activity", "learn", str(learned["sandwich"]), "--out", model,
+        one_error_line(semrob_cli("activity", "learn", str(learned["sandwich"]), "--out", model,
                              "--rules", rules, "--store", "kitchen", kb=learned["kb"]),
                   "same file")
         assert _state(learned) == before
-    _one_line(semrob_cli("activity", "learn", str(learned["sandwich"]), "--out",
+    one_error_line(semrob_cli("activity", "learn", str(learned["sandwich"]), "--out",
                          str(tmp_path / "nodir" / "m.json")), "m.json", "no such folder")
     assert not (tmp_path / "nodir").exists()
 
 
 def test_usage_and_file_system_errors_are_one_line_too(tmp_path):
-    _one_line(semrob_cli("c45", "train", "x.arff", "-C", "0"), "semrob c45 train", "-C")
-    _one_line(semrob_cli("nosuch"), "nosuch")
+    one_error_line(semrob_cli("c45", "train", "x.arff", "-C", "0"), "semrob c45 train", "-C")
+    one_error_line(semrob_cli("nosuch"), "nosuch")
     (tmp_path / "file").write_text("x")
-    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "file")),
+    one_error_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "file")),
               "file")
 
 
@@ -292,13 +271,13 @@ def test_c45_errors_name_the_file_and_print_no_tree_first(tmp_path):
     empty = tmp_path / "empty.arff"
     empty.write_text("@relation weather\n@attribute a {x,y}\n@attribute c {p,q}\n@data\n")
     result = semrob_cli("c45", "train", str(train), "--test", str(empty))
-    _one_line(result, "empty.arff", "data section is empty")
+    one_error_line(result, "empty.arff", "data section is empty")
     assert result.stdout == ""
-    _one_line(semrob_cli("c45", "train", str(tmp_path)), "is a folder")
+    one_error_line(semrob_cli("c45", "train", str(tmp_path)), "is a folder")
 
 
 # --- perception, datasets, knowledge base, tasks --------------------------------------------
-def test_corrupt_demonstrations_and_feature_files_are_one_line(learned, tmp_path, cy101_dir):
+def test_corrupt_demonstrations_and_feature_files_areone_error_line(learned, tmp_path, cy101_dir):
     from semrob.datasets import cy101
     demo = _copy(learned["sandwich"], tmp_path / "rate")
     manifest = demo / "demonstration.json"
@@ -306,17 +285,17 @@ def test_corrupt_demonstrations_and_feature_files_are_one_line(learned, tmp_path
     doc["sensors"][0]["rate_hz"] = "fast"
     manifest.write_text(json.dumps(doc))
     out = tmp_path / "states.csv"
-    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), "rate_hz must be a number",
+    one_error_line(semrob_cli("perceive", str(demo), "--out", str(out)), "rate_hz must be a number",
               "demonstration.json")
     demo = _copy(learned["sandwich"], tmp_path / "bytes")
     mocap = demo / "mocap.csv"
     mocap.write_bytes(mocap.read_bytes().replace(b",", b",\xe9", 1))
-    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), "mocap.csv", "UTF-8")
+    one_error_line(semrob_cli("perceive", str(demo), "--out", str(out)), "mocap.csv", "UTF-8")
     demo = _copy(learned["sandwich"], tmp_path / "one-frame")
     for sensor in json.loads((demo / "demonstration.json").read_text())["sensors"]:
         table = demo / sensor["file"]
         table.write_text("".join(table.read_text().splitlines(keepends=True)[:2]))
-    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), str(demo), "1 frame")
+    one_error_line(semrob_cli("perceive", str(demo), "--out", str(out)), str(demo), "1 frame")
     root = tmp_path / "cy101"
     (root / cy101.FEATURES_DIR).mkdir(parents=True)
     for name in (cy101.OBJECTS_FILE, cy101.LABELS_FILE, cy101.PROPERTIES_FILE):
@@ -324,7 +303,7 @@ def test_corrupt_demonstrations_and_feature_files_are_one_line(learned, tmp_path
     feature = root / cy101.FEATURES_DIR / "lift_slow_haptics.txt"
     feature.write_bytes((cy101_dir / cy101.FEATURES_DIR / feature.name).read_bytes()
                         + b"\xff\xfe\x00garbage\n")
-    _one_line(semrob_cli("behaviour", "recognise", str(root), "--behaviour", "lift_slow",
+    one_error_line(semrob_cli("behaviour", "recognise", str(root), "--behaviour", "lift_slow",
                          "--modality", "haptics"), "lift_slow_haptics.txt", "UTF-8")
     assert not out.exists()
 
@@ -336,7 +315,7 @@ def test_corrupt_demonstrations_and_feature_files_are_one_line(learned, tmp_path
 ])
 def test_detector_settings_out_of_range_are_refused(learned, tmp_path, setting, words):
     out = tmp_path / "states.csv"
-    _one_line(semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out), "--set",
+    one_error_line(semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out), "--set",
                          setting), words)
     assert not out.exists()
 
@@ -344,40 +323,40 @@ def test_detector_settings_out_of_range_are_refused(learned, tmp_path, setting, 
 def test_perceive_and_generate_fail_before_they_overwrite(learned, tmp_path):
     out = tmp_path / "states.csv"
     assert semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out)).returncode == 0
-    before = _fingerprint(out)
-    _one_line(semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out), "--figure",
+    before = fingerprint(out)
+    one_error_line(semrob_cli("perceive", str(learned["sandwich"]), "--out", str(out), "--figure",
                          str(tmp_path / "no" / "f.png")), "f.png")
-    assert _fingerprint(out) == before and not list(tmp_path.glob("*.part"))
+    assert fingerprint(out) == before and not list(tmp_path.glob("*.part"))
     folder = tmp_path / "sets"
     assert semrob_cli("datasets", "generate", "sandwich", "--out", str(folder), "--seed", "2",
                       "--variation", "s1-normal").returncode == 0
-    kept = _fingerprint(folder / "s1-normal" / "mocap.csv")
+    kept = fingerprint(folder / "s1-normal" / "mocap.csv")
     (folder / "s1-fast").write_text("x")
-    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(folder)), "s1-fast")
-    assert _fingerprint(folder / "s1-normal" / "mocap.csv") == kept
+    one_error_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(folder)), "s1-fast")
+    assert fingerprint(folder / "s1-normal" / "mocap.csv") == kept
     assert sorted(p.name for p in folder.iterdir()) == ["s1-fast", "s1-normal"]
-    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "n"),
+    one_error_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(tmp_path / "n"),
                          "--seed", "-5"), "--seed")
     # Variations share names across scenarios: a pancake set must not land on a sandwich one,
     # nor any set on a folder of someone else's files.
-    _one_line(semrob_cli("datasets", "generate", "pancake", "--out", str(folder), "--variation",
+    one_error_line(semrob_cli("datasets", "generate", "pancake", "--out", str(folder), "--variation",
                          "s1-normal"), "s1-normal", "holds a sandwich demonstration")
-    assert _fingerprint(folder / "s1-normal" / "mocap.csv") == kept
+    assert fingerprint(folder / "s1-normal" / "mocap.csv") == kept
     mine = tmp_path / "mine" / "s1-normal"
     mine.mkdir(parents=True)
     (mine / "notes.txt").write_text("mine")
-    _one_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(mine.parent)),
+    one_error_line(semrob_cli("datasets", "generate", "sandwich", "--out", str(mine.parent)),
               "not a demonstration")
     assert sorted(p.name for p in mine.parent.iterdir()) == ["s1-normal"]
     # eval checks every folder it would write before it writes one, and its figures folder.
     evaluation = tmp_path / "eval"
     (evaluation / "packing" / "s1-normal").mkdir(parents=True)
     (evaluation / "packing" / "s1-normal" / "demonstration.json").write_text('{"mine": 1}')
-    _one_line(semrob_cli("eval", "--out", str(evaluation), "--figures", str(tmp_path / "f")),
+    one_error_line(semrob_cli("eval", "--out", str(evaluation), "--figures", str(tmp_path / "f")),
               "packing", "not a demonstration")
     assert sorted(p.name for p in evaluation.iterdir()) == ["packing"]
     (tmp_path / "figures.png").write_text("x")
-    _one_line(semrob_cli("eval", "--figures", str(tmp_path / "figures.png")), "figures.png",
+    one_error_line(semrob_cli("eval", "--figures", str(tmp_path / "figures.png")), "figures.png",
               "not a folder")
 
 
@@ -385,12 +364,12 @@ def test_export_and_query_refuse_what_they_cannot_give(learned, tmp_path):
     kb = learned["kb"]
     out = tmp_path / "out.ttl"
     out.write_text("keep")
-    _one_line(semrob_cli("export", str(out), "--graph", "graph:nonexistent", kb=kb),
+    one_error_line(semrob_cli("export", str(out), "--graph", "graph:nonexistent", kb=kb),
               "no such graph")
     assert out.read_text() == "keep"
-    _one_line(semrob_cli("query", "SELECT * { ?s ?p ?o } LIMIT 2", "--format", "turtle", kb=kb),
+    one_error_line(semrob_cli("query", "SELECT * { ?s ?p ?o } LIMIT 2", "--format", "turtle", kb=kb),
               "results, not turtle")
-    _one_line(semrob_cli("query", "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 1",
+    one_error_line(semrob_cli("query", "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 1",
                          "--format", "json", kb=kb), "is RDF, not json")
     copy = tmp_path / "kb"
     shutil.copytree(kb, copy)  # the module's knowledge base stays as the other tests expect
@@ -409,27 +388,27 @@ def test_task_commands_refuse_what_is_not_an_activity_or_a_step(learned, tmp_pat
     kb = tmp_path / "kb"
     shutil.copytree(learned["kb"], kb)
     assert semrob_cli("task", "start", "R", kb=kb).returncode == 0
-    _one_line(semrob_cli("task", "add", "semrob:Knife", kb=kb), "not a kind of semrob:Action")
+    one_error_line(semrob_cli("task", "add", "semrob:Knife", kb=kb), "not a kind of semrob:Action")
     assert semrob_cli("task", "add", "Reach", "something=semrob:Something", kb=kb).returncode == 0
-    _one_line(semrob_cli("task", "edit", "--relabel", "0=Knife", kb=kb), "semrob:Action")
-    _one_line(semrob_cli("task", "list", "--recent", "0", kb=kb), "--recent")
+    one_error_line(semrob_cli("task", "edit", "--relabel", "0=Knife", kb=kb), "semrob:Action")
+    one_error_line(semrob_cli("task", "list", "--recent", "0", kb=kb), "--recent")
     assert semrob_cli("task", "stop", kb=kb).returncode == 0
-    _one_line(semrob_cli("task", "run", "R", "--fail", "9", "--bind",
+    one_error_line(semrob_cli("task", "run", "R", "--fail", "9", "--bind",
                          "something=semrob:Orange", kb=kb), "no step 9")
     assert semrob_cli("task", "start", "Late", kb=kb).returncode == 0
-    _one_line(semrob_cli("task", "rename", "R", "Late", kb=kb), "being recorded")
+    one_error_line(semrob_cli("task", "rename", "R", "Late", kb=kb), "being recorded")
     (kb / "task-draft.json").write_text("{bad")
-    _one_line(semrob_cli("task", "add", "Reach", kb=kb), "unreadable", "--discard")
+    one_error_line(semrob_cli("task", "add", "Reach", kb=kb), "unreadable", "--discard")
     discarded = semrob_cli("task", "stop", "--discard", kb=kb)
     assert discarded.returncode == 0 and not (kb / "task-draft.json").exists()
 
 
 def test_marks_and_files_that_cannot_be_are_named(learned, tmp_path):
-    _one_line(semrob_cli("perceive", str(tmp_path / "nowhere.avi"), "--out",
+    one_error_line(semrob_cli("perceive", str(tmp_path / "nowhere.avi"), "--out",
                          str(tmp_path / "s.csv")), "nowhere.avi", "no such video")
     kb = tmp_path / "kb"
     shutil.copytree(learned["kb"], kb)
-    _one_line(semrob_cli("task", "record", "X", "--from", str(learned["sandwich"]), "--model",
+    one_error_line(semrob_cli("task", "record", "X", "--from", str(learned["sandwich"]), "--model",
                          str(learned["model"]), "--start", "5", "--end", "2", kb=kb),
               "must come before the end mark")
     loaded = semrob_cli("load", str(_turtle(tmp_path)), kb=kb)

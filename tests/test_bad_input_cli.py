@@ -15,21 +15,7 @@ import pytest
 
 from semrob.datasets import standin
 
-from conftest import semrob_cli
-
-
-def _one_line(result, *words: str) -> str:
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 1 and len(lines) == 1, (result.returncode, result.stderr)
-    assert "Traceback" not in result.stderr and lines[0].startswith("semrob: error: ")
-    for word in words:
-        assert word in lines[0], (word, lines[0])
-    return lines[0]
-
-
-def _fingerprint(*paths: Path) -> list[str]:
-    return [hashlib.sha1(p.read_bytes()).hexdigest() if p.is_file() else
-            "folder" if p.is_dir() else "absent" for p in paths]
+from conftest import fingerprint, learned_kb, one_error_line, semrob_cli
 
 
 def _files(root: Path) -> dict[str, str]:
@@ -44,17 +30,10 @@ def _files(root: Path) -> dict[str, str]:
 def learned(tmp_path_factory):
     """A knowledge base, two sandwich demonstrations and a pancake one, a model and rules."""
     root = tmp_path_factory.mktemp("badcli")
-    kb = root / "kb"
-    assert semrob_cli("init", kb=kb).returncode == 0
     train = standin.generate("sandwich", root / "train", seed=3)
     test = standin.generate("sandwich", root / "test", seed=5)
     pancake = standin.generate("pancake", root / "pancake", seed=4)
-    model, rules = root / "model.json", root / "rules.pl"
-    done = semrob_cli("activity", "learn", str(train), "--out", str(model), "--rules",
-                      str(rules), kb=kb)
-    assert done.returncode == 0, done.stderr
-    return {"root": root, "kb": kb, "train": train, "test": test, "pancake": pancake,
-            "model": model, "rules": rules}
+    return {**learned_kb(root, train), "train": train, "test": test, "pancake": pancake}
 
 
 def _kb_copy(learned, to: Path) -> Path:
@@ -83,19 +62,19 @@ def test_a_corrupt_store_is_one_line_and_left_as_it_is(learned, tmp_path, damage
     for command in (["query", "ASK { ?s ?p ?o }"], ["activity", "recognise",
                                                    str(learned["test"]), "--model",
                                                    str(learned["model"])]):
-        _one_line(semrob_cli(*command, kb=kb), str(store), "triple store is")
+        one_error_line(semrob_cli(*command, kb=kb), str(store), "triple store is")
         assert _files(kb) == before  # not repaired, not replaced by a new database
 
 
-def test_a_marker_that_is_not_a_json_object_is_one_line(learned, tmp_path):
+def test_a_marker_that_is_not_a_json_object_isone_error_line(learned, tmp_path):
     kb = _kb_copy(learned, tmp_path / "kb")
     marker = kb / "semrob-kb.json"
     for text in ("[1]\n", '"semrob-kb"\n', "null\n"):
         marker.write_text(text)
         before = _files(kb)
-        _one_line(semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), str(marker), "JSON object")
+        one_error_line(semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), str(marker), "JSON object")
         assert _files(kb) == before
-    _one_line(_recognise(learned, kb), str(marker), "JSON object")
+    one_error_line(_recognise(learned, kb), str(marker), "JSON object")
     assert _files(kb) == before
 
 
@@ -105,7 +84,7 @@ def test_an_empty_store_folder_is_refused_like_a_missing_one(learned, tmp_path):
     (kb / "store").mkdir()
     before = _files(kb)
     for result in (semrob_cli("query", "ASK { ?s ?p ?o }", kb=kb), _recognise(learned, kb)):
-        _one_line(result, str(kb), "store/", "missing or empty")
+        one_error_line(result, str(kb), "store/", "missing or empty")
         assert _files(kb) == before and not any((kb / "store").iterdir())
 
 
@@ -121,7 +100,7 @@ def test_a_figure_format_matplotlib_cannot_write_is_refused_before_any_work(
                     ["perceive", str(learned["test"]), "--out", str(states), "--figure",
                      str(figure)]):
         result = semrob_cli(*command)
-        _one_line(result, str(figure), says, ".png")
+        one_error_line(result, str(figure), says, ".png")
         assert result.stdout == ""  # refused before recognising, not after
     assert sorted(p.name for p in tmp_path.iterdir()) == ["states.csv"]
     assert states.read_text() == "keep"
@@ -131,11 +110,11 @@ def test_perceive_refuses_states_and_figure_in_one_file(learned, tmp_path):
     same = tmp_path / "same.png"
     (tmp_path / "sub").mkdir()
     for figure in (same, tmp_path / "sub" / ".." / "same.png"):
-        _one_line(semrob_cli("perceive", str(learned["test"]), "--out", str(same), "--figure",
+        one_error_line(semrob_cli("perceive", str(learned["test"]), "--out", str(same), "--figure",
                              str(figure)), "same.png", "same file")
         assert not same.exists()
     same.write_bytes(b"old")
-    _one_line(semrob_cli("perceive", str(learned["test"]), "--out", str(same), "--figure",
+    one_error_line(semrob_cli("perceive", str(learned["test"]), "--out", str(same), "--figure",
                          str(same)), "same file")
     assert same.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == [
         "same.png", "sub"]
@@ -147,7 +126,7 @@ def test_eval_leaves_every_old_figure_when_one_cannot_be_written(tmp_path):
     (figures / "confusion.png").write_bytes(b"old confusion")
     (figures / "timeline.png").mkdir()  # cannot become a file
     result = semrob_cli("eval", "--figures", str(figures), "--out", str(tmp_path / "sets"))
-    _one_line(result, str(figures / "timeline.png"), "directory")
+    one_error_line(result, str(figures / "timeline.png"), "directory")
     assert (figures / "confusion.png").read_bytes() == b"old confusion"
     assert not (tmp_path / "sets").exists()  # refused before generating and evaluating
     assert sorted(p.name for p in figures.iterdir()) == ["confusion.png", "timeline.png"]
@@ -172,12 +151,12 @@ def _model_copy(learned, to: Path, **changes) -> Path:
                                                ("nan", "5", "--from")])
 def test_label_refuses_times_that_are_not_finite(learned, tmp_path, start, end, where):
     model = _model_copy(learned, tmp_path / "model.json")
-    before = _fingerprint(model)
+    before = fingerprint(model)
     options = _pour(learned)
     options[options.index("--from") + 1], options[options.index("--to") + 1] = start, end
-    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
+    one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
                          kb=learned["kb"]), f"error: {where}: ", "is not a time")
-    assert _fingerprint(model) == before
+    assert fingerprint(model) == before
 
 
 def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path):
@@ -189,10 +168,10 @@ def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path
     model = _model_copy(learned, tmp_path / "model.json", labels=[elsewhere])
     rules = tmp_path / "rules.pl"
     rules.write_text("old rules")
-    before = _fingerprint(model, rules)
-    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
+    before = fingerprint(model, rules)
+    one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
                          "--rules", str(rules), kb=learned["kb"]), str(model), "not finite")
-    assert _fingerprint(model, rules) == before and not list(tmp_path.glob("*.part"))
+    assert fingerprint(model, rules) == before and not list(tmp_path.glob("*.part"))
 
 
 # --- names: every error line says where the name came from ----------------------------------
@@ -200,15 +179,15 @@ def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path
                                          ("zz:Pour", "unknown prefix 'zz'")])
 def test_a_malformed_level_or_activity_names_its_option(learned, tmp_path, value, says):
     out = tmp_path / "m.json"
-    _one_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
+    one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
                          "--level", value, kb=learned["kb"]), "error: --level: ", says)
     model = _model_copy(learned, tmp_path / "model.json")
-    before = _fingerprint(model)
+    before = fingerprint(model)
     options = _pour(learned)
     options[options.index("--activity") + 1] = value
-    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
+    one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
                          kb=learned["kb"]), "error: --activity: ", says)
-    assert _fingerprint(model) == before and not out.exists()
+    assert fingerprint(model) == before and not out.exists()
 
 
 def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_object(
@@ -223,7 +202,7 @@ def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_obje
     for command in (["activity", "learn", str(demo), "--out", str(out)],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"])],
                     ["perceive", str(demo), "--out", str(out)]):
-        _one_line(semrob_cli(*command, kb=learned["kb"]), str(manifest), f"object {name}",
+        one_error_line(semrob_cli(*command, kb=learned["kb"]), str(manifest), f"object {name}",
                   "unknown prefix 'nope'")
     assert not out.exists()
 
@@ -242,28 +221,28 @@ def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
         rule["conditions"]["in_hand"] = [value]
         value = rules
     model = _model_copy(learned, tmp_path / "model.json", **{field: value})
-    before = _fingerprint(model)
+    before = fingerprint(model)
     # recognise never used the settings; label relearned with them, blaming the demonstration
     command = (["label", str(learned["pancake"]), "--model", str(model), *_pour(learned)]
                if field in ("confidence", "min_leaf") else
                ["activity", "recognise", str(learned["test"]), "--model", str(model)])
-    _one_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ", says)
-    assert _fingerprint(model) == before
+    one_error_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ", says)
+    assert fingerprint(model) == before
 
 
 def test_a_store_name_that_cannot_name_a_graph_names_store(learned, tmp_path):
     out = tmp_path / "m.json"
     before = semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
     for name in ("a b", "a/b", "x#y"):
-        _one_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
+        one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
                              "--store", name, kb=learned["kb"]), "error: --store: ",
                   "cannot name")
     model = _model_copy(learned, tmp_path / "model.json")
-    kept = _fingerprint(model)
-    _one_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model),
+    kept = fingerprint(model)
+    one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model),
                          *_pour(learned), "--store", "a b", kb=learned["kb"]),
               "error: --store: ")
-    assert not out.exists() and _fingerprint(model) == kept
+    assert not out.exists() and fingerprint(model) == kept
     assert semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout == before
 
 
@@ -275,7 +254,7 @@ def test_a_rules_file_answering_what_is_not_its_answers_is_named(learned, tmp_pa
                                                                  says):
     rules = tmp_path / "odd.pl"
     rules.write_text(f":- module(odd, [activity_batch/2]).\nactivity_batch(_, {answer}).\n")
-    _one_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
+    one_error_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
                          kb=learned["kb"]), f"error: {rules}: odd:activity_batch/2: ", says)
 
 
@@ -288,7 +267,7 @@ def test_an_output_that_cannot_be_written_is_named_as_given_not_as_its_part_file
                          (["perceive", str(learned["test"]), "--out"], "states.csv"),
                          (["activity", "recognise", str(learned["test"]), "--model",
                            str(learned["model"]), "--figure"], "f.png")):
-        line = _one_line(semrob_cli(*command, str(unwritable / out), kb=learned["kb"]),
+        line = one_error_line(semrob_cli(*command, str(unwritable / out), kb=learned["kb"]),
                          f"error: {unwritable / out}: ")
         assert ".part" not in line
 
@@ -304,9 +283,9 @@ def test_a_missing_input_is_said_before_the_knowledge_base_is_looked_at(learned,
                     ["label", str(missing), "--model", model, *_pour(learned)],
                     ["perceive", str(missing), "--out", out],
                     ["task", "record", "T", "--from", str(missing), "--model", model]):
-        _one_line(semrob_cli(*command, kb=not_a_kb), f"error: {missing}: ",
+        one_error_line(semrob_cli(*command, kb=not_a_kb), f"error: {missing}: ",
                   "no such demonstration folder")
     rules = tmp_path / "nowhere.pl"
-    _one_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
+    one_error_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
                          kb=not_a_kb), f"error: {rules}: ", "no such rules file")
     assert not_a_kb.read_text() == "mine" and not (tmp_path / "out.json").exists()

@@ -8,7 +8,6 @@ and rules files and on the knowledge base's N-Quads.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import shutil
 from collections.abc import Callable
@@ -18,34 +17,19 @@ import pytest
 
 from semrob.datasets import standin
 
-from conftest import semrob_cli
-
-
-def _one_line(result, *words: str) -> None:
-    lines = result.stderr.strip().splitlines()
-    assert result.returncode == 1 and len(lines) == 1, result.stderr
-    assert lines[0].startswith("semrob: error: ") and "Traceback" not in result.stderr
-    for word in words:
-        assert word in lines[0], (word, lines[0])
+from conftest import fingerprint, learned_kb, one_error_line, semrob_cli
 
 
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory) -> dict[str, Path]:
     """A knowledge base with a model stored, its model and rules files, one demonstration."""
     root = tmp_path_factory.mktemp("demos")
-    kb = root / "kb"
-    assert semrob_cli("init", kb=kb).returncode == 0
     demo = standin.generate("sandwich", root / "sandwich", seed=3)
-    model, rules = root / "model.json", root / "rules.pl"
-    done = semrob_cli("activity", "learn", str(demo), "--out", str(model), "--rules",
-                      str(rules), "--store", "kitchen", kb=kb)
-    assert done.returncode == 0, done.stderr
-    return {"root": root, "kb": kb, "demo": demo, "model": model, "rules": rules}
+    return {**learned_kb(root, demo), "demo": demo}
 
 
 def _state(learned: dict[str, Path]) -> tuple:
-    files = [hashlib.sha1(learned[k].read_bytes()).hexdigest() for k in ("model", "rules")]
-    return files, semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
+    return fingerprint(learned["model"], learned["rules"]), semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
 
 
 def _broken(learned: dict[str, Path], tmp_path: Path, edit: Callable[[Path], None]) -> Path:
@@ -68,14 +52,14 @@ def _manifest(change: Callable[[dict], None]) -> Callable[[Path], None]:
 def _learning_refuses(learned: dict[str, Path], demo: Path, *words: str) -> None:
     """``activity learn`` storing into the knowledge base fails, changing nothing."""
     before = _state(learned)
-    _one_line(semrob_cli("activity", "learn", str(demo), "--out", str(learned["model"]),
+    one_error_line(semrob_cli("activity", "learn", str(demo), "--out", str(learned["model"]),
                          "--rules", str(learned["rules"]), "--store", "kitchen",
                          kb=learned["kb"]), *words)
     assert _state(learned) == before
 
 
 def _validate_refuses(demo: Path, *words: str) -> None:
-    _one_line(semrob_cli("datasets", "validate", str(demo.parent)), *words)
+    one_error_line(semrob_cli("datasets", "validate", str(demo.parent)), *words)
 
 
 # --- the manifest ----------------------------------------------------------------------------
@@ -145,7 +129,7 @@ def test_a_sensor_rate_out_of_range_is_refused_by_name(learned, tmp_path, rate):
     demo = _broken(learned, tmp_path, _manifest(lambda m: m["sensors"][0].update(
         rate_hz=rate)))
     out = tmp_path / "states.csv"
-    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)),
+    one_error_line(semrob_cli("perceive", str(demo), "--out", str(out)),
               "demonstration.json key sensors[0]", "rate_hz must be above 0 and at most")
     assert not out.exists()
 
@@ -163,7 +147,7 @@ def _cut_last_field(name: str, line: int) -> Callable[[Path], None]:
 def test_a_short_row_of_activities_is_refused_naming_its_line(learned, tmp_path):
     demo = _broken(learned, tmp_path, _cut_last_field("activities.csv", 3))
     _learning_refuses(learned, demo, "activities.csv:3", "3 values for 4 columns")
-    _one_line(semrob_cli("activity", "recognise", str(demo), "--model", str(learned["model"])),
+    one_error_line(semrob_cli("activity", "recognise", str(demo), "--model", str(learned["model"])),
               "activities.csv:3", "3 values for 4 columns")
     _validate_refuses(demo, "activities.csv:3", "3 values for 4 columns")
 
@@ -214,11 +198,11 @@ def _set_cell(file: str, line: int, column: str, text: str) -> Callable[[Path], 
     (_manifest(lambda m: m["sensors"][0].update(clock_offset_s=1e300)),
      ("key sensors[0]", "clock_offset_s", "seconds")),
 ], ids=["1e308", "beyond-a-million", "underscore", "nan", "inf", "time", "offset"])
-def test_numbers_no_position_or_clock_can_be_are_refused_with_one_line(
+def test_numbers_no_position_or_clock_can_be_are_refused_withone_error_line(
         learned, tmp_path, edit, words):
     demo = _broken(learned, tmp_path, edit)
     out = tmp_path / "states.csv"
-    _one_line(semrob_cli("perceive", str(demo), "--out", str(out)), *words)
+    one_error_line(semrob_cli("perceive", str(demo), "--out", str(out)), *words)
     assert not out.exists()
 
 
@@ -251,7 +235,7 @@ def test_an_axis_column_with_no_values_is_refused_by_name(learned, tmp_path):
     words = ("mocap.csv", "column left_hand_x has no values")
     for command in (["perceive", str(demo), "--out", str(tmp_path / "states.csv")],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"])]):
-        _one_line(semrob_cli(*command), *words)
+        one_error_line(semrob_cli(*command), *words)
     _learning_refuses(learned, demo, *words)
     _validate_refuses(demo, *words)
     demo = _broken(learned, tmp_path / "inf", _set_column("bread_1_y", lambda r, n: True, "inf"))
@@ -265,7 +249,7 @@ def test_axes_known_only_on_different_rows_give_no_sample_and_are_refused(learne
         for axis in ("y", "z"):
             _set_column(f"right_hand_{axis}", lambda r, n: r < n // 2)(demo)
     demo = _broken(learned, tmp_path, split)
-    _one_line(semrob_cli("perceive", str(demo), "--out", str(tmp_path / "states.csv")),
+    one_error_line(semrob_cli("perceive", str(demo), "--out", str(tmp_path / "states.csv")),
               "mocap.csv", "channel right_hand has no sample with all its values")
 
 
@@ -278,4 +262,4 @@ def test_a_timeline_of_more_frames_than_a_recording_has_is_refused(learned, tmp_
     demo = _broken(learned, tmp_path, late_last_row)
     for command in (["perceive", str(demo), "--out", str(tmp_path / "states.csv")],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"])]):
-        _one_line(semrob_cli(*command), str(demo), "span 1e+09 s", "more than 10,000,000")
+        one_error_line(semrob_cli(*command), str(demo), "span 1e+09 s", "more than 10,000,000")

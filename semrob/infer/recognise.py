@@ -57,7 +57,7 @@ MOTION_CODES = {"not_move": 0, "move": 1, "tool_use": 2}
 # nothing is generalised for it, and it is ``unknown`` on every path (the Prolog rules fit no
 # clause to it either). Any other name is refused.
 UNTRACKED = "unknown"
-UNTRACKED_CODE = -1
+UNTRACKED_CODE = 3  # a fourth row of the basic step's table, where no rule fits
 NONE_ID = -2  # "none" among taxonomy ids; -1 is a class the taxonomy does not know
 
 
@@ -216,6 +216,8 @@ class CompiledRecogniser:
                 ok = ok & motion_ok[:, None, None, :]
             first = (np.where(ok.any(axis=-1), ok.argmax(axis=-1), -1) if n_rules
                      else np.full(ok.shape[:-1], -1))  # no rules: nothing fits
+            if step == "basic":  # the untracked motion's row: no rule fits it
+                first = np.concatenate([first, np.full((1, *first.shape[1:]), -1)])
             self._first_rule[step] = first.reshape(-1).astype(np.int64)
 
     def encode(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str]
@@ -226,10 +228,10 @@ class CompiledRecogniser:
             self._compile()  # the knowledge base's classes changed since
         # map() with a default calls dict.get in C: a third of the time of a generator.
         motion = motion if isinstance(motion, (list, tuple, np.ndarray)) else list(motion)
-        codes = np.fromiter(map(_ENCODED_MOTIONS.get, motion, repeat(-2)), dtype=np.int64,
+        codes = np.fromiter(map(_ENCODED_MOTIONS.get, motion, repeat(-1)), dtype=np.int64,
                             count=len(motion))
-        if (codes < UNTRACKED_CODE).any():
-            bad = motion[int(np.flatnonzero(codes < UNTRACKED_CODE)[0])]
+        if (codes < 0).any():
+            bad = motion[int(np.flatnonzero(codes < 0)[0])]
             raise ValidationError(f"unknown motion {bad!r}", where="states")
         get = self._ids.get
 
@@ -251,15 +253,11 @@ class CompiledRecogniser:
         n = len(motion)
         objects = (self._signature_of["acted_on"][np.asarray(acted_on) + 2]
                    * self._n_held + self._signature_of["in_hand"][np.asarray(in_hand) + 2])
-        motion = np.asarray(motion)
-        tracked = motion != UNTRACKED_CODE
         granular = self._first_rule["granular"][objects]
         basic_table = self._first_rule["basic"]
-        basic = np.where(tracked, basic_table[np.where(tracked, motion, 0)
-                                              * (len(basic_table) // 3) + objects], -1)
+        basic = basic_table[np.asarray(motion) * (len(basic_table) // 4) + objects]
         generalised = np.zeros(n, dtype=bool)
-        self._fall_back("basic", basic, generalised, (basic < 0) & tracked, motion, acted_on,
-                        in_hand)
+        self._fall_back("basic", basic, generalised, basic < 0, motion, acted_on, in_hand)
         conclusions = np.array([r.activity for r in self.rules] + [UNKNOWN], dtype=object)
         activity = conclusions[basic]  # -1 picks UNKNOWN
         self._fall_back("granular", granular, generalised, (activity == GRANULAR) & (granular < 0),
@@ -275,6 +273,8 @@ class CompiledRecogniser:
         if not self._may_fall_back[step]:
             return
         rows = np.flatnonzero(open_)
+        if step == "basic":  # an untracked frame is nothing to generalise
+            rows = rows[np.asarray(motion)[rows] != UNTRACKED_CODE]
         if not len(rows):
             return
         # One integer per state (ids shifted by 2: NONE_ID and unknown become 0 and 1), so

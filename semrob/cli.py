@@ -20,7 +20,7 @@ from semrob.cli_behaviour import behaviour
 from semrob.cli_learn import c45
 from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly, _kb_path,
-                               _open, _progress_bar, _stderr_console)
+                               _open, _progress_bar, _stderr_console, check_name)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -237,6 +237,7 @@ def _read_pairs(path: Path) -> list[tuple[str, str]]:
 @_fail_cleanly
 def classes(ctx: click.Context, under: str, full_iri: bool) -> None:
     """List every class below a class (its subclasses at any depth)."""
+    check_name(under, "--under")
     with _open(ctx) as kb:
         for iri in kb.descendants(under):
             click.echo(iri if full_iri else vocab.compact(iri))

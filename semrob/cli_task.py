@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from semrob import vocab
-from semrob.cli_common import _fail_cleanly, _kb_path, _open, write_outputs
+from semrob.cli_common import _fail_cleanly, _kb_path, _open, check_name, write_outputs
 from semrob.errors import TaskError, ValidationError
 
 DRAFT_FILE = "task-draft.json"
@@ -255,6 +255,8 @@ def _echo_task(task_) -> None:
 def list_(ctx, involving, recent) -> None:
     """The saved tasks, one per line: name, version, steps, when saved."""
     from semrob.tasks.store import TaskStore
+    if involving is not None:
+        check_name(involving, "--involving")
     with _open(ctx) as kb:
         store = TaskStore(kb)
         rows = store.recent(recent) if recent else store.list()

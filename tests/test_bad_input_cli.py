@@ -188,6 +188,10 @@ def test_a_malformed_level_or_activity_names_its_option(learned, tmp_path, value
     one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *options,
                          kb=learned["kb"]), "error: --activity: ", says)
     assert fingerprint(model) == before and not out.exists()
+    one_error_line(semrob_cli("classes", "--under", value, kb=learned["kb"]),
+                   "error: --under: ", says)
+    one_error_line(semrob_cli("task", "list", "--involving", value, kb=learned["kb"]),
+                   "error: --involving: ", says)
 
 
 def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_object(
@@ -212,6 +216,9 @@ def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_obje
     ("min_leaf", -3, "field 'min_leaf'"), ("min_leaf", 2.5, "field 'min_leaf'"),
     ("level", "semrob:Something", "field 'level'"),
     ("rules", "not an iri", "in_hand value 'not an iri'"),
+    ("support", float("inf"), "rule 0: support and errors must be finite"),
+    ("labels", (5.0, 4.0), "field 'labels', entry 0"),
+    ("labels", (float("-inf"), 4.0), "field 'labels', entry 0"),
 ])
 def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
         learned, tmp_path, field, value, says):
@@ -220,6 +227,13 @@ def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
         rule = next(r for r in rules if "in_hand" in r["conditions"])
         rule["conditions"]["in_hand"] = [value]
         value = rules
+    if field == "support":  # Python's json reads Infinity, as a hand-edited file may hold
+        field, value = "rules", json.loads(learned["model"].read_text())["rules"]
+        value[0]["support"] = float("inf")
+    if field == "labels":
+        start, end = value
+        value = [{"source": str(learned["pancake"]), "hand": "right_hand", "start": start,
+                  "end": end, "activity": "Pour", "rows": []}]
     model = _model_copy(learned, tmp_path / "model.json", **{field: value})
     before = fingerprint(model)
     # recognise never used the settings; label relearned with them, blaming the demonstration

@@ -399,12 +399,20 @@ def _check_fields(doc: dict, model: ActivityRecogniser, path: Path) -> None:
         raise ValidationError(f"field 'level' must be a class IRI, not {model.level!r}",
                               where=str(path))
     for number, rule in enumerate(model.rules_):
+        if not all(math.isfinite(v) and v >= 0 for v in (rule.support, rule.errors)):
+            raise ValidationError(f"rule {number}: support and errors must be finite weights, "
+                                  f"not {rule.support!r} and {rule.errors!r}", where=str(path))
         for attribute in ("acted_on", "in_hand"):
             bad = next((v for v in rule.conditions.get(attribute, ())
                         if v != NONE and not _class_iri(v)), None)
             if bad is not None:
                 raise ValidationError(f"rule {number}: {attribute} value {bad!r} is neither a "
                                       f"class IRI nor {NONE!r}", where=str(path))
+    for number, label in enumerate(model.labels_):
+        times = [label.start, label.end] + [row[0] for row in label.rows]
+        if not all(math.isfinite(t) for t in times) or not label.start < label.end:
+            raise ValidationError(f"field 'labels', entry {number}: its times must be finite, "
+                                  "and it must end after it starts", where=str(path))
     rows = [("training", n, row[1:3]) for n, row in enumerate(model.training_)] + [
         ("labels", n, row[2:4]) for n, label in enumerate(model.labels_) for row in label.rows]
     for field_name, number, classes in rows:

@@ -626,6 +626,32 @@ def test_a_class_below_another_the_rules_test_goes_by_its_own_branch_on_both_pat
             == compiled.recognise(*states).activity).all()
 
 
+def test_spreading_on_a_slice_is_told_from_cutting_the_loaf_once_it_is_labelled(kb, model,
+                                                                              tmp_path):
+    # By state the two are one (a knife at work on bread); the slice's class tells them apart.
+    presliced = standin.generate("sandwich", tmp_path / "presliced", seed=2,
+                                 variation=standin.Variation(standin.SUBJECTS[0],
+                                                             style="presliced"))
+    common = standin.generate("sandwich", tmp_path / "common", seed=4)
+    spread = next(s for s in read_truth(presliced).activities["annotator1"]
+                  if s[3] == "Spread")
+    before = wa.recognise(kb, model, presliced)
+    hand = spread[0]
+    during = (before.times[hand] >= spread[1]) & (before.times[hand] < spread[2])
+    # Unlabelled, a slice is bread to the Cut rule (BreadSlice ⊑ Bread): it is cut.
+    assert np.mean(before.activities[hand][during] == "Cut") > 0.8
+    taught = wa.label(kb, model, presliced, hand=hand, start=spread[1], end=spread[2],
+                      activity="Spread")
+    granular = {r.activity: r.conditions for r in taught.rules_ if r.step == "granular"}
+    assert granular["Spread"]["acted_on"] == (S + "BreadSlice",)
+    assert S + "Bread" in granular["Cut"]["acted_on"]
+    after = wa.recognise(kb, taught, presliced)
+    assert np.mean(after.activities[hand][during] == "Spread") > 0.8
+    # The loaf is still cut, and the common recording scores as it did.
+    assert wa.recognise(kb, taught, common).accuracy == wa.recognise(kb, model, common).accuracy
+    assert after.overall_accuracy > before.overall_accuracy
+
+
 def test_cli_eval_runs_every_published_protocol(tmp_path):
     from conftest import semrob_cli
     result = semrob_cli("eval", "--format", "json", "--out", str(tmp_path / "sets"),

@@ -94,6 +94,9 @@ def _sandwich(style: str) -> Scene:
     right = [Phase("idle", 1.0), Phase("reach", 1.2, "knife_1"), Phase("take", 0.6, "knife_1"),
              Phase("carry", 1.2, "bread_1", to=(0.04, 0.05, 0.06))]
     if style == "presliced":
+        # Spreading acts on a slice, cutting on the loaf: by state alone (a knife at work on
+        # bread) the two are one, and the slice's class is what tells them apart.
+        objects["bread_1"] = ("semrob:BreadSlice", objects["bread_1"][1])
         objects["jam_1"] = ("semrob:Jam", (0.2, 0.3, 0.03))
         right += [Phase("tool", 3.0, "bread_1", label="Spread", stroke="saw")]
     elif style == "rolling":

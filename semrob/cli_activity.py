@@ -155,8 +155,9 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         return
     for hand, acc in result.accuracy.items():
         click.echo(f"{hand}_accuracy={100 * acc:.2f}")
-    overall = sum(result.accuracy.values()) / len(result.accuracy)
-    click.echo(f"accuracy={100 * overall:.2f}")
+    # Pooled over every scored frame, as the JSON form, eval and the demo have it: hands
+    # with frames the tracker lost have fewer.
+    click.echo(f"accuracy={100 * result.overall_accuracy:.2f}")
 
 
 def _recognition_json(demo: Path, result, table, why, *, path: str) -> dict:

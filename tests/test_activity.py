@@ -528,21 +528,43 @@ def test_what_the_labels_teach_does_not_depend_on_their_order_or_repetition(kb, 
         assert (CompiledRecogniser(m, kb.taxonomy).recognise(*states).activity == answers).all()
 
 
-def test_explanations_name_the_recordings_frames_across_a_tracking_dropout(kb, tools_model,
-                                                                           tmp_path):
+def _untracked(folder: Path, hand: str, start: float, end: float) -> Path:
+    """The demonstration with ``hand`` untracked in [start, end): empty cells, as a tracker
+    writes them."""
     import csv
-    from semrob.workflows import perceive as pw
-    folder = standin.generate("sandwich", tmp_path / "s3", seed=3)
-    # The right hand goes untracked for a second: empty cells, as a tracker writes them.
     mocap = folder / "mocap.csv"
     rows = list(csv.reader(mocap.open(newline="")))
-    columns = [i for i, name in enumerate(rows[0]) if name.startswith("right_hand_")]
+    columns = [i for i, name in enumerate(rows[0]) if name.startswith(hand + "_")]
     for row in rows[1:]:
-        if 5.0 <= float(row[0]) < 6.0:
+        if start <= float(row[0]) < end:
             for i in columns:
                 row[i] = ""
     with mocap.open("w", newline="") as out:
         csv.writer(out).writerows(rows)
+    return folder
+
+
+def test_the_printed_accuracy_pools_the_frames_of_hands_tracked_for_different_times(
+        tools_model, tmp_path):
+    from conftest import semrob_cli
+    folder = _untracked(standin.generate("sandwich", tmp_path / "s3", seed=3), "left_hand",
+                        3.0, 7.0)
+    model = tools_model.save(tmp_path / "model.json")
+    text = semrob_cli("activity", "recognise", str(folder), "--model", str(model))
+    doc = json.loads(semrob_cli("activity", "recognise", str(folder), "--model", str(model),
+                                "--format", "json").stdout)
+    lines = dict(line.split("=", 1) for line in text.stdout.splitlines() if "=" in line)
+    hands = {h: float(lines[f"{h}_accuracy"]) for h in ("left_hand", "right_hand")}
+    assert lines["accuracy"] == f"{100 * doc['overall_accuracy']:.2f}"
+    # Not the mean of the hands (the left hand has 400 frames fewer).
+    assert abs(float(lines["accuracy"]) - sum(hands.values()) / 2) > 0.005
+
+
+def test_explanations_name_the_recordings_frames_across_a_tracking_dropout(kb, tools_model,
+                                                                           tmp_path):
+    from semrob.workflows import perceive as pw
+    folder = _untracked(standin.generate("sandwich", tmp_path / "s3", seed=3), "right_hand",
+                        5.0, 6.0)
     result = wa.recognise(kb, tools_model, folder)
     states = pw.perceive(folder, kb).states
     hand = "right_hand"
@@ -678,6 +700,17 @@ def test_cli_eval_runs_every_published_protocol(tmp_path):
     # The stand-in's second annotator moves boundaries by up to 0.15 s: the two agree on most
     # frames, never on all of them.
     assert all(0.85 < r["agreement"] < 1 for r in rows.values())
+    # The papers' online average is of five figures: three sandwich styles, pour and flip;
+    # the pancake recordings hold a pouring hand and a flipping hand each.
+    pour, flip = (next(r for p, r in rows.items() if p.startswith(f"online {a},"))
+                  for a in ("pour", "flip"))
+    assert (pour["published"], flip["published"]) == (0.8442, 0.7918)
+    pancakes = [r for p, r in rows.items() if p.startswith("online pancake")]
+    assert pour["frames"] + flip["frames"] == sum(r["frames"] for r in pancakes)
+    averaged = [rows[p] for p in protocols if rows[p]["published"] is not None
+                and p.startswith("online") and "average" not in p]
+    assert len(averaged) == 5 and rows[next(p for p in protocols if "online average" in p)][
+        "accuracy"] == pytest.approx(np.mean([r["accuracy"] for r in averaged]))
     for path in doc["figures"]:
         assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

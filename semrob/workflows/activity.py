@@ -84,8 +84,10 @@ def annotated_segments(kb, folder: Path, truth, annotator: str) -> list[tuple]:
 
 
 def annotator_agreement(kb, folder: Path | str, recognition: Recognition, *,
-                        other: str = "annotator2") -> float | None:
-    """The share of a recognition's frames that ``other`` labels as the scored annotator did.
+                        other: str = "annotator2", hands: Iterable[str] | None = None
+                        ) -> float | None:
+    """The share of a recognition's frames (of ``hands``, default all) that ``other`` labels
+    as the scored annotator did.
 
     None when the demonstration has no such annotator. What two annotators disagree on is
     ambiguous evidence; an accuracy above their agreement measures one annotator's habits.
@@ -95,9 +97,12 @@ def annotator_agreement(kb, folder: Path | str, recognition: Recognition, *,
     if other not in truth.activities:
         return None
     segs = annotated_segments(kb, folder, truth, other)
-    same = sum(int(np.sum(_label_at([s for s in segs if s[0] == hand], times)
-                          == recognition.labels[hand]))
-               for hand, times in recognition.times.items())
+    hands = list(recognition.times) if hands is None else list(hands)
+    same = sum(int(np.sum(_label_at([s for s in segs if s[0] == hand],
+                                    recognition.times[hand]) == recognition.labels[hand]))
+               for hand in hands)
+    if hands != list(recognition.times):
+        return same / sum(len(recognition.times[hand]) for hand in hands)
     return same / recognition.frames
 
 
@@ -436,23 +441,28 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
                        sets["pancake"]["s1-normal"]])
     # (row, demonstration, the published figure of the same protocol, the average it joins).
     # The papers' online average is of five figures: three sandwich styles (common, rolling,
-    # left-handed), pour and flip. The stand-in pancake recordings hold both a pour and a
-    # flip, so no single published figure is theirs, but two of them stand where the paper's
-    # two do; the fast style has no published counterpart and joins no average. The four
-    # packing figures are of demonstrations these are not, so only their average compares.
+    # left-handed), pour and flip. A stand-in pancake recording holds both, one hand pouring
+    # and the other flipping, so its own row has no published figure; the pour and flip rows
+    # after them score the pouring hands and the flipping hands of both, and stand in the
+    # average where the paper's two do. The fast style has no published counterpart and joins
+    # no average. The four packing figures are of demonstrations these are not, so only
+    # their average compares.
     runs: list[tuple[str, Path, float | None, str | None]] = []
     published = {"s3-normal": 0.9064, "s1-rolling": 0.9432, "s2-left": 0.7541,
                  "s1-fast": None}
     runs += [(f"online sandwich, {n}", sets["sandwich"][n], p, "online" if p else None)
              for n, p in published.items()]
-    runs += [(f"online pancake (pour and flip), {n}", sets["pancake"][n], None, "online")
-             for n in ("s2-normal", "s3-normal")]
+    pancakes = ("s2-normal", "s3-normal")
+    runs += [(f"online pancake (pour and flip), {n}", sets["pancake"][n], None, None)
+             for n in pancakes]
     runs += [(f"packing oranges (transfer), {n}", sets["packing"][n], None, "packing")
              for n in ("s1-normal", "s2-normal", "s3-normal")]
     truth, recognised, timeline = [], [], None
     averaged: dict[str, list[EvaluationRow]] = {"online": [], "packing": []}
+    recognitions: dict[Path, Recognition] = {}
     for label, folder, paper, average in runs:
-        result = recognise(kb, model, folder, perceived=True, online=True)
+        result = recognitions[folder] = recognise(kb, model, folder, perceived=True,
+                                                  online=True)
         hands = sorted(result.activities)
         ceiling = per_frame_ceiling(*(np.concatenate([getattr(result, a)[h] for h in hands])
                                       for a in ("motion", "acted_on", "in_hand", "labels")))
@@ -465,9 +475,15 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
             recognised.append(result.activities[hand])
         if timeline is None:
             timeline, timeline_name = result, label
+    after_pancakes = 1 + max(i for i, r in enumerate(rows) if "pancake" in r.protocol)
+    for offset, (activity, paper) in enumerate((("Pour", 0.8442), ("Flip", 0.7918))):
+        row = _hands_doing(kb, activity, paper, [
+            (sets["pancake"][n], recognitions[sets["pancake"][n]]) for n in pancakes])
+        rows.insert(after_pancakes + offset, row)
+        averaged["online"].append(row)
     # The papers average their figures per demonstration; so do these rows.
     for name, average, paper in (
-            ("online average (3 sandwich, 2 pancake demos)", "online", 0.848),
+            ("online average (3 sandwich, pour, flip)", "online", 0.848),
             ("packing oranges average (transfer)", "packing", 0.8315)):
         part = averaged[average]
         rows.append(EvaluationRow(
@@ -477,6 +493,31 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
     return Evaluation(rows, np.concatenate(truth), np.concatenate(recognised), timeline,
                       timeline_name)
 
+
+
+def _hands_doing(kb, activity: str, paper: float, runs: list[tuple[Path, Recognition]]
+                 ) -> EvaluationRow:
+    """One row for the hands that ``activity`` is annotated on, pooled over ``runs``."""
+    correct = frames = same = 0.0
+    parts = {a: [] for a in ("motion", "acted_on", "in_hand", "labels")}
+    names = []
+    for folder, result in runs:
+        hands = sorted({s[0] for s in read_truth(folder).activities["annotator1"]
+                        if s[3] == activity})
+        for hand in hands:
+            correct += float(np.sum(result.activities[hand] == result.labels[hand]))
+            frames += len(result.activities[hand])
+            for a in parts:
+                parts[a].append(getattr(result, a)[hand])
+        share = annotator_agreement(kb, folder, result, hands=hands)
+        same += (share or 0.0) * sum(len(result.activities[h]) for h in hands)
+        names.append(folder.name)
+    doing = {"Pour": "pouring", "Flip": "flipping"}.get(activity, activity.lower())
+    return EvaluationRow(f"online {activity.lower()}, {doing} hand (pancake "
+                         f"{', '.join(n.split('-')[0] for n in names)})", correct / frames,
+                         paper, int(frames),
+                         per_frame_ceiling(*(np.concatenate(parts[a]) for a in parts)),
+                         same / frames)
 
 
 # The files of :func:`figures`, for a caller to check before minutes of evaluation.

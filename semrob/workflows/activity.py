@@ -528,8 +528,9 @@ def figures(evaluation: Evaluation) -> dict[str, Figure]:
     """File name → matplotlib figure: the confusion matrix of every online frame, and one
     timeline; drawn, not written, so that a caller can write them all or none."""
     from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure
-    confusion = confusion_figure(evaluation.truth, evaluation.recognised,
-                                 title="Online recognition, all protocols (rows: annotated, normalised)")
+    confusion = confusion_figure(
+        evaluation.truth, evaluation.recognised,
+        title="Online recognition, all protocols (rows: annotated, normalised)")
     r = evaluation.timeline
     timeline = RecognitionTimelineDisplay.from_recognition(
         r.times, r.labels, r.activities, title=f"{evaluation.timeline_name}: annotated "

@@ -6,6 +6,7 @@ import math
 import re
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -77,6 +78,43 @@ def test_options_give_j48s_tree_too(weka, name, options):
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
 
 
+@pytest.mark.parametrize("rows, header", [
+    # Java's Double.valueOf: a type suffix, hexadecimal, trimmed quoted text, NaN (missing).
+    (["1d,yes", "2.0f,yes", "0x1.8p1,no", "' 4 ',no", "NaN,yes"], "{yes,no}"),
+    # Weka's scan starts from -Double.MAX_VALUE: this split printed through Double.toString
+    # (and used to raise OverflowError); values beyond a Java long once scaled print so too.
+    (["-Infinity,yes", "-Infinity,yes", "3,no", "4,no"], "{yes,no}"),
+    (["1e20,yes", "2e20,yes", "3e20,no", "4e20,no"], "{yes,no}"),
+    # StreamTokenizer's escapes in quotes: octal, and the letters Java knows.
+    (["1,'\\101'", "2,'\\101'", "3,'\\bx'", "4,'\\bx'"], "{'\\101','\\bx'}"),
+])
+def test_numbers_and_escapes_read_as_wekas_reader_reads_them(weka, tmp_path, rows, header):
+    path = tmp_path / "r.arff"
+    path.write_text(f"@relation r\n@attribute a numeric\n@attribute c {header}\n@data\n"
+                    + "\n".join(rows) + "\n", encoding="utf-8")
+    ours = semrob_cli("c45", "train", str(path), "--test", str(path), "--predictions")
+    assert ours.returncode == 0 and ours.stderr == "", ours.stderr
+    theirs = weka("-t", str(path), "-T", str(path))
+    tree = ours.stdout.split("\n\nNumber of Leaves")[0].strip()
+    assert tree == _weka_tree(theirs).split("\n\nNumber of Leaves")[0].strip()
+    predictions = [line[len("predicted="):] for line in ours.stdout.splitlines()
+                   if line.startswith("predicted=")]
+    assert predictions == _weka_predictions(weka("-t", str(path), "-T", str(path), "-p", "0"))
+
+
+@pytest.mark.parametrize("value", ["inf", "INFINITY", "\u0661", "\uff13", "1_000", "NaNd"])
+def test_numbers_weka_refuses_are_refused(tmp_path, value):
+    path = tmp_path / "r.arff"
+    path.write_text(f"@relation r\n@attribute a numeric\n@attribute c {{y,n}}\n@data\n"
+                    f"{value},y\n1,n\n", encoding="utf-8")
+    result = semrob_cli("c45", "train", str(path))
+    assert result.returncode == 1 and "is not a number" in result.stderr, result.stderr
+    path.write_text("@relation r\n@attribute a numeric\n@attribute c {y,n}\n@data\n"
+                    "{\u00b2 n}\n1,y\n", encoding="utf-8")
+    result = semrob_cli("c45", "train", str(path))
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr
+
+
 def test_a_tree_deeper_than_pythons_stack_limit_is_grown_as_j48_grows_it(weka, tmp_path):
     # A chain: row k has k ones, then zeros, and the class alternates, so every attribute
     # splits one row off and the unpruned tree is as deep as there are attributes.
@@ -129,7 +167,9 @@ def test_a_numeric_split_lands_on_the_training_value_wekas_row_order_picks():
     assert weka_split_point(np.array([0.833335, 0.8333355, 0.2]), 0.8333358) == 0.833335
     assert weka_split_point(np.array([0.8333355, 0.833335, 0.2]), 0.8333358) == 0.8333355
     assert weka_split_point(np.array([0.1, 0.5, 0.3]), 0.4) == 0.3
-    assert weka_split_point(np.array([0.1, 0.5, 0.3]), 0.0) == -math.inf
+    # Weka starts from -Double.MAX_VALUE, never from -Infinity.
+    assert weka_split_point(np.array([0.1, 0.5, 0.3]), 0.0) == -sys.float_info.max
+    assert weka_split_point(np.array([-np.inf, 0.5]), 0.0) == -sys.float_info.max
 
 
 def test_pessimistic_error_matches_c45s_table():

@@ -5,8 +5,10 @@ line, comma separated. Keywords and type names are case-insensitive; ``%`` start
 anywhere outside quotes. Attribute types: ``numeric``/``real``/``integer`` (all read as float),
 nominal ``{a, b, 'c d'}``, ``string`` and ``date [format]`` (values kept as the text written).
 Names and values may be quoted with ``'`` or ``"``, with backslash escapes inside quotes
-(``\\'``, ``\\"``, ``\\\\``, ``\\t``, ``\\n``, ``\\r``, ``\\%``). ``?`` unquoted is a missing value
-(None); quoted ``'?'`` is the text ``?``.
+(``\\'``, ``\\"``, ``\\\\``, ``\\t``, ``\\n``, ``\\r``, ``\\%``, and Java's ``\\a \\b \\f \\v`` and
+octal ``\\101``). ``?`` unquoted is a missing value (None); quoted ``'?'`` is the text ``?``.
+A numeric value is read as Java's Double.valueOf reads it (``1d``, ``0x1p3``, ``Infinity``;
+``NaN`` is a missing value, as in Weka).
 
 Quirks of the format this reader follows as Weka does: whitespace separates values as well as
 commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index value`` pairs with
@@ -36,9 +38,29 @@ from semrob.errors import DatasetError
 
 KINDS = ("numeric", "nominal", "string", "date")
 _NUMERIC_TYPES = {"numeric", "real", "integer"}
-# Python's float() also takes "1_000" and " nan "; ARFF numbers are plain decimals.
-_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|[+-]?(?:inf|infinity)", re.I)
-_ESCAPES = {"n": "\n", "r": "\r", "t": "\t"}
+# Weka reads a number with Java's Double.valueOf, so ARFF numbers are Java's: decimals with an
+# optional type suffix (1d, 2.5f), hexadecimal floats (0x1p3), NaN and Infinity (exactly so),
+# with what Java trims (every character up to the space) around them. Python's float() also
+# takes "1_000", "inf" and digits of other scripts, which Weka refuses.
+_JAVA_DECIMAL = re.compile(r"[+-]?(?:NaN|Infinity)|[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?"
+                           r"[fFdD]?", re.ASCII)
+_JAVA_HEX = re.compile(r"[+-]?0[xX](?:[0-9a-fA-F]+\.?|[0-9a-fA-F]*\.[0-9a-fA-F]+)[pP][+-]?\d+"
+                       r"[fFdD]?", re.ASCII)
+_JAVA_TRIMMED = "".join(map(chr, range(33)))
+
+
+def java_double(text: str) -> float | None:
+    """A number as Java's Double.valueOf reads it, or None where it refuses the text."""
+    text = text.strip(_JAVA_TRIMMED)
+    if _JAVA_DECIMAL.fullmatch(text):
+        return float(text.rstrip("fFdD").replace("Infinity", "inf"))
+    if _JAVA_HEX.fullmatch(text):
+        return float.fromhex(text.rstrip("fFdD") if text[-1] in "fFdD" else text)
+    return None
+# Java's StreamTokenizer, which Weka reads quoted text with: these letters, octal escapes
+# (\101 is A), and any other character standing for itself.
+_ESCAPES = {"a": "\a", "b": "\b", "f": "\f", "n": "\n", "r": "\r", "t": "\t", "v": "\v"}
+_OCTAL = re.compile(r"[0-3][0-7]{0,2}|[4-7][0-7]?")
 _QUOTE_ESCAPES = {"\\": "\\\\", "'": "\\'", "\t": "\\t", "\n": "\\n", "\r": "\\r"}
 _SPECIAL = set("'\"\\%,{}")
 
@@ -150,6 +172,11 @@ def _quoted(line: str, start: int, where: str) -> tuple[str, int]:
     while i < len(line):
         ch = line[i]
         if ch == "\\" and i + 1 < len(line):
+            octal = _OCTAL.match(line, i + 1)
+            if octal:
+                out.append(chr(int(octal.group(), 8)))
+                i = octal.end()
+                continue
             nxt = line[i + 1]
             out.append(_ESCAPES.get(nxt, nxt))
             i += 2
@@ -328,7 +355,7 @@ def _parse_sparse_row(tokens: list[_Token], attributes: list[Attribute], name: s
         entries = []
     last = -1
     for entry in entries:
-        if len(entry) != 2 or entry[0].quoted or not entry[0].text.isdigit():
+        if len(entry) != 2 or entry[0].quoted or not entry[0].text.isdecimal():
             shown = " ".join(t.text for t in entry)
             raise DatasetError(f"sparse entry {shown!r} is not '<index> <value>'", where=where)
         index = int(entry[0].text)
@@ -361,9 +388,10 @@ def _value(token: _Token, attribute: Attribute, index: int, name: str, lineno: i
     where = f"{name}:{lineno}:{attribute.name}"
     column = f"column {index + 1}, attribute {attribute.name!r}"
     if attribute.kind == "numeric":
-        if not _NUMBER.fullmatch(token.text):
+        number = java_double(token.text)
+        if number is None:
             raise DatasetError(f"{token.text!r} is not a number ({column})", where=where)
-        return float(token.text)
+        return None if math.isnan(number) else number  # Weka's missing value is NaN
     if attribute.kind == "nominal" and token.text not in attribute.values:
         raise DatasetError(f"{token.text!r} is not one of the values "
                            f"{{{', '.join(attribute.values)}}} ({column})", where=where)
@@ -382,6 +410,8 @@ def quote(text: str) -> str:
 def _format_number(value: float) -> str:
     if value.is_integer() and abs(value) < 2 ** 53 and math.copysign(1.0, value) > 0:
         return str(int(value))  # "3", as Weka writes it, not "3.0"
+    if math.isinf(value):
+        return "Infinity" if value > 0 else "-Infinity"  # as Java reads it back
     return repr(value)  # shortest text that reads back to the same float
 
 

@@ -51,8 +51,10 @@ def _sm(a: float, b: float) -> bool:
 
 
 def _sm_or_eq(values: np.ndarray, point: float) -> np.ndarray:
-    # Utils.smOrEq, term for term: (a - b < SMALL) || (a <= b), the second for infinities.
-    return (values - point < EPS) | (values <= point)
+    # Utils.smOrEq, term for term: (a - b < SMALL) || (a <= b), the second for infinities
+    # (where inf - inf is NaN, so not smaller, as in Java).
+    with np.errstate(invalid="ignore"):
+        return (values - point < EPS) | (values <= point)
 
 
 def _log_func(x: np.ndarray | float):
@@ -98,10 +100,12 @@ def weka_split_point(values: np.ndarray, point: float) -> float:
     """
     known = values[~np.isnan(values)]
     known = known[_sm_or_eq(known, point)]
+    # Weka starts from -Double.MAX_VALUE: a value of -Infinity is never taken, and a split
+    # whose left side holds only such values sits at -MAX_VALUE.
+    taken = -sys.float_info.max
     if not len(known):
-        return -math.inf
+        return taken
     before = np.maximum.accumulate(np.concatenate([[-np.inf], known[:-1]]))
-    taken = -math.inf
     for value in known[known > before]:
         if value - taken > EPS:
             taken = float(value)
@@ -679,6 +683,9 @@ class C45:
         return "".join(out)
 
 
+JAVA_LONG_MAX = 2.0 ** 63
+
+
 def round_double(value: float, places: int = 2) -> float:
     """Weka's Utils.roundDouble: Math.round(value * 10^places) / 10^places."""
     scale = 10.0 ** places
@@ -690,9 +697,24 @@ def _java_double(value: float) -> str:
     return text if "e" not in text else f"{value:.1f}"
 
 
+def _java_to_string(value: float) -> str:
+    """Java's Double.toString: plain between 10^-3 and 10^7, else d.dddE<n>; shortest digits."""
+    if math.isinf(value):
+        return "Infinity" if value > 0 else "-Infinity"
+    if value == 0 or 1e-3 <= abs(value) < 1e7:
+        return repr(float(value)) if "e" not in repr(float(value)) else f"{value:.1f}"
+    mantissa, exponent = np.format_float_scientific(value, unique=True, trim="-").split("e")
+    return f"{mantissa if '.' in mantissa else mantissa + '.0'}E{int(exponent)}"
+
+
 def _double_to_string(value: float, places: int) -> str:
-    """Weka's Utils.doubleToString(value, afterDecimalPoint): rounded, trailing zeros dropped."""
+    """Weka's Utils.doubleToString(value, afterDecimalPoint): rounded, trailing zeros dropped.
+
+    Beyond a Java long, once scaled, Weka gives Double.toString's text instead.
+    """
     temp = value * 10.0 ** places
+    if not abs(temp) < JAVA_LONG_MAX:
+        return _java_to_string(value)
     precision = int(temp + 0.5) if temp > 0 else -int(abs(temp) + 0.5)
     digits = str(abs(precision)).rjust(places + 1, "0")
     whole, frac = digits[:-places], digits[-places:].rstrip("0")

@@ -169,9 +169,22 @@ def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path
     rules = tmp_path / "rules.pl"
     rules.write_text("old rules")
     before = fingerprint(model, rules)
+    # Refused as it is read now, naming the field, before anything could write it again.
     one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
-                         "--rules", str(rules), kb=learned["kb"]), str(model), "not finite")
+                         "--rules", str(rules), kb=learned["kb"]), str(model),
+                   "field 'labels', entry 0", "finite")
     assert fingerprint(model, rules) == before and not list(tmp_path.glob("*.part"))
+    # And the writer still refuses what JSON cannot hold, should a model come to hold it.
+    from dataclasses import replace
+    from semrob.errors import ValidationError
+    from semrob.learn.activity import ActivityRecogniser, LabelledSegment
+    held = ActivityRecogniser.load(learned["model"])
+    held.labels_ = [LabelledSegment(elsewhere["source"], "right_hand", 0.0, 1.0, "Pour", ())]
+    held.labels_ = [replace(held.labels_[0], start=float("-inf"))]
+    out = tmp_path / "written.json"
+    with pytest.raises(ValidationError, match="not finite"):
+        held.save(out)
+    assert not out.exists() and not list(tmp_path.glob("*.part"))
 
 
 # --- names: every error line says where the name came from ----------------------------------

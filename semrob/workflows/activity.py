@@ -498,7 +498,8 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
 def _hands_doing(kb, activity: str, paper: float, runs: list[tuple[Path, Recognition]]
                  ) -> EvaluationRow:
     """One row for the hands that ``activity`` is annotated on, pooled over ``runs``."""
-    correct = frames = same = 0.0
+    correct = frames = 0.0
+    same: float | None = 0.0
     parts = {a: [] for a in ("motion", "acted_on", "in_hand", "labels")}
     names = []
     for folder, result in runs:
@@ -510,14 +511,16 @@ def _hands_doing(kb, activity: str, paper: float, runs: list[tuple[Path, Recogni
             for a in parts:
                 parts[a].append(getattr(result, a)[hand])
         share = annotator_agreement(kb, folder, result, hands=hands)
-        same += (share or 0.0) * sum(len(result.activities[h]) for h in hands)
+        # No second annotator on one recording: no agreement for the row.
+        same = None if share is None or same is None else (
+            same + share * sum(len(result.activities[h]) for h in hands))
         names.append(folder.name)
     doing = {"Pour": "pouring", "Flip": "flipping"}.get(activity, activity.lower())
     return EvaluationRow(f"online {activity.lower()}, {doing} hand (pancake "
                          f"{', '.join(n.split('-')[0] for n in names)})", correct / frames,
                          paper, int(frames),
                          per_frame_ceiling(*(np.concatenate(parts[a]) for a in parts)),
-                         same / frames)
+                         None if same is None else same / frames)
 
 
 # The files of :func:`figures`, for a caller to check before minutes of evaluation.

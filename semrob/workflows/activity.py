@@ -503,8 +503,8 @@ def _hands_doing(kb, activity: str, paper: float, runs: list[tuple[Path, Recogni
     parts = {a: [] for a in ("motion", "acted_on", "in_hand", "labels")}
     names = []
     for folder, result in runs:
-        hands = sorted({s[0] for s in read_truth(folder).activities["annotator1"]
-                        if s[3] == activity})
+        # The hands the scored labels give the activity to: already in the recognition.
+        hands = sorted(h for h, labels in result.labels.items() if (labels == activity).any())
         for hand in hands:
             correct += float(np.sum(result.activities[hand] == result.labels[hand]))
             frames += len(result.activities[hand])

@@ -37,7 +37,7 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
     (accuracy=nan when no test row has a class value)."""
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
-    from semrob.learn.c45 import classify, evaluated
+    from semrob.learn.c45 import classify
     data = ca.table(read_arff(train), source=str(train))
     target = data
     if test is not None:  # read and checked before anything is printed
@@ -57,8 +57,10 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
         click.echo("(no test row has a class value: there is no accuracy)")
         click.echo("accuracy=nan")
         return
-    scored = evaluated(proba)
-    click.echo(f"accuracy={100 * float((scored[known] == target.y[known]).mean()):.2f}")
+    accuracy = ca.accuracy(target, proba)
+    if np.isnan(accuracy):
+        click.echo("(every test row with a class value has weight 0: there is no accuracy)")
+    click.echo(f"accuracy={100 * accuracy:.2f}")
 
 
 @c45.command()
@@ -75,5 +77,7 @@ def cv(data_file: Path, folds: int, seed: int, confidence: float, min_leaf: int,
     data = ca.table(read_arff(data_file), source=str(data_file))
     accuracy = ca.cross_validate(data, folds, seed, confidence=confidence, min_leaf=min_leaf,
                                  unpruned=unpruned)
-    click.echo(f"folds={folds} seed={seed} rows={int((~np.isnan(data.y)).sum())}")
+    scored = ~np.isnan(data.y)
+    weight = "" if (data.weights == 1).all() else f" weight={data.weights[scored].sum():g}"
+    click.echo(f"folds={folds} seed={seed} rows={int(scored.sum())}{weight}")
     click.echo(f"accuracy={100 * accuracy:.2f}")

@@ -144,6 +144,32 @@ def test_sparse_rows_fill_left_out_values_as_weka_does():
     assert data.rows == [[1.0, 0.0, "x", 2.5], [0.0, None, "z", 0.0], [0.0, 0.0, "x", 0.0]]
 
 
+def test_instance_weights_are_read_after_dense_and_sparse_rows_as_weka_writes_them():
+    text = """@relation weighted
+@attribute x numeric
+@attribute c {a, b}
+@data
+1,a,{3}
+2,b {0.5}
+3,a
+{0 4, 1 b} {2}
+{1 b},{0}
+5,'b', { 1e1 }
+"""
+    data = parse_arff(text)
+    assert data.rows == [[1.0, "a"], [2.0, "b"], [3.0, "a"], [4.0, "b"], [0.0, "b"], [5.0, "b"]]
+    assert data.weights == [3.0, 0.5, 1.0, 2.0, 0.0, 10.0]
+    assert parse_arff(HEAD + "1,a\n").weights is None  # no weight written: every row weighs 1
+    assert parse_arff(format_arff(data)) == data
+    assert format_arff(data).endswith("\n1,a,{3}\n2,b,{0.5}\n3,a,{1}\n4,b,{2}\n0,b,{0}\n5,b,{10}\n")
+    attributes = [Attribute("x", "numeric")]
+    for weights, words in [([1.0, 2.0], "2 instance weights for 1 rows"),
+                           ([-1.0], "not a finite number of at least 0"),
+                           ([math.inf], "not a finite number"), (["2"], "not a finite number")]:
+        with pytest.raises(DatasetError, match=words):
+            format_arff(ArffData("r", attributes, [[1.0]], weights))
+
+
 def _error(text: str) -> DatasetError:
     with pytest.raises(DatasetError) as err:
         parse_arff(text, name="bad.arff")
@@ -172,7 +198,13 @@ HEAD = "@relation r\n@attribute x numeric\n@attribute c {a, b}\n@data\n"
     (HEAD + "1,,a\n", "bad.arff:5", "empty value"),
     (HEAD + "1,a,\n", "bad.arff:5", "ends with a comma"),
     (HEAD + "1,'a\n", "bad.arff:5", "unterminated"),
-    (HEAD + "1,a,{2}\n", "bad.arff:5", "instance weights"),
+    (HEAD + "1,a,{x}\n", "bad.arff:5", "instance weight 'x' is not a number"),
+    (HEAD + "1,a,{-1}\n", "bad.arff:5", "instance weight '-1' must be a finite number of at least 0"),
+    (HEAD + "1,a,{Infinity}\n", "bad.arff:5", "must be a finite number"),
+    (HEAD + "1,a,{NaN}\n", "bad.arff:5", "must be a finite number"),
+    (HEAD + "1,{2},a\n", "bad.arff:5", "unexpected '{' in a row"),
+    (HEAD + "1,a,{2} {3}\n", "bad.arff:5", "unexpected '{' in a row"),
+    (HEAD + "{0 1, 1 a} x\n", "bad.arff:5", "unexpected 'x' after a sparse row"),
     (HEAD + "{0 1, 2 a}\n", "bad.arff:5", "past the last attribute"),
     (HEAD + "{1 a, 0 1}\n", "bad.arff:5", "must increase"),
     (HEAD + "{0 1, 1}\n", "bad.arff:5", "not '<index> <value>'"),
@@ -276,7 +308,9 @@ def relations(draw) -> ArffData:
                      else cell[attribute.kind])
             row.append(draw(st.none() | value))
         rows.append(row)
-    return ArffData(draw(AWKWARD), attributes, rows)
+    weights = draw(st.none() | st.lists(st.floats(0, 1e300), min_size=len(rows),
+                                         max_size=len(rows))) if rows else None
+    return ArffData(draw(AWKWARD), attributes, rows, weights)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

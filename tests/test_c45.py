@@ -157,7 +157,7 @@ def test_cross_validation_uses_wekas_folds(weka, name, seed):
     ours = 100 * ca.cross_validate(ca.table(read_arff(path)), 10, seed)
     text = weka("-t", str(path), "-x", "10", "-s", str(seed))
     cv = text[text.index("Stratified cross-validation"):]
-    theirs = float(re.search(r"Correctly Classified Instances\s+\d+\s+([\d.]+)", cv).group(1))
+    theirs = float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)", cv).group(1))
     assert abs(ours - theirs) <= 0.5, (ours, theirs)
 
 
@@ -291,7 +291,7 @@ def test_printed_predictions_are_classify_instance_s_and_the_accuracy_evaluation
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-U", "-p", "0"))
     evaluation = weka("-t", str(train), "-T", str(test), "-U")
     on_test = evaluation[evaluation.index("Error on test data"):]
-    correct = float(re.search(r"Correctly Classified Instances\s+\d+\s+([\d.]+)", on_test).group(1))
+    correct = float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)", on_test).group(1))
     result = semrob_cli("c45", "train", str(train), "--test", str(test), "-U", "--predictions")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.strip().splitlines()
@@ -377,7 +377,7 @@ def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
 
 def _weka_cv_percent(output: str) -> float:
     cv = output[output.index("Stratified cross-validation"):]
-    return float(re.search(r"Correctly Classified Instances\s+\d+\s+([\d.]+)", cv).group(1))
+    return float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)", cv).group(1))
 
 
 def test_each_fold_trains_on_the_rows_in_weka_s_order(weka, tmp_path):
@@ -414,3 +414,80 @@ def test_random_relations_cross_validate_as_j48_does(weka, tmp_path, seed):
     theirs = _weka_cv_percent(weka("-t", str(path), "-x", str(folds), "-s", str(weka_seed)))
     ours = 100 * ca.cross_validate(ca.table(read_arff(path)), folds, weka_seed)
     assert f"{ours:.2f}" == f"{theirs:.2f}"
+
+
+# --- instance weights ({w} after a row), as J48 and Weka's Evaluation weigh them ---------------
+def _weighted(rng: np.random.Generator, rows: list[str]) -> list[str]:
+    """The rows with random instance weights (whole, fractional or 0) on about 90% of them."""
+    draw = [lambda: float(rng.integers(0, 4)), lambda: float(rng.uniform(0, 3)),
+            lambda: float(rng.choice([0.25, 0.5, 1, 2])),
+            lambda: float(rng.exponential(1.0)) if rng.random() < 0.9 else 0.0][
+        int(rng.integers(0, 4))]
+    return [row + (f",{{{draw()!r}}}" if rng.random() < 0.9 else "") for row in rows]
+
+
+def _weka_test_percent(output: str) -> float:
+    on_test = output[output.index("Error on test data"):]
+    return float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)",
+                           on_test).group(1))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_weighted_relations_give_j48_s_tree_predictions_and_weighted_accuracy(weka, tmp_path,
+                                                                              seed):
+    rng = np.random.default_rng(2000 + seed)
+    n = int(rng.integers(8, 300))
+    attributes, rows, classes = _random_relation(rng, n + 60)
+    rows = _weighted(rng, rows)
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(attributes, rows[:n], classes))
+    test.write_text(_arff(attributes, rows[n:], classes))
+    options = [(), ("-U",), ("-C", "0.1", "-M", "5"), ("-M", "1")][seed % 4]
+    data = ca.table(read_arff(train))
+    assert not (data.weights == 1).all()
+    model = ca.fit(data, **_params(options))
+    evaluation = weka("-t", str(train), "-T", str(test), *options)
+    assert model.to_text(data.values).strip() == _weka_tree(evaluation)
+    target = ca.aligned(data, ca.table(read_arff(test), labelled=False))
+    theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
+    assert [data.classes[p] for p in model.predict(target.X)] == theirs
+    ours = 100 * ca.accuracy(target, model.predict_proba(target.X))
+    assert abs(ours - _weka_test_percent(evaluation)) <= 0.00005  # Weka prints 4 places
+    folds, weka_seed = int(rng.integers(2, 11)), int(rng.integers(0, 100))
+    cv = _weka_cv_percent(weka("-t", str(train), "-x", str(folds), "-s", str(weka_seed),
+                               *options))
+    assert abs(100 * ca.cross_validate(data, folds, weka_seed, **_params(options)) - cv) <= 0.00005
+
+
+def test_cli_weighs_the_tree_and_both_accuracies_as_weka_does(weka, tmp_path):
+    path = tmp_path / "weighted.arff"
+    path.write_text(_arff(["a {x,y}", "b numeric"],
+                          ["x,1,p,{3}", "y,2,q,{0.5}", "x,3,q", "y,4,p,{2}", "{0 y, 1 5, 2 q},{4}",
+                           "x,6,p", "y,7,q", "x,8,p"], "p,q"))
+    evaluation = weka("-t", str(path), "-M", "1", "-x", "3")
+    train = semrob_cli("c45", "train", str(path), "-M", "1")
+    assert train.returncode == 0, train.stderr
+    lines = train.stdout.strip().splitlines()
+    assert "\n".join(lines[:-2]).strip() == _weka_tree(evaluation)
+    assert "b <= 4: p (2.5/0.5)" in train.stdout  # the weights, not the row counts
+    on_training = evaluation[evaluation.index("Error on training data"):]
+    weka_training = float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)",
+                                    on_training).group(1))
+    assert lines[-1] == "accuracy=88.89" == f"accuracy={weka_training:.2f}"
+    cv = semrob_cli("c45", "cv", str(path), "-M", "1", "--folds", "3")
+    assert cv.returncode == 0, cv.stderr
+    assert cv.stdout.strip().splitlines() == [
+        "folds=3 seed=1 rows=8 weight=13.5", f"accuracy={_weka_cv_percent(evaluation):.2f}"]
+    assert cv.stdout.strip().endswith("accuracy=44.44")
+
+
+def test_rows_of_weight_0_leave_no_accuracy_but_are_still_classified(tmp_path):
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(["a {x,y}"], ["x,p", "x,p", "y,q", "y,q"], "p,q"))
+    test.write_text(_arff(["a {x,y}"], ["x,p,{0}", "y,p,{0}"], "p,q"))
+    result = semrob_cli("c45", "train", str(train), "--test", str(test), "--predictions")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert lines[-4:] == [
+        "predicted=p", "predicted=q",
+        "(every test row with a class value has weight 0: there is no accuracy)", "accuracy=nan"]

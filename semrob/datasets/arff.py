@@ -15,8 +15,10 @@ commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index va
 0-based indices in increasing order, and every attribute left out is 0 when numeric or the first
 declared value when nominal. A string or date attribute left out of a sparse row has no defined
 value (Weka stores an index into a string table that the file does not show), so that is an error
-here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
-supported and are refused with a clear error.
+here rather than a guess. A row may end with an instance weight in braces, as Weka writes it
+(``1,a,{0.5}`` or ``{0 1, 1 a} {2}``); a weight must be a finite number of at least 0 (Weka also
+takes negative weights, which have no meaning to a learner, and skips ones it cannot read).
+Relational attributes are not supported and are refused with a clear error.
 
 Every error is one :class:`~semrob.errors.DatasetError` whose ``where`` is ``file:line`` or
 ``file:line:attribute`` (lines are 1-based lines of the file). The writer quotes exactly when
@@ -91,11 +93,13 @@ class Attribute:
 
 @dataclass
 class ArffData:
-    """A relation: its name, its attributes, and its rows (float, str or None per cell)."""
+    """A relation: its name, its attributes, its rows (float, str or None per cell) and, when the
+    file gives any, one instance weight per row (None: every row weighs 1)."""
 
     relation: str
     attributes: list[Attribute]
     rows: list[list] = field(default_factory=list)
+    weights: list[float] | None = None
 
     @property
     def names(self) -> list[str]:
@@ -201,6 +205,8 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
     attributes: list[Attribute] = []
     declared_at: dict[str, int] = {}
     rows: list[list] = []
+    weights: list[float] = []
+    weighted = False
     in_data = False
     # split("\n"), not splitlines(): a quoted value may hold \x0b, \x1c or \u2028.
     for lineno, line in enumerate(text.replace("\r\n", "\n").split("\n"), 1):
@@ -209,7 +215,10 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
         if not tokens:
             continue
         if in_data:
+            tokens, weight = _weight(tokens, where)
             rows.append(_parse_row(tokens, attributes, name, lineno))
+            weights.append(1.0 if weight is None else weight)
+            weighted = weighted or weight is not None
             continue
         keyword = tokens[0].text.lower() if not tokens[0].quoted else ""
         if keyword == "@relation":
@@ -246,7 +255,33 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
         raise DatasetError("no @relation: not an ARFF file", where=name)
     if not in_data:
         raise DatasetError("missing @data section", where=name)
-    return ArffData(relation=relation, attributes=attributes, rows=rows)
+    return ArffData(relation=relation, attributes=attributes, rows=rows,
+                    weights=weights if weighted else None)
+
+
+def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | None]:
+    """A row's tokens without its trailing ``{weight}`` (and the comma before it), and the
+    weight, or None when the row has none."""
+    if len(tokens) < 4 or not tokens[-1].is_symbol("}") or not tokens[-3].is_symbol("{"):
+        return tokens, None
+    value = tokens[-2]
+    if value.symbol:
+        return tokens, None
+    rest = tokens[:-3]
+    if rest[-1].is_symbol(","):
+        rest = rest[:-1]
+    sparse = rest[0].is_symbol("{")
+    if not sparse and any(t.symbol and t.text in "{}" for t in rest):
+        return tokens, None  # not a weight: the row's own error says what is wrong
+    if sparse and not rest[-1].is_symbol("}"):
+        return tokens, None
+    number = java_double(value.text)
+    if number is None:
+        raise DatasetError(f"instance weight {value.text!r} is not a number", where=where)
+    if not math.isfinite(number) or number < 0:
+        raise DatasetError(f"instance weight {value.text!r} must be a finite number of at least "
+                           "0", where=where)
+    return rest, number
 
 
 def _parse_attribute(tokens: list[_Token], where: str) -> Attribute:
@@ -308,8 +343,8 @@ def _parse_row(tokens: list[_Token], attributes: list[Attribute], name: str,
     if tokens[0].is_symbol("{"):
         return _parse_sparse_row(tokens, attributes, name, lineno)
     if any(t.is_symbol("{") for t in tokens):
-        raise DatasetError("instance weights ({weight} after a row) are not supported",
-                           where=where)
+        raise DatasetError("unexpected '{' in a row (an instance weight is one number in braces "
+                           "at the end of the row)", where=where)
     if any(t.is_symbol("}") for t in tokens):
         raise DatasetError("unexpected '}' in a row", where=where)
     cells: list[_Token] = []
@@ -340,7 +375,8 @@ def _parse_sparse_row(tokens: list[_Token], attributes: list[Attribute], name: s
     except StopIteration:
         raise DatasetError("sparse row has no closing '}'", where=where) from None
     if close != len(tokens) - 1:
-        raise DatasetError("instance weights ({weight} after a row) are not supported",
+        raise DatasetError(f"unexpected {tokens[close + 1].text!r} after a sparse row (an "
+                           "instance weight is one number in braces at the end of the row)",
                            where=where)
     given: dict[int, _Token] = {}
     entries: list[list[_Token]] = [[]]
@@ -433,13 +469,27 @@ def format_arff(data: ArffData) -> str:
             kind = attribute.kind
         lines.append(f"@attribute {quote(attribute.name)} {kind}")
     lines += ["", "@data"]
+    if data.weights is not None and len(data.weights) != len(data.rows):
+        raise DatasetError(f"{len(data.weights)} instance weights for {len(data.rows)} rows",
+                           where=data.relation)
     for r, row in enumerate(data.rows):
         if len(row) != len(data.attributes):
             raise DatasetError(f"{len(row)} values for {len(data.attributes)} attributes",
                                where=f"{data.relation} row {r}")
-        lines.append(",".join(_format_value(v, a, f"{data.relation} row {r}")
-                              for v, a in zip(row, data.attributes)))
+        line = ",".join(_format_value(v, a, f"{data.relation} row {r}")
+                        for v, a in zip(row, data.attributes))
+        if data.weights is not None:
+            line += ",{" + _format_weight(data.weights[r], f"{data.relation} row {r}") + "}"
+        lines.append(line)
     return "\n".join(lines) + "\n"
+
+
+def _format_weight(weight, where: str) -> str:
+    if (isinstance(weight, bool) or not isinstance(weight, (int, float, np.integer, np.floating))
+            or not math.isfinite(weight) or weight < 0):
+        raise DatasetError(f"instance weight {weight!r} is not a finite number of at least 0",
+                           where=where)
+    return _format_number(float(weight))
 
 
 def _format_value(value, attribute: Attribute, where: str) -> str:

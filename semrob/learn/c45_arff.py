@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,6 +24,7 @@ class Table:
     names: list[str]
     classes: tuple[str, ...]
     class_name: str
+    weights: np.ndarray  # one per row: the file's instance weights, else 1
 
 
 def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
@@ -61,9 +63,10 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     if labelled and np.isnan(y).all():
         raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
                            where=where)
+    weights = np.ones(len(data.rows)) if data.weights is None else np.array(data.weights, float)
     return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
-                 target.name)
+                 target.name, weights)
 
 
 def aligned(train: Table, test: Table) -> Table:
@@ -84,7 +87,7 @@ def aligned(train: Table, test: Table) -> Table:
         X[:, j] = _recoded(test.X[:, j], a, b, f"attribute {name!r}")
     y = _recoded(test.y, train.classes, test.classes, f"the class {train.class_name!r}")
     return Table(X, y, train.kinds, train.n_values, train.values, train.names, train.classes,
-                 train.class_name)
+                 train.class_name, test.weights)
 
 
 def _recoded(codes: np.ndarray, training: tuple[str, ...], declared: tuple[str, ...],
@@ -104,7 +107,19 @@ def _recoded(codes: np.ndarray, training: tuple[str, ...], declared: tuple[str, 
 def fit(t: Table, **params) -> C45:
     """A C4.5 tree fitted on a table."""
     return C45(**params).fit(t.X, t.y, kinds=t.kinds, n_values=t.n_values, classes=t.classes,
-                             names=t.names)
+                             names=t.names, weights=t.weights)
+
+
+def accuracy(t: Table, proba: np.ndarray) -> float:
+    """Weka's Evaluation.pctCorrect as a fraction: the weight of the rows whose strictly
+    likeliest class is their own over the weight of the rows with a class value (NaN when that
+    weight is 0)."""
+    known = ~np.isnan(t.y)
+    total = float(t.weights[known].sum())
+    if total == 0:
+        return math.nan
+    right = evaluated(proba[known]) == t.y[known]
+    return float(t.weights[known][right].sum()) / total
 
 
 # ================================================================================================
@@ -180,21 +195,22 @@ def weka_folds(y: np.ndarray, folds: int, seed: int) -> list[tuple[np.ndarray, n
 
 
 def cross_validate(t: Table, folds: int = 10, seed: int = 1, **params) -> float:
-    """Accuracy over Weka's stratified folds (rows with a missing class left out).
+    """Accuracy over Weka's stratified folds (rows with a missing class left out), weighted by
+    the instance weights as Weka's Evaluation weighs them (NaN when no row has weight).
 
     As Weka's Evaluation: a test row is right when its strictly likeliest class is its own; a
     fold whose training rows have no class value gets an empty tree, which classifies nothing.
     """
     if folds < 2 or folds > len(t.y):
         raise ValidationError(f"folds must lie in 2..{len(t.y)}", where="--folds")
-    right = total = 0
+    right = total = 0.0
     for train, test in weka_folds(t.y, folds, seed):
-        known = ~np.isnan(t.y[test])
-        total += int(known.sum())
+        scored = test[~np.isnan(t.y[test])]
+        total += float(t.weights[scored].sum())
         if np.isnan(t.y[train]).all():
             continue
         model = C45(**params).fit(t.X[train], t.y[train], kinds=t.kinds, n_values=t.n_values,
-                                  classes=t.classes, names=t.names)
-        predicted = evaluated(model.predict_proba(t.X[test[known]]))
-        right += int((predicted == t.y[test[known]]).sum())
-    return right / total if total else 0.0
+                                  classes=t.classes, names=t.names, weights=t.weights[train])
+        predicted = evaluated(model.predict_proba(t.X[scored]))
+        right += float(t.weights[scored][predicted == t.y[scored]].sum())
+    return right / total if total else math.nan

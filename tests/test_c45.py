@@ -13,7 +13,7 @@ import pytest
 
 from semrob.datasets.arff import read_arff
 from semrob.learn import c45_arff as ca
-from semrob.learn.c45 import add_errs, weka_split_point
+from semrob.learn.c45 import add_errs, weka_quicksort, weka_split_point
 
 from conftest import semrob_cli
 
@@ -346,17 +346,6 @@ def _random_relation(rng: np.random.Generator, n: int) -> tuple[list[str], list[
     return attributes, rows, ",".join(f"c{c}" for c in range(n_classes))
 
 
-def _leaf_weights_within_a_hundredth(ours: str, theirs: str) -> bool:
-    # Weka sums a leaf's weights one instance at a time, semrob by arrays: a weight on an
-    # exact .xx5 can print 0.01 apart (88 of 30,000 random trees). Shape and classes are equal.
-    number = re.compile(r"\((\d+\.?\d*)(?:/(\d+\.?\d*))?\)")
-    if number.sub("()", ours) != number.sub("()", theirs):
-        return False
-    pairs = zip(number.findall(ours), number.findall(theirs))
-    return all(abs(float(a or 0) - float(b or 0)) <= 0.0100001
-               for x, y in pairs for a, b in zip(x, y))
-
-
 @pytest.mark.parametrize("seed", range(8))
 def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
     rng = np.random.default_rng(seed)
@@ -368,8 +357,9 @@ def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
     options = [(), ("-U",), ("-C", "0.1", "-M", "5")][seed % 3]
     data = ca.table(read_arff(train))
     model = ca.fit(data, **_params(options))
-    assert _leaf_weights_within_a_hundredth(model.to_text(data.values).strip(),
-                                            _weka_tree(weka("-t", str(train), "-no-cv", *options)))
+    # Weights summed in Weka's order: the leaf weights print as J48's, to the last digit.
+    assert model.to_text(data.values).strip() == _weka_tree(weka("-t", str(train), "-no-cv",
+                                                                 *options))
     target = ca.table(read_arff(test), labelled=False)
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
     assert [data.classes[p] for p in model.predict(target.X)] == theirs
@@ -432,7 +422,9 @@ def _weka_test_percent(output: str) -> float:
                            on_test).group(1))
 
 
-@pytest.mark.parametrize("seed", range(6))
+# 112, 341 and 783 printed a leaf weight 0.01 apart and 468 scored a last-bit tie the other
+# way, while semrob summed weights in its own order.
+@pytest.mark.parametrize("seed", [*range(6), 112, 341, 468, 783])
 def test_weighted_relations_give_j48_s_tree_predictions_and_weighted_accuracy(weka, tmp_path,
                                                                               seed):
     rng = np.random.default_rng(2000 + seed)
@@ -457,6 +449,27 @@ def test_weighted_relations_give_j48_s_tree_predictions_and_weighted_accuracy(we
     cv = _weka_cv_percent(weka("-t", str(train), "-x", str(folds), "-s", str(weka_seed),
                                *options))
     assert abs(100 * ca.cross_validate(data, folds, weka_seed, **_params(options)) - cv) <= 0.00005
+
+
+def test_weka_quicksort_puts_equal_keys_where_weka_does():
+    # Weka 3.6.14's Utils.sortWithNoMissingValues on these keys (run through Java): not stable,
+    # and J48 sums a node's weights in this order.
+    keys = np.array([3, 1, 2, 1, 3, 0, 2, 1, 1, 0, 3, 2, 1], dtype=float)
+    assert weka_quicksort(keys).tolist() == [5, 9, 8, 12, 3, 1, 7, 6, 2, 11, 4, 10, 0]
+    assert weka_quicksort(np.array([])).tolist() == []
+    assert weka_quicksort(np.array([2.0])).tolist() == [0]
+
+
+def test_infinity_sorted_after_a_missing_value_drops_out_as_in_j48(weka, tmp_path):
+    # Weka sorts a missing value as Double.MAX_VALUE and reads up to the first one: +Infinity,
+    # sorted after it, is neither known nor missing, so its weight leaves the split's counts.
+    path = tmp_path / "both.arff"
+    path.write_text(_arff(["a numeric"], ["1,yes", "8,no", "Infinity,no", "1,yes", "9,no",
+                                          "?,yes"], "yes,no"))
+    data = ca.table(read_arff(path))
+    ours = ca.fit(data).to_text(data.values).strip()
+    assert ours == _weka_tree(weka("-t", str(path), "-no-cv"))
+    assert "a <= 1: yes (2.5)\na > 1: no (2.5/0.5)" in ours
 
 
 def test_cli_weighs_the_tree_and_both_accuracies_as_weka_does(weka, tmp_path):

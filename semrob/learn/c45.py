@@ -19,6 +19,13 @@ against Weka itself):
 
 Comparisons use Weka's tolerance (``Utils.eq``: 1e-6), ties break as Weka's do, and the
 confidence factor is rounded to a float as J48 stores it. The tree prints in J48's text format.
+
+Weights are summed as Weka sums them, one instance at a time in Weka's own instance order (its
+quicksort reorders a node's instances for every numeric attribute it tries), with each of a
+Distribution's sums kept as Weka keeps it. Floating-point addition does not associate, so this
+is what makes fractional weights (missing values, instance weights) give J48's leaf weights and
+probabilities to the last bit. Where every weight is whole the sums are exact in any order, and
+the faster array sums are used.
 """
 
 from __future__ import annotations
@@ -111,29 +118,78 @@ def weka_split_point(values: np.ndarray, point: float) -> float:
             taken = float(value)
     return taken
 
+def _sequential_sum(start: float, values: np.ndarray) -> float:
+    """``start + v0 + v1 + ...`` added one at a time, as Java adds (numpy's sum pairs terms)."""
+    if not len(values):
+        return float(start)
+    return float(np.cumsum(np.concatenate(([start], values)))[-1])
+
+
+def weka_quicksort(keys: np.ndarray) -> np.ndarray:
+    """The order Weka's Utils.sortWithNoMissingValues gives ``keys``: its median-of-three
+    quicksort, which is not stable, so equal keys come out in Weka's order and not in input
+    order (the order J48 then sums their weights in)."""
+    a = keys.tolist()
+    index = list(range(len(a)))
+
+    def conditional_swap(i: int, j: int) -> None:
+        if a[index[i]] > a[index[j]]:
+            index[i], index[j] = index[j], index[i]
+
+    ranges = [(0, len(a) - 1)] if len(a) > 1 else []
+    while ranges:  # Weka recurses; the two halves are independent, so a stack does as well
+        left, right = ranges.pop()
+        width = right - left
+        if width <= 0:
+            continue
+        if width == 1:
+            conditional_swap(left, right)
+            continue
+        if width == 2:
+            conditional_swap(left, left + 1)
+            conditional_swap(left, right)
+            conditional_swap(left + 1, right)
+            continue
+        center = (left + right) // 2
+        conditional_swap(left, center)
+        conditional_swap(left, right)
+        conditional_swap(center, right)
+        index[center], index[right - 1] = index[right - 1], index[center]
+        pivot = a[index[right - 1]]
+        lo, hi = left, right - 1
+        while True:
+            lo += 1
+            while a[index[lo]] < pivot:
+                lo += 1
+            hi -= 1
+            while a[index[hi]] > pivot:
+                hi -= 1
+            if lo >= hi:
+                break
+            index[lo], index[hi] = index[hi], index[lo]
+        index[lo], index[right - 1] = index[right - 1], index[lo]
+        ranges.append((lo + 1, right))
+        ranges.append((left, lo - 1))
+    return np.array(index, dtype=np.int64)
+
+
 class Dist:
-    """Class weights per bag (branch)."""
+    """Weka's Distribution: class weights per bag (branch), and its per-bag, per-class and
+    total sums, which Weka keeps beside the matrix (given here when summed in Weka's order,
+    else summed from the matrix, exact when every weight is whole)."""
 
-    __slots__ = ("m",)
+    __slots__ = ("m", "per_bag", "per_class", "total")
 
-    def __init__(self, m: np.ndarray) -> None:
+    def __init__(self, m: np.ndarray, per_bag: np.ndarray | None = None,
+                 per_class: np.ndarray | None = None, total: float | None = None) -> None:
         self.m = m  # (bags, classes)
-
-    @property
-    def per_bag(self) -> np.ndarray:
-        return self.m.sum(axis=1)
-
-    @property
-    def per_class(self) -> np.ndarray:
-        return self.m.sum(axis=0)
-
-    @property
-    def total(self) -> float:
-        return float(self.m.sum())
+        self.per_bag = m.sum(axis=1) if per_bag is None else per_bag
+        self.per_class = m.sum(axis=0) if per_class is None else per_class
+        self.total = float(m.sum()) if total is None else float(total)
 
     def max_class(self, bag: int | None = None) -> int:
         """Weka's maxClass: the first class with the most weight (strictly greater wins)."""
-        if bag is not None and not _gr(self.m[bag].sum(), 0):
+        if bag is not None and not _gr(self.per_bag[bag], 0):
             bag = None  # an empty bag answers with the whole distribution's class
         values = self.per_class if bag is None else self.m[bag]
         best, best_value = 0, 0.0
@@ -151,8 +207,9 @@ class Dist:
         return best
 
     def num_incorrect(self, bag: int | None = None) -> float:
-        values = self.per_class if bag is None else self.m[bag]
-        return float(values.sum() - values[self.max_class(bag)])
+        if bag is None:
+            return float(self.total - self.per_class[self.max_class()])
+        return float(self.per_bag[bag] - self.m[bag, self.max_class(bag)])
 
     def check(self, min_leaf: float) -> bool:
         """At least two bags hold ``min_leaf`` or more."""
@@ -160,7 +217,7 @@ class Dist:
 
     def prob(self, cls: int, bag: int | None = None) -> float:
         if bag is not None:
-            pb = self.m[bag].sum()
+            pb = self.per_bag[bag]
             if _gr(pb, 0):
                 return float(self.m[bag, cls] / pb)
         total = self.total
@@ -261,8 +318,11 @@ class _Data:
 class _Tree:
     """The training arrays and the settings, shared by every node while a tree is built."""
 
-    def __init__(self, X, y, kinds, n_values, n_classes, min_leaf, all_rows) -> None:
+    def __init__(self, X, y, kinds, n_values, n_classes, min_leaf, all_rows,
+                 in_weka_order: bool) -> None:
         self.X, self.y, self.kinds = X, y, kinds
+        # Fractional weights: sums depend on their order, so keep Weka's (see the module doc).
+        self.in_weka_order = in_weka_order
         self.n_values, self.n_classes, self.min_leaf = n_values, n_classes, min_leaf
         self.all_rows = all_rows
         n_all = len(all_rows)
@@ -271,11 +331,27 @@ class _Tree:
         self.n_all = n_all
 
     def class_dist(self, data: _Data, bags: np.ndarray | None = None, n_bags: int = 1) -> Dist:
+        """Distribution.add for each instance in order (np.add.at adds in index order)."""
         m = np.zeros((n_bags, self.n_classes))
-        if len(data.rows):
-            b = np.zeros(len(data.rows), dtype=np.int64) if bags is None else bags
-            np.add.at(m, (b, self.y[data.rows]), data.w)
-        return Dist(m)
+        b = np.zeros(len(data.rows), dtype=np.int64) if bags is None else bags
+        y = self.y[data.rows]
+        np.add.at(m, (b, y), data.w)
+        if not self.in_weka_order:
+            return Dist(m)
+        per_bag, per_class = np.zeros(n_bags), np.zeros(self.n_classes)
+        np.add.at(per_bag, b, data.w)
+        np.add.at(per_class, y, data.w)
+        return Dist(m, per_bag, per_class, _sequential_sum(0.0, data.w))
+
+    def weka_sorted(self, att: int, data: _Data) -> _Data:
+        """The node's instances after Instances.sort(att), which J48 does in place for every
+        numeric attribute it tries: Weka's quicksort, missing values keyed as Double.MAX_VALUE.
+        """
+        if not self.in_weka_order:
+            return data  # whole weights: the order changes no sum
+        keys = self.X[data.rows, att]
+        order = weka_quicksort(np.where(np.isnan(keys), sys.float_info.max, keys))
+        return _Data(data.rows[order], data.w[order])
 
     # --- candidate splits ------------------------------------------------------------------
     def nominal_split(self, att: int, data: _Data, total: float) -> _Split:
@@ -292,12 +368,19 @@ class _Tree:
         return split
 
     def numeric_split(self, att: int, data: _Data, total: float) -> _Split:
+        """C45Split.handleNumericAttribute on instances sorted by ``att`` (missing last)."""
         values = self.X[data.rows, att]
-        known = ~np.isnan(values)
-        order = np.argsort(values[known], kind="stable")
-        rows = data.rows[known][order]
-        w = data.w[known][order]
-        v = values[known][order]
+        if self.in_weka_order:
+            # Weka reads the sorted instances up to the first missing value; a value sorted
+            # after it (+Infinity, above the MAX_VALUE key) counts neither known nor missing.
+            missing = np.flatnonzero(np.isnan(values))
+            first_miss = int(missing[0]) if len(missing) else len(values)
+            order = np.arange(first_miss)
+        else:
+            order = np.argsort(values, kind="stable")  # no value is missing here
+        rows = data.rows[order]
+        w = data.w[order]
+        v = values[order]
         split = _Split(att, True, Dist(np.zeros((2, self.n_classes))))
         n_known = len(rows)
         all_known = self.class_dist(_Data(rows, w))
@@ -316,10 +399,13 @@ class _Tree:
             return split
         onehot = np.zeros((n_known, self.n_classes))
         onehot[np.arange(n_known), self.y[rows]] = w
+        # Distribution.shiftRange moves instances one at a time from bag 1 to bag 0.
         cum = np.cumsum(onehot, axis=0)
         left = cum[boundaries]
-        right = all_known.per_class[None, :] - left
-        left_n, right_n = left.sum(axis=1), right.sum(axis=1)
+        shifted = np.vstack([all_known.per_class[None, :], -onehot])
+        right = np.cumsum(shifted, axis=0)[1:][boundaries]
+        left_n = np.cumsum(w)[boundaries]
+        right_n = np.cumsum(np.concatenate(([known_total], -w)))[1:][boundaries]
         ok = (left_n - min_split > -EPS) & (right_n - min_split > -EPS)
         index = int(ok.sum())
         best_gain, best_at = 0.0, -1
@@ -340,27 +426,38 @@ class _Tree:
         point = (v[best_at + 1] + v[best_at]) / 2
         if point == v[best_at + 1]:
             point = v[best_at]
+        # Distribution.addRange for each side: the bag's sum taken first, then added.
         m = np.zeros((2, self.n_classes))
         m[0] = cum[best_at]
-        m[1] = all_known.per_class - cum[best_at]
-        split.dist = Dist(m)
+        m[1] = np.cumsum(onehot[best_at + 1:], axis=0)[-1]
+        if self.in_weka_order:
+            left_sum, right_sum = _sequential_sum(0.0, w[:best_at + 1]), _sequential_sum(
+                0.0, w[best_at + 1:])
+            split.dist = Dist(m, np.array([left_sum, right_sum]), all_known.per_class.copy(),
+                              left_sum + right_sum)
+        else:
+            split.dist = Dist(m)
         split.n_subsets = 2
         split.point = float(point)
         split.info_gain = gain
         split.gain_ratio = _gain_ratio(split.dist, total, gain)
         return split
 
-    def select(self, data: _Data) -> _Split | None:
-        """C45ModelSelection.selectModel: the split to make at a node, or None for a leaf."""
+    def select(self, data: _Data) -> tuple[_Split | None, _Data]:
+        """C45ModelSelection.selectModel: the split to make at a node (None for a leaf), and
+        the node's instances in the order Weka's sorting leaves them."""
         d = self.class_dist(data)
         total = d.total
         if _sm(total, 2 * self.min_leaf) or _eq(total, d.per_class[d.max_class()]):
-            return None
+            return None, data
         candidates: list[_Split | None] = []
         average, valid = 0.0, 0
         for att in range(self.X.shape[1]):
-            s = (self.numeric_split if self.kinds[att] == "numeric" else self.nominal_split)(
-                att, data, total)
+            if self.kinds[att] == "numeric":
+                data = self.weka_sorted(att, data)
+                s = self.numeric_split(att, data, total)
+            else:
+                s = self.nominal_split(att, data, total)
             if s.n_subsets > 0:
                 if (self.kinds[att] == "numeric" or self.multi_val
                         or _sm(self.n_values[att], 0.3 * self.n_all)):
@@ -370,18 +467,18 @@ class _Tree:
             else:
                 candidates.append(None)
         if valid == 0:
-            return None
+            return None, data
         average /= valid
         best, min_result = None, 0.0
         for s in candidates:
             if s is not None and s.info_gain >= average - 1e-3 and _gr(s.gain_ratio, min_result):
                 best, min_result = s, s.gain_ratio
         if best is None or _eq(min_result, 0):
-            return None
+            return None, data
         self.add_unknown(best, data)
         if best.numeric:
             best.point = weka_split_point(self.X[self.all_rows, best.att], best.point)
-        return best
+        return best, data
 
     def add_unknown(self, split: _Split, data: _Data) -> None:
         """Distribution.addInstWithUnknown: missing values spread over the bags."""
@@ -389,12 +486,18 @@ class _Tree:
         if not missing.any():
             return
         d = split.dist
-        total = d.total
         bags = d.m.shape[0]
-        probs = np.full(bags, 1.0 / bags) if _eq(total, 0) else d.per_bag / total
-        extra = np.zeros(self.n_classes)
-        np.add.at(extra, self.y[data.rows[missing]], data.w[missing])
-        d.m = d.m + probs[:, None] * extra[None, :]
+        probs = np.full(bags, 1.0 / bags) if _eq(d.total, 0) else d.per_bag / d.total
+        y, w = self.y[data.rows[missing]], data.w[missing]
+        # One instance at a time, as Weka adds them (in_weka_order: fractional weights follow).
+        m, per_bag, per_class = d.m.copy(), d.per_bag.copy(), d.per_class.copy()
+        np.add.at(per_class, y, w)
+        total = _sequential_sum(d.total, w)
+        for j in range(bags):
+            share = probs[j] * w
+            np.add.at(m[j], y, share)
+            per_bag[j] = _sequential_sum(per_bag[j], share)
+        split.dist = Dist(m, per_bag, per_class, total)
 
     def split_data(self, split: _Split, data: _Data) -> list[_Data]:
         """ClassifierSplitModel.split: known values to their branch, missing to all."""
@@ -403,13 +506,10 @@ class _Tree:
         out = []
         missing = which < 0
         for j in range(split.n_subsets):
-            here = which == j
-            rows = [data.rows[here]]
-            w = [data.w[here]]
-            if missing.any() and _gr(weights[j], 0):
-                rows.append(data.rows[missing])
-                w.append(data.w[missing] * weights[j])
-            out.append(_Data(np.concatenate(rows), np.concatenate(w)))
+            # In the node's order, a missing value's instance where it stands, as Weka's split.
+            keep = (which == j) | (missing & _gr(weights[j], 0))
+            w = np.where(missing, weights[j] * data.w, data.w)
+            out.append(_Data(data.rows[keep], w[keep]))
         return out
 
     def reset_dist(self, split: _Split, data: _Data) -> Dist:
@@ -499,8 +599,10 @@ class C45:
             raise ValidationError("no instance has a class value", where="fit")
         w = np.ones(len(y)) if weights is None else np.asarray(weights, dtype=np.float64)
         yi = np.where(keep, y, 0).astype(np.int64)
+        # A missing value splits an instance's weight into fractions; so do fractional weights.
+        fractional = bool(np.isnan(X[keep]).any() or (w[keep] != np.floor(w[keep])).any())
         self._tree = _Tree(X, yi, self.kinds_, self.n_values_, len(self.classes_),
-                           self.min_leaf, all_rows)
+                           self.min_leaf, all_rows, in_weka_order=fractional)
         self._rows = int(keep.sum())
         root_data = _Data(all_rows[keep], w[keep])
         self.root_ = self._grow(root_data)
@@ -511,15 +613,17 @@ class C45:
 
     # --- growing, collapsing, pruning --------------------------------------------------------
     def _grow(self, data: _Data) -> Node:
-        split = self._tree.select(data)
+        split, data_sorted = self._tree.select(data)
         if split is None or split.n_subsets <= 1:
             return Node(self._tree.class_dist(data), data=data, empty=_eq(data.total, 0))
+        data = data_sorted
         node = Node(split.dist, split=split, data=data)
         node.children = [self._grow(part) for part in self._tree.split_data(split, data)]
         return node
 
     def _to_leaf(self, node: Node) -> None:
-        node.dist = Dist(node.dist.per_class[None, :].copy())
+        # NoSplit(localModel().distribution()): the leaf keeps the split's distribution, whose
+        # per-class and total sums answer for it.
         node.split = None
         node.children = []
 
@@ -598,35 +702,39 @@ class C45:
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities per row, J48's getProbs (missing values split the weight)."""
         X = np.asarray(X, dtype=np.float64)
-        out = np.zeros((len(X), len(self.classes_)))
-        self._probs(self.root_, X, np.arange(len(X)), np.ones(len(X)), out)
-        return out
+        return self._probs(self.root_, X, np.arange(len(X)), np.ones(len(X)))
 
-    def _probs(self, node: Node, X, rows, weight, out) -> None:
+    def _probs(self, node: Node, X, rows, weight) -> np.ndarray:
+        # The sums nest as getProbs's recursion nests them: a row missing the node's value gets
+        # 0 + the first child's total + the next child's..., each child's total summed first.
+        # Floating-point addition does not associate, and Weka's Evaluation decides a tie by
+        # the last bit, so the order is part of the answer.
+        out = np.zeros((len(rows), len(self.classes_)))
         if len(rows) == 0:
-            return
+            return out
         if node.is_leaf:
             d = node.dist
             total = d.total
             p = d.per_class / total if not _eq(total, 0) else np.zeros(len(self.classes_))
-            out[rows] += weight[:, None] * p[None, :]
-            return
+            return weight[:, None] * p[None, :]
         which = node.split.which(X[rows, node.split.att])
         missing = which < 0
         if missing.any():
             weights = node.split.weights()
             for j, child in enumerate(node.children):
                 if not child.empty:
-                    self._probs(child, X, rows[missing], weight[missing] * weights[j], out)
+                    out[missing] += self._probs(child, X, rows[missing],
+                                                weights[j] * weight[missing])
         for j, child in enumerate(node.children):
             here = which == j
             if not here.any():
                 continue
             if child.empty:
                 probs = np.array([node.dist.prob(c, j) for c in range(len(self.classes_))])
-                out[rows[here]] += weight[here][:, None] * probs[None, :]
+                out[here] = weight[here][:, None] * probs[None, :]
             else:
-                self._probs(child, X, rows[here], weight[here], out)
+                out[here] = self._probs(child, X, rows[here], weight[here])
+        return out
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Class index per row, as J48's classifyInstance (what ``weka ... -p`` prints)."""

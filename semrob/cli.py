@@ -243,32 +243,44 @@ def classes(ctx: click.Context, under: str, full_iri: bool) -> None:
             click.echo(iri if full_iri else vocab.compact(iri))
 
 
-# What `export` writes when no --format is given: what `load` reads from that extension.
+# What `export` writes when no --format is given: what `load` reads from that extension (and
+# for .pl, the Prolog facts, which only Prolog reads).
 EXPORT_EXTENSIONS = {".ttl": "turtle", ".owl": "rdfxml", ".rdf": "rdfxml", ".xml": "rdfxml",
-                     ".nt": "ntriples", ".nq": "nquads", ".trig": "trig"}
+                     ".nt": "ntriples", ".nq": "nquads", ".trig": "trig", ".pl": "prolog"}
 
 
 @cli.command()
 @click.argument("out", type=click.Path(path_type=Path, allow_dash=True))
 @click.option("--format", "fmt", type=click.Choice(["turtle", "rdfxml", "ntriples", "nquads",
-                                                    "trig"]),
-              help="Default: from OUT's extension (.ttl .owl .rdf .nt .nq .trig), else turtle.")
+                                                    "trig", "prolog"]),
+              help="Default: from OUT's extension (.ttl .owl .rdf .nt .nq .trig .pl), else "
+                   "turtle. prolog: the semrob_kb fact module (closure, typings, triples) that "
+                   "an exported rules module reads in a plain swipl.")
 @click.option("--graph", help="Export only this named graph.")
 @click.pass_context
 @_fail_cleanly
 def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) -> None:
     """Write the knowledge base (or one graph) to OUT ('-' for stdout)."""
-    from semrob.kb.store import RdfSyntax
     fmt = fmt or EXPORT_EXTENSIONS.get(out.suffix.lower(), "turtle")
+    if fmt == "prolog" and graph is not None:
+        raise ValidationError("the Prolog facts are of the whole knowledge base; drop --graph",
+                              where="--graph")
     with _open(ctx) as kb:
         if str(out) == "-":
-            kb.export(sys.stdout.buffer, RdfSyntax(fmt), graph=graph)
+            if fmt == "prolog":
+                _write_prolog_facts(kb, sys.stdout)
+            else:
+                _write_rdf(kb, sys.stdout.buffer, fmt, graph)
             sys.stdout.flush()
             return
         tmp = out.with_name(out.name + ".part")
         try:
-            with tmp.open("wb") as fh:
-                kb.export(fh, RdfSyntax(fmt), graph=graph)
+            if fmt == "prolog":
+                with tmp.open("w", encoding="utf-8") as text:
+                    _write_prolog_facts(kb, text)
+            else:
+                with tmp.open("wb") as fh:
+                    _write_rdf(kb, fh, fmt, graph)
             tmp.replace(out)
         except OSError as exc:
             tmp.unlink(missing_ok=True)
@@ -276,6 +288,21 @@ def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) ->
         finally:
             tmp.unlink(missing_ok=True)
         click.echo(f"wrote {out}")
+
+
+def _write_rdf(kb, fh, fmt: str, graph: str | None) -> None:
+    from semrob.kb.store import RdfSyntax
+    kb.export(fh, RdfSyntax(fmt), graph=graph)
+
+
+def _write_prolog_facts(kb, text) -> None:
+    from semrob.kb.knowledge_base import PROLOG_FACT_ARITIES, prolog_facts
+    from semrob.prolog.engine import write_fact_module
+    header = (f"Facts of the semrob knowledge base {kb.path or '(in memory)'}, written by "
+              "`semrob export`.\nLoad beside an exported rules module: "
+              "swipl -g \"use_module(facts), use_module(rules)\"")
+    write_fact_module(text, "semrob_kb", prolog_facts(kb), header=header,
+                      arities=PROLOG_FACT_ARITIES)
 
 
 @cli.command()

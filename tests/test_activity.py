@@ -91,6 +91,36 @@ def test_the_exported_module_loads_in_plain_swipl(model, tmp_path):
     assert out.stdout.split() == ["Release", "unknown"]
 
 
+def test_plain_swipl_classifies_as_semrob_with_the_exported_facts(model, kb, tmp_path):
+    from conftest import semrob_cli
+    rules, facts, store = tmp_path / "rules.pl", tmp_path / "facts.pl", tmp_path / "kb"
+    rules.write_text(to_prolog(model))
+    assert semrob_cli("--kb", str(store), "init").returncode == 0
+    exported = semrob_cli("--kb", str(store), "export", str(facts))
+    assert exported.returncode == 0
+    assert re.search(r"^:- module\('?semrob_kb'?, ", facts.read_text(), re.M)
+    states = [("move", S + "Orange", "none"), ("not_move", "none", S + "Orange"),
+              ("tool_use", S + "Apple", S + "Spoon"), ("move", "none", "none"),
+              ("move", S + "Something", "none")]
+    expected = list(CompiledRecogniser(model, kb.taxonomy).recognise(*zip(*states)).activity)
+    assert expected == ["Reach", "Take", "Cut", "Release", "Reach"]
+
+    def plain_swipl(*modules: Path) -> list[str]:
+        goals = ", ".join(f"activity('{m}', '{a}', '{h}', X{i}), writeln(X{i})"
+                          for i, (m, a, h) in enumerate(states))
+        loads = ", ".join(f"use_module('{m}')" for m in modules)
+        out = subprocess.run(["swipl", "-q", "-g", f"{loads}, {goals}, halt"],
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0 and out.stderr == "", out.stderr
+        return out.stdout.split()
+
+    assert plain_swipl(facts, rules) == expected  # semrob's own answers, semrob not loaded
+    # Without the facts a class is still a kind of itself, and of nothing else.
+    assert plain_swipl(rules) == ["unknown", "unknown", "unknown", "Release", "Reach"]
+    refused = semrob_cli("--kb", str(store), "export", str(facts), "--graph", "graph:asserted")
+    assert refused.returncode == 1 and "drop --graph" in refused.stderr
+
+
 def test_unseen_objects_are_recognised_through_the_taxonomy(model, kb):
     compiled = CompiledRecogniser(model, kb.taxonomy)
     # Trained on bread and a knife; an orange and a spoon were never seen.

@@ -21,7 +21,7 @@ from collections.abc import Iterable, Sequence
 from concurrent.futures import Future
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from semrob.errors import (PrologError, PrologSyntaxError, PrologThreadError, PrologTimeoutError,
                            PrologUnavailableError, UnsafeGoalError)
@@ -148,6 +148,34 @@ class _Foreign:
         if not self.get_nchars(term, self._size, self._chars, self.GET_FLAGS):
             return None
         return self._unpack(self._chars[0], self._size[0]).decode("utf-8")
+
+
+def write_fact_module(fh: TextIO, module: str, facts: dict[str, Iterable[Sequence[object]]],
+                      *, header: str = "", arities: dict[str, int] | None = None) -> None:
+    """Write a Prolog module of facts to ``fh``: ``{predicate_name: rows}``, all quoted here.
+
+    A table that may be empty needs its arity in ``arities``: the module still exports the
+    predicate (dynamic), so a goal on it fails instead of raising an unknown-procedure error.
+    """
+    tables = {name: list(rows) for name, rows in facts.items()}
+    indicators = []
+    for name, rows in tables.items():
+        arity = (arities or {}).get(name, len(rows[0]) if rows else None)
+        if arity is None:
+            raise PrologError(f"the fact table {name} is empty and has no arity given",
+                              where=module)
+        if any(len(row) != arity for row in rows):
+            raise PrologError(f"every row of {name} must have arity {arity}", where=module)
+        indicators.append(f"{terms.atom(name)}/{arity}")
+    if header:
+        fh.writelines(f"% {line}\n" for line in header.splitlines())
+    fh.write(f":- module({terms.atom(module)}, [{', '.join(indicators)}]).\n")
+    fh.write(":- set_prolog_flag(generate_debug_info, false).\n")
+    fh.writelines(f":- discontiguous({pi}).\n" for pi in indicators)
+    fh.writelines(f":- dynamic({pi}).\n" for pi, rows in zip(indicators, tables.values())
+                  if not rows)
+    for name, rows in tables.items():
+        fh.writelines(terms.fact_lines(name, rows))
 
 
 class PrologEngine:
@@ -410,28 +438,9 @@ class PrologEngine:
         the predicate, so a goal on it fails instead of raising an unknown-procedure error.
         """
         path = path or self._facts_dir / f"{module}.pl"
-        tables = {name: list(rows) for name, rows in facts.items()}
-        indicators = []
-        for name, rows in tables.items():
-            arity = (arities or {}).get(name, len(rows[0]) if rows else None)
-            if arity is None:
-                raise PrologError(f"the fact table {name} is empty and has no arity given",
-                                  where=module)
-            if any(len(row) != arity for row in rows):
-                raise PrologError(f"every row of {name} must have arity {arity}",
-                                  where=module)
-            indicators.append(f"{terms.atom(name)}/{arity}")
         self._unload_module_source(module)
         with path.open("w", encoding="utf-8") as fh:
-            if header:
-                fh.writelines(f"% {line}\n" for line in header.splitlines())
-            fh.write(f":- module({terms.atom(module)}, [{', '.join(indicators)}]).\n")
-            fh.write(":- set_prolog_flag(generate_debug_info, false).\n")
-            fh.writelines(f":- discontiguous({pi}).\n" for pi in indicators)
-            fh.writelines(f":- dynamic({pi}).\n" for pi, rows in zip(indicators, tables.values())
-                          if not rows)
-            for name, rows in tables.items():
-                fh.writelines(terms.fact_lines(name, rows))
+            write_fact_module(fh, module, facts, header=header, arities=arities)
         report = self.consult(path, compile=compile)
         if not report.ok:
             raise PrologError(f"cannot load facts: {report.errors[0].message}", where=str(path))

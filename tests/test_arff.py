@@ -110,7 +110,7 @@ def test_quotes_types_missing_values_comments_and_blank_lines():
 1.5, 3, 'dark blue', 'hello, world', '2024-01-02 03:04:05', ?
 ?,?,?,?,?,?
 -2e3 7 "it's" 'a \\'quoted\\' \\\\ word' "2024-02-03 00:00:00" 0.25  % whitespace separates too
-.5,1,red,'?',x,1
+.5,1,red,'?','1970-01-01 00:00:01',1
 """
     data = parse_arff(text)
     assert data.relation == "my relation"
@@ -119,14 +119,14 @@ def test_quotes_types_missing_values_comments_and_blank_lines():
                                                  "date", "numeric"]
     assert data.attribute("colour").values == ("red", "dark blue", "it's")
     assert data.attribute("when").date_format == "yyyy-MM-dd HH:mm:ss"
-    assert data.rows[0] == [1.5, 3.0, "dark blue", "hello, world", "2024-01-02 03:04:05", None]
+    # A date is Weka's number: milliseconds since the epoch (UTC when the pattern has no zone).
+    assert data.rows[0] == [1.5, 3.0, "dark blue", "hello, world", 1704164645000.0, None]
     assert data.rows[1] == [None] * 6
-    assert data.rows[2] == [-2000.0, 7.0, "it's", "a 'quoted' \\ word", "2024-02-03 00:00:00",
-                            0.25]
+    assert data.rows[2] == [-2000.0, 7.0, "it's", "a 'quoted' \\ word", 1706918400000.0, 0.25]
     assert data.rows[3][3] == "?"  # quoted '?' is text, not a missing value
     X, names = to_arrays(data)
-    assert names == ["my attr", "count", "colour", "per%cent"]
-    assert math.isnan(X[1, 0]) and math.isnan(X[1, 2]) and X[0, 2] == 1.0
+    assert names == ["my attr", "count", "colour", "when", "per%cent"]
+    assert math.isnan(X[1, 0]) and math.isnan(X[1, 2]) and X[0, 2] == 1.0 and X[3, 3] == 1000.0
 
 
 def test_sparse_rows_fill_left_out_values_as_weka_does():
@@ -251,6 +251,13 @@ AWKWARD = st.text(alphabet=st.sampled_from(list("aZ09 _-.'\"\\%,{}?@\t\n\rTé\x0
                   max_size=6)
 
 
+# Date patterns, each with the unit it holds exactly (a date is milliseconds since the epoch).
+DATE_PATTERNS = {None: 1000, "yyyy-MM-dd": 86_400_000, "dd MMM yyyy HH:mm:ss.SSS Z": 1,
+                 "EEE, d MMMM yyyy h:mm a": 60_000, "yyyyMMddHHmmss": 1000,
+                 "MM/dd/yyyy 'at' HH 'o''clock'": 3_600_000}
+FIRST_MS, LAST_MS = -62135769600000, 253402300799999  # 0001-01-01 (Julian) to 9999-12-31
+
+
 @st.composite
 def relations(draw) -> ArffData:
     names = draw(st.lists(AWKWARD, min_size=1, max_size=5, unique=True))
@@ -261,18 +268,22 @@ def relations(draw) -> ArffData:
             values = tuple(draw(st.lists(AWKWARD, min_size=1, max_size=4, unique=True)))
             attributes.append(Attribute(name, kind, values))
         elif kind == "date":
-            attributes.append(Attribute(name, kind, date_format=draw(st.none() | AWKWARD)))
+            attributes.append(Attribute(name, kind,
+                                        date_format=draw(st.sampled_from(list(DATE_PATTERNS)))))
         else:
             attributes.append(Attribute(name, kind))
     cell = {
         "numeric": st.floats(allow_nan=False, allow_infinity=False),
-        "string": AWKWARD, "date": AWKWARD,
+        "string": AWKWARD,
     }
     rows = []
     for _ in range(draw(st.integers(0, 4))):
         row = []
         for attribute in attributes:
+            unit = DATE_PATTERNS.get(attribute.date_format, 1)
             value = (st.sampled_from(attribute.values) if attribute.kind == "nominal"
+                     else st.integers(-(-FIRST_MS // unit), LAST_MS // unit).map(
+                         lambda k, unit=unit: float(k * unit)) if attribute.kind == "date"
                      else cell[attribute.kind])
             row.append(draw(st.none() | value))
         rows.append(row)

@@ -3,7 +3,11 @@
 A file is a header (``@relation``, one ``@attribute`` per column, ``@data``) and then one row per
 line, comma separated. Keywords and type names are case-insensitive; ``%`` starts a comment
 anywhere outside quotes. Attribute types: ``numeric``/``real``/``integer`` (all read as float),
-nominal ``{a, b, 'c d'}``, ``string`` and ``date [format]`` (values kept as the text written).
+nominal ``{a, b, 'c d'}``, ``string`` and ``date [pattern]``. A date value is read as Weka reads
+it, with Java's SimpleDateFormat (non-lenient; default pattern ``yyyy-MM-dd'T'HH:mm:ss``), into
+milliseconds since 1970-01-01T00:00:00Z as a float, which is what a row holds; a date without a
+zone is read as UTC (Weka uses the JVM's zone). :mod:`semrob.datasets.java_dates` says which
+pattern letters are read (others are refused) and how closely Java is followed.
 Names and values may be quoted with ``'`` or ``"``, with backslash escapes inside quotes
 (``\\'``, ``\\"``, ``\\\\``, ``\\t``, ``\\n``, ``\\r``, ``\\%``, and Java's ``\\a \\b \\f \\v`` and
 octal ``\\101``). ``?`` unquoted is a missing value (None); quoted ``'?'`` is the text ``?``.
@@ -13,14 +17,15 @@ A numeric value is read as Java's Double.valueOf reads it (``1d``, ``0x1p3``, ``
 Quirks of the format this reader follows as Weka does: whitespace separates values as well as
 commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index value`` pairs with
 0-based indices in increasing order, and every attribute left out is 0 when numeric or the first
-declared value when nominal. A string or date attribute left out of a sparse row has no defined
-value (Weka stores an index into a string table that the file does not show), so that is an error
-here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
+declared value when nominal, and a date left out is 0 (the epoch), as in Weka. A string attribute
+left out of a sparse row has no defined value (Weka stores an index into a string table that the
+file does not show), so that is an error here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
 supported and are refused with a clear error.
 
 Every error is one :class:`~semrob.errors.DatasetError` whose ``where`` is ``file:line`` or
 ``file:line:attribute`` (lines are 1-based lines of the file). The writer quotes exactly when
-needed, so ``parse_arff(format_arff(d)) == d`` for every valid ``d``.
+needed and writes a date in its attribute's pattern (in UTC), refusing one the pattern cannot
+hold exactly, so ``parse_arff(format_arff(d)) == d`` for every valid ``d``.
 """
 
 from __future__ import annotations
@@ -34,6 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from semrob.datasets.files import read_text
+from semrob.datasets.java_dates import (DatePatternError, DateValueError, compile_pattern,
+                                        format_date, parse_date)
 from semrob.errors import DatasetError
 
 KINDS = ("numeric", "nominal", "string", "date")
@@ -72,7 +79,7 @@ class Attribute:
     name: str
     kind: str  # one of KINDS
     values: tuple[str, ...] = ()  # the declared values of a nominal attribute, in order
-    date_format: str | None = None  # the format written after ``date``, if any
+    date_format: str | None = None  # the pattern written after ``date``, if any
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -87,11 +94,21 @@ class Attribute:
         if self.date_format is not None and self.kind != "date":
             raise DatasetError("only date attributes have a date format",
                                where=f"attribute {self.name!r}")
+        if self.kind == "date":
+            _check_date_pattern(self.name, self.date_format, f"attribute {self.name!r}")
+
+
+def _check_date_pattern(name: str, pattern: str | None, where: str) -> None:
+    try:
+        compile_pattern(pattern)
+    except DatePatternError as e:
+        raise DatasetError(f"date attribute {name!r}: {e}", where=where) from None
 
 
 @dataclass
 class ArffData:
-    """A relation: its name, its attributes, and its rows (float, str or None per cell)."""
+    """A relation: its name, its attributes, and its rows (float, str or None per cell; a date is
+    a float, milliseconds since the epoch)."""
 
     relation: str
     attributes: list[Attribute]
@@ -268,7 +285,9 @@ def _parse_attribute(tokens: list[_Token], where: str) -> Attribute:
         if len(rest) > 2 or (len(rest) == 2 and rest[1].symbol):
             raise DatasetError(f"date attribute {name!r} takes at most one format (quote it)",
                                where=where)
-        return Attribute(name, "date", date_format=rest[1].text if len(rest) == 2 else None)
+        pattern = rest[1].text if len(rest) == 2 else None
+        _check_date_pattern(name, pattern, where)  # here first, to name the line
+        return Attribute(name, "date", date_format=pattern)
     if kind == "relational":
         raise DatasetError(f"relational attribute {name!r} is not supported", where=where)
     raise DatasetError(f"unknown type {rest[0].text!r} for attribute {name!r} (expected numeric, "
@@ -371,7 +390,7 @@ def _parse_sparse_row(tokens: list[_Token], attributes: list[Attribute], name: s
     for i, attribute in enumerate(attributes):
         if i in given:
             row.append(_value(given[i], attribute, i, name, lineno))
-        elif attribute.kind == "numeric":
+        elif attribute.kind in ("numeric", "date"):  # a date's 0 is the epoch, as in Weka
             row.append(0.0)
         elif attribute.kind == "nominal":
             row.append(attribute.values[0])
@@ -392,10 +411,22 @@ def _value(token: _Token, attribute: Attribute, index: int, name: str, lineno: i
         if number is None:
             raise DatasetError(f"{token.text!r} is not a number ({column})", where=where)
         return None if math.isnan(number) else number  # Weka's missing value is NaN
+    if attribute.kind == "date":
+        try:
+            return float(parse_date(token.text, attribute.date_format))
+        except DateValueError as e:
+            raise DatasetError(f"{token.text!r} is not a date of the pattern "
+                               f"{_pattern_shown(attribute)} ({column}): {e}",
+                               where=where) from None
     if attribute.kind == "nominal" and token.text not in attribute.values:
         raise DatasetError(f"{token.text!r} is not one of the values "
                            f"{{{', '.join(attribute.values)}}} ({column})", where=where)
     return token.text
+
+
+def _pattern_shown(attribute: Attribute) -> str:
+    pattern = attribute.date_format
+    return "yyyy-MM-dd'T'HH:mm:ss (the default)" if pattern is None else repr(pattern)
 
 
 # --- writing ---------------------------------------------------------------------------------
@@ -454,12 +485,33 @@ def _format_value(value, attribute: Attribute, where: str) -> str:
             raise DatasetError(f"NaN in numeric attribute {attribute.name!r}; use None for a "
                                "missing value", where=where)
         return _format_number(value)
+    if attribute.kind == "date":
+        return quote(_format_date_value(value, attribute, where))
     if not isinstance(value, str):
         raise DatasetError(f"{value!r} is not text (attribute {attribute.name!r})", where=where)
     if attribute.kind == "nominal" and value not in attribute.values:
         raise DatasetError(f"{value!r} is not a value of nominal attribute {attribute.name!r}",
                            where=where)
     return quote(value)
+
+
+def _format_date_value(value, attribute: Attribute, where: str) -> str:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise DatasetError(f"{value!r} is not a date, milliseconds since the epoch (attribute "
+                           f"{attribute.name!r})", where=where)
+    value = float(value)
+    text = None
+    if value.is_integer():
+        try:
+            text = format_date(int(value), attribute.date_format)
+            exact = parse_date(text, attribute.date_format) == value
+        except DateValueError:
+            exact = False
+    if text is None or not exact:
+        raise DatasetError(f"date {value!r} ms cannot be written exactly in the pattern "
+                           f"{_pattern_shown(attribute)} of attribute {attribute.name!r}",
+                           where=where)
+    return text
 
 
 def write_arff(data: ArffData, path: Path | str) -> None:
@@ -473,21 +525,22 @@ def write_arff(data: ArffData, path: Path | str) -> None:
 
 def to_arrays(data: ArffData, attributes: Sequence[str] | None = None
               ) -> tuple[np.ndarray, list[str]]:
-    """Rows as a float matrix: numeric as is, nominal as the value's index, NaN where missing.
+    """Rows as a float matrix: numeric and date (ms) as is, nominal as the value's index, NaN
+    where missing.
 
-    ``attributes`` selects columns by name (default: every numeric and nominal attribute; string
-    and date attributes have no float form and are refused when named). Weka's convention is
+    ``attributes`` selects columns by name (default: every numeric, date and nominal attribute;
+    string attributes have no float form and are refused when named). Weka's convention is
     that the class is the last attribute, ``class_index=-1``; :func:`to_xy` splits it off.
     """
     if attributes is None:
-        chosen = [a.name for a in data.attributes if a.kind in ("numeric", "nominal")]
+        chosen = [a.name for a in data.attributes if a.kind in ("numeric", "date", "nominal")]
     else:
         chosen = list(attributes)
     indices = [data.index_of(n) for n in chosen]
     X = np.full((len(data.rows), len(indices)), np.nan)
     for j, i in enumerate(indices):
         attribute = data.attributes[i]
-        if attribute.kind == "numeric":
+        if attribute.kind in ("numeric", "date"):
             codes = None
         elif attribute.kind == "nominal":
             codes = {v: float(k) for k, v in enumerate(attribute.values)}
@@ -512,7 +565,7 @@ def to_xy(data: ArffData, class_index: int = -1) -> tuple[np.ndarray, np.ndarray
                            f"{len(data.attributes)} attributes", where=data.relation)
     target = data.attributes[class_index]
     features = [a.name for a in data.attributes
-                if a is not target and a.kind in ("numeric", "nominal")]
+                if a is not target and a.kind in ("numeric", "date", "nominal")]
     X, names = to_arrays(data, features)
     y, _ = to_arrays(data, [target.name])
     return X, y[:, 0], names

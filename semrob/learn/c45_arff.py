@@ -40,10 +40,10 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
         raise ValidationError(f"the class attribute {target.name!r} must be nominal, not "
                               f"{target.kind}", where=where)
     features = [a for a in data.attributes if a is not target]
-    unusable = [a for a in features if a.kind not in ("numeric", "nominal")]
+    unusable = [a for a in features if a.kind not in ("numeric", "nominal", "date")]
     if unusable:
         raise ValidationError(f"attribute {unusable[0].name!r} is {unusable[0].kind}; C4.5 reads "
-                              "numeric and nominal attributes", where=where)
+                              "numeric, date and nominal attributes", where=where)
     if not data.rows:
         raise DatasetError("the data section is empty", where=where)
     index = [data.attributes.index(a) for a in features]
@@ -61,7 +61,9 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     if labelled and np.isnan(y).all():
         raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
                            where=where)
-    return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
+    # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
+    kinds = ["numeric" if a.kind == "date" else a.kind for a in features]
+    return Table(X, y, kinds, [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
                  target.name)
 

@@ -17,9 +17,9 @@ A numeric value is read as Java's Double.valueOf reads it (``1d``, ``0x1p3``, ``
 Quirks of the format this reader follows as Weka does: whitespace separates values as well as
 commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index value`` pairs with
 0-based indices in increasing order, and every attribute left out is 0 when numeric or the first
-declared value when nominal, and a date left out is 0 (the epoch), as in Weka. A string attribute
-left out of a sparse row has no defined value (Weka stores an index into a string table that the
-file does not show), so that is an error here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
+declared value when nominal, or 0 (the epoch) when a date, as in Weka. A string attribute left
+out has no defined value (Weka stores an index into a string table not shown), so that is an error
+here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
 supported and are refused with a clear error.
 
 Every error is one :class:`~semrob.errors.DatasetError` whose ``where`` is ``file:line`` or

@@ -144,6 +144,8 @@ def test_java_says_what_this_table_says(java, tmp_path):
             out = java("weka.filters.unsupervised.attribute.AddExpression", "-E", "a1", "-N",
                        "ms", "-i", str(path))
             assert "unparseable date" in out.stderr, (pattern, text)
+            with pytest.raises(DatasetError, match="is not a date of the pattern"):
+                read_arff(path)
         else:
             by_pattern.setdefault(pattern, []).append((text, expected))
     for pattern, cases in by_pattern.items():
@@ -156,6 +158,7 @@ def test_java_says_what_this_table_says(java, tmp_path):
         assert out.returncode == 0 and "Exception" not in out.stderr, out.stderr
         rows = out.stdout[out.stdout.index("@data"):].splitlines()[1:]
         assert [int(float(r.rsplit(",", 1)[1])) for r in rows if r] == [e for _, e in cases]
+        assert read_arff(path).column("a1") == [float(e) for _, e in cases]
 
 
 @pytest.mark.parametrize("pattern", [None, "dd MMM yyyy HH:mm:ss.SSS Z", "EEE, d MMMM yyyy h:mm a",

@@ -273,6 +273,8 @@ def _java_number(text: str, i: int) -> tuple[int, int] | None:
                 end = e_end
     if mantissa == 0:
         return 0, end  # Long 0, or Double -0.0: intValue 0 either way
+    if exponent == 0 and mantissa < _LONG:
+        return _int32(-mantissa if negative else mantissa), end  # a Long: intValue wraps
     if exponent > 400:
         return (-2 ** 31 if negative else 2 ** 31 - 1), end
     value = Fraction(-mantissa if negative else mantissa) * Fraction(10) ** exponent

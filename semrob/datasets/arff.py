@@ -17,8 +17,8 @@ A numeric value is read as Java's Double.valueOf reads it (``1d``, ``0x1p3``, ``
 Quirks of the format this reader follows as Weka does: whitespace separates values as well as
 commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index value`` pairs with
 0-based indices in increasing order, and every attribute left out is 0 when numeric or the first
-declared value when nominal, or 0 (the epoch) when a date, as in Weka. A string attribute left
-out has no defined value (Weka stores an index into a string table not shown), so that is an error
+declared value when nominal (a date: 0, the epoch). A string attribute left out has no defined
+value (Weka stores an index into a string table that the file does not show), so that is an error
 here rather than a guess. Relational attributes and instance weights (``{w}`` after a row) are not
 supported and are refused with a clear error.
 
@@ -107,8 +107,7 @@ def _check_date_pattern(name: str, pattern: str | None, where: str) -> None:
 
 @dataclass
 class ArffData:
-    """A relation: its name, its attributes, and its rows (float, str or None per cell; a date is
-    a float, milliseconds since the epoch)."""
+    """A relation: its name, its attributes, and its rows (float, str or None per cell)."""
 
     relation: str
     attributes: list[Attribute]

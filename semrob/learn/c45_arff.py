@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semrob.datasets.arff import ArffData
+from semrob.datasets.arff import ArffData, Attribute
 from semrob.errors import DatasetError, ValidationError
 from semrob.learn.c45 import C45, evaluated
 
@@ -48,6 +48,8 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
         raise DatasetError("the data section is empty", where=where)
     index = [data.attributes.index(a) for a in features]
     t_index = data.attributes.index(target)
+    # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
+    features = [Attribute(a.name, "numeric") if a.kind == "date" else a for a in features]
     X = np.full((len(data.rows), len(features)), np.nan)
     for j, (a, i) in enumerate(zip(features, index)):
         lookup = {v: k for k, v in enumerate(a.values)}
@@ -61,9 +63,7 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     if labelled and np.isnan(y).all():
         raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
                            where=where)
-    # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
-    kinds = ["numeric" if a.kind == "date" else a.kind for a in features]
-    return Table(X, y, kinds, [len(a.values) for a in features],
+    return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
                  target.name)
 

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semrob.datasets.arff import ArffData
+from semrob.datasets.arff import ArffData, Attribute
 from semrob.errors import DatasetError, ValidationError
 from semrob.learn.c45 import C45, evaluated
 
@@ -42,14 +42,16 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
         raise ValidationError(f"the class attribute {target.name!r} must be nominal, not "
                               f"{target.kind}", where=where)
     features = [a for a in data.attributes if a is not target]
-    unusable = [a for a in features if a.kind not in ("numeric", "nominal")]
+    unusable = [a for a in features if a.kind not in ("numeric", "nominal", "date")]
     if unusable:
         raise ValidationError(f"attribute {unusable[0].name!r} is {unusable[0].kind}; C4.5 reads "
-                              "numeric and nominal attributes", where=where)
+                              "numeric, date and nominal attributes", where=where)
     if not data.rows:
         raise DatasetError("the data section is empty", where=where)
     index = [data.attributes.index(a) for a in features]
     t_index = data.attributes.index(target)
+    # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
+    features = [Attribute(a.name, "numeric") if a.kind == "date" else a for a in features]
     X = np.full((len(data.rows), len(features)), np.nan)
     for j, (a, i) in enumerate(zip(features, index)):
         lookup = {v: k for k, v in enumerate(a.values)}

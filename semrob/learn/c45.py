@@ -399,13 +399,17 @@ class _Tree:
             return split
         onehot = np.zeros((n_known, self.n_classes))
         onehot[np.arange(n_known), self.y[rows]] = w
-        # Distribution.shiftRange moves instances one at a time from bag 1 to bag 0.
         cum = np.cumsum(onehot, axis=0)
         left = cum[boundaries]
-        shifted = np.vstack([all_known.per_class[None, :], -onehot])
-        right = np.cumsum(shifted, axis=0)[1:][boundaries]
-        left_n = np.cumsum(w)[boundaries]
-        right_n = np.cumsum(np.concatenate(([known_total], -w)))[1:][boundaries]
+        if self.in_weka_order:
+            # Distribution.shiftRange moves instances one at a time from bag 1 to bag 0.
+            shifted = np.vstack([all_known.per_class[None, :], -onehot])
+            right = np.cumsum(shifted, axis=0)[1:][boundaries]
+            left_n = np.cumsum(w)[boundaries]
+            right_n = np.cumsum(np.concatenate(([known_total], -w)))[1:][boundaries]
+        else:  # whole weights: every sum is exact, in any order
+            right = all_known.per_class[None, :] - left
+            left_n, right_n = left.sum(axis=1), right.sum(axis=1)
         ok = (left_n - min_split > -EPS) & (right_n - min_split > -EPS)
         index = int(ok.sum())
         best_gain, best_at = 0.0, -1
@@ -429,13 +433,14 @@ class _Tree:
         # Distribution.addRange for each side: the bag's sum taken first, then added.
         m = np.zeros((2, self.n_classes))
         m[0] = cum[best_at]
-        m[1] = np.cumsum(onehot[best_at + 1:], axis=0)[-1]
         if self.in_weka_order:
+            m[1] = np.cumsum(onehot[best_at + 1:], axis=0)[-1]
             left_sum, right_sum = _sequential_sum(0.0, w[:best_at + 1]), _sequential_sum(
                 0.0, w[best_at + 1:])
             split.dist = Dist(m, np.array([left_sum, right_sum]), all_known.per_class.copy(),
                               left_sum + right_sum)
         else:
+            m[1] = all_known.per_class - cum[best_at]
             split.dist = Dist(m)
         split.n_subsets = 2
         split.point = float(point)

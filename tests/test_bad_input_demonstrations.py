@@ -263,3 +263,14 @@ def test_a_timeline_of_more_frames_than_a_recording_has_is_refused(learned, tmp_
     for command in (["perceive", str(demo), "--out", str(tmp_path / "states.csv")],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"])]):
         one_error_line(semrob_cli(*command), str(demo), "span 1e+09 s", "more than 10,000,000")
+
+
+def test_validate_refuses_an_annotated_activity_the_ontology_does_not_know(learned, tmp_path):
+    def misname(demo: Path) -> None:
+        path = demo / "truth" / "activities.csv"
+        path.write_text(path.read_text().replace(",Reach\n", ",Reacch\n", 1))
+    demo = _broken(learned, tmp_path, misname)
+    line = one_error_line(semrob_cli("datasets", "validate", str(demo), kb=learned["kb"]),
+                          "annotates 'Reacch'", "no class semrob:Reacch")
+    assert line.startswith(f"semrob: error: {demo / 'truth'}")
+    _learning_refuses(learned, demo, "annotates 'Reacch'")

@@ -494,7 +494,7 @@ class _Tree:
         bags = d.m.shape[0]
         probs = np.full(bags, 1.0 / bags) if _eq(d.total, 0) else d.per_bag / d.total
         y, w = self.y[data.rows[missing]], data.w[missing]
-        # One instance at a time, as Weka adds them (in_weka_order: fractional weights follow).
+        # One instance at a time, as Weka adds them (missing values put the tree in Weka's order).
         m, per_bag, per_class = d.m.copy(), d.per_bag.copy(), d.per_class.copy()
         np.add.at(per_class, y, w)
         total = _sequential_sum(d.total, w)

@@ -110,7 +110,12 @@ def query(ctx: click.Context, sparql: str, fmt: str) -> None:
             _print_table(kb.query(sparql))
             return
         target = (ResultFormat(fmt) if fmt in ("json", "csv", "tsv", "xml") else RdfSyntax(fmt))
-        sys.stdout.buffer.write(kb.query_serialized(sparql, target))
+        data = kb.query_serialized(sparql, target)
+        # JSON and XML results (and a CSV/TSV or RDF/XML answer) end without a newline: the
+        # shell prompt would follow on the same line.
+        if data and not data.endswith(b"\n"):
+            data += b"\n"
+        sys.stdout.buffer.write(data)
         sys.stdout.flush()
 
 

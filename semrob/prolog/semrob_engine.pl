@@ -223,8 +223,23 @@ error_dict(time_limit_exceeded, _{status: timeout, message: "time limit exceeded
 error_dict(error(syntax_error(What), Context), Dict) :- !,
     syntax_dict(What, Context, "", Dict).
 error_dict(E, _{status: error, message: Msg, error: J}) :-
-    message_text(E, Msg),
+    asker_error(E, Told),
+    message_text(Told, Msg),
     term_json(E, J).
+
+% An error raised by the asked goal itself names as its context the predicate that called it:
+% the limit/2 (or batch_goal/4) every goal is run inside, or the meta-call of a conjunction.
+% Those are semrob's wrapping, not the asker's program: the message is told without them.
+asker_error(error(Formal, context(Pred, Extra)), error(Formal, context(_, Extra))) :-
+    nonvar(Pred),
+    wrapping_predicate(Pred),
+    !.
+asker_error(E, E).
+
+wrapping_predicate(solution_sequences:limit/2).
+wrapping_predicate(semrob_engine:batch_goal/4).
+wrapping_predicate(system:'<meta-call>'/1).
+wrapping_predicate('<meta-call>'/1).
 
 message_text(E, Msg) :-
     (   catch(message_to_codes(E, Codes), _, fail)

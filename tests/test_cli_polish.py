@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -48,3 +49,13 @@ def test_ask_batch_unknown_procedure_without_the_batch_wrapper():
     with pytest.raises(PrologError) as caught:
         get_engine().ask_batch(["nosuchpred(X)"])
     assert str(caught.value) == "nosuchpred(X): Unknown procedure: nosuchpred/1"
+
+
+# --- 3. doctor: Weka's version, and HermiT run for real -------------------------------------
+
+def test_doctor_shows_weka_version_and_hermit():
+    result = semrob_cli("doctor")
+    assert result.returncode == 0, result.stdout
+    lines = {line.split()[0]: line for line in result.stdout.splitlines()}
+    assert re.fullmatch(r"Weka +\d+(\.\d+)+", lines["Weka"]), lines["Weka"]
+    assert re.fullmatch(r"HermiT +\d+(\.\d+)+", lines["HermiT"]), lines.get("HermiT")

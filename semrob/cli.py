@@ -147,7 +147,7 @@ def _show(term) -> str:
     return str(term)
 
 
-@cli.command()
+@cli.command(short_help="Ask a Prolog goal over the knowledge base.")
 @click.argument("goal")
 @click.option("--limit", type=click.IntRange(min=0), default=100, show_default=True,
               help="At most this many solutions.")
@@ -187,13 +187,16 @@ def _show_json(value) -> str:
 
 
 @cli.command()
-@click.argument("names", nargs=-1)
+@click.argument("names", nargs=-1, metavar="[SUB SUPER]")
 @click.option("--pairs", type=click.Path(path_type=Path),
               help="Tab-separated sub<TAB>super lines (a header line allowed); '-' for stdin.")
 @click.pass_context
 @_fail_cleanly
 def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> None:
-    """Print true when SUB is SUPER or a subclass of it, else false."""
+    """Print true when SUB is SUPER or a subclass of it, else false.
+
+    With --pairs instead of SUB SUPER: one such line per pair, in order.
+    """
     if pairs is None:
         if len(names) != 2:
             raise ValidationError("give SUB and SUPER, or --pairs FILE", where="subsumes")

@@ -188,7 +188,9 @@ def _recognition_json(demo: Path, result, table, why, *, path: str) -> dict:
 @click.argument("demo", type=click.Path(path_type=Path))
 @click.option("--model", "model_path", type=click.Path(path_type=Path), required=True,
               help="Model file to extend (rewritten in place when labelling succeeds).")
-@click.option("--hand", required=True)
+@click.option("--hand", required=True,
+              help="The hand whose states are labelled, as the demonstration's manifest names "
+                   "it (e.g. right_hand).")
 @click.option("--from", "start", type=float, required=True, help="Segment start (s).")
 @click.option("--to", "end", type=float, required=True, help="Segment end (s).")
 @click.option("--activity", "name", required=True, help="The activity, e.g. Pour.")

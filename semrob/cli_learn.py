@@ -65,8 +65,10 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
 
 @c45.command()
 @click.argument("data_file", metavar="FILE", type=click.Path(path_type=Path))
-@click.option("--folds", type=click.IntRange(min=2), default=10, show_default=True)
-@click.option("--seed", type=int, default=1, show_default=True)
+@click.option("--folds", type=click.IntRange(min=2), default=10, show_default=True,
+              help="Number of stratified folds (Weka's -x).")
+@click.option("--seed", type=int, default=1, show_default=True,
+              help="Seed of the fold shuffle (Weka's -s).")
 @_tree_options
 @_fail_cleanly
 def cv(data_file: Path, folds: int, seed: int, confidence: float, min_leaf: int,

@@ -35,6 +35,13 @@ def _knowledge(ctx: click.Context):
         kb.close()
 
 
+# DetectorConfig's fields, for --set's help (the detector module, with scipy, is imported only
+# when a command runs; tests/test_cli_polish.py checks the two agree).
+DETECTOR_SETTINGS = ("cutoff_hz", "order", "speed_threshold", "acted_on_distance",
+                     "in_hand_distance", "approach_speed", "heading_cosine", "release_speed",
+                     "skin_threshold", "min_duration")
+
+
 def _settings(pairs: tuple[str, ...]):
     from semrob.perception.detector import DetectorConfig
     values = {}
@@ -55,7 +62,8 @@ def _settings(pairs: tuple[str, ...]):
               help="States CSV to write (time,hand,motion,acted_on,in_hand).")
 @click.option("--online", is_flag=True, help="Push frame by frame through the online detector.")
 @click.option("--set", "settings", multiple=True, metavar="NAME=VALUE",
-              help="Change a detector threshold, e.g. --set speed_threshold=0.05 (repeatable).")
+              help="Change a detector threshold, e.g. --set speed_threshold=0.05 "
+                   "(repeatable). NAME is one of " + ", ".join(DETECTOR_SETTINGS) + ".")
 @click.option("--figure", type=click.Path(path_type=Path),
               help="Also write the timeline figure here (PNG, PDF, SVG... by its extension).")
 @click.pass_context
@@ -101,8 +109,10 @@ def list_scenarios() -> None:
 
 @datasets.command()
 @click.argument("scenario")
-@click.option("--out", type=click.Path(path_type=Path), required=True)
-@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True)
+@click.option("--out", type=click.Path(path_type=Path), required=True,
+              help="Folder to write into, one demonstration folder per variation.")
+@click.option("--seed", type=click.IntRange(min=0), default=1, show_default=True,
+              help="Random seed: the same seed writes the same demonstrations.")
 @click.option("--variation", "only", help="Only this variation (see `datasets list`).")
 @_fail_cleanly
 def generate(scenario: str, out: Path, seed: int, only: str | None) -> None:

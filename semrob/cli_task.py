@@ -92,7 +92,8 @@ def start(ctx, name, new_version) -> None:
 @task.command()
 @click.argument("activity")
 @click.argument("roles", nargs=-1)
-@click.option("--hand", type=click.Choice(["left_hand", "right_hand"]))
+@click.option("--hand", type=click.Choice(["left_hand", "right_hand"]),
+              help="The hand that does the step.")
 @click.pass_context
 @_fail_cleanly
 def add(ctx, activity, roles, hand) -> None:
@@ -248,7 +249,9 @@ def _echo_task(task_) -> None:
 
 
 @task.command("list")
-@click.option("--involving", help="Only tasks with a step of this class (by subsumption).")
+@click.option("--involving",
+              help="Only tasks with a step whose activity, or a role's class or bound "
+                   "individual, is of this class (by subsumption).")
 @click.option("--recent", type=click.IntRange(min=1), help="Only the N most recently saved.")
 @click.pass_context
 @_fail_cleanly
@@ -407,7 +410,8 @@ def import_plan(ctx, files, plan_iri, catalog, name, new_version) -> None:
 
 @task.command("export-plan")
 @click.argument("name")
-@click.option("--out", type=click.Path(path_type=Path), required=True)
+@click.option("--out", type=click.Path(path_type=Path), required=True,
+              help="RDF/XML file to write the plan class to.")
 @click.pass_context
 @_fail_cleanly
 def export_plan(ctx, name, out) -> None:

@@ -93,7 +93,8 @@ class DetectorConfig:
         """A copy with some thresholds changed (unknown names refused)."""
         unknown = [k for k in values if k not in self.__dataclass_fields__]
         if unknown:
-            raise ValidationError(f"unknown detector setting {unknown[0]!r}", where="detector")
+            raise ValidationError(f"unknown detector setting {unknown[0]!r}; settings are "
+                                  + ", ".join(self.__dataclass_fields__), where="detector")
         if "order" in values and float(values["order"]).is_integer():
             values = {**values, "order": int(values["order"])}
         return replace(self, **values)

@@ -17,9 +17,12 @@ class RecognitionTimelineDisplay:
         self.times, self.truth, self.recognised, self.title = times, truth, recognised, title
 
     @classmethod
-    def from_recognition(cls, times, truth, recognised, **kwargs) -> "RecognitionTimelineDisplay":
+    def from_recognition(cls, times: Mapping[str, np.ndarray],
+                         truth: Mapping[str, Sequence[str]],
+                         recognised: Mapping[str, Sequence[str]], *,
+                         title: str = "") -> "RecognitionTimelineDisplay":
         """A display of per-hand truth and recognition, drawn."""
-        return cls(times, truth, recognised, **kwargs).plot()
+        return cls(times, truth, recognised, title=title).plot()
 
     def plot(self) -> "RecognitionTimelineDisplay":
         """Draw the figure (``figure_``)."""

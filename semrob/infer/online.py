@@ -135,6 +135,11 @@ def _short(iri: str) -> str:
 
 
 def rule_text(rule: Rule) -> str:
+    """A rule in one line: its tests joined by ∧ (each attribute ∈ the classes or values it
+    allows, by local name), → its activity, then (support/errors), the leaf's training weight
+    and the weight of it misclassified: ``motion ∈ {move} ∧ acted_on ∈ {Food} → Reach (12/0)``.
+    A rule without tests reads ``true → ...``.
+    """
     tests = " ∧ ".join(f"{a} ∈ {{{', '.join(_short(v) for v in vs)}}}"
                        for a, vs in rule.conditions.items())
     return f"{tests or 'true'} → {rule.activity} ({rule.support:g}/{rule.errors:g})"

@@ -22,12 +22,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import repeat
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from semrob.errors import PrologError, ValidationError
 from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
+
+if TYPE_CHECKING:
+    from semrob.kb.knowledge_base import KnowledgeBase
+    from semrob.kb.taxonomy import Taxonomy
+    from semrob.prolog.engine import PrologEngine
 
 UNKNOWN = "unknown"
 
@@ -71,7 +76,7 @@ class _TestedClasses:
     tested class ``i`` is a kind of ``j`` and not the other way round.
     """
 
-    def __init__(self, taxonomy, classes: Sequence[str]) -> None:
+    def __init__(self, taxonomy: Taxonomy, classes: Sequence[str]) -> None:
         self.classes = [c for c in sorted(set(classes)) if c in taxonomy.index_]
         self.position = {c: j for j, c in enumerate(self.classes)}
         k = len(taxonomy.classes_)
@@ -115,7 +120,8 @@ class CompiledRecogniser:
     per-state call into anything.
     """
 
-    def __init__(self, model: ActivityRecogniser, taxonomy) -> None:
+    def __init__(self, model: ActivityRecogniser, taxonomy: Taxonomy | KnowledgeBase
+                 ) -> None:
         """``taxonomy``: a Taxonomy, or a knowledge base (then always its current one)."""
         self.model = model
         self._source = taxonomy
@@ -123,7 +129,7 @@ class CompiledRecogniser:
         self._compile()
 
     @property
-    def taxonomy(self):
+    def taxonomy(self) -> Taxonomy:
         """The taxonomy answers come from: the knowledge base's current one, if given one."""
         source = self._source
         return source.taxonomy if hasattr(source, "taxonomy") else source
@@ -380,8 +386,9 @@ UNTRUSTED_S_PER_STATE = 5e-4
 UNTRUSTED_FLOOR_S = 10.0
 
 
-def recognise_prolog(engine, module: str, motion: Sequence[str], acted_on: Sequence[str],
-                     in_hand: Sequence[str], *, untrusted: bool = False) -> np.ndarray:
+def recognise_prolog(engine: PrologEngine, module: str, motion: Sequence[str],
+                     acted_on: Sequence[str], in_hand: Sequence[str], *,
+                     untrusted: bool = False) -> np.ndarray:
     """The same answers through Prolog: ``activity_batch/2`` over all states in one call.
 
     Each distinct state is asked once (a demonstration repeats a few hundred states thousands

@@ -14,7 +14,7 @@ import json
 import os
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 import pyoxigraph as ox
@@ -28,6 +28,10 @@ from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.properties import PropertyHierarchy
 from semrob.kb.store import QueryResult, RdfSyntax, ResultFormat, Store
 from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
+
+if TYPE_CHECKING:  # for annotations only: the methods import these when called
+    from semrob.kb.reasoner import ReasonerReport
+    from semrob.prolog.engine import Answers, PrologEngine
 
 MARKER = "semrob-kb.json"
 GENERATION_FILE = "generation"
@@ -414,7 +418,7 @@ class KnowledgeBase:
 
     # --- Prolog --------------------------------------------------------------------------------
     @property
-    def prolog(self):
+    def prolog(self) -> PrologEngine:
         """The process's Prolog engine, with semrob's rules and this knowledge base's facts."""
         from semrob.prolog.engine import get_engine
         from semrob.resources import rules_dir
@@ -456,7 +460,7 @@ class KnowledgeBase:
         source.unlink(missing_ok=True)  # the .qlf is what later processes load
 
     def ask(self, goal: str, *, limit: int = 100, time_limit: float | None = 10.0,
-            safe: bool = False):
+            safe: bool = False) -> Answers:
         """Solutions of a Prolog goal over this knowledge base, JSON-shaped."""
         return self.prolog.ask(goal, limit=limit, time_limit=time_limit, safe=safe)
 
@@ -467,7 +471,7 @@ class KnowledgeBase:
             raise ValidationError("no such graph in the knowledge base", where=graph)
         self.store.export(out, syntax, graph=ox.NamedNode(vocab.expand(graph)) if graph else None)
 
-    def reason(self, *, timeout: float = 300.0, memory_mb: int = 2000):
+    def reason(self, *, timeout: float = 300.0, memory_mb: int = 2000) -> ReasonerReport:
         """Classify with HermiT and replace the ``inferred`` graph with what it infers."""
         from semrob.kb.reasoner import classify
 

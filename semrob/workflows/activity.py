@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from semrob import vocab
-from semrob.datasets.demonstration import has_truth, read_demonstration, read_truth
+from semrob.datasets.demonstration import Truth, has_truth, read_demonstration, read_truth
 from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
@@ -26,6 +26,8 @@ from semrob.workflows import perceive as pw
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
+
+    from semrob.kb.knowledge_base import KnowledgeBase
 
 SOMETHING = vocab.SOMETHING
 GRANULAR_CLASS = vocab.SEMROB + "GranularActivity"
@@ -45,7 +47,7 @@ class LabelledStates:
     frames: np.ndarray  # each state's frame number in its hand's recording (from 0)
 
 
-def activity_name(kb, activity: str) -> str:
+def activity_name(kb: KnowledgeBase, activity: str) -> str:
     """The name rules conclude for an activity given as a name, CURIE or IRI.
 
     The class must be known and be a kind of semrob:Action (a knife is not an activity);
@@ -68,7 +70,8 @@ def _label_at(segments_of_hand, times: np.ndarray) -> np.ndarray:
     return labels
 
 
-def annotated_segments(kb, folder: Path, truth, annotator: str) -> list[tuple]:
+def annotated_segments(kb: KnowledgeBase, folder: Path, truth: Truth, annotator: str
+                       ) -> list[tuple]:
     """One annotator's ``(hand, start, end, activity)`` segments, activities as rules name them."""
     if annotator not in truth.activities:
         raise DatasetError(f"no activities by {annotator}", where=str(folder))
@@ -83,7 +86,7 @@ def annotated_segments(kb, folder: Path, truth, annotator: str) -> list[tuple]:
     return [(hand, start, end, named[a]) for hand, start, end, a in truth.activities[annotator]]
 
 
-def annotator_agreement(kb, folder: Path | str, recognition: Recognition, *,
+def annotator_agreement(kb: KnowledgeBase, folder: Path | str, recognition: Recognition, *,
                         other: str = "annotator2", hands: Iterable[str] | None = None
                         ) -> float | None:
     """The share of a recognition's frames (of ``hands``, default all) that ``other`` labels
@@ -106,7 +109,7 @@ def annotator_agreement(kb, folder: Path | str, recognition: Recognition, *,
     return same / recognition.frames
 
 
-def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = False,
+def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceived: bool = False,
                     annotator: str = "annotator1", require_labels: bool = True
                     ) -> LabelledStates:
     """Each demonstration's states (truth, or ``perceived``) with the annotator's labels.
@@ -164,7 +167,7 @@ def labelled_states(kb, folders: Iterable[Path | str], *, perceived: bool = Fals
     return LabelledStates(**{k: v[keep] for k, v in joined.items()})
 
 
-def _taxonomy_functions(kb, level: str):
+def _taxonomy_functions(kb: KnowledgeBase, level: str):
     level = kb.require_class(level)
 
     def generalise(cls: str) -> str:
@@ -176,8 +179,9 @@ def _taxonomy_functions(kb, level: str):
     return level, generalise, is_granular
 
 
-def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start: float,
-          end: float, activity: str, perceived: bool = True) -> ActivityRecogniser:
+def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, hand: str,
+          start: float, end: float, activity: str, perceived: bool = True
+          ) -> ActivityRecogniser:
     """Active learning: the states of ``hand`` in [start, end) are ``activity``; the tree of
     its step learns it (:meth:`ActivityRecogniser.add_activity`).
 
@@ -237,7 +241,7 @@ def label(kb, model: ActivityRecogniser, folder: Path | str, *, hand: str, start
     return relearned
 
 
-def check_model(kb, model: ActivityRecogniser) -> None:
+def check_model(kb: KnowledgeBase, model: ActivityRecogniser) -> None:
     """Raise UnknownTermError unless the ontology knows every class the model names."""
     named = {model.level} | {value for rule in model.rules_
                              for attribute in ("acted_on", "in_hand")
@@ -250,9 +254,9 @@ def check_model(kb, model: ActivityRecogniser) -> None:
                                    "does not know", where="model") from None
 
 
-def learn(kb, folders: Iterable[Path | str], *, level: str = SOMETHING, perceived: bool = False,
-          annotator: str = "annotator1", confidence: float = 0.25, min_leaf: int = 2
-          ) -> ActivityRecogniser:
+def learn(kb: KnowledgeBase, folders: Iterable[Path | str], *, level: str = SOMETHING,
+          perceived: bool = False, annotator: str = "annotator1", confidence: float = 0.25,
+          min_leaf: int = 2) -> ActivityRecogniser:
     """The two-step recogniser learned from demonstrations, objects generalised to ``level``."""
     folders = [Path(f) for f in folders]
     data = labelled_states(kb, folders, perceived=perceived, annotator=annotator)
@@ -294,7 +298,7 @@ class Recognition:
         return correct / sum(len(self.activities[h]) for h in scored)
 
 
-def explain_recognition(kb, model: ActivityRecogniser, result: Recognition) -> list:
+def explain_recognition(kb: KnowledgeBase, model: ActivityRecogniser, result: Recognition) -> list:
     """Every segment of every hand explained: frames, state, rule, subsumption chain."""
     compiled = CompiledRecogniser(model, kb.taxonomy)
     return [line for hand in result.activities for line in explain_segments(
@@ -303,7 +307,7 @@ def explain_recognition(kb, model: ActivityRecogniser, result: Recognition) -> l
         frame_numbers=result.frame_numbers[hand])]
 
 
-def load_rules(kb, path: Path | str) -> str:
+def load_rules(kb: KnowledgeBase, path: Path | str) -> str:
     """Load an exported rules module into the knowledge base's Prolog; return its name.
 
     The file is untrusted (see :meth:`PrologEngine.load_untrusted`): it is loaded sandboxed,
@@ -314,7 +318,7 @@ def load_rules(kb, path: Path | str) -> str:
                                     hint=" (write one with `semrob activity learn --rules`)")
 
 
-def recognise(kb, model: ActivityRecogniser | None, folder: Path | str, *,
+def recognise(kb: KnowledgeBase, model: ActivityRecogniser | None, folder: Path | str, *,
               perceived: bool = True, online: bool = False, annotator: str = "annotator1",
               min_duration: float = 0.1, rules: Path | str | None = None) -> Recognition:
     """Recognise a demonstration (perceived states by default) and score it against labels.
@@ -410,7 +414,7 @@ def per_frame_ceiling(motion: np.ndarray, acted_on: np.ndarray, in_hand: np.ndar
     return sum(max(c.values()) for c in counts.values()) / len(labels)
 
 
-def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
+def evaluate(kb: KnowledgeBase, root: Path | str, *, seed: int = 1) -> Evaluation:
     """Offline, online per style, pancake, and the packing transfer, as in the papers."""
     from semrob.datasets import standin
     root = Path(root)
@@ -495,8 +499,8 @@ def evaluate(kb, root: Path | str, *, seed: int = 1) -> Evaluation:
 
 
 
-def _hands_doing(kb, activity: str, paper: float, runs: list[tuple[Path, Recognition]]
-                 ) -> EvaluationRow:
+def _hands_doing(kb: KnowledgeBase, activity: str, paper: float,
+                 runs: list[tuple[Path, Recognition]]) -> EvaluationRow:
     """One row for the hands that ``activity`` is annotated on, pooled over ``runs``."""
     correct = frames = 0.0
     same: float | None = 0.0

@@ -110,7 +110,12 @@ def query(ctx: click.Context, sparql: str, fmt: str) -> None:
             _print_table(kb.query(sparql))
             return
         target = (ResultFormat(fmt) if fmt in ("json", "csv", "tsv", "xml") else RdfSyntax(fmt))
-        sys.stdout.buffer.write(kb.query_serialized(sparql, target))
+        data = kb.query_serialized(sparql, target)
+        # JSON and XML results (and a CSV/TSV or RDF/XML answer) end without a newline: the
+        # shell prompt would follow on the same line.
+        if data and not data.endswith(b"\n"):
+            data += b"\n"
+        sys.stdout.buffer.write(data)
         sys.stdout.flush()
 
 
@@ -142,7 +147,7 @@ def _show(term) -> str:
     return str(term)
 
 
-@cli.command()
+@cli.command(short_help="Ask a Prolog goal over the knowledge base.")
 @click.argument("goal")
 @click.option("--limit", type=click.IntRange(min=0), default=100, show_default=True,
               help="At most this many solutions.")
@@ -182,13 +187,16 @@ def _show_json(value) -> str:
 
 
 @cli.command()
-@click.argument("names", nargs=-1)
+@click.argument("names", nargs=-1, metavar="[SUB SUPER]")
 @click.option("--pairs", type=click.Path(path_type=Path),
               help="Tab-separated sub<TAB>super lines (a header line allowed); '-' for stdin.")
 @click.pass_context
 @_fail_cleanly
 def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> None:
-    """Print true when SUB is SUPER or a subclass of it, else false."""
+    """Print true when SUB is SUPER or a subclass of it, else false.
+
+    With --pairs instead of SUB SUPER: one such line per pair, in order.
+    """
     if pairs is None:
         if len(names) != 2:
             raise ValidationError("give SUB and SUPER, or --pairs FILE", where="subsumes")

@@ -57,10 +57,10 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
         click.echo("(no test row has a class value: there is no accuracy)")
         click.echo("accuracy=nan")
         return
-    accuracy = ca.accuracy(target, proba)
+    accuracy = ca.percent_correct(target, proba)
     if np.isnan(accuracy):
         click.echo("(every test row with a class value has weight 0: there is no accuracy)")
-    click.echo(f"accuracy={100 * accuracy:.2f}")
+    click.echo(f"accuracy={accuracy:.2f}")
 
 
 @c45.command()
@@ -82,4 +82,4 @@ def cv(data_file: Path, folds: int, seed: int, confidence: float, min_leaf: int,
     scored = ~np.isnan(data.y)
     weight = "" if (data.weights == 1).all() else f" weight={data.weights[scored].sum():g}"
     click.echo(f"folds={folds} seed={seed} rows={int(scored.sum())}{weight}")
-    click.echo(f"accuracy={100 * accuracy:.2f}")
+    click.echo(f"accuracy={accuracy:.2f}")

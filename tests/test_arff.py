@@ -205,6 +205,7 @@ HEAD = "@relation r\n@attribute x numeric\n@attribute c {a, b}\n@data\n"
     (HEAD + "1,{2},a\n", "bad.arff:5", "unexpected '{' in a row"),
     (HEAD + "1,a,{2} {3}\n", "bad.arff:5", "unexpected '{' in a row"),
     (HEAD + "{0 1, 1 a} x\n", "bad.arff:5", "unexpected 'x' after a sparse row"),
+    (HEAD + "1,a,{0.5},\n", "bad.arff:5", "the row ends with a comma after its instance weight"),
     (HEAD + "{0 1, 2 a}\n", "bad.arff:5", "past the last attribute"),
     (HEAD + "{1 a, 0 1}\n", "bad.arff:5", "must increase"),
     (HEAD + "{0 1, 1}\n", "bad.arff:5", "not '<index> <value>'"),

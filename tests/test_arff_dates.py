@@ -349,7 +349,7 @@ def test_random_date_relations_give_j48_s_tree_predictions_and_cv(weka, tmp_path
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
     assert [data.classes[p] for p in model.predict(target.X)] == theirs
     cv = _weka_cv_percent(weka("-t", str(train), "-x", "10", "-s", "1", *options))
-    assert abs(100 * ca.cross_validate(data, 10, 1, **_params(options)) - cv) <= 0.00005  # 4 places
+    assert abs(ca.cross_validate(data, 10, 1, **_params(options)) - cv) <= 0.00005  # 4 places
 
 
 def test_a_date_split_prints_milliseconds_as_j48_prints_them(weka, tmp_path):

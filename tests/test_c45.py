@@ -13,7 +13,7 @@ import pytest
 
 from semrob.datasets.arff import read_arff
 from semrob.learn import c45_arff as ca
-from semrob.learn.c45 import add_errs, weka_quicksort, weka_split_point
+from semrob.learn.c45 import _double_to_string, add_errs, weka_quicksort, weka_split_point
 
 from conftest import semrob_cli
 
@@ -154,7 +154,7 @@ def test_per_instance_predictions_agree_with_j48_on_segment(weka):
                                         ("soybean", 1), ("credit-g", 1)])
 def test_cross_validation_uses_wekas_folds(weka, name, seed):
     path = _example(name)
-    ours = 100 * ca.cross_validate(ca.table(read_arff(path)), 10, seed)
+    ours = ca.cross_validate(ca.table(read_arff(path)), 10, seed)
     text = weka("-t", str(path), "-x", "10", "-s", str(seed))
     cv = text[text.index("Stratified cross-validation"):]
     theirs = float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)", cv).group(1))
@@ -379,7 +379,7 @@ def test_each_fold_trains_on_the_rows_in_weka_s_order(weka, tmp_path):
         "0.00011248851867165346,c1", "6.305580667536579e-05,c1", "-6.570688734390026e-05,c0",
         "-6.630957191839996e-05,c0", "-6.490879870881787e-05,c0"], "c0,c1"))
     theirs = _weka_cv_percent(weka("-t", str(path), "-x", "8", "-s", "75", "-C", "0.1"))
-    ours = 100 * ca.cross_validate(ca.table(read_arff(path)), 8, 75, confidence=0.1)
+    ours = ca.cross_validate(ca.table(read_arff(path)), 8, 75, confidence=0.1)
     assert f"{ours:.2f}" == f"{theirs:.2f}" == "87.50"
 
 
@@ -402,7 +402,7 @@ def test_random_relations_cross_validate_as_j48_does(weka, tmp_path, seed):
     path.write_text(_arff(attributes, rows, classes))
     folds, weka_seed = int(rng.integers(2, 11)), int(rng.integers(0, 100))
     theirs = _weka_cv_percent(weka("-t", str(path), "-x", str(folds), "-s", str(weka_seed)))
-    ours = 100 * ca.cross_validate(ca.table(read_arff(path)), folds, weka_seed)
+    ours = ca.cross_validate(ca.table(read_arff(path)), folds, weka_seed)
     assert f"{ours:.2f}" == f"{theirs:.2f}"
 
 
@@ -443,12 +443,12 @@ def test_weighted_relations_give_j48_s_tree_predictions_and_weighted_accuracy(we
     target = ca.aligned(data, ca.table(read_arff(test), labelled=False))
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
     assert [data.classes[p] for p in model.predict(target.X)] == theirs
-    ours = 100 * ca.accuracy(target, model.predict_proba(target.X))
+    ours = ca.percent_correct(target, model.predict_proba(target.X))
     assert abs(ours - _weka_test_percent(evaluation)) <= 0.00005  # Weka prints 4 places
     folds, weka_seed = int(rng.integers(2, 11)), int(rng.integers(0, 100))
     cv = _weka_cv_percent(weka("-t", str(train), "-x", str(folds), "-s", str(weka_seed),
                                *options))
-    assert abs(100 * ca.cross_validate(data, folds, weka_seed, **_params(options)) - cv) <= 0.00005
+    assert abs(ca.cross_validate(data, folds, weka_seed, **_params(options)) - cv) <= 0.00005
 
 
 def test_weka_quicksort_puts_equal_keys_where_weka_does():
@@ -492,6 +492,51 @@ def test_cli_weighs_the_tree_and_both_accuracies_as_weka_does(weka, tmp_path):
     assert cv.stdout.strip().splitlines() == [
         "folds=3 seed=1 rows=8 weight=13.5", f"accuracy={_weka_cv_percent(evaluation):.2f}"]
     assert cv.stdout.strip().endswith("accuracy=44.44")
+
+
+def test_the_accuracy_is_weka_s_pct_correct_to_the_last_bit(weka, tmp_path):
+    # 23 right of 640: Weka's 100 * 23 / 640 is 3.59375 exactly and prints 3.5938, where
+    # 100 * (23 / 640) is 3.5937499999999996 and would print 3.5937.
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(["x numeric"], ["0,a", "1,a", "10,b", "11,b"], "a,b"))
+    test.write_text(_arff(["x numeric"], ["0,a"] * 23 + ["0,b"] * 617, "a,b"))
+    data = ca.table(read_arff(train))
+    target = ca.aligned(data, ca.table(read_arff(test)))
+    ours = ca.percent_correct(target, ca.fit(data, min_leaf=1).predict_proba(target.X))
+    evaluation = weka("-t", str(train), "-T", str(test), "-M", "1")
+    assert ours == 3.59375
+    assert _double_to_string(ours, 4) == "3.5938" == f"{_weka_test_percent(evaluation):.4f}"
+
+
+def test_leaf_weights_print_as_java_prints_them(weka, tmp_path):
+    # From 10^7 on Java's Double.toString writes 1.0000003E7; past a Java long, Math.round in
+    # Weka's roundDouble stops at Long.MAX_VALUE.
+    for rows, leaf in [(["1,a,{1e7}", "2,a", "3,b", "4,b"], ": a (1.0000003E7/2.0)"),
+                       (["1,a,{1e17}", "2,b"], ": a (9.223372036854776E16)")]:
+        path = tmp_path / "big.arff"
+        path.write_text(_arff(["x numeric"], rows, "a,b"))
+        data = ca.table(read_arff(path))
+        ours = ca.fit(data).to_text(data.values).strip()
+        assert ours == _weka_tree(weka("-t", str(path), "-no-cv")) and leaf in ours
+
+
+def test_whole_weights_past_2_to_the_53_are_summed_in_weka_s_order(weka, tmp_path):
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(["x numeric"], ["2,a", "3,a", "1,a,{9007199254740992}", "1,b", "10,b",
+                                           "11,b", "12,b"], "a,b"))
+    test.write_text(_arff(["x numeric"], ["1,a"], "a,b"))
+    data = ca.table(read_arff(train))
+    ours = ca.fit(data, min_leaf=1).to_text(data.values).strip()
+    assert ours == _weka_tree(weka("-t", str(train), "-no-cv", "-M", "1"))
+    assert "(9.007199254740996E15/2.0)" in ours
+
+
+def test_a_unary_class_is_refused_as_j48_refuses_it(tmp_path):
+    path = tmp_path / "unary.arff"
+    path.write_text(_arff(["x numeric"], ["1,a", "2,a", "3,a"], "a"))
+    result = semrob_cli("c45", "train", str(path))
+    assert result.returncode == 1 and result.stderr.count("\n") == 1
+    assert "declares one value" in result.stderr and "unary class" in result.stderr
 
 
 def test_rows_of_weight_0_leave_no_accuracy_but_are_still_classified(tmp_path):

@@ -278,6 +278,9 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
 def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | None]:
     """A row's tokens without its trailing ``{weight}`` (and the comma before it), and the
     weight, or None when the row has none."""
+    if (len(tokens) >= 5 and tokens[-1].is_symbol(",") and tokens[-2].is_symbol("}")
+            and tokens[-4].is_symbol("{")):
+        raise DatasetError("the row ends with a comma after its instance weight", where=where)
     if len(tokens) < 4 or not tokens[-1].is_symbol("}") or not tokens[-3].is_symbol("{"):
         return tokens, None
     value = tokens[-2]

@@ -24,8 +24,8 @@ Weights are summed as Weka sums them, one instance at a time in Weka's own insta
 quicksort reorders a node's instances for every numeric attribute it tries), with each of a
 Distribution's sums kept as Weka keeps it. Floating-point addition does not associate, so this
 is what makes fractional weights (missing values, instance weights) give J48's leaf weights and
-probabilities to the last bit. Where every weight is whole the sums are exact in any order, and
-the faster array sums are used.
+probabilities to the last bit. Where every weight is whole (and every sum below 2^53) the sums
+are exact in any order, and the faster array sums are used.
 """
 
 from __future__ import annotations
@@ -129,45 +129,47 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     """The order Weka's Utils.sortWithNoMissingValues gives ``keys``: its median-of-three
     quicksort, which is not stable, so equal keys come out in Weka's order and not in input
     order (the order J48 then sums their weights in)."""
+    # Weka permutes an index array and compares keys through it; keys and indices are swapped
+    # side by side here instead, which gives the same permutation with half the lookups.
     a = keys.tolist()
     index = list(range(len(a)))
-
-    def conditional_swap(i: int, j: int) -> None:
-        if a[index[i]] > a[index[j]]:
-            index[i], index[j] = index[j], index[i]
-
     ranges = [(0, len(a) - 1)] if len(a) > 1 else []
     while ranges:  # Weka recurses; the two halves are independent, so a stack does as well
         left, right = ranges.pop()
         width = right - left
         if width <= 0:
             continue
-        if width == 1:
-            conditional_swap(left, right)
-            continue
-        if width == 2:
-            conditional_swap(left, left + 1)
-            conditional_swap(left, right)
-            conditional_swap(left + 1, right)
+        if width <= 2:  # Weka's conditional swaps: (l, l+1), (l, r), (l+1, r) for three
+            pairs = ((left, right),) if width == 1 else (
+                (left, left + 1), (left, right), (left + 1, right))
+            for i, j in pairs:
+                if a[i] > a[j]:
+                    a[i], a[j] = a[j], a[i]
+                    index[i], index[j] = index[j], index[i]
             continue
         center = (left + right) // 2
-        conditional_swap(left, center)
-        conditional_swap(left, right)
-        conditional_swap(center, right)
-        index[center], index[right - 1] = index[right - 1], index[center]
-        pivot = a[index[right - 1]]
-        lo, hi = left, right - 1
+        for i, j in ((left, center), (left, right), (center, right)):
+            if a[i] > a[j]:
+                a[i], a[j] = a[j], a[i]
+                index[i], index[j] = index[j], index[i]
+        last = right - 1
+        a[center], a[last] = a[last], a[center]
+        index[center], index[last] = index[last], index[center]
+        pivot = a[last]
+        lo, hi = left + 1, last - 1
         while True:
-            lo += 1
-            while a[index[lo]] < pivot:
+            while a[lo] < pivot:
                 lo += 1
-            hi -= 1
-            while a[index[hi]] > pivot:
+            while a[hi] > pivot:
                 hi -= 1
             if lo >= hi:
                 break
+            a[lo], a[hi] = a[hi], a[lo]
             index[lo], index[hi] = index[hi], index[lo]
-        index[lo], index[right - 1] = index[right - 1], index[lo]
+            lo += 1
+            hi -= 1
+        a[lo], a[last] = a[last], a[lo]
+        index[lo], index[last] = index[last], index[lo]
         ranges.append((lo + 1, right))
         ranges.append((left, lo - 1))
     return np.array(index, dtype=np.int64)
@@ -176,7 +178,7 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
 class Dist:
     """Weka's Distribution: class weights per bag (branch), and its per-bag, per-class and
     total sums, which Weka keeps beside the matrix (given here when summed in Weka's order,
-    else summed from the matrix, exact when every weight is whole)."""
+    else summed from the matrix, exact when every weight is whole and every sum below 2^53)."""
 
     __slots__ = ("m", "per_bag", "per_class", "total")
 
@@ -605,7 +607,9 @@ class C45:
         w = np.ones(len(y)) if weights is None else np.asarray(weights, dtype=np.float64)
         yi = np.where(keep, y, 0).astype(np.int64)
         # A missing value splits an instance's weight into fractions; so do fractional weights.
-        fractional = bool(np.isnan(X[keep]).any() or (w[keep] != np.floor(w[keep])).any())
+        # Whole weights sum exactly in any order only while the sums stay below 2^53.
+        fractional = bool(np.isnan(X[keep]).any() or (w[keep] != np.floor(w[keep])).any()
+                          or not w[keep].sum() < 2.0 ** 53)
         self._tree = _Tree(X, yi, self.kinds_, self.n_values_, len(self.classes_),
                            self.min_leaf, all_rows, in_weka_order=fractional)
         self._rows = int(keep.sum())
@@ -774,9 +778,9 @@ class C45:
         cls = self.classes_[d.max_class(bag)]
         total = d.per_bag[bag] if bag is not None else d.total
         wrong = d.num_incorrect(bag)
-        text = f"{cls} ({_java_double(round_double(total))}"
+        text = f"{cls} ({_java_to_string(round_double(total))}"
         if _gr(wrong, 0):
-            text += f"/{_java_double(round_double(wrong))}"
+            text += f"/{_java_to_string(round_double(wrong))}"
         return text + ")"
 
     def _dump(self, node: Node, depth: int, values) -> str:
@@ -800,14 +804,11 @@ JAVA_LONG_MAX = 2.0 ** 63
 
 
 def round_double(value: float, places: int = 2) -> float:
-    """Weka's Utils.roundDouble: Math.round(value * 10^places) / 10^places."""
+    """Weka's Utils.roundDouble: Math.round(value * 10^places) / 10^places, where Math.round
+    gives a Java long, so beyond one the value stops at Long.MAX_VALUE (or MIN_VALUE)."""
     scale = 10.0 ** places
-    return math.floor(value * scale + 0.5) / scale
-
-
-def _java_double(value: float) -> str:
-    text = repr(float(value))
-    return text if "e" not in text else f"{value:.1f}"
+    rounded = math.floor(value * scale + 0.5)
+    return float(min(max(rounded, -JAVA_LONG_MAX), float(2 ** 63 - 1))) / scale
 
 
 def _java_to_string(value: float) -> str:

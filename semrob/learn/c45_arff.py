@@ -41,6 +41,9 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     if target.kind != "nominal":
         raise ValidationError(f"the class attribute {target.name!r} must be nominal, not "
                               f"{target.kind}", where=where)
+    if len(target.values) < 2:
+        raise ValidationError(f"the class attribute {target.name!r} declares one value; C4.5 "
+                              "needs two or more (Weka's J48 refuses a unary class)", where=where)
     features = [a for a in data.attributes if a is not target]
     unusable = [a for a in features if a.kind not in ("numeric", "nominal", "date")]
     if unusable:
@@ -112,16 +115,24 @@ def fit(t: Table, **params) -> C45:
                              names=t.names, weights=t.weights)
 
 
-def accuracy(t: Table, proba: np.ndarray) -> float:
-    """Weka's Evaluation.pctCorrect as a fraction: the weight of the rows whose strictly
-    likeliest class is their own over the weight of the rows with a class value (NaN when that
-    weight is 0)."""
+def percent_correct(t: Table, proba: np.ndarray) -> float:
+    """Weka's Evaluation.pctCorrect, to the last bit: 100 times the weight of the rows whose
+    strictly likeliest class is their own, over the weight of the rows with a class value,
+    both summed row by row as Weka sums them (NaN when that weight is 0)."""
     known = ~np.isnan(t.y)
-    total = float(t.weights[known].sum())
-    if total == 0:
+    return _pct_correct(t.weights[known], evaluated(proba[known]) == t.y[known])
+
+
+def _pct_correct(weights: np.ndarray, right: np.ndarray) -> float:
+    with_class = _running_sum(weights)
+    if with_class == 0:
         return math.nan
-    right = evaluated(proba[known]) == t.y[known]
-    return float(t.weights[known][right].sum()) / total
+    return 100 * _running_sum(np.where(right, weights, 0.0)) / with_class
+
+
+def _running_sum(values: np.ndarray) -> float:
+    # One value at a time from 0, as Weka's m_Correct += weight (numpy's sum pairs terms).
+    return float(np.cumsum(values)[-1]) if len(values) else 0.0
 
 
 # ================================================================================================
@@ -197,22 +208,23 @@ def weka_folds(y: np.ndarray, folds: int, seed: int) -> list[tuple[np.ndarray, n
 
 
 def cross_validate(t: Table, folds: int = 10, seed: int = 1, **params) -> float:
-    """Accuracy over Weka's stratified folds (rows with a missing class left out), weighted by
-    the instance weights as Weka's Evaluation weighs them (NaN when no row has weight).
+    """Weka's cross-validated pctCorrect (a percentage) over its stratified folds, rows with a
+    missing class left out, weighted and summed as Weka's Evaluation does (NaN when no row has
+    weight).
 
     As Weka's Evaluation: a test row is right when its strictly likeliest class is its own; a
     fold whose training rows have no class value gets an empty tree, which classifies nothing.
     """
     if folds < 2 or folds > len(t.y):
         raise ValidationError(f"folds must lie in 2..{len(t.y)}", where="--folds")
-    right = total = 0.0
+    weights, right = [], []
     for train, test in weka_folds(t.y, folds, seed):
         scored = test[~np.isnan(t.y[test])]
-        total += float(t.weights[scored].sum())
+        weights.append(t.weights[scored])
         if np.isnan(t.y[train]).all():
+            right.append(np.zeros(len(scored), dtype=bool))
             continue
         model = C45(**params).fit(t.X[train], t.y[train], kinds=t.kinds, n_values=t.n_values,
                                   classes=t.classes, names=t.names, weights=t.weights[train])
-        predicted = evaluated(model.predict_proba(t.X[scored]))
-        right += float(t.weights[scored][predicted == t.y[scored]].sum())
-    return right / total if total else math.nan
+        right.append(evaluated(model.predict_proba(t.X[scored])) == t.y[scored])
+    return _pct_correct(np.concatenate(weights), np.concatenate(right))

@@ -129,6 +129,8 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     """The order Weka's Utils.sortWithNoMissingValues gives ``keys``: its median-of-three
     quicksort, which is not stable, so equal keys come out in Weka's order and not in input
     order (the order J48 then sums their weights in)."""
+    if len(np.unique(keys)) == len(keys):
+        return np.argsort(keys)  # distinct keys have one sorted order, whatever the sort
     # Weka permutes an index array and compares keys through it; keys and indices are swapped
     # side by side here instead, which gives the same permutation with half the lookups.
     a = keys.tolist()

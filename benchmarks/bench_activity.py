@@ -6,7 +6,9 @@
 1. C4.5 on ``--rows`` robot-like states (motion, acted-on, in-hand, a few noisy extras) written
    as ARFF: semrob's fit against ``java weka.classifiers.trees.J48 -no-cv`` on the same file
    (J48's own build time, and the whole process with JVM start beside it; ARFF parsing excluded
-   for semrob); the trees must be identical.
+   for semrob); the trees must be identical. Beside it, 20,000 rows of 10 numeric attributes
+   with 20% missing values: fractional weights, so semrob replays Weka's instance order (its
+   quicksort per numeric attribute) to sum them as J48 does (no target; measured to be known).
 2. Recognition of ``--states`` random states with the rules learned from a stand-in sandwich:
    the compiled path (arrays, the taxonomy's closure) and the Prolog path (one batch call),
    against a KnowRob-style baseline measured in the same run: the same rules in SWI-Prolog with
@@ -65,12 +67,28 @@ def robot_states(n: int, seed: int = 1) -> str:
     return "\n".join(lines) + "\n"
 
 
-def bench_c45(rows: int, work: Path) -> dict:
+def missing_numeric(n: int = 20_000, k: int = 10, seed: int = 20_000) -> str:
+    """ARFF text of ``n`` rows of ``k`` numeric attributes, 20% of the values missing."""
+    rng = np.random.default_rng(seed)
+    X = rng.normal(0, 1, (n, k))
+    score = X[:, 0] + 0.5 * X[:, 1] * X[:, 2] - X[:, 3] ** 2 + 0.3 * rng.normal(size=n)
+    y = np.digitize(score, [-1.5, -0.3, 0.7])
+    y = np.where(rng.random(n) < 0.1, rng.integers(0, 4, n), y)
+    missing = rng.random((n, k)) < 0.2
+    lines = ["@relation missing_numeric", *(f"@attribute a{j} numeric" for j in range(k)),
+             "@attribute class {c0,c1,c2,c3}", "@data"]
+    lines += [",".join("?" if missing[i, j] else f"{X[i, j]:.4f}" for j in range(k)) + f",c{y[i]}"
+              for i in range(n)]
+    return "\n".join(lines) + "\n"
+
+
+def bench_c45(rows: int, work: Path, text: str | None = None) -> dict:
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
-    path = work / "robot_states.arff"
-    path.write_text(robot_states(rows))
+    path = work / "c45.arff"
+    path.write_text(robot_states(rows) if text is None else text)
     data = ca.table(read_arff(path))
+    rows = len(data.y)
     t0 = time.process_time()
     w0 = time.perf_counter()
     model = ca.fit(data)
@@ -260,19 +278,21 @@ def main() -> None:
         work = Path(tmp)
         c45 = bench_c45(args.rows, work)
         print(json.dumps(c45), flush=True)
+        c45_missing = bench_c45(0, work, missing_numeric())
+        print(json.dumps(c45_missing), flush=True)
         rec = bench_recognition(args.states, work)
         print(json.dumps(rec), flush=True)
     result = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
               "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                           "load_start": load, "load_end": os.getloadavg()[0]},
-              "c45": c45, "recognition": rec}
+              "c45": c45, "c45_missing": c45_missing, "recognition": rec}
     args.out.parent.mkdir(exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1) + "\n")
     write_section(result)
 
 
 def write_section(r: dict) -> None:
-    c, rec = r["c45"], r["recognition"]
+    c, cm, rec = r["c45"], r["c45_missing"], r["recognition"]
     base = rec["baseline"]["states_per_s"]
     lines = [
         "## Activity semantics (`benchmarks/bench_activity.py`)", "",
@@ -286,6 +306,12 @@ def write_section(r: dict) -> None:
         f"{c['weka_build_s'] / c['ours_cpu_s']:.2f}× | ≤ J48's time, same tree "
         f"({'same' if c['same_tree'] else '**different**'}) | "
         f"{'yes' if c['same_tree'] and c['ours_cpu_s'] <= c['weka_build_s'] else '**no**'} |",
+        f"| C4.5 training on {cm['rows']:,} rows of 10 numeric attributes, 20% missing "
+        f"(fractional weights: Weka's instance order replayed) vs J48 (process "
+        f"{cm['weka_process_wall_s']:.1f} s) | {cm['ours_cpu_s']:.2f} s | "
+        f"{cm['weka_build_s']:.2f} s | {cm['weka_build_s'] / cm['ours_cpu_s']:.2f}× | "
+        f"none; same tree ({'same' if cm['same_tree'] else '**different**'}) | "
+        f"{'yes' if cm['same_tree'] else '**no**'} |",
         f"| batch recognition, compiled path, {rec['states']:,} random states vs KnowRob-style "
         f"baseline (semweb rdfs_subclass_of, one pyswip call per state) | "
         f"{rec['compiled_states_per_s'] / 1e6:.2f} M states/s | {base / 1e3:.1f} k states/s | "

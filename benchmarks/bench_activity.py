@@ -310,8 +310,7 @@ def write_section(r: dict) -> None:
         f"(fractional weights: Weka's instance order replayed) vs J48 (process "
         f"{cm['weka_process_wall_s']:.1f} s) | {cm['ours_cpu_s']:.2f} s | "
         f"{cm['weka_build_s']:.2f} s | {cm['weka_build_s'] / cm['ours_cpu_s']:.2f}× | "
-        f"none; same tree ({'same' if cm['same_tree'] else '**different**'}) | "
-        f"{'yes' if cm['same_tree'] else '**no**'} |",
+        f"none (same tree: {'same' if cm['same_tree'] else '**different**'}) | — |",
         f"| batch recognition, compiled path, {rec['states']:,} random states vs KnowRob-style "
         f"baseline (semweb rdfs_subclass_of, one pyswip call per state) | "
         f"{rec['compiled_states_per_s'] / 1e6:.2f} M states/s | {base / 1e3:.1f} k states/s | "

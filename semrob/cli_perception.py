@@ -149,16 +149,12 @@ def validate(ctx, root: Path, fmt: str) -> None:
     from semrob.workflows import perceive as pw
     if not root.exists():
         raise ValidationError("no such folder", where=str(root))
-    from semrob.datasets.demonstration import read_truth
     from semrob.workflows import activity as wa
     with _knowledge(ctx) as kb:
-        report = pw.validate_tree(root, kb)
-        for row in report["demonstrations"]:  # every annotated activity names a class
-            folder = Path(row["path"])
-            if (folder / "truth").is_dir():
-                truth = read_truth(folder)
-                for annotator in truth.activities:
-                    wa.annotated_segments(kb, folder, truth, annotator)
+        def names_classes(folder: Path, truth) -> None:  # every annotated activity, as learn
+            for annotator in truth.activities:
+                wa.annotated_segments(kb, folder, truth, annotator)
+        report = pw.validate_tree(root, kb, check_truth=names_classes)
     if fmt == "json":
         click.echo(json.dumps(report, indent=2))
     else:

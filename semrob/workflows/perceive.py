@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -140,8 +141,10 @@ def perceive_video(video: Path, kb, *, config: DetectorConfig | None = None,
     return Perceived(None, states)
 
 
-def validate_tree(root: Path, kb) -> dict:
-    """Read every demonstration under ``root``; perceive it and compare with its truth."""
+def validate_tree(root: Path, kb, check_truth: Callable[[Path, Truth], None] | None = None
+                  ) -> dict:
+    """Read every demonstration under ``root``; perceive it and compare with its truth
+    (``check_truth(folder, truth)`` also sees each truth read, to check it further)."""
     from semrob.datasets.demonstration import MANIFEST, read_truth
     folders = sorted(p.parent for p in Path(root).rglob(MANIFEST))
     if not folders:
@@ -154,7 +157,10 @@ def validate_tree(root: Path, kb) -> dict:
         row = {"path": str(folder), "scenario": manifest.get("scenario"),
                "variation": manifest.get("variation"), "agreement": {}}
         if (folder / "truth" / "states.csv").is_file():
-            a = agreement(perceived, read_truth(folder))
+            truth = read_truth(folder)
+            if check_truth is not None:
+                check_truth(folder, truth)
+            a = agreement(perceived, truth)
             row["agreement"] = a.per_hand
             worst = min([worst, *a.per_hand.values()])
         rows.append(row)

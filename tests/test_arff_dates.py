@@ -393,3 +393,15 @@ def test_a_string_attribute_is_still_refused_by_c45():
     data = parse_arff(_relation(["s string", "c {x,y}"], ["a,x", "b,y"]))
     with pytest.raises(ValidationError, match="numeric, date and nominal"):
         ca.table(data)
+
+
+def test_a_test_file_with_a_number_where_training_had_a_date_is_refused(tmp_path):
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    rows = ["2020-01-0%dT00:00:00,%s" % (d, "ab"[d % 2]) for d in range(1, 9)]
+    train.write_text("@relation r\n@attribute t date\n@attribute class {a,b}\n@data\n"
+                     + "\n".join(rows) + "\n", encoding="utf-8")
+    test.write_text("@relation r\n@attribute t numeric\n@attribute class {a,b}\n@data\n"
+                    "1577836800000,a\n", encoding="utf-8")
+    result = semrob_cli("c45", "train", str(train), "--test", str(test))
+    assert result.returncode == 1 and result.stderr.count("\n") == 1
+    assert "attribute 't' is date in training and numeric in the test file" in result.stderr

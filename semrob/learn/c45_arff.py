@@ -25,6 +25,7 @@ class Table:
     classes: tuple[str, ...]
     class_name: str
     weights: np.ndarray  # one per row: the file's instance weights, else 1
+    declared: list[str]  # each feature's kind as the file declares it (a date is numeric above)
 
 
 def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
@@ -53,6 +54,7 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
         raise DatasetError("the data section is empty", where=where)
     index = [data.attributes.index(a) for a in features]
     t_index = data.attributes.index(target)
+    declared = [a.kind for a in features]
     # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
     features = [Attribute(a.name, "numeric") if a.kind == "date" else a for a in features]
     X = np.full((len(data.rows), len(features)), np.nan)
@@ -71,7 +73,7 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     weights = np.ones(len(data.rows)) if data.weights is None else np.array(data.weights, float)
     return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
-                 target.name, weights)
+                 target.name, weights, declared)
 
 
 def aligned(train: Table, test: Table) -> Table:
@@ -85,6 +87,10 @@ def aligned(train: Table, test: Table) -> Table:
     if train.names != test.names or train.kinds != test.kinds:
         raise ValidationError("test attributes differ from the training attributes",
                               where="--test")
+    for name, ours, theirs in zip(train.names, train.declared, test.declared):
+        if ours != theirs:  # a date learned in ms must not be tested on plain numbers
+            raise ValidationError(f"attribute {name!r} is {ours} in training and {theirs} in "
+                                  "the test file", where="--test")
     X = test.X.copy()
     for j, (name, a, b) in enumerate(zip(train.names, train.values, test.values)):
         if train.kinds[j] != "nominal":
@@ -92,7 +98,7 @@ def aligned(train: Table, test: Table) -> Table:
         X[:, j] = _recoded(test.X[:, j], a, b, f"attribute {name!r}")
     y = _recoded(test.y, train.classes, test.classes, f"the class {train.class_name!r}")
     return Table(X, y, train.kinds, train.n_values, train.values, train.names, train.classes,
-                 train.class_name, test.weights)
+                 train.class_name, test.weights, train.declared)
 
 
 def _recoded(codes: np.ndarray, training: tuple[str, ...], declared: tuple[str, ...],

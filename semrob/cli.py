@@ -276,7 +276,7 @@ def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) ->
     with _open(ctx) as kb:
         if str(out) == "-":
             if fmt == "prolog":
-                _write_prolog_facts(kb, sys.stdout)
+                kb.write_prolog_facts(sys.stdout)
             else:
                 _write_rdf(kb, sys.stdout.buffer, fmt, graph)
             sys.stdout.flush()
@@ -285,7 +285,7 @@ def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) ->
         try:
             if fmt == "prolog":
                 with tmp.open("w", encoding="utf-8") as text:
-                    _write_prolog_facts(kb, text)
+                    kb.write_prolog_facts(text)
             else:
                 with tmp.open("wb") as fh:
                     _write_rdf(kb, fh, fmt, graph)
@@ -301,16 +301,6 @@ def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) ->
 def _write_rdf(kb, fh, fmt: str, graph: str | None) -> None:
     from semrob.kb.store import RdfSyntax
     kb.export(fh, RdfSyntax(fmt), graph=graph)
-
-
-def _write_prolog_facts(kb, text) -> None:
-    from semrob.kb.knowledge_base import PROLOG_FACT_ARITIES, prolog_facts
-    from semrob.prolog.engine import write_fact_module
-    header = (f"Facts of the semrob knowledge base {kb.path or '(in memory)'}, written by "
-              "`semrob export`.\nLoad beside an exported rules module: "
-              "swipl -g \"use_module(facts), use_module(rules)\"")
-    write_fact_module(text, "semrob_kb", prolog_facts(kb), header=header,
-                      arities=PROLOG_FACT_ARITIES)
 
 
 @cli.command()

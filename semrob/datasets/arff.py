@@ -517,9 +517,14 @@ def format_arff(data: ArffData) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _is_number(value) -> bool:
+    """A Python or numpy number, and not a bool (which Python counts as an int)."""
+    return not isinstance(value, bool) and isinstance(value, (int, float, np.integer,
+                                                              np.floating))
+
+
 def _format_weight(weight, where: str) -> str:
-    if (isinstance(weight, bool) or not isinstance(weight, (int, float, np.integer, np.floating))
-            or not math.isfinite(weight) or weight < 0):
+    if not _is_number(weight) or not math.isfinite(weight) or weight < 0:
         raise DatasetError(f"instance weight {weight!r} is not a finite number of at least 0",
                            where=where)
     return _format_number(float(weight))
@@ -529,7 +534,7 @@ def _format_value(value, attribute: Attribute, where: str) -> str:
     if value is None:
         return "?"
     if attribute.kind == "numeric":
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        if not _is_number(value):
             raise DatasetError(f"{value!r} is not a number (attribute {attribute.name!r})",
                                where=where)
         value = float(value)
@@ -548,7 +553,7 @@ def _format_value(value, attribute: Attribute, where: str) -> str:
 
 
 def _format_date_value(value, attribute: Attribute, where: str) -> str:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if not _is_number(value):
         raise DatasetError(f"{value!r} is not a date, milliseconds since the epoch (attribute "
                            f"{attribute.name!r})", where=where)
     value = float(value)

@@ -459,6 +459,17 @@ class KnowledgeBase:
         tag_file.write_text(tag)
         source.unlink(missing_ok=True)  # the .qlf is what later processes load
 
+    def write_prolog_facts(self, out: IO[str]) -> None:
+        """Write this knowledge base's facts as the ``semrob_kb`` Prolog module (the closure,
+        typings and triples semrob's Prolog reads), for a plain swipl beside exported rules."""
+        from semrob.prolog.engine import write_fact_module
+
+        header = (f"Facts of the semrob knowledge base {self.path or '(in memory)'}, written by "
+                  "`semrob export`.\nLoad beside an exported rules module: "
+                  "swipl -g \"use_module(facts), use_module(rules)\"")
+        write_fact_module(out, "semrob_kb", prolog_facts(self), header=header,
+                          arities=PROLOG_FACT_ARITIES)
+
     def ask(self, goal: str, *, limit: int = 100, time_limit: float | None = 10.0,
             safe: bool = False) -> Answers:
         """Solutions of a Prolog goal over this knowledge base, JSON-shaped."""

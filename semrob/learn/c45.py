@@ -118,7 +118,7 @@ def weka_split_point(values: np.ndarray, point: float) -> float:
             taken = float(value)
     return taken
 
-def _sequential_sum(start: float, values: np.ndarray) -> float:
+def sequential_sum(start: float, values: np.ndarray) -> float:
     """``start + v0 + v1 + ...`` added one at a time, as Java adds (numpy's sum pairs terms)."""
     if not len(values):
         return float(start)
@@ -345,7 +345,7 @@ class _Tree:
         per_bag, per_class = np.zeros(n_bags), np.zeros(self.n_classes)
         np.add.at(per_bag, b, data.w)
         np.add.at(per_class, y, data.w)
-        return Dist(m, per_bag, per_class, _sequential_sum(0.0, data.w))
+        return Dist(m, per_bag, per_class, sequential_sum(0.0, data.w))
 
     def weka_sorted(self, att: int, data: _Data) -> _Data:
         """The node's instances after Instances.sort(att), which J48 does in place for every
@@ -439,7 +439,7 @@ class _Tree:
         m[0] = cum[best_at]
         if self.in_weka_order:
             m[1] = np.cumsum(onehot[best_at + 1:], axis=0)[-1]
-            left_sum, right_sum = _sequential_sum(0.0, w[:best_at + 1]), _sequential_sum(
+            left_sum, right_sum = sequential_sum(0.0, w[:best_at + 1]), sequential_sum(
                 0.0, w[best_at + 1:])
             split.dist = Dist(m, np.array([left_sum, right_sum]), all_known.per_class.copy(),
                               left_sum + right_sum)
@@ -501,11 +501,11 @@ class _Tree:
         # One instance at a time, as Weka adds them (missing values put the tree in Weka's order).
         m, per_bag, per_class = d.m.copy(), d.per_bag.copy(), d.per_class.copy()
         np.add.at(per_class, y, w)
-        total = _sequential_sum(d.total, w)
+        total = sequential_sum(d.total, w)
         for j in range(bags):
             share = probs[j] * w
             np.add.at(m[j], y, share)
-            per_bag[j] = _sequential_sum(per_bag[j], share)
+            per_bag[j] = sequential_sum(per_bag[j], share)
         split.dist = Dist(m, per_bag, per_class, total)
 
     def split_data(self, split: _Split, data: _Data) -> list[_Data]:

@@ -9,7 +9,7 @@ import numpy as np
 
 from semrob.datasets.arff import ArffData, Attribute
 from semrob.errors import DatasetError, ValidationError
-from semrob.learn.c45 import C45, evaluated
+from semrob.learn.c45 import C45, evaluated, sequential_sum
 
 
 @dataclass
@@ -130,15 +130,11 @@ def percent_correct(t: Table, proba: np.ndarray) -> float:
 
 
 def _pct_correct(weights: np.ndarray, right: np.ndarray) -> float:
-    with_class = _running_sum(weights)
+    with_class = sequential_sum(0.0, weights)
     if with_class == 0:
         return math.nan
-    return 100 * _running_sum(np.where(right, weights, 0.0)) / with_class
-
-
-def _running_sum(values: np.ndarray) -> float:
-    # One value at a time from 0, as Weka's m_Correct += weight (numpy's sum pairs terms).
-    return float(np.cumsum(values)[-1]) if len(values) else 0.0
+    # Weka adds each right row's weight to m_Correct, one at a time from 0.
+    return 100 * sequential_sum(0.0, np.where(right, weights, 0.0)) / with_class
 
 
 # ================================================================================================

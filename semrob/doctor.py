@@ -108,6 +108,7 @@ def checks() -> list[Check]:
         Check("numpy", _package("numpy"), f"{pip} numpy"),
         Check("scipy", _package("scipy"), f"{pip} scipy"),
         Check("scikit-learn", _package("scikit-learn"), f"{pip} scikit-learn"),
+        Check("numba", _package("numba"), f"{pip} numba"),
         Check("OpenCV", _package("opencv-python-headless") or _package("opencv-python"),
               f"{pip} opencv-python-headless"),
         Check("matplotlib", _package("matplotlib"), f"{pip} matplotlib"),

@@ -13,7 +13,8 @@ import pytest
 
 from semrob.datasets.arff import read_arff
 from semrob.learn import c45_arff as ca
-from semrob.learn.c45 import _double_to_string, add_errs, weka_quicksort, weka_split_point
+from semrob.learn.c45 import (_double_to_string, add_errs, kept_by_scan, weka_quicksort,
+                              weka_split_point)
 
 from conftest import semrob_cli
 
@@ -458,6 +459,28 @@ def test_weka_quicksort_puts_equal_keys_where_weka_does():
     assert weka_quicksort(keys).tolist() == [5, 9, 8, 12, 3, 1, 7, 6, 2, 11, 4, 10, 0]
     assert weka_quicksort(np.array([])).tolist() == []
     assert weka_quicksort(np.array([2.0])).tolist() == [0]
+
+
+def test_weka_quicksort_orders_missing_and_infinite_keys_as_weka_does():
+    # 60 keys in 11 values, with -1.5, Double.MAX_VALUE (J48's key for a missing value) and
+    # +Infinity tied in groups; the order Weka 3.6.14 gives them, recorded through Java.
+    values = [float((i * 37) % 11) for i in range(45)] + [sys.float_info.max] * 9 + [
+        np.inf] * 2 + [-1.5] * 4
+    keys = np.array([values[(i * 17) % 60] for i in range(60)])
+    assert weka_quicksort(keys).tolist() == [
+        7, 21, 14, 28, 52, 43, 26, 9, 0, 39, 22, 48, 5, 18, 27, 44, 1, 40, 23, 6, 57, 2, 19, 36,
+        53, 58, 41, 15, 32, 11, 20, 37, 54, 50, 59, 33, 16, 29, 12, 46, 55, 34, 8, 25, 51, 4, 13,
+        47, 30, 31, 56, 3, 38, 17, 10, 24, 45, 49, 42, 35]
+
+
+def test_wekas_running_best_scan_keeps_only_a_value_more_than_eps_above():
+    # Utils.gr from the start value: 0.5000005 is not kept over 0.5; 0.5000012 is.
+    assert kept_by_scan(np.array([0.5, 0.5000005, 0.5000012]), 0.0) == 2
+    assert kept_by_scan(np.array([0.5, 0.5000005, 0.3]), 0.0) == 0
+    assert kept_by_scan(np.array([1e-7, 0.0]), 0.0) == -1
+    assert kept_by_scan(np.array([]), 0.0) == -1
+    # A lower value after a higher one is never kept, whatever came between.
+    assert kept_by_scan(np.array([0.2, 0.9, 0.4, 0.95]), 0.0) == 3
 
 
 def test_infinity_sorted_after_a_missing_value_drops_out_as_in_j48(weka, tmp_path):

@@ -77,7 +77,7 @@ def test_doctor_lists_versions():
     result = semrob_cli("doctor")
     assert result.returncode == 0, result.stdout
     for name in ["Python", "SWI-Prolog", "pyswip", "Java", "pyoxigraph", "owlready2",
-                 "scikit-learn", "OpenCV", "matplotlib", "Weka"]:
+                 "scikit-learn", "numba", "OpenCV", "matplotlib", "Weka"]:
         assert name in result.stdout
     assert "MISSING" not in result.stdout
 

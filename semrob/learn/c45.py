@@ -102,21 +102,33 @@ def weka_split_point(values: np.ndarray, point: float) -> float:
 
     Weka walks the rows in order and takes a value when it is within EPS above ``point``
     (Utils.smOrEq) and more than EPS above the one taken so far (Utils.gr); values closer
-    than EPS to each other make the row order matter. A value can only be taken where it
-    exceeds every value before it, so only those running records are walked here.
+    than EPS to each other make the row order matter.
     """
     known = values[~np.isnan(values)]
     known = known[_sm_or_eq(known, point)]
     # Weka starts from -Double.MAX_VALUE: a value of -Infinity is never taken, and a split
     # whose left side holds only such values sits at -MAX_VALUE.
-    taken = -sys.float_info.max
-    if not len(known):
-        return taken
-    before = np.maximum.accumulate(np.concatenate([[-np.inf], known[:-1]]))
-    for value in known[known > before]:
-        if value - taken > EPS:
-            taken = float(value)
-    return taken
+    at = kept_by_scan(known, -sys.float_info.max)
+    return -sys.float_info.max if at < 0 else float(known[at])
+
+
+def kept_by_scan(values: np.ndarray, start: float) -> int:
+    """Where Weka's running-best scan ends: walking in order, a value replaces the one kept
+    (first ``start``) only when more than EPS above it (Utils.gr); -1 when none ever does.
+
+    A value can only be kept where it exceeds every value before it (one that did not was at
+    most EPS above a kept value then, and the kept value only grows), so only those running
+    records are walked.
+    """
+    if not len(values):
+        return -1
+    before = np.maximum.accumulate(np.concatenate([[-np.inf], values[:-1]]))
+    records = np.flatnonzero(values > before)
+    kept, at = start, -1
+    for i, value in zip(records.tolist(), values[records].tolist()):
+        if value - kept > EPS:
+            kept, at = value, i
+    return at
 
 def sequential_sum(start: float, values: np.ndarray) -> float:
     """``start + v0 + v1 + ...`` added one at a time, as Java adds (numpy's sum pairs terms)."""
@@ -131,50 +143,11 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     order (the order J48 then sums their weights in)."""
     if len(np.unique(keys)) == len(keys):
         return np.argsort(keys)  # distinct keys have one sorted order, whatever the sort
-    # Weka permutes an index array and compares keys through it; keys and indices are swapped
-    # side by side here instead, which gives the same permutation with half the lookups.
-    a = keys.tolist()
-    index = list(range(len(a)))
-    ranges = [(0, len(a) - 1)] if len(a) > 1 else []
-    while ranges:  # Weka recurses; the two halves are independent, so a stack does as well
-        left, right = ranges.pop()
-        width = right - left
-        if width <= 0:
-            continue
-        if width <= 2:  # Weka's conditional swaps: (l, l+1), (l, r), (l+1, r) for three
-            pairs = ((left, right),) if width == 1 else (
-                (left, left + 1), (left, right), (left + 1, right))
-            for i, j in pairs:
-                if a[i] > a[j]:
-                    a[i], a[j] = a[j], a[i]
-                    index[i], index[j] = index[j], index[i]
-            continue
-        center = (left + right) // 2
-        for i, j in ((left, center), (left, right), (center, right)):
-            if a[i] > a[j]:
-                a[i], a[j] = a[j], a[i]
-                index[i], index[j] = index[j], index[i]
-        last = right - 1
-        a[center], a[last] = a[last], a[center]
-        index[center], index[last] = index[last], index[center]
-        pivot = a[last]
-        lo, hi = left + 1, last - 1
-        while True:
-            while a[lo] < pivot:
-                lo += 1
-            while a[hi] > pivot:
-                hi -= 1
-            if lo >= hi:
-                break
-            a[lo], a[hi] = a[hi], a[lo]
-            index[lo], index[hi] = index[hi], index[lo]
-            lo += 1
-            hi -= 1
-        a[lo], a[last] = a[last], a[lo]
-        index[lo], index[last] = index[last], index[lo]
-        ranges.append((lo + 1, right))
-        ranges.append((left, lo - 1))
-    return np.array(index, dtype=np.int64)
+    from semrob.learn._weka_sort import weka_quicksort_in_place
+
+    index = np.arange(len(keys), dtype=np.int64)
+    weka_quicksort_in_place(np.array(keys, dtype=np.float64), index)
+    return index
 
 
 class Dist:
@@ -416,18 +389,17 @@ class _Tree:
             left_n, right_n = left.sum(axis=1), right.sum(axis=1)
         ok = (left_n - min_split > -EPS) & (right_n - min_split > -EPS)
         index = int(ok.sum())
-        best_gain, best_at = 0.0, -1
-        if index:
-            unknown_rate = (total - known_total) / total
-            new_ent = -(_log_func(left).sum(axis=1) + _log_func(right).sum(axis=1)
-                        - _log_func(left_n) - _log_func(right_n))
-            for b, ne in zip(boundaries[ok], new_ent[ok]):
-                numerator = (1 - unknown_rate) * (default_ent - ne)
-                gain = 0.0 if _eq(numerator, 0) else numerator / known_total
-                if _gr(gain, best_gain):
-                    best_gain, best_at = gain, int(b)
         if index == 0:
             return split
+        unknown_rate = (total - known_total) / total
+        new_ent = -(_log_func(left[ok]).sum(axis=1) + _log_func(right[ok]).sum(axis=1)
+                    - _log_func(left_n[ok]) - _log_func(right_n[ok]))
+        numerator = (1 - unknown_rate) * (default_ent - new_ent)
+        # Weka's gain per candidate, and its scan for the best (Utils.eq, Utils.gr), from 0.
+        gains = np.where((numerator < EPS) & (-numerator < EPS), 0.0, numerator / known_total)
+        kept = kept_by_scan(gains, 0.0)
+        best_gain, best_at = (0.0, -1) if kept < 0 else (float(gains[kept]),
+                                                          int(boundaries[ok][kept]))
         gain = best_gain - math.log2(index) / total  # MDL correction
         if not _gr(gain, 0):
             return split

@@ -78,6 +78,10 @@ class UnknownTermError(ValidationError):
     """A name is well formed but the knowledge base has no such term."""
 
 
+class NotFittedError(ValidationError):
+    """A model was used before it was fitted or loaded."""
+
+
 class DatasetError(ValidationError):
     """Input data (a feature file, a sensor log, a demonstration) is missing or unusable."""
 

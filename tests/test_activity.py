@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 import re
 from pathlib import Path
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from semrob.datasets import standin
-from semrob.errors import DatasetError, ValidationError
+from semrob.errors import DatasetError, NotFittedError, ValidationError
 from semrob.export.prolog_rules import to_prolog
 from semrob.infer.recognise import UNKNOWN, CompiledRecogniser, recognise_prolog
 from semrob.kb.knowledge_base import KnowledgeBase
@@ -611,13 +612,61 @@ def test_explanations_name_the_recordings_frames_across_a_tracking_dropout(kb, t
         assert f"frames {first}-{last}" in why.text()
 
 
+def _model_without_rules(tmp_path) -> ActivityRecogniser:
+    """A model file whose rules list is empty, as a user may write or edit one."""
+    doc = {
+        "format": "semrob-activity-model", "version": 1, "level": S + "Something",
+        "confidence": 0.25, "min_leaf": 2, "source": "", "rules": [], "training": [],
+        "labels": []}
+    path = tmp_path / "no-rules.json"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    return ActivityRecogniser.load(path)
+
+
+def test_an_unfitted_model_has_learned_nothing_and_says_so_at_every_seam(kb, tmp_path):
+    from semrob.export.activity_rdf import model_quads
+    model = ActivityRecogniser()
+    # scikit-learn's contract: no learned attribute before fit.
+    assert not [name for name in vars(model) if name.endswith("_")]
+    for use in (lambda: CompiledRecogniser(model, kb.taxonomy), lambda: to_prolog(model),
+                lambda: list(model_quads(model, "m")), lambda: model.save(tmp_path / "m.json"),
+                lambda: model.add_activity(["move"], ["none"], ["none"], "Reach",
+                                           generalise=str, is_granular=lambda a: False)):
+        with pytest.raises(NotFittedError, match="has learned nothing yet"):
+            use()
+    assert not (tmp_path / "m.json").exists()
+
+
+def test_a_failed_fit_leaves_what_the_model_had_learned(kb):
+    level, generalise, is_granular = wa._taxonomy_functions(kb, S + "Something")
+    model = ActivityRecogniser(level=level).fit(
+        ["move", "not_move"] * 3, ["none"] * 6, ["none"] * 6, ["Reach", "Idle"] * 3,
+        generalise=generalise, is_granular=is_granular)
+    before = copy.deepcopy(vars(model))
+
+    def broken(value: str) -> str:
+        raise ValidationError("no such class", where=value)
+    with pytest.raises(ValidationError, match="no such class"):
+        model.fit(["move"] * 4, [S + "Bread"] * 4, ["none"] * 4, ["Reach"] * 4,
+                  generalise=broken, is_granular=is_granular)
+    assert [r for r in model.rules_] == before["rules_"]
+    assert model.training_ == before["training_"]
+    # A model that never learned anything stays so.
+    fresh = ActivityRecogniser(level=level)
+    with pytest.raises(ValidationError):
+        fresh.fit(["move"] * 4, [S + "Bread"] * 4, ["none"] * 4, ["Reach"] * 4,
+                  generalise=broken, is_granular=is_granular)
+    assert not [name for name in vars(fresh) if name.endswith("_")]
+
+
 def test_a_model_without_rules_answers_unknown(kb, tmp_path):
     states = (["move", "tool_use"], ["none", S + "Bread"], ["none", S + "Knife"])
-    nothing = CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).recognise(*states)
+    empty = _model_without_rules(tmp_path)
+    nothing = CompiledRecogniser(empty, kb.taxonomy).recognise(*states)
     assert list(nothing.activity) == [UNKNOWN, UNKNOWN]
     # Its rules file loads (sandboxed, and in plain swipl without warnings) and answers so too.
     path = tmp_path / "nothing.pl"
-    path.write_text(to_prolog(ActivityRecogniser(), module="no_rules"), encoding="utf-8")
+    path.write_text(to_prolog(empty, module="no_rules"), encoding="utf-8")
     assert list(recognise_prolog(kb.prolog, wa.load_rules(kb, path), *states)) == [
         UNKNOWN, UNKNOWN]
     run = subprocess.run(["swipl", "-q", "-g", f"consult('{path}'), no_rules:activity(move, "
@@ -625,7 +674,7 @@ def test_a_model_without_rules_answers_unknown(kb, tmp_path):
                          text=True, timeout=60)
     assert run.stdout == UNKNOWN and run.stderr == "", run.stderr
     with pytest.raises(ValidationError, match="unknown motion 'fly'"):
-        CompiledRecogniser(ActivityRecogniser(), kb.taxonomy).encode(
+        CompiledRecogniser(empty, kb.taxonomy).encode(
             iter(["move", "fly"]), ["none"] * 2, ["none"] * 2)
 
 
@@ -824,9 +873,9 @@ def test_activities_from_other_ontologies_are_named_once_and_stored_by_their_iri
     assert wa.activity_name(kb, "knowrob:Pouring") == wa.activity_name(kb, "semrob:Pour") == "Pour"
     # An activity of the user's own ontology keeps its IRI, in the rules and in the RDF.
     whisk = "http://example.org/kitchen#Whisk"
-    renamed = dataclasses.replace(model, rules_=[dataclasses.replace(r, activity=whisk)
-                                                 if r.activity == "Cut" else r
-                                                 for r in model.rules_])
+    renamed = copy.copy(model)
+    renamed.rules_ = [dataclasses.replace(r, activity=whisk) if r.activity == "Cut" else r
+                      for r in model.rules_]
     concluded = {q.object.value for q in model_quads(renamed, "whisk")
                  if q.predicate.value == S + "concludes"}
     assert whisk in concluded and S + "Reach" in concluded
@@ -876,9 +925,7 @@ def test_the_fallback_counts_a_kind_once_whatever_its_names_and_follows_a_growin
 
 
 def test_labelling_a_basic_activity_keeps_granular_rows_granular(kb, tools_model):
-    import dataclasses
-    model = dataclasses.replace(tools_model, rules_=list(tools_model.rules_),
-                                training_=list(tools_model.training_))
+    model = copy.deepcopy(tools_model)
     level, generalise, is_granular = wa._taxonomy_functions(kb, model.level)
     model.add_activity(["move"] * 5, ["none"] * 5, ["none"] * 5, "Release",
                        generalise=generalise, is_granular=is_granular)

@@ -12,7 +12,7 @@ from collections.abc import Iterator
 import pyoxigraph as ox
 
 from semrob import vocab
-from semrob.learn.activity import NONE, ActivityRecogniser
+from semrob.learn.activity import NONE, ActivityRecogniser, check_fitted
 
 RULE_CLASS = vocab.SEMROB + "ActivityRule"
 CONDITION_CLASS = vocab.SEMROB + "RuleCondition"
@@ -20,6 +20,7 @@ CONDITION_CLASS = vocab.SEMROB + "RuleCondition"
 
 def model_quads(model: ActivityRecogniser, name: str) -> Iterator[ox.Quad]:
     """The model's rules as quads in ``graph:model/<name>``."""
+    check_fitted(model)
     graph = ox.NamedNode(vocab.model_graph(name))
     base = vocab.model_graph(name) + "#"
     p = {k: ox.NamedNode(vocab.SEMROB + k) for k in (

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from datetime import datetime, timezone
 
-from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser, Rule
+from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser, Rule, check_fitted
 from semrob.prolog import terms
 
 MODULE = "semrob_activity_model"
@@ -47,6 +47,7 @@ def _clause(head: str, index: int, rule: Rule, variables: dict[str, str]) -> str
 def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     """The module text: ``activity/4``, ``basic_activity/5``, ``granular_activity/4``,
     ``rule_support/3``."""
+    check_fitted(model)
     when = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     # The header's text comes from the model file and folder names: it must not end its line.
     lines = [

@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from semrob.errors import PrologError, ValidationError
-from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
+from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser, check_fitted
 
 if TYPE_CHECKING:
     from semrob.kb.knowledge_base import KnowledgeBase
@@ -123,6 +123,7 @@ class CompiledRecogniser:
     def __init__(self, model: ActivityRecogniser, taxonomy: Taxonomy | KnowledgeBase
                  ) -> None:
         """``taxonomy``: a Taxonomy, or a knowledge base (then always its current one)."""
+        check_fitted(model)
         self.model = model
         self._source = taxonomy
         self.rules = model.rules_

@@ -12,16 +12,17 @@ conclusion merged — which the exporters write as Prolog and RDF and the infere
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from semrob import vocab
-from semrob.errors import ValidationError
+from semrob.errors import NotFittedError, ValidationError
 from semrob.learn.c45 import C45, Node
 
 MOTIONS = ("not_move", "move", "tool_use")
@@ -71,18 +72,24 @@ class LabelledSegment:
 
 @dataclass
 class ActivityRecogniser:
-    """Two-step C4.5 activity recogniser (scikit-learn style: ``fit`` returns self)."""
+    """Two-step C4.5 activity recogniser (scikit-learn style: ``fit`` returns self).
+
+    The fields are the settings. What it learns exists only once :meth:`fit` or :meth:`load`
+    has run (as in scikit-learn, a learned attribute ends in ``_``; :func:`check_fitted`):
+
+    - ``rules_``: the rules, basic step first;
+    - ``source_``: what it was learned from;
+    - ``training_``: the distinct training rows (motion, acted-on class, in-hand class, label)
+      and their counts, kept so that labelling something new retrains on everything seen;
+    - ``labels_``: the segments people labelled, so that naming a stretch again replaces what
+      it said;
+    - ``trees_``: step → (C4.5 tree, attribute values), after fitting (a loaded model has its
+      rules, not its trees).
+    """
 
     level: str = "http://semrob.org/ontology/semrob.owl#Something"
     confidence: float = 0.25
     min_leaf: int = 2
-    rules_: list[Rule] = field(default_factory=list)
-    source_: str = ""
-    # Distinct training rows (motion, acted-on class, in-hand class, label) and their counts,
-    # kept so that labelling something new retrains on everything seen so far.
-    training_: list[tuple[str, str, str, str, int]] = field(default_factory=list)
-    # The segments people labelled, so that naming a stretch again replaces what it said.
-    labels_: list[LabelledSegment] = field(default_factory=list)
 
     def fit(self, motion: Sequence[str], acted_on: Sequence[str], in_hand: Sequence[str],
             labels: Sequence[str], *, generalise: Callable[[str], str],
@@ -109,16 +116,23 @@ class ActivityRecogniser:
         keys, counts = np.unique(np.array([f"{m}\x00{a}\x00{h}\x00{y}" for m, a, h, y in
                                            zip(motion, acted_on, in_hand, labels)]),
                                  return_counts=True)
-        self.training_ = [(*k.split("\x00"), int(c)) for k, c in zip(keys, counts)]
-        granular = np.array([is_granular(str(label)) for label in labels])
-        self.trees_: dict[str, tuple] = {}  # step → (C45 tree, attribute values), refit anew
-        basic_labels = np.where(granular, GRANULAR, labels)
-        basic = {"motion": motion, "acted_on": np.array([gen(v) for v in acted_on], dtype=object),
-                 "in_hand": np.array([gen(v) for v in in_hand], dtype=object)}
-        self.rules_ = self._learn("basic", basic, basic_labels)
-        if granular.any():
-            context = {"acted_on": acted_on[granular], "in_hand": in_hand[granular]}
-            self.rules_ += self._learn("granular", context, labels[granular])
+        saved = self._learned_state()
+        try:  # a failed fit leaves what the model had learned before, or nothing
+            self.training_ = [(*k.split("\x00"), int(c)) for k, c in zip(keys, counts)]
+            granular = np.array([is_granular(str(label)) for label in labels])
+            self.trees_: dict[str, tuple] = {}  # refit anew
+            basic_labels = np.where(granular, GRANULAR, labels)
+            basic = {"motion": motion,
+                     "acted_on": np.array([gen(v) for v in acted_on], dtype=object),
+                     "in_hand": np.array([gen(v) for v in in_hand], dtype=object)}
+            rules = self._learn("basic", basic, basic_labels)
+            if granular.any():
+                context = {"acted_on": acted_on[granular], "in_hand": in_hand[granular]}
+                rules += self._learn("granular", context, labels[granular])
+        except BaseException:
+            self._restore(saved)
+            raise
+        self.rules_ = rules
         self.source_ = source
         self.labels_ = []  # a model learned afresh holds no one's labels
         return self
@@ -144,6 +158,7 @@ class ActivityRecogniser:
         latest name. The same segment labelled again with the same name and states changes
         nothing.
         """
+        check_fitted(self)
         motion, acted_on, in_hand = (np.asarray(a, dtype=object) for a in
                                      (motion, acted_on, in_hand))
         if not len(motion):
@@ -202,6 +217,7 @@ class ActivityRecogniser:
         moves the basic rules, and what the model answers depends on its training rows and
         the labels it holds, not on the order they came in.
         """
+        check_fitted(self)
         counts = self._counts()
         steps, kept = set(), []
         for label in self.labels_:
@@ -228,12 +244,16 @@ class ActivityRecogniser:
     def _counts(self) -> dict[tuple[str, str, str, str], int]:
         return {tuple(r[:4]): r[4] for r in self.training_}
 
-    def _learned_state(self) -> tuple:
-        return (list(self.rules_), list(self.training_), list(self.labels_),
-                dict(getattr(self, "trees_", {})))
+    def _learned_state(self) -> dict[str, object]:
+        """Shallow copies of every learned attribute (none before fitting)."""
+        return {name: copy.copy(value) for name, value in vars(self).items()
+                if _is_learned(name)}
 
-    def _restore(self, saved: tuple) -> None:
-        self.rules_, self.training_, self.labels_, self.trees_ = saved
+    def _restore(self, saved: dict[str, object]) -> None:
+        for name in [n for n in vars(self) if _is_learned(n)]:
+            delattr(self, name)
+        for name, value in saved.items():
+            setattr(self, name, value)
 
     def _relearn(self, steps: set[str], counts: dict[tuple[str, str, str, str], int],
                  generalise: Callable[[str], str], is_granular: Callable[[str], bool]
@@ -309,6 +329,7 @@ class ActivityRecogniser:
     # --- the versioned model file (no pickle) -------------------------------------------------
     def to_json(self) -> str:
         """The model file's text: format, version, settings, rules, training rows."""
+        check_fitted(self)
         doc = {"format": MODEL_FORMAT, "version": MODEL_VERSION, "level": self.level,
                "confidence": self.confidence, "min_leaf": self.min_leaf, "source": self.source_,
                "rules": [asdict(r) for r in self.rules_],
@@ -327,8 +348,8 @@ class ActivityRecogniser:
         path = Path(path)
         try:
             text = self.to_json()
-        except ValidationError as exc:
-            raise ValidationError(exc.message, where=str(path)) from None
+        except ValidationError as exc:  # the same error, named by the file
+            raise type(exc)(exc.message, where=str(path)) from None
         tmp = path.with_name(path.name + ".part")
         tmp.write_text(text, encoding="utf-8")
         tmp.replace(path)
@@ -380,6 +401,18 @@ class ActivityRecogniser:
                 raise ValidationError(f"rule {number} has an unknown {problem}", where=str(path))
         _check_fields(doc, model, path)
         return model
+
+
+def _is_learned(name: str) -> bool:
+    return name.endswith("_") and not name.startswith("_")
+
+
+def check_fitted(model: ActivityRecogniser) -> None:
+    """Raise :class:`NotFittedError` unless ``model`` has been fitted or loaded (scikit-learn's
+    test: a learned attribute, one whose name ends in ``_``, exists)."""
+    if not any(_is_learned(name) for name in vars(model)):
+        raise NotFittedError(f"this {type(model).__name__} has learned nothing yet: fit it, or "
+                             "load a model file", where=type(model).__name__)
 
 
 def _check_fields(doc: dict, model: ActivityRecogniser, path: Path) -> None:

@@ -473,6 +473,18 @@ def test_weka_quicksort_orders_missing_and_infinite_keys_as_weka_does():
         47, 30, 31, 56, 3, 38, 17, 10, 24, 45, 49, 42, 35]
 
 
+def test_wekas_quicksort_runs_where_numba_has_no_folder_to_cache_in():
+    # A read-only install with no home: numba finds no cache folder and refuses cache=True at
+    # import; the sort compiles for the process instead (numba's locators emptied to get there).
+    code = ("import numba.core.caching as c; c.CacheImpl._locator_classes = []\n"
+            "import numpy as np\nfrom semrob.learn.c45 import weka_quicksort\n"
+            "print(weka_quicksort(np.array([3, 1, 2, 1, 3, 0, 2, 1, 1, 0, 3, 2, 1.0])).tolist())")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "[5, 9, 8, 12, 3, 1, 7, 6, 2, 11, 4, 10, 0]"
+
+
 def test_wekas_running_best_scan_keeps_only_a_value_more_than_eps_above():
     # Utils.gr from the start value: 0.5000005 is not kept over 0.5; 0.5000012 is.
     assert kept_by_scan(np.array([0.5, 0.5000005, 0.5000012]), 0.0) == 2

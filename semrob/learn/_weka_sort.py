@@ -13,8 +13,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, nogil=True)
-def weka_quicksort_in_place(keys: np.ndarray, index: np.ndarray) -> None:  # pragma: no cover
+def _weka_quicksort_in_place(keys: np.ndarray, index: np.ndarray) -> None:
     """Sort ``keys`` as Weka's median-of-three quicksort does, permuting ``index`` alongside.
 
     Weka permutes an index array and compares keys through it; keys and indices are swapped
@@ -71,3 +70,9 @@ def weka_quicksort_in_place(keys: np.ndarray, index: np.ndarray) -> None:  # pra
         stack[top], stack[top + 1] = lo + 1, right
         stack[top + 2], stack[top + 3] = left, lo - 1
         top += 4
+
+
+try:  # compiled once, then loaded from numba's cache (beside this file, or the user's cache)
+    weka_quicksort_in_place = numba.njit(cache=True, nogil=True)(_weka_quicksort_in_place)
+except RuntimeError:  # no folder to cache in (read-only install, no home): compile per process
+    weka_quicksort_in_place = numba.njit(nogil=True)(_weka_quicksort_in_place)

@@ -7,6 +7,7 @@ failed command leaves the knowledge base as it was.
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -258,7 +259,7 @@ EXPORT_EXTENSIONS = {".ttl": "turtle", ".owl": "rdfxml", ".rdf": "rdfxml", ".xml
 
 
 @cli.command()
-@click.argument("out", type=click.Path(path_type=Path, allow_dash=True))
+@click.argument("out", type=click.Path(allow_dash=True))
 @click.option("--format", "fmt", type=click.Choice(["turtle", "rdfxml", "ntriples", "nquads",
                                                     "trig", "prolog"]),
               help="Default: from OUT's extension (.ttl .owl .rdf .nt .nq .trig .pl), else "
@@ -267,8 +268,11 @@ EXPORT_EXTENSIONS = {".ttl": "turtle", ".owl": "rdfxml", ".rdf": "rdfxml", ".xml
 @click.option("--graph", help="Export only this named graph.")
 @click.pass_context
 @_fail_cleanly
-def export(ctx: click.Context, out: Path, fmt: str | None, graph: str | None) -> None:
+def export(ctx: click.Context, out: str, fmt: str | None, graph: str | None) -> None:
     """Write the knowledge base (or one graph) to OUT ('-' for stdout)."""
+    if out.endswith(("/", os.sep)):  # Path would drop the slash and write a file of that name
+        raise ValidationError("names a folder; give the file to write", where=out)
+    out = Path(out)
     fmt = fmt or EXPORT_EXTENSIONS.get(out.suffix.lower(), "turtle")
     if fmt == "prolog" and graph is not None:
         raise ValidationError("the Prolog facts are of the whole knowledge base; drop --graph",

@@ -225,6 +225,12 @@ def test_export_writes_what_the_extension_says_and_load_reads_it_back(kb_dir, tm
     for name in ("kb.owl", "turtle.owl"):
         loaded = semrob_cli("load", str(tmp_path / name), kb=other)
         assert loaded.returncode == 0, loaded.stderr
+    # A name that ends in a slash means a folder: refused, and no file of that name written.
+    folder = semrob_cli("export", str(tmp_path / "out.ttl") + "/", kb=kb_dir)
+    assert folder.returncode == 1 and "names a folder" in folder.stderr
+    assert len(folder.stderr.splitlines()) == 1 and not (tmp_path / "out.ttl").exists()
+    existing = semrob_cli("export", str(tmp_path), kb=kb_dir)
+    assert existing.returncode == 1 and len(existing.stderr.splitlines()) == 1, existing.stderr
 
 
 def test_missing_kb(tmp_path):

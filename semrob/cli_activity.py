@@ -20,7 +20,7 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
     try:
         texts = {model_path: model.to_json()}
     except ValidationError as exc:
-        raise ValidationError(exc.message, where=str(model_path)) from None
+        raise type(exc)(exc.message, where=str(model_path)) from None
     if rules is not None:
         if rules in texts:
             raise ValidationError("the model and the rules would be the same file",

@@ -59,7 +59,10 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
         return
     accuracy = ca.percent_correct(target, proba)
     if np.isnan(accuracy):
-        click.echo("(every test row with a class value has weight 0: there is no accuracy)")
+        weights = target.weights[known] if target.weights is not None else None
+        why = ("their weights sum to more than a float holds" if weights is not None
+               and np.any(weights > 0) else "every test row with a class value has weight 0")
+        click.echo(f"({why}: there is no accuracy)")
     click.echo(f"accuracy={accuracy:.2f}")
 
 
@@ -80,6 +83,8 @@ def cv(data_file: Path, folds: int, seed: int, confidence: float, min_leaf: int,
     accuracy = ca.cross_validate(data, folds, seed, confidence=confidence, min_leaf=min_leaf,
                                  unpruned=unpruned)
     scored = ~np.isnan(data.y)
-    weight = "" if (data.weights == 1).all() else f" weight={data.weights[scored].sum():g}"
+    from semrob.learn.c45 import sequential_sum
+    weight = ("" if (data.weights == 1).all() else
+              f" weight={sequential_sum(0.0, data.weights[scored]):g}")  # inf past MAX_VALUE
     click.echo(f"folds={folds} seed={seed} rows={int(scored.sum())}{weight}")
     click.echo(f"accuracy={accuracy:.2f}")

@@ -635,6 +635,23 @@ def test_an_unfitted_model_has_learned_nothing_and_says_so_at_every_seam(kb, tmp
         with pytest.raises(NotFittedError, match="has learned nothing yet"):
             use()
     assert not (tmp_path / "m.json").exists()
+    # The workflows check the model first (check_model), before any demonstration is read.
+    with pytest.raises(NotFittedError):
+        wa.check_model(kb, model)
+    with pytest.raises(NotFittedError):
+        wa.recognise(kb, model, tmp_path / "no-such-demonstration")
+
+
+def test_models_are_equal_only_when_they_are_one_model(kb):
+    # scikit-learn's estimators compare by identity: equal settings say nothing of what was
+    # learned.
+    level, generalise, is_granular = wa._taxonomy_functions(kb, S + "Something")
+    states = (["move", "not_move"] * 3, ["none"] * 6, ["none"] * 6)
+    one = ActivityRecogniser(level=level).fit(*states, ["Reach", "Idle"] * 3,
+                                               generalise=generalise, is_granular=is_granular)
+    other = ActivityRecogniser(level=level).fit(*states, ["Release", "Idle"] * 3,
+                                                 generalise=generalise, is_granular=is_granular)
+    assert one == one and one != other and ActivityRecogniser(level=level) != one
 
 
 def test_a_failed_fit_leaves_what_the_model_had_learned(kb):
@@ -649,8 +666,9 @@ def test_a_failed_fit_leaves_what_the_model_had_learned(kb):
     with pytest.raises(ValidationError, match="no such class"):
         model.fit(["move"] * 4, [S + "Bread"] * 4, ["none"] * 4, ["Reach"] * 4,
                   generalise=broken, is_granular=is_granular)
-    assert [r for r in model.rules_] == before["rules_"]
-    assert model.training_ == before["training_"]
+    assert model.rules_ == before["rules_"] and model.training_ == before["training_"]
+    assert model.labels_ == before["labels_"] and model.source_ == before["source_"]
+    assert model.trees_.keys() == before["trees_"].keys()
     # A model that never learned anything stays so.
     fresh = ActivityRecogniser(level=level)
     with pytest.raises(ValidationError):

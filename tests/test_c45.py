@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from semrob.datasets.arff import read_arff
+from semrob.errors import ValidationError
 from semrob.learn import c45_arff as ca
 from semrob.learn.c45 import (_double_to_string, add_errs, kept_by_scan, weka_quicksort,
                               weka_split_point)
@@ -493,6 +494,15 @@ def test_wekas_running_best_scan_keeps_only_a_value_more_than_eps_above():
     assert kept_by_scan(np.array([]), 0.0) == -1
     # A lower value after a higher one is never kept, whatever came between.
     assert kept_by_scan(np.array([0.2, 0.9, 0.4, 0.95]), 0.0) == 3
+    # A NaN (a gain from weights past Double.MAX_VALUE) is passed over, as the scan does.
+    assert kept_by_scan(np.array([5e-7, 1.0000005, np.nan, 0.0, np.inf]), 0.0) == 4
+    assert kept_by_scan(np.array([np.nan, 0.5]), 0.0) == 1
+    assert kept_by_scan(np.array([np.nan]), 0.0) == -1
+
+
+def test_weka_quicksort_refuses_nan_keys():
+    with pytest.raises(ValidationError, match="sorts no NaN"):
+        weka_quicksort(np.array([1.0, np.nan, 1.0]))
 
 
 def test_infinity_sorted_after_a_missing_value_drops_out_as_in_j48(weka, tmp_path):
@@ -553,6 +563,23 @@ def test_leaf_weights_print_as_java_prints_them(weka, tmp_path):
         data = ca.table(read_arff(path))
         ours = ca.fit(data).to_text(data.values).strip()
         assert ours == _weka_tree(weka("-t", str(path), "-no-cv")) and leaf in ours
+
+
+def test_weights_whose_sum_overflows_give_j48s_tree_and_one_clear_line(weka, tmp_path):
+    # Two weights of 1e308 sum to Infinity, as in Java: J48 prints Math.round's Long.MAX_VALUE
+    # for the leaf, and no accuracy can be had; nothing is printed but that.
+    path = tmp_path / "huge.arff"
+    path.write_text(_arff(["x numeric"], ["1,a,{1e308}", "2,a,{1e308}", "3,b,{1}"], "a,b"))
+    data = ca.table(read_arff(path))
+    ours = ca.fit(data).to_text(data.values).strip()
+    assert ours == _weka_tree(weka("-t", str(path), "-no-cv"))
+    assert ": a (9.223372036854776E16)" in ours
+    result = semrob_cli("c45", "train", str(path))
+    assert result.returncode == 0 and result.stderr == "", result.stderr
+    assert result.stdout.strip().splitlines()[-2:] == [
+        "(their weights sum to more than a float holds: there is no accuracy)", "accuracy=nan"]
+    cv = semrob_cli("c45", "cv", str(path), "--folds", "2")
+    assert cv.returncode == 0 and cv.stderr == "" and "weight=inf" in cv.stdout, cv.stderr
 
 
 def test_whole_weights_past_2_to_the_53_are_summed_in_weka_s_order(weka, tmp_path):

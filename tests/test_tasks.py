@@ -341,6 +341,11 @@ def test_cli_records_edits_lists_shows_and_runs(packing, kb_dir):
                           kb=kb_dir)
     assert recorded.returncode == 0, recorded.stderr
     assert "0: semrob:Take(object_in_hand=semrob:Something)" in recorded.stdout
+    # A mark past the end: one line that says where nothing was seen.
+    empty = semrob_cli("task", "record", "Nothing", "--from", str(demo), "--model",
+                       str(model_path), "--start", "500", kb=kb_dir)
+    assert empty.returncode == 1 and empty.stderr.strip().endswith(
+        "no activity recognised after 500 s"), empty.stderr
     provenance = json.loads(semrob_cli("task", "show", "Place_Fruit_inBox", "--format", "json",
                                        kb=kb_dir).stdout)["provenance"]
     assert provenance["model"] == str(model_path.resolve())

@@ -70,7 +70,7 @@ class LabelledSegment:
         return inside, tuple(r for r in self.rows if not start <= r[0] < end)
 
 
-@dataclass
+@dataclass(eq=False)  # two models are the same model only when they are one object
 class ActivityRecogniser:
     """Two-step C4.5 activity recogniser (scikit-learn style: ``fit`` returns self).
 
@@ -412,7 +412,7 @@ def check_fitted(model: ActivityRecogniser) -> None:
     test: a learned attribute, one whose name ends in ``_``, exists)."""
     if not any(_is_learned(name) for name in vars(model)):
         raise NotFittedError(f"this {type(model).__name__} has learned nothing yet: fit it, or "
-                             "load a model file", where=type(model).__name__)
+                             "load a model file")
 
 
 def _check_fields(doc: dict, model: ActivityRecogniser, path: Path) -> None:

@@ -118,11 +118,12 @@ def kept_by_scan(values: np.ndarray, start: float) -> int:
 
     A value can only be kept where it exceeds every value before it (one that did not was at
     most EPS above a kept value then, and the kept value only grows), so only those running
-    records are walked.
+    records are walked. A NaN is never kept, and never counts as a value before another
+    (fmax passes over it), as in the scan itself.
     """
     if not len(values):
         return -1
-    before = np.maximum.accumulate(np.concatenate([[-np.inf], values[:-1]]))
+    before = np.fmax.accumulate(np.concatenate([[-np.inf], values[:-1]]))
     records = np.flatnonzero(values > before)
     kept, at = start, -1
     for i, value in zip(records.tolist(), values[records].tolist()):
@@ -134,13 +135,18 @@ def sequential_sum(start: float, values: np.ndarray) -> float:
     """``start + v0 + v1 + ...`` added one at a time, as Java adds (numpy's sum pairs terms)."""
     if not len(values):
         return float(start)
-    return float(np.cumsum(np.concatenate(([start], values)))[-1])
+    with np.errstate(over="ignore", invalid="ignore"):  # to Infinity or NaN, as Java does
+        return float(np.cumsum(np.concatenate(([start], values)))[-1])
 
 
 def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     """The order Weka's Utils.sortWithNoMissingValues gives ``keys``: its median-of-three
     quicksort, which is not stable, so equal keys come out in Weka's order and not in input
-    order (the order J48 then sums their weights in)."""
+    order (the order J48 then sums their weights in). ``keys`` hold no NaN: J48 keys a missing
+    value as Double.MAX_VALUE before it sorts."""
+    if np.isnan(keys).any():
+        raise ValidationError("Weka's quicksort sorts no NaN (key missing values as "
+                              "Double.MAX_VALUE)", where="weka_quicksort")
     if len(np.unique(keys)) == len(keys):
         return np.argsort(keys)  # distinct keys have one sorted order, whatever the sort
     from semrob.learn._weka_sort import weka_quicksort_in_place
@@ -541,7 +547,10 @@ def _deep(method):
         if needed > old:
             sys.setrecursionlimit(needed)
         try:
-            return method(self, *args, **kwargs)
+            # Java's arithmetic overflows to Infinity and NaN without a word (weights near
+            # Double.MAX_VALUE); J48's answers then are this tree's, so numpy stays quiet too.
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                return method(self, *args, **kwargs)
         finally:
             if needed > old:
                 sys.setrecursionlimit(old)
@@ -779,9 +788,13 @@ JAVA_LONG_MAX = 2.0 ** 63
 
 def round_double(value: float, places: int = 2) -> float:
     """Weka's Utils.roundDouble: Math.round(value * 10^places) / 10^places, where Math.round
-    gives a Java long, so beyond one the value stops at Long.MAX_VALUE (or MIN_VALUE)."""
+    gives a Java long, so beyond one the value stops at Long.MAX_VALUE (or MIN_VALUE), and
+    NaN rounds to 0."""
     scale = 10.0 ** places
-    rounded = math.floor(value * scale + 0.5)
+    scaled = value * scale + 0.5
+    if math.isnan(scaled):
+        return 0.0
+    rounded = math.floor(scaled) if math.isfinite(scaled) else scaled
     return float(min(max(rounded, -JAVA_LONG_MAX), float(2 ** 63 - 1))) / scale
 
 

@@ -21,7 +21,7 @@ from semrob.datasets.demonstration import Truth, has_truth, read_demonstration, 
 from semrob.errors import DatasetError, PrologError, UnknownTermError, ValidationError
 from semrob.infer.online import OnlineRecogniser, Segment, explain_segments, segments
 from semrob.infer.recognise import CompiledRecogniser, recognise_prolog
-from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser
+from semrob.learn.activity import GRANULAR, NONE, ActivityRecogniser, check_fitted
 from semrob.workflows import perceive as pw
 
 if TYPE_CHECKING:
@@ -242,7 +242,9 @@ def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, h
 
 
 def check_model(kb: KnowledgeBase, model: ActivityRecogniser) -> None:
-    """Raise UnknownTermError unless the ontology knows every class the model names."""
+    """Raise NotFittedError for a model that has learned nothing, and UnknownTermError unless
+    the ontology knows every class the model names."""
+    check_fitted(model)
     named = {model.level} | {value for rule in model.rules_
                              for attribute in ("acted_on", "in_hand")
                              for value in rule.conditions.get(attribute, ()) if value != NONE}

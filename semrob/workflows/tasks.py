@@ -71,8 +71,10 @@ def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: P
     try:
         return recorder.stop()
     except TaskError as exc:  # nothing was recorded between the marks
-        raise DatasetError(f"no activity recognised between {start} and {end} s",
-                           where=str(folder)) from exc
+        span = ("in the demonstration" if start is None and end is None else
+                f"after {start:g} s" if end is None else f"before {end:g} s" if start is None
+                else f"between {start:g} and {end:g} s")
+        raise DatasetError(f"no activity recognised {span}", where=str(folder)) from exc
 
 
 def _majority(values: np.ndarray) -> str | None:

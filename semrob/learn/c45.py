@@ -25,7 +25,9 @@ quicksort reorders a node's instances for every numeric attribute it tries), wit
 Distribution's sums kept as Weka keeps it. Floating-point addition does not associate, so this
 is what makes fractional weights (missing values, instance weights) give J48's leaf weights and
 probabilities to the last bit. Where every weight is whole (and every sum below 2^53) the sums
-are exact in any order, and the faster array sums are used.
+are exact in any order, and the faster array sums are used. The entropies sum term by term in
+Weka's order too. The two loops over every instance of a node, Weka's sort and the numeric
+split's scan, are compiled with numba (``_c45_compiled``); the rest is numpy.
 """
 
 from __future__ import annotations
@@ -147,9 +149,7 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     if np.isnan(keys).any():
         raise ValidationError("Weka's quicksort sorts no NaN (key missing values as "
                               "Double.MAX_VALUE)", where="weka_quicksort")
-    if len(np.unique(keys)) == len(keys):
-        return np.argsort(keys)  # distinct keys have one sorted order, whatever the sort
-    from semrob.learn._weka_sort import weka_quicksort_in_place
+    from semrob.learn._c45_compiled import weka_quicksort_in_place
 
     index = np.arange(len(keys), dtype=np.int64)
     weka_quicksort_in_place(np.array(keys, dtype=np.float64), index)
@@ -207,12 +207,15 @@ class Dist:
         return float(self.per_class[cls] / total) if not _eq(total, 0) else 0.0
 
 
+# The entropies sum term by term in EntropyBasedSplitCrit's and GainRatioSplitCrit's order.
 def _old_ent(d: Dist) -> float:
-    return float(_log_func(d.total) - _log_func(d.per_class).sum())
+    return float(_log_func(d.total) - sequential_sum(0.0, _log_func(d.per_class)))
 
 
 def _new_ent(d: Dist) -> float:
-    return float(-(_log_func(d.m).sum() - _log_func(d.per_bag).sum()))
+    # Bag by bag: + each class's term, then - the bag's.
+    terms = np.hstack([_log_func(d.m), -_log_func(d.per_bag)[:, None]])
+    return -sequential_sum(0.0, terms.ravel())
 
 
 def _split_ent(d: Dist, total_with_unknown: float) -> float:
@@ -220,7 +223,8 @@ def _split_ent(d: Dist, total_with_unknown: float) -> float:
     if not _gr(total, 0):
         return 0.0
     unknown = total_with_unknown - total
-    return float(-_log_func(d.per_bag).sum() - _log_func(unknown) + _log_func(total_with_unknown))
+    return float(sequential_sum(0.0, -_log_func(d.per_bag)) - _log_func(unknown)
+                 + _log_func(total_with_unknown))
 
 
 def _info_gain(d: Dist, total_with_unknown: float, old_ent: float | None = None) -> float:
@@ -376,53 +380,33 @@ class _Tree:
         if _sm(float(n_known), 2 * min_split):
             return split
         default_ent = _old_ent(all_known)
-        # Candidate split after position i (between v[i] and v[i+1]) where the values differ.
-        boundaries = np.flatnonzero(v[:-1] + 1e-5 < v[1:])
-        if len(boundaries) == 0:
-            return split
-        onehot = np.zeros((n_known, self.n_classes))
-        onehot[np.arange(n_known), self.y[rows]] = w
-        cum = np.cumsum(onehot, axis=0)
-        left = cum[boundaries]
-        if self.in_weka_order:
-            # Distribution.shiftRange moves instances one at a time from bag 1 to bag 0.
-            shifted = np.vstack([all_known.per_class[None, :], -onehot])
-            right = np.cumsum(shifted, axis=0)[1:][boundaries]
-            left_n = np.cumsum(w)[boundaries]
-            right_n = np.cumsum(np.concatenate(([known_total], -w)))[1:][boundaries]
-        else:  # whole weights: every sum is exact, in any order
-            right = all_known.per_class[None, :] - left
-            left_n, right_n = left.sum(axis=1), right.sum(axis=1)
-        ok = (left_n - min_split > -EPS) & (right_n - min_split > -EPS)
-        index = int(ok.sum())
+        from semrob.learn._c45_compiled import numeric_split_scan
+
+        classes = self.y[rows]
+        best_at, best_gain, index = numeric_split_scan(
+            np.ascontiguousarray(v), classes, np.ascontiguousarray(w),
+            np.ascontiguousarray(all_known.per_class, dtype=np.float64), float(known_total),
+            float(total), float(default_ent), float(min_split))
         if index == 0:
             return split
-        unknown_rate = (total - known_total) / total
-        new_ent = -(_log_func(left[ok]).sum(axis=1) + _log_func(right[ok]).sum(axis=1)
-                    - _log_func(left_n[ok]) - _log_func(right_n[ok]))
-        numerator = (1 - unknown_rate) * (default_ent - new_ent)
-        # Weka's gain per candidate, and its scan for the best (Utils.eq, Utils.gr), from 0.
-        gains = np.where((numerator < EPS) & (-numerator < EPS), 0.0, numerator / known_total)
-        kept = kept_by_scan(gains, 0.0)
-        best_gain, best_at = (0.0, -1) if kept < 0 else (float(gains[kept]),
-                                                          int(boundaries[ok][kept]))
-        gain = best_gain - math.log2(index) / total  # MDL correction
-        if not _gr(gain, 0):
+        # The MDL correction, as Weka writes it (Utils.log2, Utils.smOrEq).
+        gain = best_gain - (math.log(index) / LOG2) / total
+        if gain - 0 < EPS or gain <= 0:
             return split
         point = (v[best_at + 1] + v[best_at]) / 2
         if point == v[best_at + 1]:
             point = v[best_at]
         # Distribution.addRange for each side: the bag's sum taken first, then added.
         m = np.zeros((2, self.n_classes))
-        m[0] = cum[best_at]
+        np.add.at(m[0], classes[:best_at + 1], w[:best_at + 1])
         if self.in_weka_order:
-            m[1] = np.cumsum(onehot[best_at + 1:], axis=0)[-1]
+            np.add.at(m[1], classes[best_at + 1:], w[best_at + 1:])
             left_sum, right_sum = sequential_sum(0.0, w[:best_at + 1]), sequential_sum(
                 0.0, w[best_at + 1:])
             split.dist = Dist(m, np.array([left_sum, right_sum]), all_known.per_class.copy(),
                               left_sum + right_sum)
-        else:
-            m[1] = all_known.per_class - cum[best_at]
+        else:  # whole weights: every sum is exact, in any order
+            m[1] = all_known.per_class - m[0]
             split.dist = Dist(m)
         split.n_subsets = 2
         split.point = float(point)

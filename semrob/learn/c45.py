@@ -141,6 +141,12 @@ def sequential_sum(start: float, values: np.ndarray) -> float:
         return float(np.cumsum(np.concatenate(([start], values)))[-1])
 
 
+def sums_from_zero(index: np.ndarray, weights: np.ndarray, size: int) -> np.ndarray:
+    """``weights`` summed per ``index``, each sum from 0 one weight at a time in order, as
+    Weka's Distribution adds instances (np.bincount loops in index order; np.sum pairs)."""
+    return np.bincount(index, weights=weights, minlength=size).astype(np.float64, copy=False)
+
+
 def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     """The order Weka's Utils.sortWithNoMissingValues gives ``keys``: its median-of-three
     quicksort, which is not stable, so equal keys come out in Weka's order and not in input
@@ -318,16 +324,16 @@ class _Tree:
         self.n_all = n_all
 
     def class_dist(self, data: _Data, bags: np.ndarray | None = None, n_bags: int = 1) -> Dist:
-        """Distribution.add for each instance in order (np.add.at adds in index order)."""
-        m = np.zeros((n_bags, self.n_classes))
-        b = np.zeros(len(data.rows), dtype=np.int64) if bags is None else bags
+        """Distribution.add for each instance in order."""
         y = self.y[data.rows]
-        np.add.at(m, (b, y), data.w)
+        cells = y if bags is None else bags * self.n_classes + y
+        m = sums_from_zero(cells, data.w, n_bags * self.n_classes).reshape(n_bags,
+                                                                           self.n_classes)
         if not self.in_weka_order:
             return Dist(m)
-        per_bag, per_class = np.zeros(n_bags), np.zeros(self.n_classes)
-        np.add.at(per_bag, b, data.w)
-        np.add.at(per_class, y, data.w)
+        per_bag = (sums_from_zero(bags, data.w, n_bags) if bags is not None else
+                   np.array([sequential_sum(0.0, data.w)]))
+        per_class = sums_from_zero(y, data.w, self.n_classes)
         return Dist(m, per_bag, per_class, sequential_sum(0.0, data.w))
 
     def weka_sorted(self, att: int, data: _Data) -> _Data:
@@ -398,9 +404,9 @@ class _Tree:
             point = v[best_at]
         # Distribution.addRange for each side: the bag's sum taken first, then added.
         m = np.zeros((2, self.n_classes))
-        np.add.at(m[0], classes[:best_at + 1], w[:best_at + 1])
+        m[0] = sums_from_zero(classes[:best_at + 1], w[:best_at + 1], self.n_classes)
         if self.in_weka_order:
-            np.add.at(m[1], classes[best_at + 1:], w[best_at + 1:])
+            m[1] = sums_from_zero(classes[best_at + 1:], w[best_at + 1:], self.n_classes)
             left_sum, right_sum = sequential_sum(0.0, w[:best_at + 1]), sequential_sum(
                 0.0, w[best_at + 1:])
             split.dist = Dist(m, np.array([left_sum, right_sum]), all_known.per_class.copy(),

@@ -478,12 +478,61 @@ def test_wekas_quicksort_runs_where_numba_has_no_folder_to_cache_in():
     # A read-only install with no home: numba finds no cache folder and refuses cache=True at
     # import; the sort compiles for the process instead (numba's locators emptied to get there).
     code = ("import numba.core.caching as c; c.CacheImpl._locator_classes = []\n"
-            "import numpy as np\nfrom semrob.learn.c45 import weka_quicksort\n"
-            "print(weka_quicksort(np.array([3, 1, 2, 1, 3, 0, 2, 1, 1, 0, 3, 2, 1.0])).tolist())")
+            "import numpy as np\nfrom semrob.learn import _c45_compiled\n"
+            "order = np.arange(13)\n_c45_compiled.weka_quicksort_in_place(np.array("
+            "[3, 1, 2, 1, 3, 0, 2, 1, 1, 0, 3, 2, 1.0]), order)\nprint(order.tolist())")
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == "[5, 9, 8, 12, 3, 1, 7, 6, 2, 11, 4, 10, 0]"
+
+
+def test_the_loops_give_the_same_numbers_interpreted_and_compiled():
+    # One source (_c45_loops), run by the interpreter on small nodes and compiled by numba on
+    # large ones: the same floating-point operations, so the same bits.
+    from semrob.learn import _c45_compiled, _c45_loops
+    rng = np.random.default_rng(45)
+    for _ in range(300):
+        n, n_classes = int(rng.integers(2, 400)), int(rng.integers(2, 6))
+        values = np.sort(np.round(rng.normal(0, 1, n), int(rng.integers(0, 3))))
+        classes = rng.integers(0, n_classes, n)
+        weights = rng.choice([1.0, 0.5, 1 / 3, 2.75, 1e-7], n) * rng.random(n)
+        per_class = np.bincount(classes, weights=weights, minlength=n_classes)
+        known = float(np.cumsum(weights)[-1])
+        args = (float(known * (1 + rng.random())), float(rng.random() * 2),
+                float(rng.choice([0.1, 2.0, 25.0])))
+        compiled = _c45_compiled.numeric_split_scan(values, classes, weights, per_class, known,
+                                                    *args)
+        interpreted = _c45_loops.numeric_split_scan(values.tolist(), classes.tolist(),
+                                                    weights.tolist(), per_class.tolist(), known,
+                                                    *args)
+        assert (compiled[0], float(compiled[1]).hex(), compiled[2]) == (
+            interpreted[0], float(interpreted[1]).hex(), interpreted[2])
+        keys = np.round(rng.normal(0, 1, n), int(rng.integers(0, 2)))
+        order, index = np.arange(n), list(range(n))
+        _c45_compiled.weka_quicksort_in_place(keys.copy(), order)
+        _c45_loops.weka_quicksort_in_place(keys.tolist(), index)
+        assert order.tolist() == index
+
+
+def test_a_tree_is_the_same_whichever_loops_grow_it(monkeypatch, tmp_path):
+    from semrob.learn import c45
+    rng = np.random.default_rng(7)
+    rows = [",".join("?" if rng.random() < 0.2 else f"{rng.normal():.1f}" for _ in range(3))
+            + f",{'ab'[int(rng.integers(0, 2))]},{{{rng.choice([0.5, 1, 2.25])}}}"
+            for _ in range(600)]
+    path = tmp_path / "mixed.arff"
+    path.write_text(_arff(["x numeric", "y numeric", "z numeric"], rows, "a,b"))
+    data = ca.table(read_arff(path))
+    grown = {}
+    for name, start in (("interpreted", 10 ** 9), ("compiled", 0)):
+        monkeypatch.setattr(c45, "COMPILED_FROM", start)
+        monkeypatch.setattr(c45, "_compiled_loops", None)
+        model = ca.fit(data)
+        grown[name] = (model.to_text(data.values),
+                       [float(p).hex() for p in model.predict_proba(data.X).ravel()])
+    assert grown["interpreted"] == grown["compiled"]
+    assert grown["interpreted"][0].count(":") > 3  # a tree with splits, not one leaf
 
 
 def test_wekas_running_best_scan_keeps_only_a_value_more_than_eps_above():

@@ -1,21 +1,10 @@
-"""C4.5's two inner loops, compiled with numba: Weka's quicksort and J48's numeric split scan.
-
-Both run once per node and numeric attribute, over every instance of the node, and both must
-do exactly what Weka does, in Weka's order (see ``c45``'s module doc): the sort because it is
-not stable, so equal keys must come out where Weka puts them; the scan because it sums weights
-one instance at a time and compares gains with Weka's tolerance. Interpreted, or as array
-expressions, they were four fifths of the training time on numeric data.
-"""
+"""The loops of ``_c45_loops`` compiled with numba, for nodes large enough to repay loading it."""
 
 from __future__ import annotations
 
-import math
-
 import numba
-import numpy as np
 
-EPS = 1e-6  # Weka's Utils.SMALL
-LOG2 = math.log(2)
+from semrob.learn import _c45_loops
 
 
 def _compiled(function):
@@ -26,120 +15,5 @@ def _compiled(function):
         return numba.njit(nogil=True)(function)
 
 
-@_compiled
-def weka_quicksort_in_place(keys: np.ndarray, index: np.ndarray) -> None:
-    """Sort ``keys`` as Weka's median-of-three quicksort does, permuting ``index`` alongside.
-
-    Weka permutes an index array and compares keys through it; keys and indices are swapped
-    side by side here instead, which gives the same permutation. Weka recurses; the two halves
-    are independent, so an explicit stack does as well (each partition pushes at most two
-    ranges and fixes its pivot, so 2n + 2 entries always suffice).
-    """
-    a = keys
-    n = len(a)
-    stack = np.empty(2 * n + 2, dtype=np.int64)
-    top = 0
-    if n > 1:
-        stack[0], stack[1], top = 0, n - 1, 2
-    while top:
-        top -= 2
-        left, right = stack[top], stack[top + 1]
-        width = right - left
-        if width <= 0:
-            continue
-        if width <= 2:  # Weka's conditional swaps: (l, r) for two; (l, l+1), (l, r), (l+1, r)
-            if width == 1:
-                if a[left] > a[right]:
-                    a[left], a[right] = a[right], a[left]
-                    index[left], index[right] = index[right], index[left]
-            else:
-                for i, j in ((left, left + 1), (left, right), (left + 1, right)):
-                    if a[i] > a[j]:
-                        a[i], a[j] = a[j], a[i]
-                        index[i], index[j] = index[j], index[i]
-            continue
-        center = (left + right) // 2
-        for i, j in ((left, center), (left, right), (center, right)):
-            if a[i] > a[j]:
-                a[i], a[j] = a[j], a[i]
-                index[i], index[j] = index[j], index[i]
-        last = right - 1
-        a[center], a[last] = a[last], a[center]
-        index[center], index[last] = index[last], index[center]
-        pivot = a[last]
-        lo, hi = left + 1, last - 1
-        while True:
-            while a[lo] < pivot:
-                lo += 1
-            while a[hi] > pivot:
-                hi -= 1
-            if lo >= hi:
-                break
-            a[lo], a[hi] = a[hi], a[lo]
-            index[lo], index[hi] = index[hi], index[lo]
-            lo += 1
-            hi -= 1
-        a[lo], a[last] = a[last], a[lo]
-        index[lo], index[last] = index[last], index[lo]
-        stack[top], stack[top + 1] = lo + 1, right
-        stack[top + 2], stack[top + 3] = left, lo - 1
-        top += 4
-
-
-@_compiled
-def _log_func(x: float) -> float:
-    # EntropyBasedSplitCrit.logFunc, operation for operation.
-    return 0.0 if x < 1e-6 else x * math.log(x) / LOG2
-
-
-@_compiled
-def _gr_or_eq(a: float, b: float) -> bool:
-    return b - a < EPS or a >= b  # Utils.grOrEq
-
-
-@_compiled
-def numeric_split_scan(values: np.ndarray, classes: np.ndarray, weights: np.ndarray,
-                        per_class: np.ndarray, known_total: float, total: float,
-                        default_ent: float, min_split: float) -> tuple[int, float, int]:
-    """C45Split.handleNumericAttribute's loop over the known instances sorted by the attribute:
-    (the position of the last instance left of the best split or -1, its information gain,
-    the number of candidate splits that hold ``min_split`` on each side).
-
-    Bag 1 starts with every instance (``per_class``, ``known_total``, summed as Weka adds
-    them); Distribution.shiftRange moves them to bag 0 one at a time; at each change of value
-    InfoGainSplitCrit.splitCritValue scores the split, newEnt summing bag by bag and class by
-    class, as Java does.
-    """
-    n_classes = len(per_class)
-    left = np.zeros(n_classes)
-    right = per_class.copy()
-    left_total, right_total = 0.0, known_total
-    unknown_rate = (total - known_total) / total
-    best_gain, best_at, index = 0.0, -1, 0
-    last = 0
-    for following in range(1, len(values)):
-        if not values[following - 1] + 1e-5 < values[following]:
-            continue
-        for i in range(last, following):
-            c, w = classes[i], weights[i]
-            right[c] -= w
-            left[c] += w
-            right_total -= w
-            left_total += w
-        if _gr_or_eq(left_total, min_split) and _gr_or_eq(right_total, min_split):
-            ent = 0.0
-            for c in range(n_classes):
-                ent = ent + _log_func(left[c])
-            ent = ent - _log_func(left_total)
-            for c in range(n_classes):
-                ent = ent + _log_func(right[c])
-            ent = ent - _log_func(right_total)
-            numerator = (1 - unknown_rate) * (default_ent - -ent)
-            gain = 0.0 if (numerator < EPS and -numerator < EPS) else numerator / known_total
-            if gain - best_gain > EPS:  # Utils.gr
-                best_gain, best_at = gain, following - 1
-            index += 1
-        last = following
-    return best_at, best_gain, index
-
-
+weka_quicksort_in_place = _compiled(_c45_loops.weka_quicksort_in_place)
+numeric_split_scan = _compiled(_c45_loops.numeric_split_scan)

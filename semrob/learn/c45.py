@@ -27,7 +27,8 @@ is what makes fractional weights (missing values, instance weights) give J48's l
 probabilities to the last bit. Where every weight is whole (and every sum below 2^53) the sums
 are exact in any order, and the faster array sums are used. The entropies sum term by term in
 Weka's order too. The two loops over every instance of a node, Weka's sort and the numeric
-split's scan, are compiled with numba (``_c45_compiled``); the rest is numpy.
+split's scan, are plain Python (``_c45_loops``), compiled with numba on large nodes; the rest is
+numpy.
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ import numpy as np
 from scipy.special import ndtri
 
 from semrob.errors import ValidationError
+from semrob.learn import _c45_loops
 
 EPS = 1e-6
 LOG2 = math.log(2)
@@ -155,11 +157,29 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     if np.isnan(keys).any():
         raise ValidationError("Weka's quicksort sorts no NaN (key missing values as "
                               "Double.MAX_VALUE)", where="weka_quicksort")
-    from semrob.learn._c45_compiled import weka_quicksort_in_place
-
+    loops = _loops(len(keys))
+    if loops is _c45_loops:  # interpreted: Python lists index fastest
+        index = list(range(len(keys)))
+        loops.weka_quicksort_in_place(np.asarray(keys, dtype=np.float64).tolist(), index)
+        return np.array(index, dtype=np.int64)
     index = np.arange(len(keys), dtype=np.int64)
-    weka_quicksort_in_place(np.array(keys, dtype=np.float64), index)
+    loops.weka_quicksort_in_place(np.array(keys, dtype=np.float64), index)
     return index
+
+
+# From this many instances a node's loops run compiled (numba's half second of loading is then
+# repaid); once loaded, always. Both run one source and give the same numbers (_c45_loops).
+COMPILED_FROM = 2_000
+_compiled_loops = None
+
+
+def _loops(instances: int):
+    """The module whose loops run on a node of ``instances``: interpreted, or compiled."""
+    global _compiled_loops
+    if _compiled_loops is None and instances >= COMPILED_FROM:
+        from semrob.learn import _c45_compiled
+        _compiled_loops = _c45_compiled
+    return _compiled_loops or _c45_loops
 
 
 class Dist:
@@ -386,13 +406,14 @@ class _Tree:
         if _sm(float(n_known), 2 * min_split):
             return split
         default_ent = _old_ent(all_known)
-        from semrob.learn._c45_compiled import numeric_split_scan
-
         classes = self.y[rows]
-        best_at, best_gain, index = numeric_split_scan(
-            np.ascontiguousarray(v), classes, np.ascontiguousarray(w),
-            np.ascontiguousarray(all_known.per_class, dtype=np.float64), float(known_total),
-            float(total), float(default_ent), float(min_split))
+        loops = _loops(n_known)
+        scan = ((v.tolist(), classes.tolist(), w.tolist(), all_known.per_class.tolist())
+                if loops is _c45_loops else
+                (np.ascontiguousarray(v), classes, np.ascontiguousarray(w),
+                 np.ascontiguousarray(all_known.per_class, dtype=np.float64)))
+        best_at, best_gain, index = loops.numeric_split_scan(
+            *scan, float(known_total), float(total), float(default_ent), float(min_split))
         if index == 0:
             return split
         # The MDL correction, as Weka writes it (Utils.log2, Utils.smOrEq).

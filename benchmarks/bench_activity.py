@@ -5,8 +5,10 @@
 
 1. C4.5 on ``--rows`` robot-like states (motion, acted-on, in-hand, a few noisy extras) written
    as ARFF: semrob's fit against ``java weka.classifiers.trees.J48 -no-cv`` on the same file
-   (J48's own build time, and the whole process with JVM start beside it; ARFF parsing excluded
-   for semrob); the trees must be identical. Beside it, 20,000 rows of 10 numeric attributes
+   (J48's own build time, and the whole process with JVM start beside it; semrob's fit in a
+   fresh process, ARFF parsing excluded, loading numba's compiled loops included, compiling
+   them not: that is done once beforehand, as on a user's first run); the trees must be
+   identical. Beside it, 20,000 rows of 10 numeric attributes
    with 20% missing values: fractional weights, so semrob replays Weka's instance order (its
    quicksort per numeric attribute) to sum them as J48 does (no target; measured to be known).
 2. Recognition of ``--states`` random states with the rules learned from a stand-in sandwich:
@@ -82,18 +84,36 @@ def missing_numeric(n: int = 20_000, k: int = 10, seed: int = 20_000) -> str:
     return "\n".join(lines) + "\n"
 
 
+# semrob's fit, timed in a fresh process as a user's run would be: ARFF parsing excluded,
+# loading numba's compiled loops included (their one-time compilation is done beforehand).
+_TIMED_FIT = """
+import json, sys, time
+from semrob.datasets.arff import read_arff
+from semrob.learn import c45_arff as ca
+data = ca.table(read_arff(sys.argv[1]))
+t0, w0 = time.process_time(), time.perf_counter()
+model = ca.fit(data)
+cpu, wall = time.process_time() - t0, time.perf_counter() - w0
+print(json.dumps({"rows": len(data.y), "cpu": cpu, "wall": wall,
+                  "tree": model.to_text(data.values).strip()}))
+"""
+
+
+def compile_c45_loops(work: Path) -> None:
+    """Fill numba's on-disk cache once (as a user's first numeric fit after installing does),
+    in a process of its own, so that no timed fit includes compilation."""
+    path = work / "warm.arff"
+    path.write_text(missing_numeric(n=3_000, k=2))
+    subprocess.run([sys.executable, "-c", _TIMED_FIT, str(path)], check=True,
+                   capture_output=True, timeout=600)
+
+
 def bench_c45(rows: int, work: Path, text: str | None = None) -> dict:
-    from semrob.datasets.arff import read_arff
-    from semrob.learn import c45_arff as ca
     path = work / "c45.arff"
     path.write_text(robot_states(rows) if text is None else text)
-    data = ca.table(read_arff(path))
-    rows = len(data.y)
-    t0 = time.process_time()
-    w0 = time.perf_counter()
-    model = ca.fit(data)
-    ours_cpu, ours_wall = time.process_time() - t0, time.perf_counter() - w0
-    ours = model.to_text(data.values).strip()
+    fit = json.loads(subprocess.run([sys.executable, "-c", _TIMED_FIT, str(path)], check=True,
+                                    capture_output=True, text=True, timeout=3600).stdout)
+    rows, ours_cpu, ours_wall, ours = fit["rows"], fit["cpu"], fit["wall"], fit["tree"]
     t0 = time.perf_counter()
     out = subprocess.run(["java", "-Xmx4g", "-cp", str(WEKA_JAR), "weka.classifiers.trees.J48",
                           "-t", str(path), "-no-cv"], capture_output=True, text=True,
@@ -276,6 +296,7 @@ def main() -> None:
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="semrob-bench-") as tmp:
         work = Path(tmp)
+        compile_c45_loops(work)
         c45 = bench_c45(args.rows, work)
         print(json.dumps(c45), flush=True)
         c45_missing = bench_c45(0, work, missing_numeric())

@@ -103,7 +103,7 @@ def compile_c45_loops(work: Path) -> None:
     """Fill numba's on-disk cache once (as a user's first numeric fit after installing does),
     in a process of its own, so that no timed fit includes compilation."""
     path = work / "warm.arff"
-    path.write_text(missing_numeric(n=3_000, k=2))
+    path.write_text(missing_numeric(n=3_000, k=4))
     subprocess.run([sys.executable, "-c", _TIMED_FIT, str(path)], check=True,
                    capture_output=True, timeout=600)
 

@@ -99,8 +99,11 @@ def query(ctx: click.Context, sparql: str, fmt: str) -> None:
             if fmt not in ("table", "json"):
                 raise ValidationError(f"an update gives no result to write as {fmt} (use "
                                       "table or json)", where="--format")
-            before = len(kb)
+            before, inferred = len(kb), kb.has_inferences
             kb.update(sparql)
+            if inferred and not kb.has_inferences:
+                click.echo("note: the update may have taken something away, so graph:inferred "
+                           "was emptied with it; run `semrob reason` to infer again", err=True)
             if fmt == "json":
                 click.echo(json.dumps({"update": "ok", "quads_before": before,
                                        "quads_after": len(kb)}))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import sys
@@ -126,6 +127,53 @@ def test_inferred_triples_land_in_the_inferred_graph_only(tmp_path: Path) -> Non
     size = len(kb)
     kb.reason(timeout=120)
     assert len(kb) == size
+
+
+def test_taking_a_class_axiom_away_takes_its_conclusions_with_it(tmp_path: Path) -> None:
+    # Cake ⊑ Food is what makes Cake ⊑ Sweet follow; with it gone, the inferred graph (which
+    # says Cake ⊑ Sweet) no longer holds, and goes in the same transaction.
+    kb = _kb_with(tmp_path, DEFINED)
+    kb.reason(timeout=120)
+    assert kb.has_inferences and kb.subsumes(EX + "Cake", EX + "Sweet")
+    graph = ox.NamedNode(vocab.GRAPH_ASSERTED)
+    axiom = ox.Quad(ox.NamedNode(EX + "Cake"), ox.NamedNode(vocab.RDFS_SUBCLASS_OF),
+                    ox.NamedNode(EX + "Food"), graph)
+    # Facts about individuals (as the task store writes them) leave the conclusions alone.
+    bob = ox.Quad(ox.NamedNode(EX + "bob"), ox.NamedNode(EX + "eats"),
+                  ox.NamedNode(EX + "cake1"), graph)
+    kb.remove([bob])
+    assert kb.has_inferences
+    kb.add([bob])
+    kb.remove([axiom])
+    assert not kb.has_inferences and not kb.subsumes(EX + "Cake", EX + "Sweet")
+    kb.reason(timeout=120)  # and the reasoner agrees: Cake ⊑ Sweet no longer follows
+    assert kb.has_inferences and not kb.subsumes(EX + "Cake", EX + "Sweet")
+    # A SPARQL update that deletes, or a graph of class axioms replaced, does the same.
+    kb.add([axiom])
+    kb.reason(timeout=120)
+    assert kb.subsumes(EX + "Cake", EX + "Sweet")
+    kb.update(f"DELETE DATA {{ GRAPH <{vocab.GRAPH_ASSERTED}> {{ <{EX}bob> <{EX}eats> "
+              f"<{EX}cake1> }} }}")
+    assert not kb.has_inferences
+    kb.reason(timeout=120)
+    kb.replace_graph(vocab.GRAPH_ASSERTED, [q for q in kb.store.quads(None, None, None, graph)
+                                           if q != axiom])
+    assert not kb.has_inferences and not kb.subsumes(EX + "Cake", EX + "Sweet")
+
+
+def test_the_cli_says_when_an_update_empties_the_inferred_graph(tmp_path: Path) -> None:
+    from conftest import semrob_cli
+    kb = tmp_path / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    assert semrob_cli("reason", kb=kb).returncode == 0
+    added = semrob_cli("query", "INSERT DATA { semrob:x a semrob:Orange }", kb=kb)
+    assert added.returncode == 0 and added.stderr == ""
+    removed = semrob_cli("query", "DELETE DATA { GRAPH graph:asserted { semrob:Bread "
+                         "rdfs:subClassOf semrob:Food } }", "--format", "json", kb=kb)
+    assert removed.returncode == 0, removed.stderr
+    assert json.loads(removed.stdout)["update"] == "ok"  # stdout stays JSON
+    assert removed.stderr.count("\n") == 1 and "run `semrob reason`" in removed.stderr
+    assert semrob_cli("subsumes", "semrob:Bread", "semrob:Food", kb=kb).stdout.strip() == "false"
 
 
 def test_inferred_graph_is_not_fed_back(tmp_path: Path) -> None:

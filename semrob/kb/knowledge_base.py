@@ -12,6 +12,7 @@ import fcntl
 from contextlib import contextmanager
 import json
 import os
+import re
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -44,6 +45,10 @@ PROLOG_FACTS_VERSION = 3
 PROLOG_FACT_ARITIES = {"kb_subclass": 2, "kb_cover": 2, "kb_subproperty": 2, "kb_type": 2,
                        "kb_triple": 3, "kb_prefix": 2}
 STORE_DIR = "store"
+_DROP_INFERRED = f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>"
+# SPARQL update operations that can take triples away (a word in an IRI or a literal can match
+# too: then the inferred graph is emptied without need, never kept without reason).
+_MAY_REMOVE = re.compile(r"\b(DELETE|DROP|CLEAR|MOVE|COPY)\b", re.IGNORECASE)
 
 
 class KnowledgeBase:
@@ -276,16 +281,54 @@ class KnowledgeBase:
         self.apply(quads, [])
 
     def update(self, sparql: str) -> None:
-        """Apply a SPARQL 1.1 update atomically."""
+        """Apply a SPARQL 1.1 update atomically.
+
+        One that may take something away (DELETE, DROP, CLEAR, MOVE, COPY) empties the
+        ``inferred`` graph too: which of its conclusions still follow is not known until
+        :meth:`reason` runs again (see :attr:`has_inferences`).
+        """
         with self._writing():
             self.store.update(sparql)
+            if _MAY_REMOVE.search(sparql):
+                self.store.update(_DROP_INFERRED)
         self._changed(None)
 
     def clear_graph(self, graph: str) -> None:
-        """Empty one named graph."""
+        """Empty one named graph (and the ``inferred`` one, if it held class axioms)."""
+        iri = vocab.expand(graph)
         with self._writing(), self.store.transaction() as tx:
-            tx.update(f"DROP SILENT GRAPH <{vocab.expand(graph)}>")
+            if self._holds_class_axioms(iri):
+                tx.update(_DROP_INFERRED)
+            tx.update(f"DROP SILENT GRAPH <{iri}>")
         self._changed(None)
+
+    # Inferred triples follow from what was asserted when `reason` ran. Adding never takes a
+    # conclusion back (OWL is monotonic); taking away a class axiom can, so a write that does
+    # empties the inferred graph in the same transaction, and `reason` fills it again. (Taking
+    # away facts about individuals leaves it: the class hierarchy cannot depend on them
+    # without nominals, and the task store does so at every edit.)
+    def _removes_class_axioms(self, quads: Sequence[ox.Quad]) -> bool:
+        inferred = ox.NamedNode(vocab.GRAPH_INFERRED)
+        edges, classes, _ = taxonomy_triples(q for q in quads if q.graph_name != inferred)
+        return bool(edges or classes)
+
+    def _holds_class_axioms(self, graph_iri: str) -> bool:
+        if graph_iri == vocab.GRAPH_INFERRED:
+            return False
+        graph = ox.NamedNode(graph_iri)
+        for predicate in (vocab.RDFS_SUBCLASS_OF, vocab.OWL_EQUIVALENT_CLASS):
+            if next(iter(self.store.quads(None, ox.NamedNode(predicate), None, graph)), None):
+                return True
+        return any(next(iter(self.store.quads(None, ox.NamedNode(vocab.RDF_TYPE),
+                                              ox.NamedNode(cls), graph)), None)
+                   for cls in (vocab.OWL_CLASS, vocab.RDFS_CLASS))
+
+    @property
+    def has_inferences(self) -> bool:
+        """Whether the ``inferred`` graph holds the reasoner's conclusions: none before
+        :meth:`reason` runs, nor after a write that took class axioms away emptied it."""
+        return next(iter(self.store.quads(None, None, None,
+                                          ox.NamedNode(vocab.GRAPH_INFERRED))), None) is not None
 
     def replace_graph(self, graph: str, quads: Iterable[ox.Quad]) -> None:
         """Make one named graph hold exactly ``quads`` (given in that graph), in one transaction."""
@@ -296,6 +339,8 @@ class KnowledgeBase:
             raise ValidationError(f"quad is in graph {stray.graph_name}, not <{iri}>",
                                   where=str(stray.subject))
         with self._writing(), self.store.transaction() as tx:
+            if self._holds_class_axioms(iri):
+                tx.update(_DROP_INFERRED)
             tx.update(f"DROP SILENT GRAPH <{iri}>")
             tx.add(quads)
         self._changed(None)
@@ -304,6 +349,8 @@ class KnowledgeBase:
         """Remove some quads and add others in one transaction (all or nothing)."""
         remove, add = list(remove), list(add)
         with self._writing(), self.store.transaction() as tx:
+            if self._removes_class_axioms(remove):
+                tx.update(_DROP_INFERRED)
             tx.remove(remove)
             tx.add(add)
         self._changed(add, remove)
@@ -489,7 +536,7 @@ class KnowledgeBase:
         report = classify(self.store, self.taxonomy, timeout=timeout, memory_mb=memory_mb)
         graph = ox.NamedNode(vocab.GRAPH_INFERRED)
         with self._writing(), self.store.transaction() as tx:
-            tx.update(f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>")
+            tx.update(_DROP_INFERRED)
             tx.add(ox.Quad(t.subject, t.predicate, t.object, graph) for t in report.triples)
         self._changed(None)
         return report

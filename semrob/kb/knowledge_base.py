@@ -285,7 +285,9 @@ class KnowledgeBase:
 
         One that may take something away (DELETE, DROP, CLEAR, MOVE, COPY) empties the
         ``inferred`` graph too: which of its conclusions still follow is not known until
-        :meth:`reason` runs again (see :attr:`has_inferences`).
+        :meth:`reason` runs again (see :attr:`has_inferences`). That is a second step, since
+        the user's update text cannot be joined with another safely; a crash between the two
+        leaves the old inferences, as before.
         """
         with self._writing():
             self.store.update(sparql)

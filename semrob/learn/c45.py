@@ -157,14 +157,11 @@ def weka_quicksort(keys: np.ndarray) -> np.ndarray:
     if np.isnan(keys).any():
         raise ValidationError("Weka's quicksort sorts no NaN (key missing values as "
                               "Double.MAX_VALUE)", where="weka_quicksort")
-    loops = _loops(len(keys))
-    if loops is _c45_loops:  # interpreted: Python lists index fastest
-        index = list(range(len(keys)))
-        loops.weka_quicksort_in_place(np.asarray(keys, dtype=np.float64).tolist(), index)
-        return np.array(index, dtype=np.int64)
-    index = np.arange(len(keys), dtype=np.int64)
-    loops.weka_quicksort_in_place(np.array(keys, dtype=np.float64), index)
-    return index
+    loops, given = _loops(len(keys))
+    # Copies: the sort works on both in place.
+    sorted_keys, index = given(np.array(keys, dtype=np.float64), np.arange(len(keys)))
+    loops.weka_quicksort_in_place(sorted_keys, index)
+    return np.asarray(index, dtype=np.int64)
 
 
 # From this many instances a node's loops run compiled (numba's half second of loading is then
@@ -173,13 +170,24 @@ COMPILED_FROM = 2_000
 _compiled_loops = None
 
 
+def _as_lists(*arrays: np.ndarray) -> tuple[list, ...]:
+    return tuple(a.tolist() for a in arrays)  # the interpreter indexes lists fastest
+
+
+def _as_contiguous(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    return tuple(np.ascontiguousarray(a) for a in arrays)  # what numba compiled them for
+
+
 def _loops(instances: int):
-    """The module whose loops run on a node of ``instances``: interpreted, or compiled."""
+    """The loops to run on a node of ``instances`` (interpreted, or compiled), and how to give
+    them their arrays."""
     global _compiled_loops
     if _compiled_loops is None and instances >= COMPILED_FROM:
         from semrob.learn import _c45_compiled
         _compiled_loops = _c45_compiled
-    return _compiled_loops or _c45_loops
+    if _compiled_loops is None:
+        return _c45_loops, _as_lists
+    return _compiled_loops, _as_contiguous
 
 
 class Dist:
@@ -407,13 +415,10 @@ class _Tree:
             return split
         default_ent = _old_ent(all_known)
         classes = self.y[rows]
-        loops = _loops(n_known)
-        scan = ((v.tolist(), classes.tolist(), w.tolist(), all_known.per_class.tolist())
-                if loops is _c45_loops else
-                (np.ascontiguousarray(v), classes, np.ascontiguousarray(w),
-                 np.ascontiguousarray(all_known.per_class, dtype=np.float64)))
+        loops, given = _loops(n_known)
         best_at, best_gain, index = loops.numeric_split_scan(
-            *scan, float(known_total), float(total), float(default_ent), float(min_split))
+            *given(v, classes, w, all_known.per_class.astype(np.float64)), float(known_total),
+            float(total), float(default_ent), float(min_split))
         if index == 0:
             return split
         # The MDL correction, as Weka writes it (Utils.log2, Utils.smOrEq).
@@ -543,12 +548,13 @@ class Node:
 _FRAMES_PER_LEVEL = 8
 
 
-def _deep(method):
-    """Run a method that walks the tree with room on Python's stack for the deepest tree.
+def _as_java_runs(method):
+    """Run a method that walks the tree as J48's Java does: with room on the stack for the
+    deepest tree, and with arithmetic that overflows without a word.
 
-    J48's recursion (Java) grows a chain of hundreds of binary attributes; Python's default
-    limit of 1,000 frames does not. From Python 3.11 on, Python frames live on the heap, so a
-    deeper limit costs memory, not a crash; a tree is no deeper than it has training rows.
+    J48's recursion grows a chain of hundreds of binary attributes; Python's default limit of
+    1,000 frames does not. From Python 3.11 on, Python frames live on the heap, so a deeper
+    limit costs memory, not a crash; a tree is no deeper than it has training rows.
     """
     @functools.wraps(method)
     def walking(self, *args, **kwargs):
@@ -579,7 +585,7 @@ class C45:
         self.unpruned = unpruned
         self.subtree_raising = subtree_raising
 
-    @_deep
+    @_as_java_runs
     def fit(self, X: np.ndarray, y: np.ndarray, *, kinds: Sequence[str],
             n_values: Sequence[int], classes: Sequence[str], names: Sequence[str],
             weights: np.ndarray | None = None) -> "C45":
@@ -701,7 +707,7 @@ class C45:
             self._prune(node)
 
     # --- prediction ---------------------------------------------------------------------------
-    @_deep
+    @_as_java_runs
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities per row, J48's getProbs (missing values split the weight)."""
         X = np.asarray(X, dtype=np.float64)
@@ -744,19 +750,19 @@ class C45:
         return classify(self.predict_proba(X))
 
     # --- J48's text ---------------------------------------------------------------------------
-    @_deep
+    @_as_java_runs
     def num_leaves(self, node: Node | None = None) -> int:
         """Leaves of the tree."""
         node = node or self.root_
         return 1 if node.is_leaf else sum(self.num_leaves(c) for c in node.children)
 
-    @_deep
+    @_as_java_runs
     def num_nodes(self, node: Node | None = None) -> int:
         """Nodes of the tree, leaves included."""
         node = node or self.root_
         return 1 if node.is_leaf else 1 + sum(self.num_nodes(c) for c in node.children)
 
-    @_deep
+    @_as_java_runs
     def to_text(self, values: Sequence[Sequence[str]]) -> str:
         """The tree in J48's format (``values``: the nominal values of each attribute)."""
         title = "J48 unpruned tree" if self.unpruned else "J48 pruned tree"

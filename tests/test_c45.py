@@ -367,6 +367,35 @@ def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
     assert [data.classes[p] for p in model.predict(target.X)] == theirs
 
 
+def _big_values(rng: np.random.Generator, n: int) -> list[float]:
+    """Values past a Java long once scaled by 10^6, of the kinds where JDK 17's Double.toString
+    is not repr: integers from 2^53, halves and quarters past 2^43, short decimals, powers of 2."""
+    kinds = [lambda: float(int(rng.integers(2 ** 56, 2 ** 63 - 2 ** 20))),
+             lambda: float(int(rng.integers(2 ** 53, 2 ** 56))),
+             lambda: float(rng.integers(2 ** 43, 2 ** 52)) + float(rng.choice([0.25, 0.5, 0.75])),
+             lambda: float(f"{round(float(rng.uniform(1, 10)), int(rng.integers(0, 4)))!r}"
+                           f"e{int(rng.integers(19, 25))}"),
+             lambda: 2.0 ** int(rng.integers(44, 120))]
+    values: set[float] = set()
+    while len(values) < n:
+        values.add(kinds[int(rng.integers(len(kinds)))]())
+    return sorted(values)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_split_points_past_a_java_long_print_as_j48_prints_them(weka, tmp_path, seed):
+    # Eight classes in blocks of six along x: seven split points, each a training value.
+    rng = np.random.default_rng(seed)
+    rows = [f"{v!r},c{i // 6}" for i, v in enumerate(_big_values(rng, 48))]
+    rng.shuffle(rows)
+    path = tmp_path / "big.arff"
+    path.write_text(_arff(["x numeric"], rows, ",".join(f"c{c}" for c in range(8))))
+    data = ca.table(read_arff(path))
+    theirs = _weka_tree(weka("-t", str(path), "-no-cv", "-U"))
+    assert theirs.count(" <= ") == 7
+    assert ca.fit(data, unpruned=True).to_text(data.values).strip() == theirs
+
+
 def _weka_cv_percent(output: str) -> float:
     cv = output[output.index("Stratified cross-validation"):]
     return float(re.search(r"Correctly Classified Instances\s+[\d.]+\s+([\d.]+)", cv).group(1))

@@ -44,6 +44,7 @@ from scipy.special import ndtri
 
 from semrob.errors import ValidationError
 from semrob.learn import _c45_loops
+from semrob.learn._java_double import java_double_to_string
 
 EPS = 1e-6
 LOG2 = math.log(2)
@@ -778,9 +779,9 @@ class C45:
         cls = self.classes_[d.max_class(bag)]
         total = d.per_bag[bag] if bag is not None else d.total
         wrong = d.num_incorrect(bag)
-        text = f"{cls} ({_java_to_string(round_double(total))}"
+        text = f"{cls} ({java_double_to_string(round_double(total))}"
         if _gr(wrong, 0):
-            text += f"/{_java_to_string(round_double(wrong))}"
+            text += f"/{java_double_to_string(round_double(wrong))}"
         return text + ")"
 
     def _dump(self, node: Node, depth: int, values) -> str:
@@ -815,16 +816,6 @@ def round_double(value: float, places: int = 2) -> float:
     return float(min(max(rounded, -JAVA_LONG_MAX), float(2 ** 63 - 1))) / scale
 
 
-def _java_to_string(value: float) -> str:
-    """Java's Double.toString: plain between 10^-3 and 10^7, else d.dddE<n>; shortest digits."""
-    if math.isinf(value):
-        return "Infinity" if value > 0 else "-Infinity"
-    if value == 0 or 1e-3 <= abs(value) < 1e7:
-        return repr(float(value)) if "e" not in repr(float(value)) else f"{value:.1f}"
-    mantissa, exponent = np.format_float_scientific(value, unique=True, trim="-").split("e")
-    return f"{mantissa if '.' in mantissa else mantissa + '.0'}E{int(exponent)}"
-
-
 def _double_to_string(value: float, places: int) -> str:
     """Weka's Utils.doubleToString(value, afterDecimalPoint): rounded, trailing zeros dropped.
 
@@ -832,7 +823,7 @@ def _double_to_string(value: float, places: int) -> str:
     """
     temp = value * 10.0 ** places
     if not abs(temp) < JAVA_LONG_MAX:
-        return _java_to_string(value)
+        return java_double_to_string(value)
     precision = int(temp + 0.5) if temp > 0 else -int(abs(temp) + 0.5)
     digits = str(abs(precision)).rjust(places + 1, "0")
     whole, frac = digits[:-places], digits[-places:].rstrip("0")

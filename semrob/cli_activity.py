@@ -132,6 +132,8 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         check_figure(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
+        if model is not None:
+            wa.check_model(kb, model, where=str(model_path))
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
                               rules=rules_path)
         why = wa.explain_recognition(kb, model, result) if explain else []
@@ -214,6 +216,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
+        wa.check_model(kb, before, where=str(model_path))
         model = wa.label(kb, before, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)

@@ -179,6 +179,8 @@ def record(ctx, name, demo, model_path, start, end, keep_classes, new_version) -
     check_folder(demo)  # before the knowledge base is opened
     model = ActivityRecogniser.load(model_path)
     with _open(ctx) as kb:
+        from semrob.workflows.activity import check_model
+        check_model(kb, model, where=str(model_path))
         store = TaskStore(kb)
         _check_new(store, name, new_version)
         recorded = record_demonstration(kb, model, demo, name, start=start, end=end,

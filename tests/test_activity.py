@@ -76,7 +76,7 @@ def test_model_file_round_trips_and_refuses_other_versions(model, tmp_path):
     doc["rules"] = [{"step": "basic", "conditions": 7, "activity": "Reach", "support": 1,
                      "errors": 0}]
     path.write_text(json.dumps(doc))
-    with pytest.raises(ValidationError, match="malformed"):
+    with pytest.raises(ValidationError, match=r"rules\[0\]\.conditions: must be an object"):
         ActivityRecogniser.load(path)
 
 

@@ -64,16 +64,15 @@ def test_bad_model_files_are_one_line_naming_the_file(learned, tmp_path):
         "class.json": {**doc, "rules": [{**doc["rules"][0], "conditions": {
             "motion": ["move"], "in_hand": ["http://semrob.org/ontology/semrob.owl#Flubber"]}}]},
     }
-    words = {"list.json": "not a semrob-activity-model", "motion.json": "motion 'fly'",
-             "step.json": "step 'weird'", "level.json": "Flubber", "class.json": "Flubber"}
+    words = {"list.json": "not a semrob-activity-model",
+             "motion.json": '"fly" is no motion', "step.json": 'not "weird"',
+             "level.json": "Flubber", "class.json": "Flubber"}
     for name, content in cases.items():
         path = tmp_path / name
         path.write_text(json.dumps(content))
         result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--model",
                             str(path))
-        one_error_line(result, words[name])
-        if name in ("list.json", "motion.json", "step.json"):
-            assert name in result.stderr
+        one_error_line(result, str(path), words[name])
 
 
 def _copy(demo: Path, to: Path) -> Path:

@@ -26,6 +26,9 @@ def _files(root: Path) -> dict[str, str]:
             and p.name != "lock" and not p.name.startswith("LOG")}
 
 
+S = "http://semrob.org/ontology/semrob.owl#"
+
+
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory):
     """A knowledge base, two sandwich demonstrations and a pancake one, a model and rules."""
@@ -172,7 +175,7 @@ def test_a_model_with_a_number_json_cannot_hold_is_not_written(learned, tmp_path
     # Refused as it is read now, naming the field, before anything could write it again.
     one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
                          "--rules", str(rules), kb=learned["kb"]), str(model),
-                   "field 'labels', entry 0", "finite")
+                   "field labels[0].start: must be a finite number")
     assert fingerprint(model, rules) == before and not list(tmp_path.glob("*.part"))
     # And the writer still refuses what JSON cannot hold, should a model come to hold it.
     from dataclasses import replace
@@ -225,13 +228,15 @@ def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_obje
 
 
 @pytest.mark.parametrize("field, value, says", [
-    ("confidence", "nan", "field 'confidence'"), ("confidence", 7, "field 'confidence'"),
-    ("min_leaf", -3, "field 'min_leaf'"), ("min_leaf", 2.5, "field 'min_leaf'"),
-    ("level", "semrob:Something", "field 'level'"),
-    ("rules", "not an iri", "in_hand value 'not an iri'"),
-    ("support", float("inf"), "rule 0: support and errors must be finite"),
-    ("labels", (5.0, 4.0), "field 'labels', entry 0"),
-    ("labels", (float("-inf"), 4.0), "field 'labels', entry 0"),
+    ("confidence", "nan", 'field confidence: must be a finite number, not "nan"'),
+    ("confidence", 7, "field confidence: must lie in (0, 0.5], not 7.0"),
+    ("min_leaf", -3, "field min_leaf: must be a whole number of at least 1, not -3"),
+    ("min_leaf", 2.5, "field min_leaf: must be a whole number of at least 1, not 2.5"),
+    ("level", "semrob:Something", 'field level: "semrob:Something" is not a class IRI'),
+    ("rules", "not an iri", 'conditions.in_hand[0]: "not an iri" is not a class IRI'),
+    ("support", float("inf"), "field rules[0].support: must be a finite number, not inf"),
+    ("labels", (5.0, 4.0), "field labels[0]: must end after it starts"),
+    ("labels", (float("-inf"), 4.0), "field labels[0].start: must be a finite number"),
 ])
 def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
         learned, tmp_path, field, value, says):
@@ -254,6 +259,113 @@ def test_a_model_file_with_a_bad_field_is_refused_naming_the_file_and_field(
                if field in ("confidence", "min_leaf") else
                ["activity", "recognise", str(learned["test"]), "--model", str(model)])
     one_error_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ", says)
+    assert fingerprint(model) == before
+
+
+def _edited(doc: dict, case: str) -> str:
+    """A model file's text after one hand edit a reviewer made (each one loaded before)."""
+    doc = json.loads(json.dumps(doc))
+    rule, row = doc["rules"][0], doc["training"][0]
+    if case == "no training":
+        del doc["training"]
+    elif case == "no labels":
+        del doc["labels"]
+    elif case == "unknown field":
+        doc["comment"] = "edited by hand"
+    elif case == "version true":
+        doc["version"] = True
+    elif case == "version 1.0":
+        doc["version"] = 1.0
+    elif case == "rules an object":
+        doc["rules"] = {}
+    elif case == "motion in training":
+        row[0] = "fly"
+    elif case == "count 0":
+        row[4] = 0
+    elif case == "count 2.5":
+        row[4] = 2.5
+    elif case == "count a string":
+        row[4] = "3"
+    elif case == "counts past 10^8":
+        row[4] = 10 ** 12
+    elif case == "empty condition":
+        rule["conditions"]["motion"] = []
+    elif case == "errors over support":
+        rule["errors"] = rule["support"] + 5
+    elif case == "activity with spaces":
+        rule["activity"] = "Put it"
+    elif case == "label frames not counted":
+        doc["labels"] = [{"source": "/elsewhere", "hand": "right_hand", "start": 0.0,
+                          "end": 1.0, "activity": "Pour",
+                          "rows": [[0.5, "tool_use", S + "Teapot", S + "Cup"]]}]
+    text = json.dumps(doc)
+    if case == "5000 digits":
+        text = text.replace('"min_leaf": 2', '"min_leaf": ' + "9" * 5000)
+    elif case == "nested 100000 deep":
+        text = text.replace('"source": ', '"source": ' + "[" * 100_000 + "]" * 100_000 + ', "x": ')
+    return text
+
+
+@pytest.mark.parametrize("case, says", [
+    ("no training", "lacks the field 'training'"), ("no labels", "lacks the field 'labels'"),
+    ("unknown field", 'a field this version does not define: "comment"'),
+    ("version true", "version True"), ("version 1.0", "version 1.0"),
+    ("rules an object", "field rules: must be a list"),
+    ("motion in training", 'field training[0][0]: "fly" is no motion'),
+    ("count 0", "field training[0][4]: must be a whole number of at least 1, not 0"),
+    ("count 2.5", "field training[0][4]: must be a whole number of at least 1, not 2.5"),
+    ("count a string", 'field training[0][4]: must be a whole number of at least 1, not "3"'),
+    ("counts past 10^8", "field training: its counts add up to"),
+    ("empty condition", "field rules[0].conditions.motion: must not be empty"),
+    ("errors over support", "field rules[0]: support and errors must be weights"),
+    ("activity with spaces", "field rules[0].activity: 'Put it' is not a valid IRI or name"),
+    ("label frames not counted", "field labels[0]: holds frames the training rows do not count"),
+    ("5000 digits", "not a model file (Exceeds the limit"),
+    ("nested 100000 deep", "not a model file (nested too deeply)"),
+])
+def test_a_hand_edited_model_file_is_refused_as_it_is_read(learned, tmp_path, case, says):
+    # Each of these loaded before; `label` then crashed, or rewrote the file without what it
+    # could not read (no training rows: the rules relearned from the label alone).
+    model = tmp_path / "model.json"
+    model.write_text(_edited(json.loads(learned["model"].read_text()), case))
+    rules = tmp_path / "rules.pl"
+    rules.write_text("old rules")
+    before = fingerprint(model, rules)
+    for command in (["activity", "recognise", str(learned["test"]), "--model", str(model)],
+                    ["label", str(learned["pancake"]), "--model", str(model), *_pour(learned),
+                     "--rules", str(rules)]):
+        one_error_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ", says)
+    assert fingerprint(model, rules) == before
+
+
+def test_a_model_names_only_what_the_ontology_knows_in_every_field(learned, tmp_path):
+    doc = json.loads(learned["model"].read_text())
+    doc["training"][0][3] = "Juggle"  # no such activity: the label would have learned it
+    model = tmp_path / "model.json"
+    model.write_text(json.dumps(doc))
+    for command in (["activity", "recognise", str(learned["test"]), "--model", str(model)],
+                    ["label", str(learned["pancake"]), "--model", str(model), *_pour(learned)]):
+        one_error_line(semrob_cli(*command, kb=learned["kb"]), f"error: {model}: ",
+                       "the model concludes Juggle: no class semrob:Juggle")
+    doc["training"][0][3], doc["rules"][0]["activity"] = "Reach", "Knife"  # a thing, no action
+    model.write_text(json.dumps(doc))
+    one_error_line(semrob_cli("activity", "recognise", str(learned["test"]), "--model",
+                              str(model), kb=learned["kb"]),
+                   f"error: {model}: ", "semrob:Knife is not a kind of semrob:Action")
+
+
+def test_labelling_a_hand_written_model_without_training_rows_is_refused(learned, tmp_path):
+    doc = json.loads(learned["model"].read_text())
+    doc["training"], doc["labels"] = [], []
+    model = tmp_path / "model.json"
+    model.write_text(json.dumps(doc))
+    before = fingerprint(model)
+    # Recognising with its rules is fine; relearning them from one label alone is not.
+    assert semrob_cli("activity", "recognise", str(learned["test"]), "--model", str(model),
+                      kb=learned["kb"]).returncode == 0
+    one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model),
+                              *_pour(learned), kb=learned["kb"]),
+                   "the model has rules but no training rows")
     assert fingerprint(model) == before
 
 

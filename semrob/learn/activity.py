@@ -18,6 +18,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -266,6 +267,10 @@ class ActivityRecogniser:
         call GranularActivity, so those rows teach the granular step alone, and adding or
         taking one back never needs the basic step learned again.
         """
+        if self.rules_ and not self.training_:
+            raise ValidationError("the model has rules but no training rows to learn them again "
+                                  "from (a hand-written model?); label a model semrob learned",
+                                  where="model")
         training = sorted((k, v) for k, v in counts.items() if v > 0)
         rows = np.array([k for k, _ in training], dtype=object).reshape(-1, 4)
         weight = np.array([v for _, v in training], dtype=np.int64)
@@ -357,7 +362,8 @@ class ActivityRecogniser:
 
     @classmethod
     def load(cls, path: Path | str) -> "ActivityRecogniser":
-        """Read a model file written by :meth:`save` (other formats and versions refused)."""
+        """Read a model file written by :meth:`save`; anything no model could hold is refused,
+        naming the field (other formats and versions too)."""
         path = Path(path)
         try:
             doc = json.loads(path.read_text(encoding="utf-8"))
@@ -365,42 +371,18 @@ class ActivityRecogniser:
             raise ValidationError("no such model file", where=str(path)) from None
         except IsADirectoryError:
             raise ValidationError("is a folder, not a model file", where=str(path)) from None
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        except RecursionError:
+            raise ValidationError("not a model file (nested too deeply)", where=str(path)) from None
+        except (OSError, UnicodeDecodeError, ValueError) as exc:  # ValueError: JSON's, and ints
             reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
             raise ValidationError(f"not a model file ({reason})", where=str(path)) from None
         if not isinstance(doc, dict) or doc.get("format") != MODEL_FORMAT:
             raise ValidationError(f"not a {MODEL_FORMAT} file", where=str(path))
-        if doc.get("version") != MODEL_VERSION:
-            raise ValidationError(f"model format version {doc.get('version')!r}; this semrob "
-                                  f"reads version {MODEL_VERSION}", where=str(path))
-        try:
-            model = cls(level=str(doc["level"]), confidence=float(doc["confidence"]),
-                        min_leaf=int(doc["min_leaf"]))
-            model.source_ = str(doc.get("source", ""))
-            model.training_ = [(str(m), str(a), str(h), str(y), int(c))
-                               for m, a, h, y, c in doc.get("training", [])]
-            model.labels_ = [_labelled_segment(d, path) for d in doc.get("labels", [])]
-            model.rules_ = [Rule(step=str(r["step"]),
-                                 conditions={str(k): tuple(map(str, v))
-                                             for k, v in r["conditions"].items()},
-                                 activity=str(r["activity"]), support=float(r["support"]),
-                                 errors=float(r["errors"]))
-                            for r in doc["rules"]]
-        except KeyError as exc:
-            raise ValidationError(f"the model file lacks the field {exc.args[0]!r}",
-                                  where=str(path)) from None
-        except (TypeError, ValueError, AttributeError) as exc:
-            raise ValidationError(f"the model file is malformed ({exc})", where=str(path)) from None
-        for number, rule in enumerate(model.rules_):
-            problem = (f"step {rule.step!r}" if rule.step not in ("basic", "granular") else
-                       next((f"attribute {a!r}" for a in rule.conditions if a not in ATTRIBUTES),
-                            None) or
-                       next((f"motion {m!r}" for m in rule.conditions.get("motion", ())
-                             if m not in MOTIONS), None))
-            if problem:
-                raise ValidationError(f"rule {number} has an unknown {problem}", where=str(path))
-        _check_fields(doc, model, path)
-        return model
+        version = doc.get("version")
+        if type(version) is not int or version != MODEL_VERSION:
+            raise ValidationError(f"model format version {version!r}; this semrob reads "
+                                  f"version {MODEL_VERSION}", where=str(path))
+        return _ModelFile(str(path)).read(doc, cls)
 
 
 def _is_learned(name: str) -> bool:
@@ -415,49 +397,184 @@ def check_fitted(model: ActivityRecogniser) -> None:
                              "load a model file")
 
 
-def _check_fields(doc: dict, model: ActivityRecogniser, path: Path) -> None:
-    """Raise (naming the file and the field) on settings or classes no model could hold.
+# --- reading a model file -------------------------------------------------------------------
+FILE_FIELDS = ("format", "version", "level", "confidence", "min_leaf", "source", "rules",
+               "training", "labels")
+RULE_FIELDS = ("step", "conditions", "activity", "support", "errors")
+LABEL_FIELDS = ("source", "hand", "start", "end", "activity", "rows")
+STEP_ATTRIBUTES = {"basic": ATTRIBUTES, "granular": ("acted_on", "in_hand")}
+# Relearning (a label) repeats each training row by its count, so the counts bound memory.
+MAX_TRAINING_FRAMES = 10 ** 8
 
-    Unchecked, a bad setting surfaces only when a label relearns, blamed on the
-    demonstration, and a malformed class only when the ontology is asked about it, unnamed.
+
+class _ModelFile:
+    """Reads a model file's document, refusing what no model could hold with one line that
+    names the field (``field rules[3].support: ...``). A model may hold no rules and no
+    training rows (written by hand, it answers ``unknown``), but nothing malformed.
+
+    Unchecked, a bad value surfaces later and elsewhere: a label relearns from it and fails
+    (or rewrites the file without what it could not read), blamed on the demonstration.
     """
-    confidence, min_leaf = doc["confidence"], doc["min_leaf"]
-    if not _finite_number(confidence) or not 0 < confidence <= 0.5:
-        raise ValidationError(f"field 'confidence' must be a number in (0, 0.5], not "
-                              f"{confidence!r}", where=str(path))
-    if isinstance(min_leaf, bool) or not isinstance(min_leaf, int) or min_leaf < 1:
-        raise ValidationError(f"field 'min_leaf' must be a whole number of at least 1, not "
-                              f"{min_leaf!r}", where=str(path))
-    if not _class_iri(model.level):
-        raise ValidationError(f"field 'level' must be a class IRI, not {model.level!r}",
-                              where=str(path))
-    for number, rule in enumerate(model.rules_):
-        if not all(math.isfinite(v) and v >= 0 for v in (rule.support, rule.errors)):
-            raise ValidationError(f"rule {number}: support and errors must be finite weights, "
-                                  f"not {rule.support!r} and {rule.errors!r}", where=str(path))
-        for attribute in ("acted_on", "in_hand"):
-            bad = next((v for v in rule.conditions.get(attribute, ())
-                        if v != NONE and not _class_iri(v)), None)
-            if bad is not None:
-                raise ValidationError(f"rule {number}: {attribute} value {bad!r} is neither a "
-                                      f"class IRI nor {NONE!r}", where=str(path))
-    for number, label in enumerate(model.labels_):
-        times = [label.start, label.end] + [row[0] for row in label.rows]
-        if not all(math.isfinite(t) for t in times) or not label.start < label.end:
-            raise ValidationError(f"field 'labels', entry {number}: its times must be finite, "
-                                  "and it must end after it starts", where=str(path))
-    rows = [("training", n, row[1:3]) for n, row in enumerate(model.training_)] + [
-        ("labels", n, row[2:4]) for n, label in enumerate(model.labels_) for row in label.rows]
-    for field_name, number, classes in rows:
-        bad = next((v for v in classes if v != NONE and not _class_iri(v)), None)
-        if bad is not None:
-            raise ValidationError(f"field {field_name!r}, entry {number}: {bad!r} is neither a "
-                                  f"class IRI nor {NONE!r}", where=str(path))
+
+    def __init__(self, where: str) -> None:
+        self.where = where
+
+    def read(self, doc: dict, cls: type[ActivityRecogniser]) -> ActivityRecogniser:
+        """The model the document describes."""
+        self._fields(doc, "", FILE_FIELDS)
+        model = cls(level=self._class(doc["level"], "level", none=False),
+                    confidence=self._number(doc["confidence"], "confidence"),
+                    min_leaf=self._count(doc["min_leaf"], "min_leaf"))
+        if not 0 < model.confidence <= 0.5:
+            self._fail("confidence", f"must lie in (0, 0.5], not {model.confidence!r}")
+        model.source_ = self._text(doc["source"], "source")
+        model.rules_ = [self._rule(r, f"rules[{n}]")
+                        for n, r in enumerate(self._list(doc["rules"], "rules"))]
+        model.training_ = [self._training_row(r, f"training[{n}]") for n, r in
+                           enumerate(self._list(doc["training"], "training"))]
+        total = sum(row[4] for row in model.training_)
+        if total > MAX_TRAINING_FRAMES:
+            self._fail("training", f"its counts add up to {total} frames, more than the "
+                       f"{MAX_TRAINING_FRAMES:.0e} semrob relearns from")
+        model.labels_ = [self._label(d, f"labels[{n}]")
+                         for n, d in enumerate(self._list(doc["labels"], "labels"))]
+        self._labels_are_counted(model)
+        return model
+
+    def _rule(self, doc: object, at: str) -> Rule:
+        self._fields(doc, at, RULE_FIELDS)
+        step = doc["step"]
+        if step not in STEP_ATTRIBUTES:
+            self._fail(f"{at}.step", f"must be basic or granular, not {_short(step)}")
+        conditions = doc["conditions"]
+        if not isinstance(conditions, dict):
+            self._fail(f"{at}.conditions", "must be an object of attribute: [values]")
+        tested = {}
+        for attribute, values in conditions.items():
+            where = f"{at}.conditions.{attribute}"
+            if attribute not in STEP_ATTRIBUTES[step]:
+                self._fail(where, f"a {step} rule tests {', '.join(STEP_ATTRIBUTES[step])} only")
+            values = self._list(values, where, filled=True)
+            if len(set(map(str, values))) != len(values):
+                self._fail(where, "names a value twice")
+            tested[attribute] = tuple(
+                self._motion(v, f"{where}[{i}]") if attribute == "motion"
+                else self._class(v, f"{where}[{i}]") for i, v in enumerate(values))
+        support = self._number(doc["support"], f"{at}.support")
+        errors = self._number(doc["errors"], f"{at}.errors")
+        if support < 0 or not 0 <= errors <= support + 1e-6:
+            self._fail(at, f"support and errors must be weights with errors at most the "
+                       f"support, not {support!r} and {errors!r}")
+        return Rule(step, tested, self._activity(doc["activity"], f"{at}.activity"),
+                    support, errors)
+
+    def _training_row(self, row: object, at: str) -> tuple[str, str, str, str, int]:
+        row = self._list(row, at)
+        if len(row) != 5:
+            self._fail(at, "must be [motion, acted_on, in_hand, activity, count]")
+        return (self._motion(row[0], f"{at}[0]"), self._class(row[1], f"{at}[1]"),
+                self._class(row[2], f"{at}[2]"), self._activity(row[3], f"{at}[3]"),
+                self._count(row[4], f"{at}[4]"))
+
+    def _label(self, doc: object, at: str) -> LabelledSegment:
+        self._fields(doc, at, LABEL_FIELDS)
+        start, end = self._number(doc["start"], f"{at}.start"), self._number(doc["end"], f"{at}.end")
+        if not start < end:
+            self._fail(at, f"must end after it starts, not at {end!r} after {start!r}")
+        rows = []
+        for n, row in enumerate(self._list(doc["rows"], f"{at}.rows", filled=True)):
+            where = f"{at}.rows[{n}]"
+            row = self._list(row, where)
+            if len(row) != 4:
+                self._fail(where, "must be [time, motion, acted_on, in_hand]")
+            time = self._number(row[0], f"{where}[0]")
+            if not start <= time < end:
+                self._fail(f"{where}[0]", f"{time!r} lies outside the label's [{start!r}, "
+                           f"{end!r}) s")
+            rows.append((time, self._motion(row[1], f"{where}[1]"),
+                         self._class(row[2], f"{where}[2]"), self._class(row[3], f"{where}[3]")))
+        hand = self._text(doc["hand"], f"{at}.hand")
+        if not hand:
+            self._fail(f"{at}.hand", "must name the hand")
+        return LabelledSegment(self._text(doc["source"], f"{at}.source"), hand, start, end,
+                               self._activity(doc["activity"], f"{at}.activity"), tuple(rows))
+
+    def _labels_are_counted(self, model: ActivityRecogniser) -> None:
+        # A label's frames are training rows too; forgetting it takes them away again.
+        left = {tuple(row[:4]): row[4] for row in model.training_}
+        for n, label in enumerate(model.labels_):
+            for _, motion, acted_on, in_hand in label.rows:
+                key = (motion, acted_on, in_hand, label.activity)
+                if left.get(key, 0) < 1:
+                    self._fail(f"labels[{n}]", "holds frames the training rows do not count "
+                               "(a label's frames are training rows as well)")
+                left[key] -= 1
+
+    # --- one value each ---------------------------------------------------------------------
+    def _fail(self, at: str, problem: str) -> NoReturn:
+        raise ValidationError(f"field {at}: {problem}" if at else problem, where=self.where)
+
+    def _fields(self, doc: object, at: str, names: tuple[str, ...]) -> None:
+        if not isinstance(doc, dict):
+            self._fail(at, f"must be an object with the fields {', '.join(names)}")
+        missing = next((n for n in names if n not in doc), None)
+        if missing is not None:
+            self._fail(at, f"lacks the field {missing!r}")
+        unknown = next((n for n in doc if n not in names), None)
+        if unknown is not None:
+            self._fail(at, f"has a field this version does not define: {_short(unknown)}")
+
+    def _list(self, value: object, at: str, *, filled: bool = False) -> list:
+        if not isinstance(value, list):
+            self._fail(at, f"must be a list, not {_short(value)}")
+        if filled and not value:
+            self._fail(at, "must not be empty")
+        return value
+
+    def _text(self, value: object, at: str) -> str:
+        if not isinstance(value, str):
+            self._fail(at, f"must be a string, not {_short(value)}")
+        return value
+
+    def _number(self, value: object, at: str) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
+                value):
+            self._fail(at, f"must be a finite number, not {_short(value)}")
+        return float(value)
+
+    def _count(self, value: object, at: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            self._fail(at, f"must be a whole number of at least 1, not {_short(value)}")
+        return value
+
+    def _motion(self, value: object, at: str) -> str:
+        if value not in MOTIONS:
+            self._fail(at, f"{_short(value)} is no motion; known: {', '.join(MOTIONS)}")
+        return value
+
+    def _class(self, value: object, at: str, *, none: bool = True) -> str:
+        if none and value == NONE:
+            return NONE
+        if not isinstance(value, str) or not _class_iri(value):
+            self._fail(at, f"{_short(value)} is not a class IRI"
+                       + (f" nor {NONE!r}" if none else ""))
+        return value
+
+    def _activity(self, value: object, at: str) -> str:
+        text = self._text(value, at)
+        try:
+            vocab.expand(text)
+        except ValidationError as exc:
+            self._fail(at, exc.message)
+        if text != text.strip():
+            self._fail(at, f"{text!r} has spaces around it")
+        return text
 
 
-def _finite_number(value: object) -> bool:
-    return (isinstance(value, (int, float)) and not isinstance(value, bool)
-            and math.isfinite(value))
+def _short(value: object) -> str:
+    """A JSON value as the file spells it, cut short for a one-line message."""
+    text = json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _class_iri(text: str) -> bool:
@@ -466,17 +583,6 @@ def _class_iri(text: str) -> bool:
         return vocab.is_full_iri(text) and vocab.expand(text) == text
     except ValidationError:
         return False
-
-
-def _labelled_segment(doc: dict, path: Path) -> LabelledSegment:
-    """One entry of a model file's "labels": its frames as [time, motion, acted_on, in_hand]."""
-    try:
-        rows = tuple((float(t), str(m), str(a), str(h)) for t, m, a, h in doc["rows"])
-    except (TypeError, ValueError):
-        raise ValidationError("a labelled segment's rows must be [time, motion, acted_on, "
-                              "in_hand]", where=str(path)) from None
-    return LabelledSegment(str(doc["source"]), str(doc["hand"]), float(doc["start"]),
-                           float(doc["end"]), str(doc["activity"]), rows)
 
 
 def _within_training_context(rule: Rule, columns: dict[str, np.ndarray]) -> Rule:

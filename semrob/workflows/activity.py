@@ -241,19 +241,29 @@ def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, h
     return relearned
 
 
-def check_model(kb: KnowledgeBase, model: ActivityRecogniser) -> None:
+def check_model(kb: KnowledgeBase, model: ActivityRecogniser, *, where: str = "model") -> None:
     """Raise NotFittedError for a model that has learned nothing, and UnknownTermError unless
-    the ontology knows every class the model names."""
+    the ontology knows every class the model names, and every activity as a kind of Action
+    (``where``: the model file, for the message)."""
     check_fitted(model)
-    named = {model.level} | {value for rule in model.rules_
-                             for attribute in ("acted_on", "in_hand")
-                             for value in rule.conditions.get(attribute, ()) if value != NONE}
-    for cls in sorted(named):
+    named = ({model.level}
+             | {value for rule in model.rules_ for attribute in ("acted_on", "in_hand")
+                for value in rule.conditions.get(attribute, ())}
+             | {value for row in model.training_ for value in row[1:3]}
+             | {value for label in model.labels_ for row in label.rows for value in row[2:4]})
+    activities = ({rule.activity for rule in model.rules_} | {row[3] for row in model.training_}
+                  | {label.activity for label in model.labels_})
+    for cls in sorted(named - {NONE}):
         try:
             kb.require_class(cls)
         except UnknownTermError:
             raise UnknownTermError(f"the model names {vocab.compact(cls)}, which the ontology "
-                                   "does not know", where="model") from None
+                                   "does not know", where=where) from None
+    for name in sorted(activities):
+        try:
+            kb.require_class(name, kind_of=vocab.ACTION)
+        except (UnknownTermError, ValidationError) as exc:
+            raise type(exc)(f"the model concludes {name}: {exc.message}", where=where) from None
 
 
 def learn(kb: KnowledgeBase, folders: Iterable[Path | str], *, level: str = SOMETHING,

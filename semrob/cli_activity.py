@@ -36,13 +36,20 @@ def _check_store(kb, store_name: str | None) -> None:
     if store_name is not None and not store_name.strip():
         raise ValidationError("the graph needs a name (model/NAME)", where="--store")
     if store_name:
+        import pyoxigraph as ox
         try:
-            vocab.model_graph(store_name)
+            ox.NamedNode(vocab.model_graph(store_name))
         except ValidationError as exc:
             raise type(exc)(exc.message, where="--store") from None
+        except ValueError as exc:  # an IRI pyoxigraph refuses ('[x]', '%zz')
+            raise ValidationError(f"{store_name!r} cannot name a graph ({exc})",
+                                  where="--store") from None
     if store_name and kb.path is None:
         raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
                                      "with `semrob init`, or give --kb)", where="--store")
+    if store_name:
+        from semrob.workflows.activity import check_model_graph
+        check_model_graph(kb, store_name)
 
 
 def _save_model(kb, model, model_path: Path, rules: Path | None, store_name: str | None) -> None:

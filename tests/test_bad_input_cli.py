@@ -372,7 +372,7 @@ def test_labelling_a_hand_written_model_without_training_rows_is_refused(learned
 def test_a_store_name_that_cannot_name_a_graph_names_store(learned, tmp_path):
     out = tmp_path / "m.json"
     before = semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
-    for name in ("a b", "a/b", "x#y"):
+    for name in ("a b", "a/b", "x#y", "[x]", "%zz"):
         one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
                              "--store", name, kb=learned["kb"]), "error: --store: ",
                   "cannot name")
@@ -383,6 +383,31 @@ def test_a_store_name_that_cannot_name_a_graph_names_store(learned, tmp_path):
               "error: --store: ")
     assert not out.exists() and fingerprint(model) == kept
     assert semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout == before
+
+
+def test_a_store_name_never_replaces_a_graph_that_holds_no_activity_model(learned, tmp_path):
+    # CY101's categories live in graph:model/cy101-categories: storing rules there took them.
+    from semrob import vocab
+    graph = vocab.model_graph("categories-like")
+    inserted = semrob_cli("query", f"INSERT DATA {{ GRAPH <{graph}> {{ <{S}basket> a <{S}Container> }} }}",
+                          kb=learned["kb"])
+    assert inserted.returncode == 0, inserted.stderr
+    before = semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout
+    out, model = tmp_path / "m.json", _model_copy(learned, tmp_path / "model.json")
+    kept = fingerprint(model)
+    for command in (["activity", "learn", str(learned["train"]), "--out", str(out)],
+                    ["label", str(learned["pancake"]), "--model", str(model), *_pour(learned)]):
+        one_error_line(semrob_cli(*command, "--store", "categories-like", kb=learned["kb"]),
+                       "error: --store: ", "holds something other than an activity model")
+    assert not out.exists() and fingerprint(model) == kept
+    assert semrob_cli("export", "-", "--format", "nquads", kb=learned["kb"]).stdout == before
+    semrob_cli("query", f"DROP GRAPH <{graph}>", kb=learned["kb"])
+    # A graph holding an activity model is replaced, as before.
+    for _ in range(2):
+        stored = semrob_cli("activity", "learn", str(learned["train"]), "--out", str(out),
+                            "--store", "categories-like", kb=learned["kb"])
+        assert stored.returncode == 0, stored.stderr
+    semrob_cli("query", f"DROP GRAPH <{graph}>", kb=learned["kb"])
 
 
 @pytest.mark.parametrize("answer, says", [("[x]", "answered [x], not a text"),

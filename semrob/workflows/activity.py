@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.datasets.demonstration import Truth, has_truth, read_demonstration, read_truth
@@ -264,6 +265,20 @@ def check_model(kb: KnowledgeBase, model: ActivityRecogniser, *, where: str = "m
             kb.require_class(name, kind_of=vocab.ACTION)
         except (UnknownTermError, ValidationError) as exc:
             raise type(exc)(f"the model concludes {name}: {exc.message}", where=where) from None
+
+
+def check_model_graph(kb: KnowledgeBase, name: str) -> None:
+    """Raise unless graph:model/NAME is empty or holds an activity model, which storing a
+    model there replaces (another kind of model, such as CY101's categories, is refused)."""
+    graph = ox.NamedNode(vocab.model_graph(name))
+    if next(iter(kb.store.quads(None, None, None, graph)), None) is None:
+        return
+    model_type = ox.NamedNode(vocab.SEMROB + "ActivityModel")
+    if next(iter(kb.store.quads(None, ox.NamedNode(vocab.RDF_TYPE), model_type, graph)),
+            None) is None:
+        raise ValidationError(f"graph model/{name} holds something other than an activity "
+                              "model, which storing would replace; choose another name",
+                              where="--store")
 
 
 def learn(kb: KnowledgeBase, folders: Iterable[Path | str], *, level: str = SOMETHING,

@@ -978,3 +978,24 @@ def test_a_recogniser_given_the_knowledge_base_follows_it_and_one_given_a_taxono
         assert online.push("tool_use", S + "PancakeMaker", "http://example.org/k#Jug") == UNKNOWN
         with pytest.raises(ValidationError, match="rebuilt its taxonomy"):
             fixed.recognise(*state)
+
+
+def test_a_granular_rule_never_accepts_an_object_no_training_row_of_it_had(kb):
+    # J48 grows a leaf for every value of a split, a knife on the pancake maker included,
+    # though no row held one; it takes its parent's majority (Pour) and merges into the
+    # bottle's rule. Unnarrowed, the rule poured with a knife, and a Spread label on a bread
+    # slice (which brought the knife into the granular step) turned an old Flip into Pour.
+    level, generalise, is_granular = wa._taxonomy_functions(kb, S + "Something")
+    rows = ([("tool_use", S + "Bread", S + "Knife", "Cut")] * 30
+            + [("tool_use", S + "BreadSlice", S + "Knife", "Spread")] * 30
+            + [("tool_use", S + "PancakeMaker", S + "Bottle", "Pour")] * 25
+            + [("tool_use", S + "PancakeMaker", S + "Spatula", "Flip")] * 20)
+    model = ActivityRecogniser(level=level).fit(*zip(*rows), generalise=generalise,
+                                                is_granular=is_granular)
+    granular = {r.activity: r.conditions for r in model.rules_ if r.step == "granular"}
+    assert granular["Pour"]["in_hand"] == (S + "Bottle",)
+    assert granular["Flip"]["in_hand"] == (S + "Spatula",)
+    answer = CompiledRecogniser(model, kb.taxonomy).recognise(
+        ["tool_use"], [S + "PancakeMaker"], [S + "Knife"])
+    # No rule fits it as it is: the fallback finds the spatula's (Knife ⊑ Tool ⊒ Spatula).
+    assert list(answer.activity) == ["Flip"] and bool(answer.generalised[0])

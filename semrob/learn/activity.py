@@ -586,24 +586,27 @@ def _class_iri(text: str) -> bool:
 
 
 def _within_training_context(rule: Rule, columns: dict[str, np.ndarray]) -> Rule:
-    """A granular rule tests every object it was learned from, not only those the tree split on.
+    """A granular rule tests every object it was learned from, and only those.
 
     The granular step tells activities apart by their object context; where the tree needs no
     split (a knife on bread was all it saw, so "true → Cut"), the rule would otherwise cut
     with a bottle too. With the context its training rows had (in_hand ∈ {Knife}), a tool
     never seen fits only through the knowledge-base fallback (a kind of what was seen), and
     anything else stays GranularActivity: a granular activity the model does not know yet,
-    for a person to label.
+    for a person to label. A value the rule tests but no training row of it has goes too: a
+    leaf J48 grew for a value no row reached (a knife, where only bottles poured) is merged
+    into its sibling's rule, and would make that rule pour with a knife.
     """
     reach = np.ones(len(next(iter(columns.values()))), dtype=bool)
     for attribute, accepted in rule.conditions.items():
         reach &= np.isin(columns[attribute].astype(str), list(accepted))
     if not reach.any():  # a leaf no training row reaches has no context to add
         return rule
-    added = {attribute: tuple(sorted({str(v) for v in column[reach]}))
-             for attribute, column in columns.items() if attribute not in rule.conditions}
-    return Rule(rule.step, {**rule.conditions, **added}, rule.activity, rule.support,
-                rule.errors)
+    seen = {attribute: {str(v) for v in column[reach]} for attribute, column in columns.items()}
+    context = {attribute: (tuple(v for v in rule.conditions[attribute] if v in seen[attribute])
+                           if attribute in rule.conditions else tuple(sorted(seen[attribute])))
+               for attribute in [*rule.conditions, *(a for a in columns if a not in rule.conditions)]}
+    return Rule(rule.step, context, rule.activity, rule.support, rule.errors)
 
 
 def _paths(node: Node, conditions: dict, names, values, classes, step: str,

@@ -1,5 +1,8 @@
 """Quoting is proved against the real Prolog reader: text → quoted atom → Prolog → same text."""
 
+import os
+import subprocess
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -20,8 +23,26 @@ def engine():
 @settings(max_examples=300, deadline=None)
 @given(TEXT)
 def test_atom_round_trip(engine, text):
-    answers = engine.ask(f"X = {terms.atom(text)}, atom(X)")
+    quoted = terms.atom(text)
+    assert quoted.isascii()  # files semrob writes read the same in any locale
+    answers = engine.ask(f"X = {quoted}, atom(X)")
     assert answers.solutions == [{"X": text}]
+
+
+def test_every_code_point_reads_back_from_an_ascii_file_in_the_c_locale(tmp_path):
+    # Under LANG=C plain swipl misreads UTF-8 bytes; semrob's files are ASCII, escaped.
+    codes = [c for c in range(1, 0x110000) if not 0xD800 <= c <= 0xDFFF]
+    facts = tmp_path / "all.pl"
+    with facts.open("w", encoding="ascii") as out:
+        out.writelines(f"a({c}, {terms.atom(chr(c) + 'x')}, {terms.string(chr(c))}).\n"
+                       for c in codes)
+    check = ("forall(a(C, A, S), (atom_codes(A, [C, 0'x]), string_codes(S, [C]) -> true ; "
+             "(writeln(C), halt(1)))), writeln(ok)")
+    result = subprocess.run(["swipl", "-q", "-g", f"consult('{facts}'), {check}", "-t", "halt"],
+                            capture_output=True, text=True, timeout=300,
+                            env={**os.environ, "LC_ALL": "C", "LANG": "C"})
+    assert (result.returncode, result.stdout.strip(), result.stderr) == (0, "ok", "")
+    assert terms.comment("Käse\n%x").isascii() and "\n" not in terms.comment("a\nb")
 
 
 @settings(max_examples=200, deadline=None)

@@ -51,9 +51,9 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     when = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     # The header's text comes from the model file and folder names: it must not end its line.
     lines = [
-        _comment(f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
+        terms.comment(f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
                  f"-M {model.min_leaf}) at {when}."),
-        _comment(f"% Source: {model.source_ or 'unspecified'}. Objects generalised to "
+        terms.comment(f"% Source: {model.source_ or 'unspecified'}. Objects generalised to "
                  f"{model.level}."),
         "% Object tests use the knowledge base's subsumption closure (semrob_kb:kb_subclass/2,",
         "% which semrob:subclass_of/2 reads too).",
@@ -250,11 +250,6 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
 
 def _no_rows(name: str, arity: int) -> str:
     return f"{name}({', '.join(['_'] * arity)}) :- fail."
-
-
-def _comment(text: str) -> str:
-    """Text safe inside a ``%`` comment line: what could end the line is written escaped."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _complete(rule: Rule, variables: dict[str, str]) -> Rule:

@@ -168,7 +168,7 @@ def write_fact_module(fh: TextIO, module: str, facts: dict[str, Iterable[Sequenc
             raise PrologError(f"every row of {name} must have arity {arity}", where=module)
         indicators.append(f"{terms.atom(name)}/{arity}")
     if header:
-        fh.writelines(f"% {line}\n" for line in header.splitlines())
+        fh.writelines(f"% {terms.comment(line)}\n" for line in header.splitlines())
     fh.write(f":- module({terms.atom(module)}, [{', '.join(indicators)}]).\n")
     fh.write(":- set_prolog_flag(generate_debug_info, false).\n")
     fh.writelines(f":- discontiguous({pi}).\n" for pi in indicators)

@@ -19,7 +19,9 @@ _ESCAPES = {"\\": "\\\\", "\n": "\\n", "\t": "\\t", "\r": "\\r", "\a": "\\a", "\
 
 
 # Anything that needs a backslash in a quoted atom or string; most names have none of it.
-_NEEDS_ESCAPE = re.compile(r"[\\'\"\x00-\x1f\x7f-\x9f\ud800-\udfff]")
+# Text beyond ASCII is escaped too (\u00e4 for ä), so a file semrob writes reads the same
+# whatever the locale of the swipl that loads it (under LANG=C, UTF-8 bytes are misread).
+_NEEDS_ESCAPE = re.compile(r"[\\'\"\x00-\x1f\x7f-\U0010ffff]")
 
 
 def _escape(text: str, quote: str) -> str:
@@ -31,18 +33,28 @@ def _escape(text: str, quote: str) -> str:
             out.append("\\" + quote)
         elif ch in _ESCAPES:
             out.append(_ESCAPES[ch])
-        elif ord(ch) < 0x20 or ord(ch) == 0x7F or 0x80 <= ord(ch) < 0xA0:
-            out.append(f"\\x{ord(ch):x}\\")
         elif 0xD800 <= ord(ch) <= 0xDFFF:
             raise InvalidNameError(f"{text!r} holds a lone surrogate, which Prolog cannot read")
-        else:
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\x{ord(ch):x}\\")
+        elif ord(ch) < 0x7F:
             out.append(ch)
+        elif ord(ch) <= 0xFFFF:  # \u and \U: SWI-Prolog misreads some long \x escapes
+            out.append(f"\\u{ord(ch):04x}")
+        else:
+            out.append(f"\\U{ord(ch):08x}")
     return "".join(out)
 
 
 def atom(text: str) -> str:
     """A quoted Prolog atom whose name is exactly ``text``."""
     return "'" + _escape(text, "'") + "'"
+
+
+def comment(text: str) -> str:
+    """Text safe on one ``%`` comment line, in ASCII: what could end the line, or be misread
+    outside a UTF-8 locale, is written as Python writes it escaped (``\\n``, ``\\xe4``)."""
+    return "".join(c if c.isascii() and c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 def string(text: str) -> str:

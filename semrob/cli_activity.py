@@ -159,8 +159,18 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
     if dependencies:
         for line in table.lines():
             click.echo(line)
+    from semrob.datasets.demonstration import has_truth, read_demonstration
+    for hand in read_demonstration(demo).hands:
+        if hand not in result.segments:
+            click.echo(f"note: every state of {hand} is unknown (untracked): nothing of it is "
+                       "recognised", err=True)
+        elif hand not in result.accuracy and has_truth(demo):
+            click.echo(f"note: the annotations name nothing {hand} did, so it is not scored",
+                       err=True)
     if not result.accuracy:
-        click.echo(f"note: {demo} has no annotations (truth/), so nothing is scored", err=True)
+        if not has_truth(demo):
+            click.echo(f"note: {demo} has no annotations (truth/), so nothing is scored",
+                       err=True)
         return
     for hand, acc in result.accuracy.items():
         click.echo(f"{hand}_accuracy={100 * acc:.2f}")

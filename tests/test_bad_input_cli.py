@@ -453,3 +453,37 @@ def test_a_missing_input_is_said_before_the_knowledge_base_is_looked_at(learned,
     one_error_line(semrob_cli("activity", "recognise", str(learned["test"]), "--rules", str(rules),
                          kb=not_a_kb), f"error: {rules}: ", "no such rules file")
     assert not_a_kb.read_text() == "mine" and not (tmp_path / "out.json").exists()
+
+
+# --- hands the annotations or the tracker leave out ----------------------------------------
+def test_a_hand_the_annotations_never_name_is_not_learned_or_scored_as_idle(learned, tmp_path):
+    demo = shutil.copytree(learned["train"], tmp_path / "demo")
+    annotations = demo / "truth" / "activities.csv"
+    lines = annotations.read_text().splitlines(keepends=True)
+    annotations.write_text("".join(line for line in lines if not line.startswith("left_hand")))
+    out = tmp_path / "m.json"
+    one_error_line(semrob_cli("activity", "learn", str(demo), "--out", str(out),
+                              kb=learned["kb"]),
+                   f"error: {demo}: ", "name nothing left_hand did")
+    assert not out.exists()
+    result = semrob_cli("activity", "recognise", str(demo), "--model", str(learned["model"]),
+                        "--truth", kb=learned["kb"])
+    assert result.returncode == 0, result.stderr
+    assert "left_hand_accuracy" not in result.stdout and "right_hand_accuracy" in result.stdout
+    assert "the annotations name nothing left_hand did" in result.stderr
+
+
+def test_a_demonstration_with_every_state_unknown_says_so(learned, tmp_path):
+    demo = shutil.copytree(learned["train"], tmp_path / "demo")
+    states = demo / "truth" / "states.csv"
+    lines = states.read_text().splitlines()
+    states.write_text("\n".join([lines[0]] + [",".join(row.split(",")[:2] + ["unknown"]
+                                                       + row.split(",")[3:])
+                                              for row in lines[1:]]) + "\n")
+    result = semrob_cli("activity", "recognise", str(demo), "--model", str(learned["model"]),
+                        "--truth", kb=learned["kb"])
+    assert result.returncode == 0 and result.stdout == ""
+    assert "no annotations" not in result.stderr
+    assert result.stderr.count("is unknown (untracked)") == 2
+    one_error_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json"),
+                              kb=learned["kb"]), f"error: {demo}: ", "no frame has a state")

@@ -116,7 +116,8 @@ def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceiv
     """Each demonstration's states (truth, or ``perceived``) with the annotator's labels.
 
     Without ``require_labels`` a demonstration recorded with no annotations (no ``truth/``)
-    is read too, its perceived states labelled None.
+    is read too, its perceived states labelled None, and so is a hand the annotations never
+    name; with it, such a hand is refused.
     """
     parts = {k: [] for k in ("motion", "acted_on", "in_hand", "labels", "times", "hands",
                              "sources", "frames")}
@@ -149,12 +150,18 @@ def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceiv
         for hand, (times, rows) in per_hand.items():
             times = np.asarray(times, dtype=np.float64)
             segs = [segment for segment in annotated or () if segment[0] == hand]
+            # Annotations name every stretch, Idle too: a hand they never name is unannotated
+            # (all its frames would otherwise be learned, and scored, as Idle).
+            hand_unannotated = unannotated or (annotated is not None and not segs)
+            if hand_unannotated and not unannotated and require_labels:
+                raise DatasetError(f"the annotations ({annotator}) name nothing {hand} did: "
+                                   "its frames would all be learned as Idle", where=str(folder))
             parts["motion"].append(np.array([r[0] for r in rows], dtype=object))
             parts["acted_on"].append(np.array([classes.get(r[1], NONE) for r in rows],
                                               dtype=object))
             parts["in_hand"].append(np.array([classes.get(r[2], NONE) for r in rows],
                                              dtype=object))
-            parts["labels"].append(np.full(len(times), None, dtype=object) if unannotated
+            parts["labels"].append(np.full(len(times), None, dtype=object) if hand_unannotated
                                    else _label_at(segs, times))
             parts["times"].append(times)
             parts["hands"].append(np.full(len(times), hand, dtype=object))
@@ -287,6 +294,9 @@ def learn(kb: KnowledgeBase, folders: Iterable[Path | str], *, level: str = SOME
     """The two-step recogniser learned from demonstrations, objects generalised to ``level``."""
     folders = [Path(f) for f in folders]
     data = labelled_states(kb, folders, perceived=perceived, annotator=annotator)
+    if not len(data.labels):
+        raise DatasetError("no frame has a state to learn from (every state is unknown: "
+                           "untracked)", where=", ".join(str(f) for f in folders))
     level, generalise, is_granular = _taxonomy_functions(kb, level)
     return ActivityRecogniser(level=level, confidence=confidence, min_leaf=min_leaf).fit(
         data.motion, data.acted_on, data.in_hand, data.labels, generalise=generalise,

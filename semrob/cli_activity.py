@@ -238,6 +238,9 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
         _save_model(kb, model, model_path, rules, store_name)
+    if model.labels_ == before.labels_ and model.training_ == before.training_:
+        click.echo(f"already labelled {name} so: the model is unchanged")
+        return
     source = str(Path(demo).resolve())
     for old in before.labels_:
         inside, _ = old.split(source, hand, start, end)

@@ -187,6 +187,11 @@ def test_segments_tile_uneven_frames_keep_runs_of_the_minimum_and_refuse_time_go
     got = segments(gap, ["Reach"] * 50 + ["Take"] * 50)
     assert [(s.activity, round(s.start, 2), round(s.end, 2)) for s in got] == [
         ("Reach", 0.0, 0.5), ("Take", 1.0, 1.5)]
+    # Short runs at the start join the first long run, not each other under the first's name.
+    got = segments(np.arange(100) / 100, ["Reach"] * 2 + ["Idle"] * 9 + ["Take"] * 89)
+    assert [(s.activity, s.start, s.end) for s in got] == [("Take", 0.0, 1.0)]
+    got = segments(np.arange(5) / 100, ["Reach"] * 2 + ["Idle"] * 3)
+    assert [s.activity for s in got] == ["Idle"]  # only short runs: the longest one names it
     # Ten frames at 100 Hz last the minimum duration wherever they fall.
     for first in range(0, 400, 7):
         acts = ["Idle"] * first + ["Reach"] * 10 + ["Take"] * (420 - first)
@@ -323,8 +328,10 @@ def test_the_dependency_table_orders_steps_and_keeps_the_hands_constraints(tmp_p
     left = [Segment(0.0, 1.0, "Reach"), Segment(1.0, 2.0, "Take"), Segment(2.0, 6.0, "Take"),
             Segment(6.0, 7.0, "Idle")]
     right = [Segment(0.0, 1.5, "Idle"), Segment(1.5, 2.5, "Reach"), Segment(2.5, 5.5, "Cut"),
-             Segment(5.5, 6.5, "Release")]
+             Segment(5.5, 6.5, "Release"), Segment(6.5, 8.0, "unknown")]
     table = dependency_table({"left_hand": left, "right_hand": right})
+    # Idle and unrecognised stretches are no steps: nothing can wait for them.
+    assert not {s.activity for s in table.steps} & {"Idle", "unknown"}
     assert [(s.hand, s.activity) for s in table.steps][:3] == [
         ("left_hand", "Reach"), ("left_hand", "Take"), ("right_hand", "Reach")]
     index = {(s.hand, s.activity, s.start): s.index for s in table.steps}
@@ -518,6 +525,9 @@ def test_a_stretch_labelled_again_counts_once_with_its_latest_name(kb, model, tm
     assert again.returncode == 0 and "replaced the earlier label Pour" in again.stdout
     assert re.search(r"on (\d+) of its \1 frames", again.stdout), again.stdout
     before = model_path.read_bytes()
+    same = semrob_cli(*args, "Flip")  # the same again: nothing replaced, nothing changed
+    assert same.returncode == 0 and "replaced" not in same.stdout
+    assert "the model is unchanged" in same.stdout and model_path.read_bytes() == before
     refused = semrob_cli(*args, "Reach")
     assert refused.returncode == 1 and refused.stderr.count("\n") == 1, refused.stderr
     assert f"{hand} {start:g}-{end:g} s" in refused.stderr and model_path.read_bytes() == before

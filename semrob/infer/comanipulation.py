@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from semrob.infer.online import Segment
+from semrob.infer.recognise import UNKNOWN
 
 IDLE = "Idle"
 
@@ -63,8 +64,9 @@ class DependencyTable:
 
 
 def dependency_table(per_hand: Mapping[str, Sequence[Segment]], *, overlap: float = 0.2,
-                     skip: Sequence[str] = (IDLE,)) -> DependencyTable:
-    """Order both hands' segments by start time and derive the cross-hand constraints."""
+                     skip: Sequence[str] = (IDLE, UNKNOWN)) -> DependencyTable:
+    """Order both hands' segments by start time and derive the cross-hand constraints (idle
+    and unrecognised stretches are no steps a robot could take or wait for)."""
     segments = sorted(((seg.start, hand, seg) for hand, segs in per_hand.items() for seg in segs
                        if seg.activity not in skip), key=lambda x: (x[0], x[1]))
     steps = [Step(i, hand, seg.activity, seg.start, seg.end)

@@ -53,7 +53,9 @@ class Segment:
 
 def segments(times: Sequence[float], activities: Sequence[str], *, min_duration: float = 0.1
              ) -> list[Segment]:
-    """Runs of one activity; a run shorter than ``min_duration`` joins the one before it.
+    """Runs of one activity; a run shorter than ``min_duration`` joins the one before it (short
+    runs at the start join the first long one, and a recording of short runs only is one
+    segment, of the activity that lasted longest).
 
     A run ends where the next frame begins, so the segments tile the frames' time however
     unevenly they come; across a gap of more than 1.5 frame steps (the median step: frames
@@ -88,14 +90,21 @@ def segments(times: Sequence[float], activities: Sequence[str], *, min_duration:
         return run[1] - run[0] < min_duration - 1e-9
 
     merged: list[list] = []
+    leading: list[list] = []  # short runs before the first long one, which they join
     for run in runs:
         if merged and (short(run) or merged[-1][2] == run[2]):
             merged[-1][1] = run[1]
+        elif not merged and short(run):
+            leading.append(run)
         else:
             merged.append(run)
-    if len(merged) > 1 and short(merged[0]):
-        merged[1][0] = merged[0][0]
-        merged.pop(0)
+    if leading and merged:
+        merged[0][0] = leading[0][0]
+    elif leading:  # every run is short: one segment, of the activity that lasted longest
+        lasted: dict[str, float] = {}
+        for start, end, activity in leading:
+            lasted[activity] = lasted.get(activity, 0.0) + end - start
+        merged = [[leading[0][0], leading[-1][1], max(lasted, key=lasted.get)]]
     return [Segment(float(s), float(e), str(a)) for s, e, a in merged]
 
 

@@ -14,7 +14,7 @@ from semrob.errors import ValidationError
 from semrob.cli_perception import _knowledge
 
 
-def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
+def _outputs(model, model_path: Path, rules: Path | None, module: str) -> dict[Path, str]:
     """The model file's text and, if asked for, the Prolog module's."""
     from semrob.export.prolog_rules import to_prolog
     try:
@@ -25,7 +25,7 @@ def _outputs(model, model_path: Path, rules: Path | None) -> dict[Path, str]:
         if rules in texts:
             raise ValidationError("the model and the rules would be the same file",
                                   where=str(rules))
-        texts[rules] = to_prolog(model)
+        texts[rules] = to_prolog(model, module=module)
     return texts
 
 
@@ -52,14 +52,31 @@ def _check_store(kb, store_name: str | None) -> None:
         check_model_graph(kb, store_name)
 
 
-def _save_model(kb, model, model_path: Path, rules: Path | None, store_name: str | None) -> None:
+def _save_model(kb, model, model_path: Path, rules: Path | None, store_name: str | None,
+                module: str) -> None:
     """The model file, the rules module and the RDF graph together, or none of them: a file
     that cannot be written, or a graph the base refuses, leaves all three as they were."""
     from semrob import vocab
     from semrob.export.activity_rdf import model_quads
-    with staged_outputs(_outputs(model, model_path, rules)):
+    with staged_outputs(_outputs(model, model_path, rules, module)):
         if store_name:
             kb.replace_graph(vocab.model_graph(store_name), model_quads(model, store_name))
+
+
+def _module_option(command):
+    """``--module NAME``: the exported rules module's name, so two can load in one swipl."""
+    from semrob.export.prolog_rules import MODULE
+    return click.option("--module", "module", default=MODULE, show_default=True,
+                        callback=_check_module,
+                        help="Name of the Prolog module --rules writes.")(command)
+
+
+def _check_module(ctx, param, value: str) -> str:
+    import re
+    if not re.fullmatch(r"[a-z][A-Za-z0-9_]*", value):
+        raise click.BadParameter(f"{value!r} is not a module name (a lower-case letter, then "
+                                 "letters, digits or _)")
+    return value
 
 
 @click.group()
@@ -77,9 +94,10 @@ def activity() -> None:
               help="Ontology class objects are generalised to before training.")
 @click.option("--perceived", is_flag=True, help="Learn from perceived states, not the truth.")
 @click.option("--annotator", default="annotator1", show_default=True)
+@_module_option
 @click.pass_context
 @_fail_cleanly
-def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> None:
+def learn(ctx, demos, out, rules, store_name, level, perceived, annotator, module) -> None:
     """Learn from demonstration folders; print the rules."""
     from semrob.datasets.demonstration import check_folder
     from semrob.workflows import activity as wa
@@ -89,7 +107,7 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator) -> No
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
-        _save_model(kb, model, out, rules, store_name)  # only once learning has succeeded
+        _save_model(kb, model, out, rules, store_name, module)  # once learning has succeeded
     from semrob.infer.online import rule_text
     for rule in model.rules_:
         click.echo(f"{rule.step}: {rule_text(rule)}")
@@ -216,9 +234,11 @@ def _recognition_json(demo: Path, result, table, why, *, path: str) -> dict:
 @click.option("--rules", type=click.Path(path_type=Path), help="Rewrite the Prolog module too.")
 @click.option("--store", "store_name", help="Also replace the RDF of graph:model/NAME.")
 @click.option("--truth", is_flag=True, help="Label ground-truth states, not perceived ones.")
+@_module_option
 @click.pass_context
 @_fail_cleanly
-def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, truth) -> None:
+def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, truth,
+          module) -> None:
     """Active learning: name what a hand did in a segment; the model gains that activity."""
     from semrob.datasets.demonstration import check_folder
     from semrob.infer.online import rule_text
@@ -237,7 +257,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
         model = wa.label(kb, before, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
-        _save_model(kb, model, model_path, rules, store_name)
+        _save_model(kb, model, model_path, rules, store_name, module)
     if model.labels_ == before.labels_ and model.training_ == before.training_:
         click.echo(f"already labelled {name} so: the model is unchanged")
         return

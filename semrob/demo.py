@@ -69,7 +69,7 @@ def run(path: Path, say: Callable[[str], None]) -> None:
     """Build a knowledge base under ``path`` and run the whole job, printing as it goes."""
     from semrob.datasets import standin
     from semrob.export.activity_rdf import model_quads
-    from semrob.export.prolog_rules import to_prolog
+    from semrob.export.prolog_rules import MODULE, to_prolog
     from semrob.infer.comanipulation import DependencyDisplay, dependency_table
     from semrob.infer.displays import RecognitionTimelineDisplay, confusion_figure
     from semrob.infer.online import explain, rule_text
@@ -143,7 +143,7 @@ def run(path: Path, say: Callable[[str], None]) -> None:
         loaded = engine.consult(rules_path)
         if not loaded.ok:
             raise PrologError(loaded.errors[0].message, where=str(rules_path))
-        by_prolog = recognise_prolog(engine, "semrob_activity_model", *zip(*rows))
+        by_prolog = recognise_prolog(engine, MODULE, *zip(*rows))
         by_arrays = compiled.recognise(*map(list, zip(*rows))).activity
         say("  Prolog and compiled paths agree on "
             f"{int(np.sum(by_prolog == by_arrays))}/{len(rows)} states: "

@@ -487,3 +487,33 @@ def test_a_demonstration_with_every_state_unknown_says_so(learned, tmp_path):
     assert result.stderr.count("is unknown (untracked)") == 2
     one_error_line(semrob_cli("activity", "learn", str(demo), "--out", str(tmp_path / "m.json"),
                               kb=learned["kb"]), f"error: {demo}: ", "no frame has a state")
+
+
+# --- where a model came from, and two models in one swipl -------------------------------------
+def test_exported_models_say_every_demonstration_they_learned_from_and_load_side_by_side(
+        learned, tmp_path):
+    import subprocess
+    kb = _kb_copy(learned, tmp_path / "kb")
+    model, first, second = tmp_path / "m.json", tmp_path / "first.pl", tmp_path / "second.pl"
+    done = semrob_cli("activity", "learn", str(learned["train"]), "--out", str(model),
+                      "--rules", str(first), "--module", "first_model", kb=kb)
+    assert done.returncode == 0, done.stderr
+    labelled = semrob_cli("label", str(learned["pancake"]), "--model", str(model),
+                          *_pour(learned), "--rules", str(second), "--module", "second_model",
+                          "--store", "labelled", kb=kb)
+    assert labelled.returncode == 0, labelled.stderr
+    header = second.read_text().splitlines()[:4]
+    assert any(str(learned["train"].resolve()) in line for line in header)  # absolute paths
+    assert any(line.startswith("% Labelled: " + str(learned["pancake"].resolve()))
+               for line in header)
+    sources = semrob_cli("query", "SELECT ?s WHERE { ?m semrob:learnedFrom ?s }", "--format",
+                         "tsv", kb=kb).stdout
+    assert str(learned["pancake"].resolve()) in sources and str(learned["train"].resolve()) in sources
+    both = subprocess.run(["swipl", "-q", "-g", f"use_module('{first}', []), use_module('{second}', []), "
+                           "first_model:activity(move, none, none, A), writeln(A), "
+                           "second_model:activity(move, none, none, B), writeln(B)", "-t", "halt"],
+                          capture_output=True, text=True, timeout=60)
+    assert (both.returncode, both.stdout.split(), both.stderr) == (0, ["Release", "Release"], "")
+    one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(model),
+                              "--rules", str(first), "--module", "Two words", kb=kb),
+                   "--module", "is not a module name")

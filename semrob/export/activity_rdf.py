@@ -33,6 +33,9 @@ def model_quads(model: ActivityRecogniser, name: str) -> Iterator[ox.Quad]:
     yield ox.Quad(model_node, rdf_type, ox.NamedNode(vocab.SEMROB + "ActivityModel"), graph)
     if model.source_:
         yield ox.Quad(model_node, p["learnedFrom"], ox.Literal(model.source_), graph)
+    # The demonstrations people labelled taught it too (active learning).
+    for source in sorted({label.source for label in model.labels_} - {model.source_}):
+        yield ox.Quad(model_node, p["learnedFrom"], ox.Literal(source), graph)
     for index, rule in enumerate(model.rules_):
         node = ox.NamedNode(f"{base}rule{index}")
         yield ox.Quad(model_node, p["hasRule"], node, graph)

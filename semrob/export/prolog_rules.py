@@ -50,11 +50,14 @@ def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:
     check_fitted(model)
     when = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     # The header's text comes from the model file and folder names: it must not end its line.
+    labelled = [terms.comment(f"% Labelled: {label.source}, {label.hand} {label.start:g}-"
+                              f"{label.end:g} s, {label.activity}.") for label in model.labels_]
     lines = [
-        terms.comment(f"% Activity rules learned by semrob (C4.5, J48-faithful; -C {model.confidence} "
-                 f"-M {model.min_leaf}) at {when}."),
+        terms.comment(f"% Activity rules learned by semrob (C4.5, J48-faithful; -C "
+                      f"{model.confidence} -M {model.min_leaf}), written at {when}."),
         terms.comment(f"% Source: {model.source_ or 'unspecified'}. Objects generalised to "
-                 f"{model.level}."),
+                      f"{model.level}."),
+        *labelled,
         "% Object tests use the knowledge base's subsumption closure (semrob_kb:kb_subclass/2,",
         "% which semrob:subclass_of/2 reads too).",
         f":- module({terms.atom(module)}, [activity/4, activity_batch/2, basic_activity/5,",

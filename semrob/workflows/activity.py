@@ -300,7 +300,7 @@ def learn(kb: KnowledgeBase, folders: Iterable[Path | str], *, level: str = SOME
     level, generalise, is_granular = _taxonomy_functions(kb, level)
     return ActivityRecogniser(level=level, confidence=confidence, min_leaf=min_leaf).fit(
         data.motion, data.acted_on, data.in_hand, data.labels, generalise=generalise,
-        is_granular=is_granular, source=", ".join(str(f) for f in folders))
+        is_granular=is_granular, source=", ".join(str(f.resolve()) for f in folders))
 
 
 @dataclass

@@ -517,3 +517,18 @@ def test_exported_models_say_every_demonstration_they_learned_from_and_load_side
     one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(model),
                               "--rules", str(first), "--module", "Two words", kb=kb),
                    "--module", "is not a module name")
+
+
+def test_an_object_typed_as_an_activity_is_refused(learned, tmp_path):
+    demo = shutil.copytree(learned["test"], tmp_path / "demo")
+    manifest = demo / "demonstration.json"
+    doc = json.loads(manifest.read_text())
+    name = next(n for n, c in doc["objects"].items() if c == "semrob:Bread")
+    doc["objects"][name] = "semrob:Cut"
+    manifest.write_text(json.dumps(doc))
+    for command in (["activity", "learn", str(demo), "--out", str(tmp_path / "m.json")],
+                    ["activity", "recognise", str(demo), "--model", str(learned["model"])],
+                    ["activity", "recognise", str(demo), "--model", str(learned["model"]),
+                     "--truth"]):
+        one_error_line(semrob_cli(*command, kb=learned["kb"]), f"object {name}",
+                       "a kind of semrob:Action")

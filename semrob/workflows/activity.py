@@ -134,13 +134,8 @@ def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceiv
         unannotated = perceived and not require_labels and not has_truth(folder)
         truth = None if unannotated else read_truth(folder)
         annotated = None if unannotated else annotated_segments(kb, folder, truth, annotator)
-        classes = {}
-        for name, cls in demo.objects.items():
-            try:
-                classes[name] = kb.require_class(cls)
-            except UnknownTermError:
-                raise UnknownTermError(f"object {name} has class {cls}, which the ontology does "
-                                       "not know", where=str(folder)) from None
+        classes = {name: pw.object_class(kb, name, cls, where=str(folder))
+                   for name, cls in demo.objects.items()}
         if perceived:
             states = pw.perceive(folder, kb).states
             per_hand = {h: (s.times, [s.names(i) for i in range(len(s))])

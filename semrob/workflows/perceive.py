@@ -15,9 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from semrob import vocab
 from semrob.datasets.demonstration import (Demonstration, Truth, check_folder,
                                            read_demonstration)
-from semrob.errors import DatasetError, UnknownTermError
+from semrob.errors import DatasetError, UnknownTermError, ValidationError
 from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, DetectorConfig,
                                         Frames, OnlineDetector, States, rate_of)
 from semrob.perception.tracks import DEFAULT_MAX_GAP, align
@@ -34,15 +35,26 @@ class Perceived:
     states: dict[str, States]
 
 
+def object_class(kb, name: str, cls: str, *, where: str) -> str:
+    """The IRI of a demonstration object's class: one the ontology knows, and a thing, not
+    an activity (an object typed semrob:Cut would be reached for, taken, and cut with)."""
+    try:
+        iri = kb.require_class(cls)
+    except UnknownTermError:
+        raise UnknownTermError(f"object {name} has class {cls}, which the ontology does "
+                               "not know", where=where) from None
+    if kb.subsumes(iri, vocab.ACTION):
+        raise ValidationError(f"object {name} has class {cls}, a kind of "
+                              f"{vocab.compact(vocab.ACTION)}: an object's class names a thing",
+                              where=where)
+    return iri
+
+
 def tool_flags(kb, objects: dict[str, str]) -> dict[str, bool]:
     """Object name → whether its class is a kind of Tool or PouringVessel in the knowledge base."""
     flags = {}
     for name, cls in objects.items():
-        try:
-            iri = kb.require_class(cls)
-        except UnknownTermError:
-            raise UnknownTermError(f"object {name} has class {cls}, which the ontology does "
-                                   "not know", where=name) from None
+        iri = object_class(kb, name, cls, where=name)
         flags[name] = any(kb.subsumes(iri, kb.require_class(c)) for c in INSTRUMENT_CLASSES)
     return flags
 

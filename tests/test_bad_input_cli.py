@@ -266,11 +266,7 @@ def _edited(doc: dict, case: str) -> str:
     """A model file's text after one hand edit a reviewer made (each one loaded before)."""
     doc = json.loads(json.dumps(doc))
     rule, row = doc["rules"][0], doc["training"][0]
-    if case == "no training":
-        del doc["training"]
-    elif case == "no labels":
-        del doc["labels"]
-    elif case == "unknown field":
+    if case == "unknown field":
         doc["comment"] = "edited by hand"
     elif case == "version true":
         doc["version"] = True
@@ -307,7 +303,6 @@ def _edited(doc: dict, case: str) -> str:
 
 
 @pytest.mark.parametrize("case, says", [
-    ("no training", "lacks the field 'training'"), ("no labels", "lacks the field 'labels'"),
     ("unknown field", 'a field this version does not define: "comment"'),
     ("version true", "version True"), ("version 1.0", "version 1.0"),
     ("rules an object", "field rules: must be a list"),
@@ -354,9 +349,15 @@ def test_a_model_names_only_what_the_ontology_knows_in_every_field(learned, tmp_
                    f"error: {model}: ", "semrob:Knife is not a kind of semrob:Action")
 
 
-def test_labelling_a_hand_written_model_without_training_rows_is_refused(learned, tmp_path):
+@pytest.mark.parametrize("written", ["by hand", "before semrob kept training rows"])
+def test_labelling_a_model_without_training_rows_is_refused(learned, tmp_path, written):
+    # Labelling relearns the step from the training rows: with none, the rules would be
+    # learned again from the label alone (a reviewer saw Cut and Pour vanish).
     doc = json.loads(learned["model"].read_text())
-    doc["training"], doc["labels"] = [], []
+    if written == "by hand":
+        doc["training"], doc["labels"] = [], []
+    else:
+        del doc["training"], doc["labels"]  # version-1 files of older semrob have neither
     model = tmp_path / "model.json"
     model.write_text(json.dumps(doc))
     before = fingerprint(model)

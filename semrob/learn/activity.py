@@ -400,6 +400,9 @@ def check_fitted(model: ActivityRecogniser) -> None:
 # --- reading a model file -------------------------------------------------------------------
 FILE_FIELDS = ("format", "version", "level", "confidence", "min_leaf", "source", "rules",
                "training", "labels")
+# Version-1 files written before semrob kept training rows, or labels, have none: they read
+# as empty (recognising works; labelling a model whose rules no rows back is refused).
+OPTIONAL_FIELDS = {"training", "labels"}
 RULE_FIELDS = ("step", "conditions", "activity", "support", "errors")
 LABEL_FIELDS = ("source", "hand", "start", "end", "activity", "rows")
 STEP_ATTRIBUTES = {"basic": ATTRIBUTES, "granular": ("acted_on", "in_hand")}
@@ -421,7 +424,7 @@ class _ModelFile:
 
     def read(self, doc: dict, cls: type[ActivityRecogniser]) -> ActivityRecogniser:
         """The model the document describes."""
-        self._fields(doc, "", FILE_FIELDS)
+        self._fields(doc, "", FILE_FIELDS, optional=OPTIONAL_FIELDS)
         model = cls(level=self._class(doc["level"], "level", none=False),
                     confidence=self._number(doc["confidence"], "confidence"),
                     min_leaf=self._count(doc["min_leaf"], "min_leaf"))
@@ -431,13 +434,13 @@ class _ModelFile:
         model.rules_ = [self._rule(r, f"rules[{n}]")
                         for n, r in enumerate(self._list(doc["rules"], "rules"))]
         model.training_ = [self._training_row(r, f"training[{n}]") for n, r in
-                           enumerate(self._list(doc["training"], "training"))]
+                           enumerate(self._list(doc.get("training", []), "training"))]
         total = sum(row[4] for row in model.training_)
         if total > MAX_TRAINING_FRAMES:
             self._fail("training", f"its counts add up to {total} frames, more than the "
                        f"{MAX_TRAINING_FRAMES:.0e} semrob relearns from")
         model.labels_ = [self._label(d, f"labels[{n}]")
-                         for n, d in enumerate(self._list(doc["labels"], "labels"))]
+                         for n, d in enumerate(self._list(doc.get("labels", []), "labels"))]
         self._labels_are_counted(model)
         return model
 
@@ -514,10 +517,11 @@ class _ModelFile:
     def _fail(self, at: str, problem: str) -> NoReturn:
         raise ValidationError(f"field {at}: {problem}" if at else problem, where=self.where)
 
-    def _fields(self, doc: object, at: str, names: tuple[str, ...]) -> None:
+    def _fields(self, doc: object, at: str, names: tuple[str, ...],
+                optional: set[str] = frozenset()) -> None:
         if not isinstance(doc, dict):
             self._fail(at, f"must be an object with the fields {', '.join(names)}")
-        missing = next((n for n in names if n not in doc), None)
+        missing = next((n for n in names if n not in doc and n not in optional), None)
         if missing is not None:
             self._fail(at, f"lacks the field {missing!r}")
         unknown = next((n for n in doc if n not in names), None)

@@ -36,14 +36,10 @@ def _check_store(kb, store_name: str | None) -> None:
     if store_name is not None and not store_name.strip():
         raise ValidationError("the graph needs a name (model/NAME)", where="--store")
     if store_name:
-        import pyoxigraph as ox
         try:
-            ox.NamedNode(vocab.model_graph(store_name))
+            vocab.model_graph(store_name)
         except ValidationError as exc:
             raise type(exc)(exc.message, where="--store") from None
-        except ValueError as exc:  # an IRI pyoxigraph refuses ('[x]', '%zz')
-            raise ValidationError(f"{store_name!r} cannot name a graph ({exc})",
-                                  where="--store") from None
     if store_name and kb.path is None:
         raise KnowledgeBasePathError("no knowledge base to store the rules in (create one "
                                      "with `semrob init`, or give --kb)", where="--store")
@@ -65,18 +61,39 @@ def _save_model(kb, model, model_path: Path, rules: Path | None, store_name: str
 
 def _module_option(command):
     """``--module NAME``: the exported rules module's name, so two can load in one swipl."""
-    from semrob.export.prolog_rules import MODULE
-    return click.option("--module", "module", default=MODULE, show_default=True,
-                        callback=_check_module,
-                        help="Name of the Prolog module --rules writes.")(command)
+    return click.option("--module", "module", callback=_check_module_name,
+                        help="Name of the Prolog module --rules writes (default: the one the "
+                             "rules file has, else semrob_activity_model).")(command)
 
 
-def _check_module(ctx, param, value: str) -> str:
+def _check_module_name(ctx, param, value: str | None) -> str | None:
     import re
-    if not re.fullmatch(r"[a-z][A-Za-z0-9_]*", value):
+    if value is not None and not re.fullmatch(r"[a-z][A-Za-z0-9_]*", value):
         raise click.BadParameter(f"{value!r} is not a module name (a lower-case letter, then "
                                  "letters, digits or _)")
     return value
+
+
+def _rules_module(kb, rules: Path | None, module: str | None) -> str:
+    """The module name --rules writes: --module's, else the existing file's, else the default;
+    refused where SWI-Prolog has it already (a library, semrob's own), or swipl could not load
+    the module beside them."""
+    import re
+    from semrob.export.prolog_rules import MODULE
+    from semrob.prolog import terms
+    if module is None:
+        old = rules.read_text(encoding="utf-8", errors="replace")[:4096] if (
+            rules is not None and rules.is_file()) else ""
+        found = re.search(r"^:- module\('?([a-z][A-Za-z0-9_]*)'?,", old, re.M)
+        return found.group(1) if found else MODULE
+    if rules is not None and module != MODULE:
+        taken = kb.prolog.ask(f"M = {terms.atom(module)}, ( current_module(M) -> true ; "
+                              "absolute_file_name(library(M), _, [file_type(prolog), "
+                              "access(read), file_errors(fail)]) )", limit=1)
+        if taken:
+            raise ValidationError(f"module {module} is taken (a library of SWI-Prolog, or "
+                                  "semrob's own): choose another name", where="--module")
+    return module
 
 
 @click.group()
@@ -106,6 +123,7 @@ def learn(ctx, demos, out, rules, store_name, level, perceived, annotator, modul
         check_folder(demo)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
+        module = _rules_module(kb, rules, module)
         model = wa.learn(kb, demos, level=level, perceived=perceived, annotator=annotator)
         _save_model(kb, model, out, rules, store_name, module)  # once learning has succeeded
     from semrob.infer.online import rule_text
@@ -254,11 +272,13 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
         wa.check_model(kb, before, where=str(model_path))
+        module = _rules_module(kb, rules, module)
         model = wa.label(kb, before, demo, hand=hand, start=start, end=end, activity=name,
                          perceived=not truth)
         concluded = wa.activity_name(kb, name)
         _save_model(kb, model, model_path, rules, store_name, module)
-    if model.labels_ == before.labels_ and model.training_ == before.training_:
+    if (model.labels_, model.training_, model.rules_) == (before.labels_, before.training_,
+                                                           before.rules_):
         click.echo(f"already labelled {name} so: the model is unchanged")
         return
     source = str(Path(demo).resolve())

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import re
 
+import pyoxigraph as ox
+
 from semrob.errors import InvalidNameError, UnknownPrefixError
 
 RDF = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
@@ -85,11 +87,21 @@ _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 _PREFIXED = re.compile(r"^([A-Za-z_][A-Za-z0-9_.\-]*)?:(.*)$")
 
 
+# In an IRI's path '[' and ']' may not stand, nor '%' but before two hex digits; '?' would
+# begin a query.
+_NOT_IN_PATH = re.compile(r"[\[\]?]|%(?![0-9A-Fa-f]{2})")
+
+
 def _graph_local(name: str) -> str:
     if not name:
         raise InvalidNameError("an empty name cannot name a graph (give it a name)")
-    if _FORBIDDEN.search(name) or "/" in name or "#" in name:
-        raise InvalidNameError(f"{name!r} cannot name a graph (no spaces, '/', '#' or <>\"{{}}|^`\\)")
+    if _FORBIDDEN.search(name) or _NOT_IN_PATH.search(name) or "/" in name or "#" in name:
+        raise InvalidNameError(f"{name!r} cannot name a graph (no spaces, '/', '#', '?', '[', "
+                               "']', a '%' but before two hex digits, or <>\"{}|^`\\)")
+    try:  # the store's own test, for the rarer code points an IRI may not hold
+        ox.NamedNode(GRAPH + name)
+    except ValueError as exc:
+        raise InvalidNameError(f"{name!r} cannot name a graph ({exc})") from None
     return name
 
 

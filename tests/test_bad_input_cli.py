@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -230,8 +231,8 @@ def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_obje
 @pytest.mark.parametrize("field, value, says", [
     ("confidence", "nan", 'field confidence: must be a finite number, not "nan"'),
     ("confidence", 7, "field confidence: must lie in (0, 0.5], not 7.0"),
-    ("min_leaf", -3, "field min_leaf: must be a whole number of at least 1, not -3"),
-    ("min_leaf", 2.5, "field min_leaf: must be a whole number of at least 1, not 2.5"),
+    ("min_leaf", -3, "field min_leaf: must be a whole number from 1 to 2147483647, not -3"),
+    ("min_leaf", 2.5, "field min_leaf: must be a whole number from 1 to 2147483647, not 2.5"),
     ("level", "semrob:Something", 'field level: "semrob:Something" is not a class IRI'),
     ("rules", "not an iri", 'conditions.in_hand[0]: "not an iri" is not a class IRI'),
     ("support", float("inf"), "field rules[0].support: must be a finite number, not inf"),
@@ -282,8 +283,12 @@ def _edited(doc: dict, case: str) -> str:
         row[4] = 2.5
     elif case == "count a string":
         row[4] = "3"
-    elif case == "counts past 10^8":
+    elif case == "a count past 10^8":
         row[4] = 10 ** 12
+    elif case == "counts past 10^8":
+        doc["training"] = [[*r[:4], 10 ** 8] for r in doc["training"]]
+    elif case == "a step that is a list":
+        rule["step"] = ["basic"]
     elif case == "empty condition":
         rule["conditions"]["motion"] = []
     elif case == "errors over support":
@@ -295,7 +300,9 @@ def _edited(doc: dict, case: str) -> str:
                           "end": 1.0, "activity": "Pour",
                           "rows": [[0.5, "tool_use", S + "Teapot", S + "Cup"]]}]
     text = json.dumps(doc)
-    if case == "5000 digits":
+    if case == "400 digits":
+        text = text.replace('"confidence": 0.25', '"confidence": 1' + "0" * 400)
+    elif case == "5000 digits":
         text = text.replace('"min_leaf": 2', '"min_leaf": ' + "9" * 5000)
     elif case == "nested 100000 deep":
         text = text.replace('"source": ', '"source": ' + "[" * 100_000 + "]" * 100_000 + ', "x": ')
@@ -307,10 +314,13 @@ def _edited(doc: dict, case: str) -> str:
     ("version true", "version True"), ("version 1.0", "version 1.0"),
     ("rules an object", "field rules: must be a list"),
     ("motion in training", 'field training[0][0]: "fly" is no motion'),
-    ("count 0", "field training[0][4]: must be a whole number of at least 1, not 0"),
-    ("count 2.5", "field training[0][4]: must be a whole number of at least 1, not 2.5"),
-    ("count a string", 'field training[0][4]: must be a whole number of at least 1, not "3"'),
+    ("count 0", "field training[0][4]: must be a whole number from 1 to 100000000, not 0"),
+    ("count 2.5", "field training[0][4]: must be a whole number from 1 to 100000000, not 2.5"),
+    ("count a string", 'field training[0][4]: must be a whole number from 1 to 100000000, not "3"'),
+    ("a count past 10^8", "field training[0][4]: must be a whole number from 1 to 100000000"),
     ("counts past 10^8", "field training: its counts add up to"),
+    ("a step that is a list", 'field rules[0].step: must be basic or granular, not ["basic"]'),
+    ("400 digits", "field confidence: must be a finite number, not a number of 401 digits"),
     ("empty condition", "field rules[0].conditions.motion: must not be empty"),
     ("errors over support", "field rules[0]: support and errors must be weights"),
     ("activity with spaces", "field rules[0].activity: 'Put it' is not a valid IRI or name"),
@@ -518,6 +528,22 @@ def test_exported_models_say_every_demonstration_they_learned_from_and_load_side
     one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out", str(model),
                               "--rules", str(first), "--module", "Two words", kb=kb),
                    "--module", "is not a module name")
+    # A name SWI-Prolog or semrob has already would not load beside them.
+    for taken in ("semrob_kb", "lists", "user"):
+        one_error_line(semrob_cli("activity", "learn", str(learned["train"]), "--out",
+                                  str(model), "--rules", str(first), "--module", taken, kb=kb),
+                       "error: --module: ", f"module {taken} is taken")
+    # Labelling again without --module keeps the name the rules file has.
+    relabelled = semrob_cli("label", str(learned["pancake"]), "--model", str(model),
+                            *_pour(learned), "--activity", "Flip", "--rules", str(second), kb=kb)
+    assert relabelled.returncode == 0, relabelled.stderr
+    assert re.search(r"^:- module\('?second_model'?,", second.read_text(), re.M)
+    # One learnedFrom per demonstration: the labelled one is not named twice.
+    from semrob import vocab
+    sources = semrob_cli("query", f"SELECT ?s WHERE {{ GRAPH <{vocab.model_graph('labelled')}> "
+                         "{ ?m semrob:learnedFrom ?s } }", "--format", "tsv",
+                         kb=kb).stdout.splitlines()[1:]
+    assert len(sources) == len(set(sources)) == 2
 
 
 def test_an_object_typed_as_an_activity_is_refused(learned, tmp_path):

@@ -34,7 +34,8 @@ def model_quads(model: ActivityRecogniser, name: str) -> Iterator[ox.Quad]:
     if model.source_:
         yield ox.Quad(model_node, p["learnedFrom"], ox.Literal(model.source_), graph)
     # The demonstrations people labelled taught it too (active learning).
-    for source in sorted({label.source for label in model.labels_} - {model.source_}):
+    learned = set(model.source_.split(", ")) | {model.source_}  # learn joins its folders so
+    for source in sorted({label.source for label in model.labels_} - learned):
         yield ox.Quad(model_node, p["learnedFrom"], ox.Literal(source), graph)
     for index, rule in enumerate(model.rules_):
         node = ox.NamedNode(f"{base}rule{index}")

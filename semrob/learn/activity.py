@@ -427,7 +427,7 @@ class _ModelFile:
         self._fields(doc, "", FILE_FIELDS, optional=OPTIONAL_FIELDS)
         model = cls(level=self._class(doc["level"], "level", none=False),
                     confidence=self._number(doc["confidence"], "confidence"),
-                    min_leaf=self._count(doc["min_leaf"], "min_leaf"))
+                    min_leaf=self._count(doc["min_leaf"], "min_leaf", most=2 ** 31 - 1))
         if not 0 < model.confidence <= 0.5:
             self._fail("confidence", f"must lie in (0, 0.5], not {model.confidence!r}")
         model.source_ = self._text(doc["source"], "source")
@@ -438,7 +438,7 @@ class _ModelFile:
         total = sum(row[4] for row in model.training_)
         if total > MAX_TRAINING_FRAMES:
             self._fail("training", f"its counts add up to {total} frames, more than the "
-                       f"{MAX_TRAINING_FRAMES:.0e} semrob relearns from")
+                       f"{MAX_TRAINING_FRAMES} semrob relearns from")
         model.labels_ = [self._label(d, f"labels[{n}]")
                          for n, d in enumerate(self._list(doc.get("labels", []), "labels"))]
         self._labels_are_counted(model)
@@ -447,7 +447,7 @@ class _ModelFile:
     def _rule(self, doc: object, at: str) -> Rule:
         self._fields(doc, at, RULE_FIELDS)
         step = doc["step"]
-        if step not in STEP_ATTRIBUTES:
+        if not isinstance(step, str) or step not in STEP_ATTRIBUTES:
             self._fail(f"{at}.step", f"must be basic or granular, not {_short(step)}")
         conditions = doc["conditions"]
         if not isinstance(conditions, dict):
@@ -541,14 +541,16 @@ class _ModelFile:
         return value
 
     def _number(self, value: object, at: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-                value):
+        # An int past a double's range (a 400-digit one) is no more finite than inf.
+        if (isinstance(value, bool) or not isinstance(value, (int, float))
+                or (isinstance(value, int) and abs(value) >= 2 ** 1024)
+                or not math.isfinite(value)):
             self._fail(at, f"must be a finite number, not {_short(value)}")
         return float(value)
 
-    def _count(self, value: object, at: str) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            self._fail(at, f"must be a whole number of at least 1, not {_short(value)}")
+    def _count(self, value: object, at: str, *, most: int = MAX_TRAINING_FRAMES) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= most:
+            self._fail(at, f"must be a whole number from 1 to {most}, not {_short(value)}")
         return value
 
     def _motion(self, value: object, at: str) -> str:
@@ -577,6 +579,8 @@ class _ModelFile:
 
 def _short(value: object) -> str:
     """A JSON value as the file spells it, cut short for a one-line message."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10 ** 40:
+        return f"a number of {len(str(abs(value)))} digits"
     text = json.dumps(value) if not isinstance(value, float) or math.isfinite(value) else repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 

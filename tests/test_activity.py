@@ -1009,3 +1009,22 @@ def test_a_granular_rule_never_accepts_an_object_no_training_row_of_it_had(kb):
         ["tool_use"], [S + "PancakeMaker"], [S + "Knife"])
     # No rule fits it as it is: the fallback finds the spatula's (Knife ⊑ Tool ⊒ Spatula).
     assert list(answer.activity) == ["Flip"] and bool(answer.generalised[0])
+
+
+def test_a_model_learned_only_from_labels_can_be_relabelled_but_not_emptied(kb, tmp_path):
+    level, generalise, is_granular = wa._taxonomy_functions(kb, S + "Something")
+    model = _model_without_rules(tmp_path)
+    states = (["move"] * 20, [S + "Orange"] * 20, ["none"] * 20)
+    times = [i / 100 for i in range(20)]
+    segment = ("/demo", "right_hand", 0.0, 1.0)
+    model.add_activity(*states, "Reach", generalise=generalise, is_granular=is_granular,
+                       segment=segment, times=times)
+    assert [r.activity for r in model.rules_] == ["Reach"]
+    # Relabelled, its only label is taken back and the new one learned in one step.
+    model.add_activity(*states, "Release", generalise=generalise, is_granular=is_granular,
+                       segment=segment, times=times)
+    assert [r.activity for r in model.rules_] == ["Release"]
+    assert model.training_ == [("move", S + "Orange", "none", "Release", 20)]
+    with pytest.raises(ValidationError, match="no training rows would be left"):
+        model.forget(*segment, generalise=generalise, is_granular=is_granular)
+    assert [r.activity for r in model.rules_] == ["Release"]  # unchanged

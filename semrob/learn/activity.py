@@ -186,14 +186,17 @@ class ActivityRecogniser:
                 return self
         saved = self._learned_state()
         try:
-            if segment is not None:
-                self.forget(*segment, generalise=generalise, is_granular=is_granular)
-            counts = self._counts()
+            # What earlier labels said of these frames is taken back, and the steps they and
+            # this one train are learned once, with this label already held (so its rows,
+            # if granular, train the granular tree only).
+            counts, steps, kept = (self._taken_back(*segment, is_granular) if segment
+                                   else (self._counts(), set(), self.labels_))
             for m, a, h in zip(motion, acted_on, in_hand):
                 key = (str(m), str(a), str(h), activity)
                 counts[key] = counts.get(key, 0) + 1
             step = "granular" if is_granular(activity) else "basic"
-            learned = self._relearn({step}, counts, generalise, is_granular)
+            self.labels_ = kept + [labelled] if segment is not None else kept
+            learned = self._relearn(steps | {step}, counts, generalise, is_granular)
             if not any(r.activity == activity for r in learned if r.step == step):
                 raise ValidationError(f"the relearned {step} tree has no rule for {activity}: "
                                       "too few labelled states, or states the tree gives to "
@@ -201,8 +204,6 @@ class ActivityRecogniser:
         except BaseException:
             self._restore(saved)
             raise
-        if segment is not None:
-            self.labels_ = self.labels_ + [labelled]
         return self
 
     def forget(self, source: str, hand: str, start: float, end: float, *,
@@ -219,6 +220,23 @@ class ActivityRecogniser:
         the labels it holds, not on the order they came in.
         """
         check_fitted(self)
+        counts, steps, kept = self._taken_back(source, hand, start, end, is_granular)
+        saved = self._learned_state()
+        self.labels_ = kept
+        if steps:
+            try:
+                self._relearn(steps, counts, generalise, is_granular)
+            except BaseException:
+                self._restore(saved)
+                raise
+        return self
+
+    def _taken_back(self, source: str, hand: str, start: float, end: float,
+                    is_granular: Callable[[str], bool]
+                    ) -> tuple[dict[tuple[str, str, str, str], int], set[str],
+                               list[LabelledSegment]]:
+        """The training counts without the labelled rows of those frames, the steps those
+        rows trained, and the labels that keep their other frames (nothing is changed)."""
         counts = self._counts()
         steps, kept = set(), []
         for label in self.labels_:
@@ -232,15 +250,7 @@ class ActivityRecogniser:
                 steps.add("granular" if is_granular(label.activity) else "basic")
             if rest:
                 kept.append(label if not inside else replace(label, rows=rest))
-        saved = self._learned_state()
-        self.labels_ = kept
-        if steps:
-            try:
-                self._relearn(steps, counts, generalise, is_granular)
-            except BaseException:
-                self._restore(saved)
-                raise
-        return self
+        return counts, steps, kept
 
     def _counts(self) -> dict[tuple[str, str, str, str], int]:
         return {tuple(r[:4]): r[4] for r in self.training_}
@@ -272,6 +282,9 @@ class ActivityRecogniser:
                                   "from (a hand-written model?); label a model semrob learned",
                                   where="model")
         training = sorted((k, v) for k, v in counts.items() if v > 0)
+        if not training:
+            raise ValidationError("no training rows would be left to learn from (every one "
+                                  "came from the labels taken back)", where="model")
         rows = np.array([k for k, _ in training], dtype=object).reshape(-1, 4)
         weight = np.array([v for _, v in training], dtype=np.int64)
         basic_weight = weight.copy()

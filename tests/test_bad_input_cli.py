@@ -211,14 +211,20 @@ def test_a_malformed_level_or_activity_names_its_option(learned, tmp_path, value
                    "error: --involving: ", says)
 
 
-def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_object(
-        learned, tmp_path):
+def _bread_typed_as(learned, tmp_path: Path, cls: str) -> tuple[Path, Path, str]:
+    """A copy of the test demonstration whose bread's class is ``cls``: folder, manifest, name."""
     demo = shutil.copytree(learned["test"], tmp_path / "demo")
     manifest = demo / "demonstration.json"
     doc = json.loads(manifest.read_text())
     name = next(n for n, c in doc["objects"].items() if c == "semrob:Bread")
-    doc["objects"][name] = "nope:Bread"
+    doc["objects"][name] = cls
     manifest.write_text(json.dumps(doc))
+    return demo, manifest, name
+
+
+def test_an_object_class_with_an_unknown_prefix_names_the_demonstration_and_object(
+        learned, tmp_path):
+    demo, manifest, name = _bread_typed_as(learned, tmp_path, "nope:Bread")
     out = tmp_path / "out"
     for command in (["activity", "learn", str(demo), "--out", str(out)],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"])],
@@ -547,12 +553,7 @@ def test_exported_models_say_every_demonstration_they_learned_from_and_load_side
 
 
 def test_an_object_typed_as_an_activity_is_refused(learned, tmp_path):
-    demo = shutil.copytree(learned["test"], tmp_path / "demo")
-    manifest = demo / "demonstration.json"
-    doc = json.loads(manifest.read_text())
-    name = next(n for n, c in doc["objects"].items() if c == "semrob:Bread")
-    doc["objects"][name] = "semrob:Cut"
-    manifest.write_text(json.dumps(doc))
+    demo, _, name = _bread_typed_as(learned, tmp_path, "semrob:Cut")
     for command in (["activity", "learn", str(demo), "--out", str(tmp_path / "m.json")],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"])],
                     ["activity", "recognise", str(demo), "--model", str(learned["model"]),

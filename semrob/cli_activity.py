@@ -45,7 +45,10 @@ def _check_store(kb, store_name: str | None) -> None:
                                      "with `semrob init`, or give --kb)", where="--store")
     if store_name:
         from semrob.workflows.activity import check_model_graph
-        check_model_graph(kb, store_name)
+        try:
+            check_model_graph(kb, store_name)
+        except ValidationError as exc:
+            raise type(exc)(exc.message, where="--store") from None
 
 
 def _save_model(kb, model, model_path: Path, rules: Path | None, store_name: str | None,
@@ -75,9 +78,9 @@ def _check_module_name(ctx, param, value: str | None) -> str | None:
 
 
 def _rules_module(kb, rules: Path | None, module: str | None) -> str:
-    """The module name --rules writes: --module's, else the existing file's, else the default;
-    refused where SWI-Prolog has it already (a library, semrob's own), or swipl could not load
-    the module beside them."""
+    """The module name --rules writes: --module's, else the existing file's, else the default.
+    A name SWI-Prolog has already (a library, semrob's own module) is refused: swipl could not
+    load the rules beside it."""
     import re
     from semrob.export.prolog_rules import MODULE
     from semrob.prolog import terms

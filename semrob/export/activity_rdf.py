@@ -34,7 +34,7 @@ def model_quads(model: ActivityRecogniser, name: str) -> Iterator[ox.Quad]:
     if model.source_:
         yield ox.Quad(model_node, p["learnedFrom"], ox.Literal(model.source_), graph)
     # The demonstrations people labelled taught it too (active learning).
-    learned = set(model.source_.split(", ")) | {model.source_}  # learn joins its folders so
+    learned = set(model.source_.split(", ")) | {model.source_}  # how `learn` joins folders
     for source in sorted({label.source for label in model.labels_} - learned):
         yield ox.Quad(model_node, p["learnedFrom"], ox.Literal(source), graph)
     for index, rule in enumerate(model.rules_):

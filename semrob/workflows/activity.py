@@ -280,7 +280,7 @@ def check_model_graph(kb: KnowledgeBase, name: str) -> None:
             None) is None:
         raise ValidationError(f"graph model/{name} holds something other than an activity "
                               "model, which storing would replace; choose another name",
-                              where="--store")
+                              where=vocab.model_graph(name))
 
 
 def learn(kb: KnowledgeBase, folders: Iterable[Path | str], *, level: str = SOMETHING,

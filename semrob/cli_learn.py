@@ -58,6 +58,9 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
         click.echo("accuracy=nan")
         return
     accuracy = ca.percent_correct(target, proba)
+    if np.isnan(proba).any():
+        click.echo("(the training weights sum to more than a float holds: the class "
+                   "probabilities are NaN, and such rows are unclassified, as in Weka)")
     if np.isnan(accuracy):
         weights = target.weights[known] if target.weights is not None else None
         why = ("their weights sum to more than a float holds" if weights is not None

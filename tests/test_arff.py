@@ -196,7 +196,7 @@ HEAD = "@relation r\n@attribute x numeric\n@attribute c {a, b}\n@data\n"
     ("@relation r\n@data\n", "bad.arff:2", "before any @attribute"),
     ("% only a comment\n", "bad.arff", "no @relation"),
     (HEAD + "1,,a\n", "bad.arff:5", "empty value"),
-    (HEAD + "1,a,\n", "bad.arff:5", "ends with a comma"),
+    (HEAD + "1,\n2,a\n", "bad.arff:5", "ends with a comma"),
     (HEAD + "1,'a\n", "bad.arff:5", "unterminated"),
     (HEAD + "1,a,{x}\n", "bad.arff:5", "instance weight 'x' is not a number"),
     (HEAD + "1,a,{-1}\n", "bad.arff:5", "instance weight '-1' must be a finite number of at least 0"),

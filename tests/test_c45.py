@@ -654,8 +654,10 @@ def test_weights_whose_sum_overflows_give_j48s_tree_and_one_clear_line(weka, tmp
     assert ": a (9.223372036854776E16)" in ours
     result = semrob_cli("c45", "train", str(path))
     assert result.returncode == 0 and result.stderr == "", result.stderr
+    # Weka's Evaluation: every probability is NaN, so no row is classified (0 %).
     assert result.stdout.strip().splitlines()[-2:] == [
-        "(their weights sum to more than a float holds: there is no accuracy)", "accuracy=nan"]
+        "(the training weights sum to more than a float holds: the class probabilities are "
+        "NaN, and such rows are unclassified, as in Weka)", "accuracy=0.00"]
     cv = semrob_cli("c45", "cv", str(path), "--folds", "2")
     assert cv.returncode == 0 and cv.stderr == "" and "weight=inf" in cv.stdout, cv.stderr
 
@@ -689,3 +691,26 @@ def test_rows_of_weight_0_leave_no_accuracy_but_are_still_classified(tmp_path):
     assert lines[-4:] == [
         "predicted=p", "predicted=q",
         "(every test row with a class value has weight 0: there is no accuracy)", "accuracy=nan"]
+
+
+def test_a_hex_number_past_double_max_reads_as_infinity_as_in_java(weka, tmp_path):
+    path = tmp_path / "hex.arff"
+    path.write_text(_arff(["a numeric"], ["0x1p1024,c0", "-0x1.fffffffffffff8p1023,c1", "1,c1"],
+                          "c0,c1"))
+    data = ca.table(read_arff(path))
+    assert list(data.X[:, 0]) == [np.inf, -np.inf, 1.0]
+    assert ca.fit(data).to_text(data.values).strip() == _weka_tree(weka("-t", str(path), "-no-cv"))
+
+
+def test_rows_whose_probabilities_are_nan_are_unclassified_as_in_weka(weka, tmp_path):
+    # Two weights of 1e308 sum to infinity: every leaf probability is NaN. Weka's Evaluation
+    # takes a class only for a probability above 0, so each row counts wrong; semrob took
+    # the first class and scored 60%.
+    train, test = tmp_path / "train.arff", tmp_path / "test.arff"
+    train.write_text(_arff(["a numeric"], ["1,c0,{1e308}", "2,c0,{1e308}", "3,c1", "4,c1",
+                                           "5,c1", "6,c1"], "c0,c1"))
+    test.write_text(_arff(["a numeric"], ["1,c0", "2,c1", "3,c0", "4,c1", "5,c0"], "c0,c1"))
+    theirs = _weka_test_percent(weka("-t", str(train), "-T", str(test)))
+    result = semrob_cli("c45", "train", str(train), "--test", str(test))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().splitlines()[-1] == f"accuracy={theirs:.2f}" == "accuracy=0.00"

@@ -64,7 +64,10 @@ def java_double(text: str) -> float | None:
     if _JAVA_DECIMAL.fullmatch(text):
         return float(text.rstrip("fFdD").replace("Infinity", "inf"))
     if _JAVA_HEX.fullmatch(text):
-        return float.fromhex(text.rstrip("fFdD") if text[-1] in "fFdD" else text)
+        try:
+            return float.fromhex(text.rstrip("fFdD") if text[-1] in "fFdD" else text)
+        except OverflowError:  # Java rounds past Double.MAX_VALUE to Infinity, as for 1e309
+            return -math.inf if text.startswith("-") else math.inf
     return None
 # Java's StreamTokenizer, which Weka reads quoted text with: these letters, octal escapes
 # (\101 is A), and any other character standing for itself.
@@ -379,7 +382,9 @@ def _parse_row(tokens: list[_Token], attributes: list[Attribute], name: str,
         else:
             cells.append(token)
             expect_value = False
-    if expect_value:
+    # A comma after the last value shifts nothing (Weka's reader skips it, as it skips any
+    # comma); after fewer values Weka would read on into the next line, so it is refused.
+    if expect_value and len(cells) != len(attributes):
         raise DatasetError("the row ends with a comma", where=where)
     if len(cells) != len(attributes):
         raise DatasetError(f"{len(cells)} values, but the header declares {len(attributes)} "

@@ -93,8 +93,11 @@ def evaluated(proba: np.ndarray) -> np.ndarray:
     """The class Weka's Evaluation scores per row: the first strictly largest probability,
     -1 (unclassified, counted wrong) when none is above 0. It can differ from
     :func:`classify` on ties within EPS, as Weka's own accuracy and ``-p`` output do."""
-    best = np.argmax(proba, axis=1)
-    best[proba.max(axis=1) <= 0] = -1
+    # Weka keeps a running best from 0 that only a strictly larger probability replaces, so
+    # a NaN (weights that summed to infinity) is never taken: such a row is unclassified.
+    known = np.where(np.isnan(proba), -np.inf, proba)
+    best = np.argmax(known, axis=1)
+    best[~(known.max(axis=1) > 0)] = -1
     return best
 
 

@@ -32,3 +32,18 @@ def test_compact_round_trips():
     for local in ["Bread", "Box-Container", "a_b"]:
         assert vocab.expand(vocab.compact(vocab.KNOWROB + local)) == vocab.KNOWROB + local
     assert vocab.compact("http://nowhere.example/x") == "http://nowhere.example/x"
+
+
+@pytest.mark.parametrize("name", ["[y]", "a]b", "%zz", "50%", "what?", "a\ue000", "b\ufffe"])
+def test_a_graph_name_is_refused_unless_it_makes_an_iri_the_store_takes(name):
+    # `semrob task start '[y]'` reached pyoxigraph and ended in a traceback.
+    with pytest.raises(InvalidNameError, match="cannot name a graph"):
+        vocab.task_graph(name)
+    with pytest.raises(InvalidNameError, match="cannot name a graph"):
+        vocab.model_graph(name)
+
+
+def test_graph_names_the_store_takes_are_kept():
+    import pyoxigraph as ox
+    for name in ("Pick_Fruit", "Käse-Brot", "a%20b", "x.y~z", "O'Brien", "日本"):
+        ox.NamedNode(vocab.task_graph(name))

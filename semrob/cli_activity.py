@@ -81,21 +81,16 @@ def _rules_module(kb, rules: Path | None, module: str | None) -> str:
     """The module name --rules writes: --module's, else the existing file's, else the default.
     A name SWI-Prolog has already (a library, semrob's own module) is refused: swipl could not
     load the rules beside it."""
-    import re
-    from semrob.export.prolog_rules import MODULE
-    from semrob.prolog import terms
+    from semrob.export.prolog_rules import MODULE, module_of
     if module is None:
-        old = rules.read_text(encoding="utf-8", errors="replace")[:4096] if (
-            rules is not None and rules.is_file()) else ""
-        found = re.search(r"^:- module\('?([a-z][A-Za-z0-9_]*)'?,", old, re.M)
-        return found.group(1) if found else MODULE
+        old = (rules.read_text(encoding="utf-8", errors="replace")
+               if rules is not None and rules.is_file() else "")
+        return module_of(old) or MODULE
     if rules is not None and module != MODULE:
-        taken = kb.prolog.ask(f"M = {terms.atom(module)}, ( current_module(M) -> true ; "
-                              "absolute_file_name(library(M), _, [file_type(prolog), "
-                              "access(read), file_errors(fail)]) )", limit=1)
-        if taken:
-            raise ValidationError(f"module {module} is taken (a library of SWI-Prolog, or "
-                                  "semrob's own): choose another name", where="--module")
+        problem = kb.prolog.module_name_problem(module, rules)
+        if problem:
+            raise ValidationError(f"module {module} is taken ({problem}): choose another name",
+                                  where="--module")
     return module
 
 
@@ -178,10 +173,8 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         check_figure(figure)
     model = ActivityRecogniser.load(model_path) if model_path is not None else None
     with _knowledge(ctx) as kb:
-        if model is not None:
-            wa.check_model(kb, model, where=str(model_path))
         result = wa.recognise(kb, model, demo, perceived=not truth, online=online,
-                              rules=rules_path)
+                              rules=rules_path, model_file=str(model_path))
         why = wa.explain_recognition(kb, model, result) if explain else []
     table = dependency_table(result.segments)
     if figure is not None:
@@ -199,15 +192,16 @@ def recognise(ctx, demo, model_path, rules_path, online, truth, figure, dependen
         for line in table.lines():
             click.echo(line)
     from semrob.datasets.demonstration import has_truth, read_demonstration
+    annotated = has_truth(demo)
     for hand in read_demonstration(demo).hands:
         if hand not in result.segments:
             click.echo(f"note: every state of {hand} is unknown (untracked): nothing of it is "
                        "recognised", err=True)
-        elif hand not in result.accuracy and has_truth(demo):
+        elif hand not in result.accuracy and annotated:
             click.echo(f"note: the annotations name nothing {hand} did, so it is not scored",
                        err=True)
     if not result.accuracy:
-        if not has_truth(demo):
+        if not annotated:
             click.echo(f"note: {demo} has no annotations (truth/), so nothing is scored",
                        err=True)
         return
@@ -274,10 +268,9 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
     before = ActivityRecogniser.load(model_path)
     with _knowledge(ctx) as kb:
         _check_store(kb, store_name)
-        wa.check_model(kb, before, where=str(model_path))
         module = _rules_module(kb, rules, module)
         model = wa.label(kb, before, demo, hand=hand, start=start, end=end, activity=name,
-                         perceived=not truth)
+                         perceived=not truth, model_file=str(model_path))
         concluded = wa.activity_name(kb, name)
         _save_model(kb, model, model_path, rules, store_name, module)
     if (model.labels_, model.training_, model.rules_) == (before.labels_, before.training_,

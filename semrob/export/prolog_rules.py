@@ -12,6 +12,7 @@ a header says where the model came from. All Prolog text is built by
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from datetime import datetime, timezone
 
@@ -42,6 +43,15 @@ def _clause(head: str, index: int, rule: Rule, variables: dict[str, str]) -> str
     args = ", ".join([str(index)] + [variables[a] for a in variables] + [terms.atom(rule.activity)])
     body = ",\n    ".join(tests) if tests else "true"
     return f"{head}({args}) :-\n    {body}."
+
+
+def module_of(text: str) -> str | None:
+    """The module name a rules file :func:`to_prolog` wrote declares, or None."""
+    found = _MODULE_LINE.search(text[:4096])
+    return found.group(1) if found else None
+
+
+_MODULE_LINE = re.compile(r"^:- module\('?([a-z][A-Za-z0-9_]*)'?,", re.M)
 
 
 def to_prolog(model: ActivityRecogniser, *, module: str = MODULE) -> str:

@@ -385,6 +385,15 @@ class PrologEngine:
                   for d in raw["warnings"]))
         return report
 
+    def module_name_problem(self, name: str, path: Path | str) -> str | None:
+        """Why a module file ``path`` declaring module ``name`` could not load here (another
+        file's module has the name, or a library does), or None; the test the sandboxed load
+        applies (:meth:`load_untrusted`)."""
+        goal = "semrob_engine:" + terms.goal("module_name_problem", name,
+                                             str(Path(path).resolve()), terms.Var("Problem"))
+        answers = self.ask(goal, limit=1)
+        return str(answers.solutions[0]["Problem"]) if answers else None
+
     def load_untrusted(self, path: Path | str, entry: str, *, what: str = "file",
                        hint: str = "") -> str:
         """Load a module file from elsewhere behind SWI-Prolog's sandbox; its module's name.

@@ -183,8 +183,8 @@ def _taxonomy_functions(kb: KnowledgeBase, level: str):
 
 
 def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, hand: str,
-          start: float, end: float, activity: str, perceived: bool = True
-          ) -> ActivityRecogniser:
+          start: float, end: float, activity: str, perceived: bool = True,
+          model_file: str = "model") -> ActivityRecogniser:
     """Active learning: the states of ``hand`` in [start, end) are ``activity``; the tree of
     its step learns it (:meth:`ActivityRecogniser.add_activity`).
 
@@ -193,10 +193,10 @@ def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, h
     reaching and taking around it stay what the basic rules say. Frames labelled again lose
     what earlier labels said of them (:meth:`ActivityRecogniser.forget`). The relearned
     model must call most of the labelled states ``activity``, or ValidationError says what it
-    calls them; ``model`` itself is never changed.
+    calls them; ``model`` itself is never changed. ``model_file`` names the model in errors.
     """
+    check_model(kb, model, where=model_file)
     name = activity_name(kb, activity)
-    check_model(kb, model)
     if not start < end:
         raise ValidationError(f"the segment must end after it starts ({start:g} to {end:g} s)",
                               where="label")
@@ -352,11 +352,13 @@ def load_rules(kb: KnowledgeBase, path: Path | str) -> str:
 
 def recognise(kb: KnowledgeBase, model: ActivityRecogniser | None, folder: Path | str, *,
               perceived: bool = True, online: bool = False, annotator: str = "annotator1",
-              min_duration: float = 0.1, rules: Path | str | None = None) -> Recognition:
+              min_duration: float = 0.1, rules: Path | str | None = None,
+              model_file: str = "model") -> Recognition:
     """Recognise a demonstration (perceived states by default) and score it against labels.
 
     With ``rules`` (an exported Prolog module) the states go through the Prolog path instead
-    of the model's compiled arrays; ``online`` needs the model.
+    of the model's compiled arrays; ``online`` needs the model. ``model_file`` names the
+    model in errors.
     """
     if (model is None) == (rules is None):
         raise ValidationError("recognise with a model or with a rules file, not both or neither",
@@ -365,7 +367,7 @@ def recognise(kb: KnowledgeBase, model: ActivityRecogniser | None, folder: Path 
         raise ValidationError("online recognition needs the model, not a rules file",
                               where="recognise")
     if model is not None:
-        check_model(kb, model)
+        check_model(kb, model, where=model_file)
     data = labelled_states(kb, [folder], perceived=perceived, annotator=annotator,
                            require_labels=False)
     module = load_rules(kb, rules) if rules is not None else None

@@ -342,3 +342,34 @@ def test_file_round_trip_with_awkward_names(tmp_path):
     back = read_arff(path)
     assert back == data
     assert math.copysign(1.0, back.rows[0][0]) == -1.0
+
+
+# A row of plain values is read without the tokeniser; a comment after it sends the same row
+# through the tokeniser, so the two readings can be compared on any line.
+_HEADER = "@relation r\n@attribute n numeric\n@attribute c {a,b,'c d'}\n@attribute s string\n@data\n"
+_PLAIN_LINES = ["1,a,x", " 1 ,\tb , x ", "?,?,?", "1d,a,1d", "0x1p3,b,Infinity", "NaN,a,-",
+                "-Infinity,b,\\q", "1e309,a,é", "1,a", "1,a,x,", "1,a,x,y", "1 2,a,x", ",1,a,x",
+                "1,,a", "x,a,x", "1,z,x", "1_0,a,x", "inf,a,x", "\x0b1,a,x\x1f", "1,a,x\x00"]
+
+
+def _read_both(line: str):
+    def read(text):
+        try:
+            return parse_arff(text).rows
+        except DatasetError as e:
+            return str(e)
+    return read(_HEADER + line + "\n"), read(_HEADER + line + " %\n")
+
+
+@pytest.mark.parametrize("line", _PLAIN_LINES)
+def test_a_plain_row_reads_as_the_tokeniser_reads_it(line):
+    plain, tokenised = _read_both(line)
+    assert plain == tokenised
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(st.sampled_from(["1", "-2.5e3", "?", "a", "b", "x", ",", " ", "\t", "\x01", "d",
+                                 "0x1p3", "NaN", "Infinity", "\\", "é"]), max_size=12))
+def test_property_any_line_without_quotes_or_braces_reads_as_the_tokeniser_reads_it(parts):
+    plain, tokenised = _read_both("".join(parts))
+    assert plain == tokenised

@@ -229,6 +229,12 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
     in_data = False
     # split("\n"), not splitlines(): a quoted value may hold \x0b, \x1c or \u2028.
     for lineno, line in enumerate(text.replace("\r\n", "\n").split("\n"), 1):
+        if in_data and _PLAIN_ROW.fullmatch(line):
+            row = _plain_row(line, attributes, name, lineno)
+            if row is not None:
+                rows.append(row)
+                weights.append(1.0)
+                continue
         where = f"{name}:{lineno}"
         tokens = _tokenise(line, where)
         if not tokens:
@@ -276,6 +282,24 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
         raise DatasetError("missing @data section", where=name)
     return ArffData(relation=relation, attributes=attributes, rows=rows,
                     weights=weights if weighted else None)
+
+
+# A row as most files write it: values that need no quotes, comma separated, no comment, no
+# braces. Such a row's words are exactly what the tokeniser would give, so it is read without
+# it (five times faster); any other line, and any row with the wrong number of values, goes
+# through the tokeniser, which says what is wrong.
+_PLAIN_ROW = re.compile(r"[\x00-\x20]*[^\x00-\x20,'\"%{}]+"
+                        r"(?:[\x00-\x20]*,[\x00-\x20]*[^\x00-\x20,'\"%{}]+)*[\x00-\x20]*")
+_PLAIN_WORD = re.compile(r"[^\x00-\x20,]+")
+
+
+def _plain_row(line: str, attributes: list[Attribute], name: str, lineno: int) -> list | None:
+    """The values of a row that ``_PLAIN_ROW`` matches, or None when its count is wrong."""
+    words = _PLAIN_WORD.findall(line)
+    if len(words) != len(attributes):
+        return None
+    return [_cell(word, False, attribute, i, name, lineno)
+            for i, (word, attribute) in enumerate(zip(words, attributes))]
 
 
 def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | None]:
@@ -445,26 +469,35 @@ def _parse_sparse_row(tokens: list[_Token], attributes: list[Attribute], name: s
 
 
 def _value(token: _Token, attribute: Attribute, index: int, name: str, lineno: int):
-    if token.text == "?" and not token.quoted:
+    return _cell(token.text, token.quoted, attribute, index, name, lineno)
+
+
+def _cell(text: str, quoted: bool, attribute: Attribute, index: int, name: str, lineno: int):
+    """The value a cell's text gives in the column of ``attribute`` (its ``index``)."""
+    if text == "?" and not quoted:
         return None
-    where = f"{name}:{lineno}:{attribute.name}"
-    column = f"column {index + 1}, attribute {attribute.name!r}"
     if attribute.kind == "numeric":
-        number = java_double(token.text)
+        number = java_double(text)
         if number is None:
-            raise DatasetError(f"{token.text!r} is not a number ({column})", where=where)
+            raise _cell_error(f"{text!r} is not a number", attribute, index, name, lineno)
         return None if math.isnan(number) else number  # Weka's missing value is NaN
     if attribute.kind == "date":
         try:
-            return float(parse_date(token.text, attribute.date_format))
+            return float(parse_date(text, attribute.date_format))
         except DateValueError as e:
-            raise DatasetError(f"{token.text!r} is not a date of the pattern "
-                               f"{_pattern_shown(attribute)} ({column}): {e}",
-                               where=where) from None
-    if attribute.kind == "nominal" and token.text not in attribute.values:
-        raise DatasetError(f"{token.text!r} is not one of the values "
-                           f"{{{', '.join(attribute.values)}}} ({column})", where=where)
-    return token.text
+            raise _cell_error(f"{text!r} is not a date of the pattern "
+                              f"{_pattern_shown(attribute)}", attribute, index, name, lineno,
+                              f": {e}") from None
+    if attribute.kind == "nominal" and text not in attribute.values:
+        raise _cell_error(f"{text!r} is not one of the values "
+                          f"{{{', '.join(attribute.values)}}}", attribute, index, name, lineno)
+    return text
+
+
+def _cell_error(what: str, attribute: Attribute, index: int, name: str, lineno: int,
+                why: str = "") -> DatasetError:
+    return DatasetError(f"{what} (column {index + 1}, attribute {attribute.name!r}){why}",
+                        where=f"{name}:{lineno}:{attribute.name}")
 
 
 def _pattern_shown(attribute: Attribute) -> str:

@@ -8,9 +8,11 @@
    (J48's own build time, and the whole process with JVM start beside it; semrob's fit in a
    fresh process, ARFF parsing excluded, loading numba's compiled loops included, compiling
    them not: that is done once beforehand, as on a user's first run); the trees must be
-   identical. Beside it, 20,000 rows of 10 numeric attributes
-   with 20% missing values: fractional weights, so semrob replays Weka's instance order (its
-   quicksort per numeric attribute) to sum them as J48 does (no target; measured to be known).
+   identical. Beside it, 20,000 and 100,000 rows of 10 numeric attributes with 20% missing
+   values: fractional weights, so semrob replays Weka's instance order (its quicksort per
+   numeric attribute) to sum them as J48 does (no target; measured to be known). For each file,
+   also the whole command a user runs, ``semrob c45 train FILE`` against J48's process (both
+   start, read the file, learn, print the tree and the accuracy on the training data).
 2. Recognition of ``--states`` random states with the rules learned from a stand-in sandwich:
    the compiled path (arrays, the taxonomy's closure) and the Prolog path (one batch call),
    against a KnowRob-style baseline measured in the same run: the same rules in SWI-Prolog with
@@ -122,9 +124,16 @@ def bench_c45(rows: int, work: Path, text: str | None = None) -> dict:
     text = out.stdout
     weka_tree = text[text.index("J48 "):text.index("Time taken")].strip()
     build = float(text.split("Time taken to build model:")[1].split("seconds")[0])
+    # The whole command as a user runs it (start, read, learn, print the tree and the accuracy
+    # on the training data), against J48's process above, which does the same.
+    t0 = time.perf_counter()
+    command = subprocess.run([sys.executable, "-m", "semrob", "c45", "train", str(path)],
+                             check=True, capture_output=True, text=True, timeout=3600).stdout
+    command_wall = time.perf_counter() - t0
     return {"rows": rows, "ours_cpu_s": ours_cpu, "ours_wall_s": ours_wall,
             "weka_build_s": build, "weka_process_wall_s": weka_wall,
-            "same_tree": ours == weka_tree}
+            "same_tree": ours == weka_tree, "command_wall_s": command_wall,
+            "command_same_tree": weka_tree in command}
 
 
 def _with_fallback(kb, work: Path, m, a, h, k: int) -> dict:
@@ -301,19 +310,42 @@ def main() -> None:
         print(json.dumps(c45), flush=True)
         c45_missing = bench_c45(0, work, missing_numeric())
         print(json.dumps(c45_missing), flush=True)
+        c45_missing_large = bench_c45(0, work, missing_numeric(n=100_000))
+        print(json.dumps(c45_missing_large), flush=True)
         rec = bench_recognition(args.states, work)
         print(json.dumps(rec), flush=True)
     result = {"when": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
               "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
                           "load_start": load, "load_end": os.getloadavg()[0]},
-              "c45": c45, "c45_missing": c45_missing, "recognition": rec}
+              "c45": c45, "c45_missing": c45_missing, "c45_missing_large": c45_missing_large,
+              "recognition": rec}
     args.out.parent.mkdir(exist_ok=True)
     args.out.write_text(json.dumps(result, indent=1) + "\n")
     write_section(result)
 
 
+def _missing_row(cm: dict) -> str:
+    return (f"| C4.5 training on {cm['rows']:,} rows of 10 numeric attributes, 20% missing "
+            f"(fractional weights: Weka's instance order replayed) vs J48 (process "
+            f"{cm['weka_process_wall_s']:.1f} s) | {cm['ours_cpu_s']:.2f} s | "
+            f"{cm['weka_build_s']:.2f} s | {cm['weka_build_s'] / cm['ours_cpu_s']:.2f}× | "
+            f"none (same tree: {'same' if cm['same_tree'] else '**different**'}) | — |")
+
+
+def _command_row(c: dict, what: str) -> str:
+    return (f"| the whole command `semrob c45 train` on the {c['rows']:,} {what} (wall s: "
+            f"start, read, learn, print) vs `java ... J48 -t FILE -no-cv` | "
+            f"{c['command_wall_s']:.1f} s | {c['weka_process_wall_s']:.1f} s | "
+            f"{c['weka_process_wall_s'] / c['command_wall_s']:.2f}× | none (same tree: "
+            f"{'same' if c['command_same_tree'] else '**different**'}) | — |")
+
+
 def write_section(r: dict) -> None:
     c, cm, rec = r["c45"], r["c45_missing"], r["recognition"]
+    missing_rows = [_missing_row(cm), _missing_row(r["c45_missing_large"])]
+    commands = [_command_row(c, "robot-like states"),
+                *(_command_row(m, "numeric rows, 20% missing")
+                  for m in (cm, r["c45_missing_large"]))]
     base = rec["baseline"]["states_per_s"]
     lines = [
         "## Activity semantics (`benchmarks/bench_activity.py`)", "",
@@ -327,11 +359,7 @@ def write_section(r: dict) -> None:
         f"{c['weka_build_s'] / c['ours_cpu_s']:.2f}× | ≤ J48's time, same tree "
         f"({'same' if c['same_tree'] else '**different**'}) | "
         f"{'yes' if c['same_tree'] and c['ours_cpu_s'] <= c['weka_build_s'] else '**no**'} |",
-        f"| C4.5 training on {cm['rows']:,} rows of 10 numeric attributes, 20% missing "
-        f"(fractional weights: Weka's instance order replayed) vs J48 (process "
-        f"{cm['weka_process_wall_s']:.1f} s) | {cm['ours_cpu_s']:.2f} s | "
-        f"{cm['weka_build_s']:.2f} s | {cm['weka_build_s'] / cm['ours_cpu_s']:.2f}× | "
-        f"none (same tree: {'same' if cm['same_tree'] else '**different**'}) | — |",
+        *missing_rows, *commands,
         f"| batch recognition, compiled path, {rec['states']:,} random states vs KnowRob-style "
         f"baseline (semweb rdfs_subclass_of, one pyswip call per state) | "
         f"{rec['compiled_states_per_s'] / 1e6:.2f} M states/s | {base / 1e3:.1f} k states/s | "

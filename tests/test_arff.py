@@ -373,3 +373,22 @@ def test_a_plain_row_reads_as_the_tokeniser_reads_it(line):
 def test_property_any_line_without_quotes_or_braces_reads_as_the_tokeniser_reads_it(parts):
     plain, tokenised = _read_both("".join(parts))
     assert plain == tokenised
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.lists(st.sampled_from(["1", "2.5", "?", "a", "b", "x", "", "1d", "inf",
+                                          "Infinity", "1_0", "é", " ", "0x1p3"]),
+                         min_size=1, max_size=4), max_size=8))
+def test_property_a_data_section_reads_alike_at_once_line_by_line_and_tokenised(rows):
+    # Read at once (only commas and line ends), then with a comment line that makes it read
+    # line by line, then every line through the tokeniser: the same rows, or the same error.
+    lines = [",".join(row) for row in rows]
+
+    def read(text):
+        try:
+            return parse_arff(_HEADER + text).rows
+        except DatasetError as e:
+            return str(e)
+    at_once = read("".join(line + "\n" for line in lines))
+    assert at_once == read("".join(line + "\n" for line in lines) + "% end\n")
+    assert at_once == read("".join(line + " %\n" for line in lines))

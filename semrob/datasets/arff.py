@@ -32,6 +32,9 @@ hold exactly, so ``parse_arff(format_arff(d)) == d`` for every valid ``d``.
 
 from __future__ import annotations
 
+import contextlib
+import gc
+import itertools
 import math
 import re
 from collections.abc import Sequence
@@ -223,27 +226,13 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
     relation: str | None = None
     attributes: list[Attribute] = []
     declared_at: dict[str, int] = {}
-    rows: list[list] = []
-    weights: list[float] = []
-    weighted = False
     in_data = False
     # split("\n"), not splitlines(): a quoted value may hold \x0b, \x1c or \u2028.
-    for lineno, line in enumerate(text.replace("\r\n", "\n").split("\n"), 1):
-        if in_data and _PLAIN_ROW.fullmatch(line):
-            row = _plain_row(line, attributes, name, lineno)
-            if row is not None:
-                rows.append(row)
-                weights.append(1.0)
-                continue
+    lines = text.replace("\r\n", "\n").split("\n")
+    for lineno, line in enumerate(lines, 1):
         where = f"{name}:{lineno}"
         tokens = _tokenise(line, where)
         if not tokens:
-            continue
-        if in_data:
-            tokens, weight = _weight(tokens, where)
-            rows.append(_parse_row(tokens, attributes, name, lineno))
-            weights.append(1.0 if weight is None else weight)
-            weighted = weighted or weight is not None
             continue
         keyword = tokens[0].text.lower() if not tokens[0].quoted else ""
         if keyword == "@relation":
@@ -270,6 +259,7 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
             if len(tokens) > 1:
                 raise DatasetError("@data must stand on its own line", where=where)
             in_data = True
+            break
         elif attributes and not tokens[0].text.startswith("@"):
             raise DatasetError(f"missing @data before the first row (found {tokens[0].text!r} "
                                "where @attribute or @data was expected)", where=where)
@@ -280,8 +270,125 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
         raise DatasetError("no @relation: not an ARFF file", where=name)
     if not in_data:
         raise DatasetError("missing @data section", where=name)
-    return ArffData(relation=relation, attributes=attributes, rows=rows,
-                    weights=weights if weighted else None)
+    with _no_cycle_collection():
+        try:
+            rows, weights = _read_data(lines, lineno, attributes, name, by_column=True)
+        except DatasetError:  # the first error in the file is the line-by-line reading's to say
+            rows, weights = _read_data(lines, lineno, attributes, name, by_column=False)
+    return ArffData(relation=relation, attributes=attributes, rows=rows, weights=weights)
+
+
+@contextlib.contextmanager
+def _no_cycle_collection():
+    """Python's cycle collector paused: rows are lists of numbers and strings, which make no
+    cycles, and a million of them set it off so often that it took half the reading time."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def _read_data(lines: list[str], data_at: int, attributes: list[Attribute], name: str, *,
+               by_column: bool) -> tuple[list[list], list[float] | None]:
+    """The rows after the ``@data`` line (line ``data_at``), and their weights, or None when no
+    row gives one.
+
+    ``by_column`` reads a plain row's values (``_PLAIN_ROW``) a column at a time, after every
+    line is read: fastest, but an error in it may not be the file's first, so a caller that
+    meets one reads again line by line, which stops at the first."""
+    if by_column:
+        rows = _bare_rows(lines[data_at:], data_at, attributes, name)
+        if rows is not None:
+            return rows, None
+    rows: list[list | None] = []
+    weights: list[float] = []
+    weighted = False
+    plain: list[list[str]] = []  # by column: the words of each plain row, whose place ...
+    plain_at: list[int] = []  # ... in ``rows`` is kept for its values
+    plain_lineno: list[int] = []
+    for lineno in range(data_at + 1, len(lines) + 1):
+        line = lines[lineno - 1]
+        if _PLAIN_ROW.fullmatch(line):
+            words = _PLAIN_WORD.findall(line)
+            if len(words) == len(attributes):
+                if by_column:
+                    plain.append(words)
+                    plain_at.append(len(rows))
+                    plain_lineno.append(lineno)
+                    rows.append(None)
+                else:
+                    rows.append([_cell(word, False, attribute, i, name, lineno)
+                                 for i, (word, attribute) in enumerate(zip(words, attributes))])
+                weights.append(1.0)
+                continue
+        where = f"{name}:{lineno}"
+        tokens = _tokenise(line, where)
+        if not tokens:
+            continue
+        tokens, weight = _weight(tokens, where)
+        rows.append(_parse_row(tokens, attributes, name, lineno))
+        weights.append(1.0 if weight is None else weight)
+        weighted = weighted or weight is not None
+    if plain:
+        columns = [_column([words[i] for words in plain], attribute, i, name, plain_lineno)
+                   for i, attribute in enumerate(attributes)]
+        for at, values in zip(plain_at, zip(*columns)):
+            rows[at] = list(values)
+    return rows, weights if weighted else None
+
+
+# A data section that only commas and line ends separate, with no quotes, comments, braces or
+# empty values: split at once, each line's words are what the tokeniser would give.
+_NOT_BARE = re.compile(r"[\x00-\x09\x0b-\x20'\"%{}]")
+
+
+def _bare_rows(lines: list[str], data_at: int, attributes: list[Attribute],
+               name: str) -> list[list] | None:
+    """The rows of a data section in which ``_NOT_BARE`` finds nothing, no value is empty and
+    every line holds one value per attribute, read a column at a time; else None."""
+    while lines and not lines[-1]:  # the file's last line end, and blank lines after it
+        lines = lines[:-1]
+    block = "\n".join(lines)
+    if (_NOT_BARE.search(block) or ",," in block or ",\n" in block or "\n," in block
+            or block.startswith(",") or block.endswith(",")):
+        return None
+    filled = list(filter(None, lines))
+    if not filled:
+        return []
+    if set(map(str.count, filled, itertools.repeat(","))) - {len(attributes) - 1}:
+        return None
+    linenos: Sequence[int] = (range(data_at + 1, data_at + 1 + len(lines)) if len(filled) ==
+                              len(lines) else [data_at + 1 + i for i, l in enumerate(lines) if l])
+    words = ",".join(filled).split(",")
+    n = len(attributes)
+    columns = [_column(words[i::n], attribute, i, name, linenos)
+               for i, attribute in enumerate(attributes)]
+    return list(map(list, zip(*columns)))
+
+
+# What a plain number is written with: Python's float() then reads exactly what Java's
+# Double.valueOf reads, to the same double (no "_", "inf", "nan", other scripts' digits or
+# spaces, which float() alone would take).
+_NOT_PLAIN_NUMBER = re.compile(r"[^0-9+\-.eE?\n]")
+
+
+def _column(texts: list[str], attribute: Attribute, index: int, name: str,
+            linenos: Sequence[int]) -> list:
+    """The values of one column's unquoted words, read at once where they are all plain."""
+    if attribute.kind == "numeric" and not _NOT_PLAIN_NUMBER.search("\n".join(texts)):
+        try:
+            return [None if text == "?" else float(text) for text in texts]
+        except ValueError:
+            pass  # read one by one below, to name the word that is not a number
+    elif attribute.kind in ("nominal", "string"):
+        found = set(texts)
+        if attribute.kind == "string" or found <= {*attribute.values, "?"}:
+            return [None if text == "?" else text for text in texts] if "?" in found else texts
+    return [_cell(text, False, attribute, index, name, lineno)
+            for text, lineno in zip(texts, linenos)]
 
 
 # A row as most files write it: values that need no quotes, comma separated, no comment, no
@@ -291,15 +398,6 @@ def parse_arff(text: str, name: str = "<string>") -> ArffData:
 _PLAIN_ROW = re.compile(r"[\x00-\x20]*[^\x00-\x20,'\"%{}]+"
                         r"(?:[\x00-\x20]*,[\x00-\x20]*[^\x00-\x20,'\"%{}]+)*[\x00-\x20]*")
 _PLAIN_WORD = re.compile(r"[^\x00-\x20,]+")
-
-
-def _plain_row(line: str, attributes: list[Attribute], name: str, lineno: int) -> list | None:
-    """The values of a row that ``_PLAIN_ROW`` matches, or None when its count is wrong."""
-    words = _PLAIN_WORD.findall(line)
-    if len(words) != len(attributes):
-        return None
-    return [_cell(word, False, attribute, i, name, lineno)
-            for i, (word, attribute) in enumerate(zip(words, attributes))]
 
 
 def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | None]:

@@ -57,16 +57,10 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     declared = [a.kind for a in features]
     # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
     features = [Attribute(a.name, "numeric") if a.kind == "date" else a for a in features]
-    X = np.full((len(data.rows), len(features)), np.nan)
+    X = np.empty((len(data.rows), len(features)))
     for j, (a, i) in enumerate(zip(features, index)):
-        lookup = {v: k for k, v in enumerate(a.values)}
-        for r, row in enumerate(data.rows):
-            value = row[i]
-            if value is not None:
-                X[r, j] = lookup[value] if a.kind == "nominal" else float(value)
-    classes = {v: k for k, v in enumerate(target.values)}
-    y = np.array([np.nan if row[t_index] is None else classes[row[t_index]]
-                  for row in data.rows], dtype=np.float64)
+        X[:, j] = _codes(data.rows, i, a)
+    y = _codes(data.rows, t_index, target)
     if labelled and np.isnan(y).all():
         raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
                            where=where)
@@ -74,6 +68,16 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
                  target.name, weights, declared)
+
+
+def _codes(rows: list[list], i: int, attribute: Attribute) -> np.ndarray:
+    """Column ``i`` as floats: a nominal value as its index, NaN where missing."""
+    nan = math.nan
+    if attribute.kind == "nominal":
+        lookup = {v: float(k) for k, v in enumerate(attribute.values)}
+        lookup[None] = nan
+        return np.array([lookup[row[i]] for row in rows], dtype=np.float64)
+    return np.array([nan if row[i] is None else row[i] for row in rows], dtype=np.float64)
 
 
 def aligned(train: Table, test: Table) -> Table:

@@ -204,29 +204,59 @@ def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> 
     if pairs is None:
         if len(names) != 2:
             raise ValidationError("give SUB and SUPER, or --pairs FILE", where="subsumes")
+        sub, sup = check_name(names[0], "SUB"), check_name(names[1], "SUPER")
         with _open(ctx) as kb:
-            for name in names:
-                if vocab.expand(name) not in kb.taxonomy:
+            for name, iri in zip(names, (sub, sup)):
+                if iri not in kb.taxonomy:
                     click.echo(f"semrob: note: {name} is not a class in the knowledge base",
                                err=True)
-            click.echo("true" if kb.subsumes(names[0], names[1]) else "false")
+            click.echo("true" if kb.subsumes(sub, sup) else "false")
         return
     if names:
         raise ValidationError("give either SUB SUPER or --pairs, not both", where="subsumes")
-    rows = _read_pairs(pairs)
+    rows, numbers = _read_pairs(pairs)
     with _open(ctx) as kb:
         answers = kb.subsumes_pairs(rows)
+        _note_unknown_classes(kb, rows, numbers, pairs)
     out = sys.stdout
     out.write("".join("true\n" if a else "false\n" for a in answers))
     out.flush()
 
 
-def _read_pairs(path: Path) -> list[tuple[str, str]]:
+# Beyond this many, the names the knowledge base does not know are counted, not listed.
+_NOTES_LISTED = 10
+
+
+def _note_unknown_classes(kb, rows: list[tuple[str, str]], numbers: list[int],
+                          path: Path) -> None:
+    """A note on stderr for each name of the pairs that is no class (answered false), at the
+    first line giving it."""
+    names = {name for pair in rows for name in pair}
+    unknown = {name for name in names if name not in kb.taxonomy}
+    if not unknown:
+        return
+    first: dict[str, int] = {}
+    for pair, number in zip(rows, numbers):
+        for name in pair:
+            if name in unknown:
+                first.setdefault(name, number)
+    ordered = sorted(first, key=first.get)
+    for name in ordered[:_NOTES_LISTED]:
+        click.echo(f"semrob: note: {path}:{first[name]}: {vocab.compact(name)} is not a class "
+                   "in the knowledge base", err=True)
+    if len(ordered) > _NOTES_LISTED:
+        click.echo(f"semrob: note: {path}: {len(ordered) - _NOTES_LISTED} more names are not "
+                   "classes in the knowledge base", err=True)
+
+
+def _read_pairs(path: Path) -> tuple[list[tuple[str, str]], list[int]]:
+    """The (sub, super) IRIs of a pairs file, and the line of each."""
     try:
         text = sys.stdin.read() if str(path) == "-" else path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ValidationError(f"cannot read pairs: {exc.strerror}", where=str(path)) from exc
     rows: list[tuple[str, str]] = []
+    numbers: list[int] = []
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip() or line.startswith("#"):
             continue
@@ -239,7 +269,8 @@ def _read_pairs(path: Path) -> list[tuple[str, str]]:
             rows.append((vocab.expand(fields[0]), vocab.expand(fields[1])))
         except ValidationError as exc:
             raise ValidationError(exc.message, where=f"{path}:{number}") from exc
-    return rows
+        numbers.append(number)
+    return rows, numbers
 
 
 @cli.command()

@@ -134,12 +134,13 @@ def expand(name: str, prefixes: dict[str, str] | None = None) -> str:
             prefix = m.group(1) or ""
             if prefix not in table:
                 raise UnknownPrefixError(
-                    f"unknown prefix {prefix!r} in {name!r}; known: {', '.join(sorted(table))}")
+                    f"unknown prefix {prefix!r} in {name!r}; known: {', '.join(sorted(table))}",
+                    where=name)
             iri = table[prefix] + m.group(2)
         else:
             iri = SEMROB + text
     if not text or _FORBIDDEN.search(iri):
-        raise InvalidNameError(f"{name!r} is not a valid IRI or name")
+        raise InvalidNameError(f"{name!r} is not a valid IRI or name", where=name or "''")
     return iri
 
 

@@ -382,7 +382,7 @@ def test_labelling_a_model_without_training_rows_is_refused(learned, tmp_path, w
                       kb=learned["kb"]).returncode == 0
     one_error_line(semrob_cli("label", str(learned["pancake"]), "--model", str(model),
                               *_pour(learned), kb=learned["kb"]),
-                   "the model has rules but no training rows")
+                   f"error: {model}: the model has rules but no training rows")
     assert fingerprint(model) == before
 
 

@@ -54,7 +54,23 @@ def test_update_then_query(kb_dir):
 def test_pairs_from_stdin_with_header(kb_dir):
     pairs = "sub\tsuper\nsemrob:Bread\tsemrob:Food\nsemrob:Knife\tsemrob:Food\n"
     result = semrob_cli("subsumes", "--pairs", "-", kb=kb_dir, input=pairs)
-    assert result.stdout == "true\nfalse\n"
+    assert result.stdout == "true\nfalse\n" and result.stderr == ""
+
+
+def test_pairs_with_names_that_are_no_class_answer_false_with_a_note_each(kb_dir, tmp_path):
+    pairs = tmp_path / "pairs.tsv"
+    unknown = [f"semrob:NoSuch{i}" for i in range(12)]
+    pairs.write_text("semrob:Bread\tsemrob:Food\n" + "".join(
+        f"{name}\tsemrob:Food\nsemrob:Bread\t{name}\n" for name in unknown))
+    result = semrob_cli("subsumes", "--pairs", str(pairs), kb=kb_dir)
+    assert result.returncode == 0 and result.stdout == "true\n" + "false\n" * 24
+    notes = result.stderr.splitlines()
+    # Each name once, at its first line, ten of them, then how many more.
+    assert notes[:2] == [f"semrob: note: {pairs}:2: semrob:NoSuch0 is not a class in the "
+                         "knowledge base", f"semrob: note: {pairs}:4: semrob:NoSuch1 is not a "
+                         "class in the knowledge base"]
+    assert len(notes) == 11 and notes[-1] == (f"semrob: note: {pairs}: 2 more names are not "
+                                              "classes in the knowledge base")
 
 
 def test_export_round_trips_through_rdflib(kb_dir, tmp_path):
@@ -114,13 +130,15 @@ BAD_INPUTS = {
     "malformed rdfxml": (["load", "{bad_owl}"], "bad.owl"),
     "missing import": (["load", "{missing_import}"], "gone.ttl"),
     "import cycle": (["load", "{cycle}"], "import cycle"),
-    "unknown prefix": (["subsumes", "knowrb:Bread", "semrob:Food"], "unknown prefix 'knowrb'"),
+    "unknown prefix": (["subsumes", "knowrb:Bread", "semrob:Food"],
+                       "error: SUB: unknown prefix 'knowrb'"),
     "sparql syntax": (["query", "SELEKT ?x WHERE { ?x ?p ?o }"], "SPARQL syntax error"),
     "sparql update syntax": (["query", "INSERT DATA { semrob:a semrob:b }"], "SPARQL update"),
     "sparql unknown prefix": (["query", 'SELECT ?x WHERE { ?x rdfs:label "a:b" ; a foo:Bar }'],
                               "unknown prefix 'foo'"),
     "prolog syntax": (["ask", "subclass_of(X"], "syntax error"),
-    "hostile name": (["subsumes", "bread'), halt, ('x", "Something"], "not a valid IRI"),
+    "hostile name": (["subsumes", "Something", "bread'), halt, ('x"],
+                     "error: SUPER: \"bread'), halt, ('x\" is not a valid IRI"),
     "hostile class": (["classes", "--under", "x'),shell('touch /tmp/semrob-pwned'),('y"],
                       "not a valid IRI"),
     "hostile class no spaces": (["classes", "--under", "x'),shell(true),('y"], "no class"),

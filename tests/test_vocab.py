@@ -18,14 +18,16 @@ def test_expand(name, iri):
 
 
 def test_unknown_prefix_is_reported_with_the_known_ones():
-    with pytest.raises(UnknownPrefixError, match="unknown prefix 'knowrb'.*knowrob"):
+    with pytest.raises(UnknownPrefixError, match="unknown prefix 'knowrb'.*knowrob") as caught:
         vocab.expand("knowrb:Bread")
+    assert caught.value.where == "knowrb:Bread"  # the API's error says where, as the CLI's
 
 
 @pytest.mark.parametrize("bad", ["bread'), halt, ('x", "a b", "x<y", "", "semrob:a\"b"])
 def test_invalid_names(bad):
-    with pytest.raises(InvalidNameError):
+    with pytest.raises(InvalidNameError) as caught:
         vocab.expand(bad)
+    assert caught.value.where
 
 
 def test_compact_round_trips():

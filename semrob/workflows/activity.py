@@ -213,10 +213,15 @@ def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, h
     # Earlier labels of these frames are taken back first, so the basic rules that pick the
     # granular states below are those the earlier labels did not teach.
     working_model = copy.deepcopy(model)
+
+    def named(exc: ValidationError) -> ValidationError:
+        # What the model cannot do (where="model") is said of its file; the rest of the segment.
+        return type(exc)(exc.message, where=model_file if exc.where == "model" else where)
+
     try:
         working_model.forget(*segment, generalise=generalise, is_granular=is_granular)
     except ValidationError as exc:
-        raise ValidationError(exc.message, where=where) from None
+        raise named(exc) from None
     if is_granular(name):
         basic = CompiledRecogniser(working_model, kb.taxonomy).recognise(
             motion, acted, held).basic_rule
@@ -233,7 +238,7 @@ def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, h
             motion, acted, held, name, generalise=generalise, is_granular=is_granular,
             segment=segment, times=times)
     except ValidationError as exc:
-        raise ValidationError(exc.message, where=where) from None
+        raise named(exc) from None
     answers = CompiledRecogniser(relearned, kb.taxonomy).recognise(motion, acted, held).activity
     if np.mean(answers == name) <= 0.5:
         called, count = Counter(a for a in answers.tolist() if a != name).most_common(1)[0]

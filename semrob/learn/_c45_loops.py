@@ -93,6 +93,12 @@ def numeric_split_scan(values: np.ndarray, classes: np.ndarray, weights: np.ndar
     n_classes = len(per_class)
     left = np.zeros(n_classes)
     right = per_class.copy()
+    # Each class's entropy term, kept until an instance of the class moves: a term depends on
+    # its weight alone, so it is the same number as when computed anew (as Weka does at every
+    # split), and most splits move one instance, so one class, of several.
+    left_terms = np.zeros(n_classes)
+    right_terms = np.zeros(n_classes)
+    moved = np.ones(n_classes, dtype=np.bool_)
     left_total, right_total = 0.0, known_total
     unknown_rate = (total - known_total) / total
     best_gain, best_at, index = 0.0, -1, 0
@@ -106,18 +112,24 @@ def numeric_split_scan(values: np.ndarray, classes: np.ndarray, weights: np.ndar
             left[c] += w
             right_total -= w
             left_total += w
+            moved[c] = True
         # Utils.grOrEq on each side; EntropyBasedSplitCrit.logFunc written out in place (x <
         # 1e-6 counts 0), so that one source serves both the interpreter and numba.
         if ((min_split - left_total < EPS or left_total >= min_split)
                 and (min_split - right_total < EPS or right_total >= min_split)):
+            for c in range(n_classes):
+                if moved[c]:
+                    x = left[c]
+                    left_terms[c] = 0.0 if x < 1e-6 else x * math.log(x) / LOG2
+                    x = right[c]
+                    right_terms[c] = 0.0 if x < 1e-6 else x * math.log(x) / LOG2
+                    moved[c] = False
             ent = 0.0
             for c in range(n_classes):
-                x = left[c]
-                ent = ent + (0.0 if x < 1e-6 else x * math.log(x) / LOG2)
+                ent = ent + left_terms[c]
             ent = ent - (0.0 if left_total < 1e-6 else left_total * math.log(left_total) / LOG2)
             for c in range(n_classes):
-                x = right[c]
-                ent = ent + (0.0 if x < 1e-6 else x * math.log(x) / LOG2)
+                ent = ent + right_terms[c]
             ent = ent - (0.0 if right_total < 1e-6
                          else right_total * math.log(right_total) / LOG2)
             numerator = (1 - unknown_rate) * (default_ent - -ent)

@@ -346,6 +346,9 @@ class _Tree:
     def __init__(self, X, y, kinds, n_values, n_classes, min_leaf, all_rows,
                  in_weka_order: bool) -> None:
         self.X, self.y, self.kinds = X, y, kinds
+        # One contiguous array per attribute: a node gathers a column at a time, three times
+        # faster than from the rows of X.
+        self.columns = [np.ascontiguousarray(X[:, att]) for att in range(X.shape[1])]
         # Fractional weights: sums depend on their order, so keep Weka's (see the module doc).
         self.in_weka_order = in_weka_order
         self.n_values, self.n_classes, self.min_leaf = n_values, n_classes, min_leaf
@@ -363,10 +366,11 @@ class _Tree:
                                                                            self.n_classes)
         if not self.in_weka_order:
             return Dist(m)
+        total = sequential_sum(0.0, data.w)
         per_bag = (sums_from_zero(bags, data.w, n_bags) if bags is not None else
-                   np.array([sequential_sum(0.0, data.w)]))
+                   np.array([total]))
         per_class = sums_from_zero(y, data.w, self.n_classes)
-        return Dist(m, per_bag, per_class, sequential_sum(0.0, data.w))
+        return Dist(m, per_bag, per_class, total)
 
     def weka_sorted(self, att: int, data: _Data) -> _Data:
         """The node's instances after Instances.sort(att), which J48 does in place for every
@@ -374,13 +378,13 @@ class _Tree:
         """
         if not self.in_weka_order:
             return data  # whole weights: the order changes no sum
-        keys = self.X[data.rows, att]
+        keys = self.columns[att][data.rows]
         order = weka_quicksort(np.where(np.isnan(keys), sys.float_info.max, keys))
         return _Data(data.rows[order], data.w[order])
 
     # --- candidate splits ------------------------------------------------------------------
     def nominal_split(self, att: int, data: _Data, total: float) -> _Split:
-        values = self.X[data.rows, att]
+        values = self.columns[att][data.rows]
         known = ~np.isnan(values)
         k = int(self.n_values[att])
         d = self.class_dist(_Data(data.rows[known], data.w[known]),
@@ -394,7 +398,7 @@ class _Tree:
 
     def numeric_split(self, att: int, data: _Data, total: float) -> _Split:
         """C45Split.handleNumericAttribute on instances sorted by ``att`` (missing last)."""
-        values = self.X[data.rows, att]
+        values = self.columns[att][data.rows]
         if self.in_weka_order:
             # Weka reads the sorted instances up to the first missing value; a value sorted
             # after it (+Infinity, above the MAX_VALUE key) counts neither known nor missing.
@@ -484,12 +488,12 @@ class _Tree:
             return None, data
         self.add_unknown(best, data)
         if best.numeric:
-            best.point = weka_split_point(self.X[self.all_rows, best.att], best.point)
+            best.point = weka_split_point(self.columns[best.att][self.all_rows], best.point)
         return best, data
 
     def add_unknown(self, split: _Split, data: _Data) -> None:
         """Distribution.addInstWithUnknown: missing values spread over the bags."""
-        missing = np.isnan(self.X[data.rows, split.att])
+        missing = np.isnan(self.columns[split.att][data.rows])
         if not missing.any():
             return
         d = split.dist
@@ -508,7 +512,7 @@ class _Tree:
 
     def split_data(self, split: _Split, data: _Data) -> list[_Data]:
         """ClassifierSplitModel.split: known values to their branch, missing to all."""
-        which = split.which(self.X[data.rows, split.att])
+        which = split.which(self.columns[split.att][data.rows])
         weights = split.weights()
         out = []
         missing = which < 0
@@ -521,7 +525,7 @@ class _Tree:
 
     def reset_dist(self, split: _Split, data: _Data) -> Dist:
         """C45Split.resetDistribution: known values by branch, then the unknowns spread."""
-        which = split.which(self.X[data.rows, split.att])
+        which = split.which(self.columns[split.att][data.rows])
         known = which >= 0
         d = self.class_dist(_Data(data.rows[known], data.w[known]), which[known],
                             split.n_subsets)

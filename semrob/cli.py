@@ -94,7 +94,7 @@ def query(ctx: click.Context, sparql: str, fmt: str) -> None:
     """Run a SPARQL 1.1 query (SELECT, ASK, CONSTRUCT, DESCRIBE) or update."""
     from semrob.kb.oxigraph_store import is_update
     from semrob.kb.store import RdfSyntax, ResultFormat
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=not is_update(sparql)) as kb:
         if is_update(sparql):
             if fmt not in ("table", "json"):
                 raise ValidationError(f"an update gives no result to write as {fmt} (use "
@@ -165,7 +165,7 @@ def _show(term) -> str:
 def ask(ctx: click.Context, goal: str, limit: int, time_limit: float, safe: bool,
         fmt: str) -> None:
     """Ask a Prolog goal over the knowledge base (e.g. "subclass_of(semrob:'Bread', C)")."""
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         answers = kb.ask(goal, limit=limit, time_limit=time_limit or None, safe=safe)
     if fmt == "json":
         click.echo(json.dumps({"answers": answers.solutions, "truncated": answers.truncated}))
@@ -205,7 +205,7 @@ def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> 
         if len(names) != 2:
             raise ValidationError("give SUB and SUPER, or --pairs FILE", where="subsumes")
         sub, sup = check_name(names[0], "SUB"), check_name(names[1], "SUPER")
-        with _open(ctx) as kb:
+        with _open(ctx, read_only=True) as kb:
             for name, iri in zip(names, (sub, sup)):
                 if iri not in kb.taxonomy:
                     click.echo(f"semrob: note: {name} is not a class in the knowledge base",
@@ -215,7 +215,7 @@ def subsumes(ctx: click.Context, names: tuple[str, ...], pairs: Path | None) -> 
     if names:
         raise ValidationError("give either SUB SUPER or --pairs, not both", where="subsumes")
     rows, numbers = _read_pairs(pairs)
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         answers = kb.subsumes_pairs(rows)
         _note_unknown_classes(kb, rows, numbers, pairs)
     out = sys.stdout
@@ -281,7 +281,7 @@ def _read_pairs(path: Path) -> tuple[list[tuple[str, str]], list[int]]:
 def classes(ctx: click.Context, under: str, full_iri: bool) -> None:
     """List every class below a class (its subclasses at any depth)."""
     check_name(under, "--under")
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         for iri in kb.descendants(under):
             click.echo(iri if full_iri else vocab.compact(iri))
 
@@ -311,7 +311,7 @@ def export(ctx: click.Context, out: str, fmt: str | None, graph: str | None) -> 
     if fmt == "prolog" and graph is not None:
         raise ValidationError("the Prolog facts are of the whole knowledge base; drop --graph",
                               where="--graph")
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         if str(out) == "-":
             if fmt == "prolog":
                 kb.write_prolog_facts(sys.stdout)

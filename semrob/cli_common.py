@@ -23,9 +23,11 @@ def _kb_path(ctx: click.Context) -> Path:
     return Path(ctx.obj["kb"])
 
 
-def _open(ctx: click.Context, *, create: bool = False):
+def _open(ctx: click.Context, *, create: bool = False, read_only: bool = False):
+    """The knowledge base of ``--kb``: a command that only reads opens it ``read_only``, so
+    that any number of them may run at once (while no command writes)."""
     from semrob.kb.knowledge_base import KnowledgeBase
-    return KnowledgeBase.open(_kb_path(ctx), create=create)
+    return KnowledgeBase.open(_kb_path(ctx), create=create, read_only=read_only)
 
 
 def _fail_cleanly(fn):

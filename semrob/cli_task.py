@@ -101,7 +101,7 @@ def add(ctx, activity, roles, hand) -> None:
     from dataclasses import replace
     from semrob.tasks.model import Step, role_name
     draft = _read_draft(ctx)
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         activity_iri = kb.require_class(activity, kind_of=vocab.ACTION)
         reaching = kb.subsumes(activity_iri, vocab.SEMROB + "Reach")
         values = {role_name(key, reaching=reaching): _role_value(kb, value)
@@ -262,7 +262,7 @@ def list_(ctx, involving, recent) -> None:
     from semrob.tasks.store import TaskStore
     if involving is not None:
         check_name(involving, "--involving")
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         store = TaskStore(kb)
         rows = store.recent(recent) if recent else store.list()
         if involving:
@@ -282,7 +282,7 @@ def list_(ctx, involving, recent) -> None:
 def show(ctx, name, version, fmt) -> None:
     """One task: its steps, roles and constraints (json and turtle: its provenance too)."""
     from semrob.tasks.store import TaskStore
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         task_ = TaskStore(kb).get(name, version=version)
         if fmt == "turtle":
             import pyoxigraph as ox
@@ -368,7 +368,7 @@ def run(ctx, name, bindings, scene, failures) -> None:
     from semrob.tasks.execution import SimulatedExecutor, instantiate
     from semrob.tasks.store import TaskStore
     from semrob.workflows.tasks import scene_of
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         task_ = TaskStore(kb).get(name)
         objects = scene_of(kb, scene) if scene else {}
         plan = instantiate(kb, task_, _pairs(bindings, "--bind"), scene=objects)
@@ -420,7 +420,7 @@ def export_plan(ctx, name, out) -> None:
     """Write a task as a KnowRob-style plan class in RDF/XML."""
     from semrob.tasks.store import TaskStore
     from semrob.workflows.tasks import export_plan as to_plan
-    with _open(ctx) as kb:
+    with _open(ctx, read_only=True) as kb:
         data = to_plan(TaskStore(kb).get(name))
     write_outputs({out: data})
     click.echo(str(out))

@@ -276,6 +276,70 @@ def test_locked_kb(kb_dir):
     assert "semrob.owl#a>" not in "".join(snapshot(kb_dir))
 
 
+def _holding(kb_dir, read_only: bool) -> subprocess.Popen:
+    """A process that holds the knowledge base open (to read or to write) until its stdin ends."""
+    holder = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(f"""
+            import sys
+            from semrob.kb.knowledge_base import KnowledgeBase
+            kb = KnowledgeBase.open({str(kb_dir)!r}, read_only={read_only})
+            print(len(kb), flush=True)
+            sys.stdin.read()
+            kb.close()
+        """)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    assert int(holder.stdout.readline()) > 0
+    return holder
+
+
+def test_commands_that_only_read_run_while_another_process_reads(kb_dir):
+    holder = _holding(kb_dir, read_only=True)
+    try:
+        for command in (["query", "ASK { ?s a owl:Class }"], ["subsumes", "Bread", "Food"],
+                        ["ask", "subclass_of(semrob:'Bread', semrob:'Food')"],
+                        ["classes", "--under", "semrob:Fruit"], ["export", "-"]):
+            result = semrob_cli(*command, kb=kb_dir)
+            assert result.returncode == 0 and result.stdout, (command, result.stderr)
+        # A writer waits for every reader: refused in one line, the reader's view unchanged.
+        before = snapshot(kb_dir)
+        written = semrob_cli("query", "INSERT DATA { semrob:a a semrob:Orange }", kb=kb_dir)
+        assert written.returncode == 1 and len(written.stderr.splitlines()) == 1
+        assert "is open in another process to read" in written.stderr
+        assert snapshot(kb_dir) == before
+    finally:
+        holder.communicate("", timeout=30)
+    assert semrob_cli("query", "INSERT DATA { semrob:a a semrob:Orange }",
+                      kb=kb_dir).returncode == 0
+
+
+def test_a_reader_is_refused_while_a_process_writes(kb_dir):
+    holder = _holding(kb_dir, read_only=False)
+    try:
+        result = semrob_cli("subsumes", "Bread", "Food", kb=kb_dir)
+        assert result.returncode == 1 and "locked by process" in result.stderr
+        assert len(result.stderr.splitlines()) == 1
+    finally:
+        holder.communicate("", timeout=30)
+
+
+def test_a_knowledge_base_opened_read_only_refuses_every_write(kb_dir):
+    from semrob.errors import CapabilityError
+    from semrob.kb.knowledge_base import KnowledgeBase
+    from semrob.kb.store import Capability
+    before = snapshot(kb_dir)
+    with KnowledgeBase.open(kb_dir, read_only=True) as kb:
+        assert kb.read_only and not Capability.UPDATE & kb.store.capabilities
+        assert kb.subsumes("Bread", "Food")
+        for write in (lambda: kb.update("INSERT DATA { semrob:a a semrob:Orange }"),
+                      lambda: kb.load_semrob_ontology(),
+                      lambda: kb.store.add([]), lambda: kb.store.update("CLEAR ALL")):
+            with pytest.raises(CapabilityError, match="read-only"):
+                write()
+    assert snapshot(kb_dir) == before
+    with pytest.raises(CapabilityError):
+        KnowledgeBase.open(kb_dir, create=True, read_only=True)
+    assert not Capability.PERSISTENT & KnowledgeBase.in_memory().store.capabilities
+
+
 def test_init_twice_is_refused(kb_dir):
     before = snapshot(kb_dir)
     result = semrob_cli("init", kb=kb_dir)

@@ -4,6 +4,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from semrob.kb.knowledge_base import GENERATION_FILE, KnowledgeBase
 from semrob.kb.taxonomy import Taxonomy
 
@@ -131,3 +133,20 @@ def test_sub_properties_follow_writes_and_reach_prolog(tmp_path, monkeypatch):
         kb.remove([claim])  # as a SPARQL data block this was a syntax error
         assert claim not in set(kb.store.quads(None, None, None, None))
         assert kb.ask(f"holds('{EX}car', '{EX}related', O)").solutions == []
+
+
+def test_api_input_of_the_wrong_shape_is_one_typed_error():
+    from semrob.errors import CapabilityError, ParseError, ValidationError
+    from semrob.kb.knowledge_base import KnowledgeBase
+    kb = KnowledgeBase.in_memory()
+    with pytest.raises(ParseError, match="file not found") as caught:
+        kb.load("/nonexistent.owl")  # one path, not the characters of its name
+    assert caught.value.where == "/nonexistent.owl"
+    with pytest.raises(ValidationError, match="not a \\(sub, super\\) pair"):
+        kb.subsumes_pairs(["ab"])
+
+    class NoStore:
+        capabilities = None
+
+    with pytest.raises(CapabilityError, match="is no Store"):
+        KnowledgeBase(NoStore())

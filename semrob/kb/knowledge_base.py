@@ -21,13 +21,13 @@ import numpy as np
 import pyoxigraph as ox
 
 from semrob import vocab
-from semrob.errors import (KnowledgeBaseLockedError, KnowledgeBasePathError, StoreError,
-                           UnknownTermError, ValidationError)
+from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, KnowledgeBasePathError,
+                           StoreError, UnknownTermError, ValidationError)
 from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.properties import PropertyHierarchy
-from semrob.kb.store import QueryResult, RdfSyntax, ResultFormat, Store
+from semrob.kb.store import Capability, QueryResult, RdfSyntax, ResultFormat, Store
 from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
 
 if TYPE_CHECKING:  # for annotations only: the methods import these when called
@@ -55,9 +55,15 @@ class KnowledgeBase:
     """Triples, taxonomy, Prolog and reasoner over one store."""
 
     def __init__(self, store: Store, *, path: Path | None = None, lock: IO | None = None) -> None:
+        if not isinstance(store, Store):
+            raise CapabilityError(f"a {type(store).__name__} is no Store: it lacks methods of "
+                                  "the protocol (semrob.kb.store.Store)", where="store")
         self.store = store
         self.path = path
         self._lock = lock
+        # Opened to read only (its store lacks UPDATE): other readers may have it open too, so
+        # the caches it writes are written under the cache lock (:meth:`_writing_caches`).
+        self.read_only = not Capability.UPDATE & store.capabilities
         self._taxonomy: Taxonomy | None = None
         self._changes = 0  # writes made through this object, for the Prolog facts' freshness
         self._saved_tag: str | None = None  # the generation the taxonomy cache on disk is of
@@ -68,9 +74,17 @@ class KnowledgeBase:
 
     # --- opening -------------------------------------------------------------------------------
     @classmethod
-    def open(cls, path: Path | str, *, create: bool = False) -> "KnowledgeBase":
-        """Open the on-disk knowledge base at ``path`` (creating it when ``create``)."""
+    def open(cls, path: Path | str, *, create: bool = False,
+             read_only: bool = False) -> "KnowledgeBase":
+        """Open the on-disk knowledge base at ``path`` (creating it when ``create``).
+
+        One process at a time may open it to write; any number may open it ``read_only`` at
+        once, while none writes. Writing to one opened read-only raises CapabilityError.
+        """
         path = Path(path)
+        if read_only and create:
+            raise CapabilityError("a knowledge base opened read-only cannot be created",
+                                  where=str(path))
         if path.exists() and not path.is_dir():
             raise KnowledgeBasePathError("is a file, not a knowledge-base directory", where=str(path))
         marker = path / MARKER
@@ -81,11 +95,13 @@ class KnowledgeBase:
             if path.exists() and any(path.iterdir()):
                 raise KnowledgeBasePathError(
                     "directory is not empty and holds no semrob knowledge base", where=str(path))
-        try:
-            path.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise KnowledgeBasePathError(f"cannot create: {exc.strerror}", where=str(path)) from exc
-        lock = _acquire_lock(path)
+        if not read_only:
+            try:
+                path.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise KnowledgeBasePathError(f"cannot create: {exc.strerror}",
+                                             where=str(path)) from exc
+        lock = _acquire_lock(path, shared=read_only)
         try:
             created = not marker.is_file()
             if created:
@@ -100,7 +116,7 @@ class KnowledgeBase:
                     raise KnowledgeBasePathError(
                         f"its triple store ({STORE_DIR}/) is missing or empty; restore it, or "
                         "create a new knowledge base", where=str(path))
-            store = OxigraphStore(path / STORE_DIR, existing=not created)
+            store = OxigraphStore(path / STORE_DIR, existing=not created, read_only=read_only)
         except BaseException:
             lock.close()
             raise
@@ -113,8 +129,10 @@ class KnowledgeBase:
 
     def close(self) -> None:
         """Save the taxonomy and derived indexes if they moved on, flush, release the lock."""
-        self._save_taxonomy()
-        self._save_derived()
+        with self._writing_caches() as may:
+            if may:
+                self._save_taxonomy()
+                self._save_derived()
         self.store.close()
         self._mark_clean()
         if self._lock is not None:
@@ -148,6 +166,31 @@ class KnowledgeBase:
             tmp.replace(self.path / GENERATION_FILE)
 
     @contextmanager
+    def _writing_caches(self):
+        """Whether this process may write the caches now: always when it opened the base to
+        write (no one else has it open); opened read-only, when it holds the cache lock, which
+        one reader at a time takes (the others then keep what they computed to themselves)."""
+        if not self.read_only:
+            yield True
+            return
+        try:
+            (self.path / CACHE_DIR).mkdir(exist_ok=True)
+            lock = (self.path / CACHE_DIR / LOCK_FILE).open("a")
+        except OSError:  # a base on a file system this process may only read
+            yield False
+            return
+        try:
+            fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            yield False
+            return
+        try:
+            yield True
+        finally:
+            lock.close()
+
+    @contextmanager
     def _writing(self):
         """Number one write with a generation never used before.
 
@@ -156,6 +199,9 @@ class KnowledgeBase:
         ever taken for current, while a session of many small writes (task saves) touches the
         file once, not twice a write.
         """
+        if self.read_only:
+            raise CapabilityError("the knowledge base is open read-only: it cannot be written",
+                                  where=str(self.path))
         self._last_generation += 1
         if not self._dirty:
             self._write_generation("dirty", self._last_generation)
@@ -245,7 +291,9 @@ class KnowledgeBase:
     def load(self, paths: Iterable[Path | str], *, catalog: Path | str | Catalog | None = None,
              graph: str = vocab.GRAPH_ASSERTED,
              progress: Callable[[int, int], None] | None = None) -> LoadReport:
-        """Load ontology files and their imports; all or nothing."""
+        """Load ontology files and their imports; all or nothing (one path, or several)."""
+        if isinstance(paths, (str, Path)):  # one file, not the characters of its name
+            paths = [paths]
         if catalog is not None and not isinstance(catalog, Catalog):
             catalog = Catalog.from_file(catalog)
         documents = plan_load([Path(p) for p in paths], catalog=catalog, graph=graph,
@@ -424,6 +472,10 @@ class KnowledgeBase:
     def subsumes_pairs(self, pairs: Iterable[tuple[str, str]]) -> np.ndarray:
         """The batch form over (sub, super) name pairs."""
         pairs = list(pairs)
+        odd = next((p for p in pairs if isinstance(p, str) or len(p) != 2), None)
+        if odd is not None:
+            raise ValidationError(f"{odd!r} is not a (sub, super) pair of names",
+                                  where="subsumes_pairs")
         tax = self.taxonomy
         subs = tax.ids(vocab.expand(s) for s, _ in pairs)
         sups = tax.ids(vocab.expand(p) for _, p in pairs)
@@ -501,12 +553,17 @@ class KnowledgeBase:
         if compiled.is_file() and tag_file.is_file() and tag_file.read_text() == tag:
             if engine.load_compiled_facts("semrob_kb", compiled):
                 return
-        source.parent.mkdir(exist_ok=True)
-        tag_file.unlink(missing_ok=True)
-        engine.load_facts("semrob_kb", prolog_facts(self), header=header, path=source,
-                          compile=True, arities=PROLOG_FACT_ARITIES)
-        tag_file.write_text(tag)
-        source.unlink(missing_ok=True)  # the .qlf is what later processes load
+        with self._writing_caches() as may:
+            if not may:
+                engine.load_facts("semrob_kb", prolog_facts(self), header=header,
+                                  arities=PROLOG_FACT_ARITIES)
+                return
+            source.parent.mkdir(exist_ok=True)
+            tag_file.unlink(missing_ok=True)
+            engine.load_facts("semrob_kb", prolog_facts(self), header=header, path=source,
+                              compile=True, arities=PROLOG_FACT_ARITIES)
+            tag_file.write_text(tag)
+            source.unlink(missing_ok=True)  # the .qlf is what later processes load
 
     def write_prolog_facts(self, out: IO[str]) -> None:
         """Write this knowledge base's facts as the ``semrob_kb`` Prolog module (the closure,
@@ -581,21 +638,43 @@ def _prolog_object(term):
     return _prolog_node(term)
 
 
-def _acquire_lock(path: Path) -> IO:
-    lock = (path / LOCK_FILE).open("a+")
+def _acquire_lock(path: Path, *, shared: bool = False) -> IO:
+    """The knowledge base's lock: exclusive for the one process that writes (its number
+    written in the file), shared among readers."""
     try:
-        fcntl.flock(lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        lock = (path / LOCK_FILE).open("r" if shared else "a+")
+    except FileNotFoundError:  # a base of an older semrob, never opened to write since
+        lock = (path / LOCK_FILE).open("a+")
+    try:
+        fcntl.flock(lock.fileno(), (fcntl.LOCK_SH if shared else fcntl.LOCK_EX) | fcntl.LOCK_NB)
     except OSError:
-        lock.seek(0)
-        holder = lock.read().strip()
-        lock.close()
-        raise KnowledgeBaseLockedError(
-            f"is locked by {f'process {holder}' if holder else 'another process'} (one writer at a time)", where=str(path))
+        raise _locked(lock, path) from None
+    if shared:
+        return lock
     lock.seek(0)
     lock.truncate()
     lock.write(str(os.getpid()))
     lock.flush()
     return lock
+
+
+def _locked(lock: IO, path: Path) -> KnowledgeBaseLockedError:
+    """What holds the lock another process has: a writer (whose number the file holds), or
+    readers only, when a shared lock can still be had. ``lock`` is closed."""
+    try:
+        fcntl.flock(lock.fileno(), fcntl.LOCK_SH | fcntl.LOCK_NB)
+        readers = True
+    except OSError:
+        readers = False
+    lock.seek(0)
+    holder = lock.read().strip()
+    lock.close()
+    if readers:
+        return KnowledgeBaseLockedError("is open in another process to read; it can be written "
+                                        "once no process reads it", where=str(path))
+    return KnowledgeBaseLockedError(
+        f"is locked by {f'process {holder}' if holder else 'another process'} (one writer at "
+        "a time; readers wait for it too)", where=str(path))
 
 
 def _check_marker(marker: Path) -> None:

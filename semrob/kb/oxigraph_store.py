@@ -18,8 +18,8 @@ from typing import IO
 import pyoxigraph as ox
 
 from semrob import vocab
-from semrob.errors import (KnowledgeBaseLockedError, ParseError, QueryError, StoreCorruptError,
-                           StoreError)
+from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, ParseError, QueryError,
+                           StoreCorruptError, StoreError)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction)
 
@@ -60,6 +60,9 @@ def _ntriples_term(term: Term | GraphName) -> str:
     return str(term)  # pyoxigraph prints terms in N-Triples syntax, valid in SPARQL data blocks
 
 
+_WRITING = Capability.UPDATE | Capability.TRANSACTIONS | Capability.BULK_LOAD
+
+
 class OxigraphStore:
     """A ``Store`` on a pyoxigraph database directory (or in memory when ``path`` is None)."""
 
@@ -67,9 +70,20 @@ class OxigraphStore:
                     | Capability.TRANSACTIONS | Capability.BULK_LOAD | Capability.PERSISTENT
                     | Capability.EXPORT)
 
-    def __init__(self, path: Path | None = None, *, existing: bool = False) -> None:
-        """Open (or create) the database at ``path``; ``existing``: refuse to create one."""
+    def __init__(self, path: Path | None = None, *, existing: bool = False,
+                 read_only: bool = False) -> None:
+        """Open (or create) the database at ``path``; ``existing``: refuse to create one;
+        ``read_only``: open an existing one to read only (without UPDATE, TRANSACTIONS or
+        BULK_LOAD), which other readers may do at the same time."""
         self.path = path
+        if path is None:
+            self.capabilities = self.capabilities & ~Capability.PERSISTENT
+        if read_only:
+            if path is None:
+                raise CapabilityError("a store in memory cannot be opened read-only",
+                                      where="store")
+            existing = True
+            self.capabilities = self.capabilities & ~_WRITING
         # RocksDB makes a new, empty database wherever it finds no CURRENT file, even beside
         # the files of an old one: a store that should exist is checked first, so that its
         # loss is reported and nothing is written over what is left of it.
@@ -78,7 +92,10 @@ class OxigraphStore:
                 "the triple store is damaged (its CURRENT file is missing); restore the "
                 "knowledge base from a copy, or create a new one", where=str(path))
         try:
-            self._store = ox.Store(str(path)) if path is not None else ox.Store()
+            if read_only:
+                self._store = ox.Store.read_only(str(path))
+            else:
+                self._store = ox.Store(str(path)) if path is not None else ox.Store()
         except OSError as exc:
             if "lock" in str(exc).lower():
                 raise KnowledgeBaseLockedError(
@@ -164,8 +181,14 @@ class OxigraphStore:
             raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
 
     # --- writing -------------------------------------------------------------------------------
+    def _check_writable(self) -> None:
+        if not Capability.UPDATE & self.capabilities:
+            raise CapabilityError("the store is open read-only: it cannot be written",
+                                  where=str(self.path))
+
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update atomically."""
+        self._check_writable()
         try:
             self._store.update(sparql, prefixes=self._prefixes)
         except SyntaxError as exc:
@@ -176,26 +199,30 @@ class OxigraphStore:
 
     def add(self, quads: Iterable[ox.Quad]) -> None:
         """Add quads in one transaction."""
+        self._check_writable()
         try:
             self._store.extend(quads)
         except OSError as exc:
-            raise StoreError(f"adding quads failed: {exc}") from exc
+            raise StoreError(f"adding quads failed: {exc}", where=str(self.path)) from exc
 
     def bulk_extend(self, quads: Iterable[ox.Quad]) -> None:
         """Add many quads fast, outside a single transaction (callers validate first)."""
+        self._check_writable()
         try:
             self._store.bulk_extend(quads)
         except OSError as exc:
-            raise StoreError(f"bulk insertion failed: {exc}") from exc
+            raise StoreError(f"bulk insertion failed: {exc}", where=str(self.path)) from exc
 
     def remove(self, quads: Iterable[ox.Quad]) -> None:
         """Remove quads in one transaction."""
+        self._check_writable()
         with self.transaction() as tx:
             tx.remove(quads)
 
     def load(self, source: Path | bytes, syntax: RdfSyntax, *, graph: ox.NamedNode,
              base_iri: str | None = None, bulk: bool = False) -> None:
         """Parse a document into one named graph; atomic unless ``bulk`` (faster, for staging)."""
+        self._check_writable()
         where = str(source) if isinstance(source, Path) else "input"
         kwargs = {"format": RDF_FORMATS[syntax], "base_iri": base_iri, "to_graph": graph}
         if isinstance(source, Path):
@@ -212,6 +239,7 @@ class OxigraphStore:
     @contextmanager
     def transaction(self) -> Iterator[Transaction]:
         """Gather adds, removes and updates; commit them together when the block ends cleanly."""
+        self._check_writable()
         tx = Transaction()
         yield tx
         if not tx.empty:
@@ -281,7 +309,7 @@ class OxigraphStore:
         except (ValueError, OSError) as exc:
             if getattr(exc, "errno", None) == errno.EPIPE:
                 raise BrokenPipeError(errno.EPIPE, "broken pipe") from exc
-            raise StoreError(f"export failed: {exc}") from exc
+            raise StoreError(f"export failed: {exc}", where=str(self.path)) from exc
 
     def _union_triples(self) -> Iterator[ox.Triple]:
         seen: set[ox.Triple] = set()
@@ -296,18 +324,20 @@ class OxigraphStore:
 
     def clear_graph(self, graph: ox.NamedNode) -> None:
         """Remove every quad of one named graph."""
+        self._check_writable()
         if self._store.contains_named_graph(graph):
             self._store.remove_graph(graph)
 
     def flush(self) -> None:
         """Make sure every write is on disk."""
-        self._store.flush()
+        if Capability.UPDATE & self.capabilities:
+            self._store.flush()
 
     def close(self) -> None:
         """Flush and release the database (RocksDB frees its lock when the object goes)."""
         if self._store is not None:
             try:
-                self._store.flush()
+                self.flush()
             except OSError:
                 pass
             self._store = None  # type: ignore[assignment]

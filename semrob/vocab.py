@@ -94,14 +94,16 @@ _NOT_IN_PATH = re.compile(r"[\[\]?]|%(?![0-9A-Fa-f]{2})")
 
 def _graph_local(name: str) -> str:
     if not name:
-        raise InvalidNameError("an empty name cannot name a graph (give it a name)")
+        raise InvalidNameError("an empty name cannot name a graph (give it a name)",
+                               where="graph name")
     if _FORBIDDEN.search(name) or _NOT_IN_PATH.search(name) or "/" in name or "#" in name:
         raise InvalidNameError(f"{name!r} cannot name a graph (no spaces, '/', '#', '?', '[', "
-                               "']', a '%' but before two hex digits, or <>\"{}|^`\\)")
+                               "']', a '%' but before two hex digits, or <>\"{}|^`\\)",
+                               where=name)
     try:  # the store's own test, for the rarer code points an IRI may not hold
         ox.NamedNode(GRAPH + name)
     except ValueError as exc:
-        raise InvalidNameError(f"{name!r} cannot name a graph ({exc})") from None
+        raise InvalidNameError(f"{name!r} cannot name a graph ({exc})", where=name) from None
     return name
 
 

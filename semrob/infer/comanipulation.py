@@ -11,9 +11,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from semrob.infer.online import Segment
 from semrob.infer.recognise import UNKNOWN
+
+if TYPE_CHECKING:  # matplotlib is loaded when a figure is drawn, not with the table
+    from matplotlib.axes import Axes
 
 IDLE = "Idle"
 
@@ -99,16 +103,20 @@ class DependencyDisplay:
         self.table = table
 
     @classmethod
-    def from_table(cls, table: DependencyTable) -> "DependencyDisplay":
-        """A display of a dependency table, drawn."""
-        return cls(table).plot()
+    def from_table(cls, table: DependencyTable, *, ax: Axes | None = None
+                   ) -> "DependencyDisplay":
+        """A display of a dependency table, drawn (on the matplotlib ``ax`` when given)."""
+        return cls(table).plot(ax=ax)
 
-    def plot(self) -> "DependencyDisplay":
-        """Draw the figure (``figure_``)."""
+    def plot(self, ax: Axes | None = None) -> "DependencyDisplay":
+        """Draw on the matplotlib axes ``ax``, or on a figure of its own (``figure_``,
+        ``ax_``)."""
         from matplotlib.figure import Figure
         hands = sorted({s.hand for s in self.table.steps})
-        self.figure_ = Figure(figsize=(9, 1.2 + 0.9 * len(hands)), dpi=100, layout="constrained")
-        ax = self.figure_.add_subplot()
+        if ax is None:
+            ax = Figure(figsize=(9, 1.2 + 0.9 * len(hands)), dpi=100,
+                        layout="constrained").add_subplot()
+        self.ax_, self.figure_ = ax, ax.figure
         names = sorted({s.activity for s in self.table.steps})
         colour = {n: f"C{i % 10}" for i, n in enumerate(names)}
         span = max((s.end for s in self.table.steps), default=1.0) - min(

@@ -24,6 +24,7 @@ import numpy as np
 
 from semrob import vocab
 from semrob.errors import NotFittedError, ValidationError
+from semrob.learn._estimator import is_learned as _is_learned
 from semrob.learn.c45 import C45, Node
 
 MOTIONS = ("not_move", "move", "tool_use")
@@ -130,12 +131,13 @@ class ActivityRecogniser:
             if granular.any():
                 context = {"acted_on": acted_on[granular], "in_hand": in_hand[granular]}
                 rules += self._learn("granular", context, labels[granular])
+            self.rules_ = rules
+            self.source_ = source
+            self.labels_ = []  # a model learned afresh holds no one's labels
+            self.to_json()  # a model its own file could not hold is refused now, not at save
         except BaseException:
             self._restore(saved)
             raise
-        self.rules_ = rules
-        self.source_ = source
-        self.labels_ = []  # a model learned afresh holds no one's labels
         return self
 
     def add_activity(self, motion: Sequence[str], acted_on: Sequence[str],
@@ -164,6 +166,10 @@ class ActivityRecogniser:
                                      (motion, acted_on, in_hand))
         if not len(motion):
             raise ValidationError("no labelled states", where="add_activity")
+        if not len(motion) == len(acted_on) == len(in_hand):
+            raise ValidationError(f"{len(motion)} motions, {len(acted_on)} acted-on and "
+                                  f"{len(in_hand)} in-hand objects: one each per state",
+                                  where="add_activity")
         if activity == GRANULAR:
             raise ValidationError(f"{GRANULAR} is what the basic rules conclude, not an activity "
                                   "to learn; name the granular activity", where="add_activity")
@@ -356,10 +362,16 @@ class ActivityRecogniser:
                           for label in self.labels_]}
         try:
             # Python would write Infinity or NaN, which no JSON reader but Python's accepts.
-            return json.dumps(doc, indent=1, allow_nan=False) + "\n"
+            text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
         except ValueError:
             raise ValidationError("the model holds a number that is not finite (inf or nan), "
                                   "which a model file cannot", where="model") from None
+        try:  # never a file that load would refuse
+            _ModelFile("model").read(json.loads(text), type(self))
+        except ValidationError as exc:
+            raise ValidationError(f"the model holds what its file cannot: {exc.message}",
+                                  where="model") from None
+        return text
 
     def save(self, path: Path | str) -> Path:
         """Write the model file atomically (a ``.part`` renamed into place)."""
@@ -398,16 +410,12 @@ class ActivityRecogniser:
         return _ModelFile(str(path)).read(doc, cls)
 
 
-def _is_learned(name: str) -> bool:
-    return name.endswith("_") and not name.startswith("_")
-
-
 def check_fitted(model: ActivityRecogniser) -> None:
     """Raise :class:`NotFittedError` unless ``model`` has been fitted or loaded (scikit-learn's
     test: a learned attribute, one whose name ends in ``_``, exists)."""
     if not any(_is_learned(name) for name in vars(model)):
         raise NotFittedError(f"this {type(model).__name__} has learned nothing yet: fit it, or "
-                             "load a model file")
+                             "load a model file", where=type(model).__name__)
 
 
 # --- reading a model file -------------------------------------------------------------------

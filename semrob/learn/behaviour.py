@@ -27,6 +27,7 @@ from scipy.spatial.distance import cdist
 from sklearn.neighbors import KNeighborsClassifier, NearestNeighbors
 
 from semrob.errors import ValidationError
+from semrob.learn._estimator import check_fitted, keeps_state_when_failing
 
 DEFAULT_K = 3
 
@@ -44,11 +45,19 @@ class MultiContextKNN:
     def __init__(self, k: int = DEFAULT_K) -> None:
         self.k = k
 
+    @keeps_state_when_failing
     def fit(self, X: ContextData, y: Sequence) -> "MultiContextKNN":
         """Fit one k-NN per context on the rows it observed."""
         y = np.asarray(y)
+        if (not isinstance(self.k, (int, np.integer)) or isinstance(self.k, bool)
+                or self.k < 1):
+            raise ValidationError(f"k must be a whole number of at least 1, not {self.k!r}",
+                                  where="MultiContextKNN")
         if not X:
             raise ValidationError("no contexts to fit", where="MultiContextKNN.fit")
+        if y.ndim != 1:
+            raise ValidationError(f"y must hold one label per row, not of shape {y.shape}",
+                                  where="MultiContextKNN.fit")
         self.classes_ = np.unique(y)
         self.contexts_ = sorted(X)
         self.models_: dict[str, KNeighborsClassifier] = {}
@@ -67,6 +76,7 @@ class MultiContextKNN:
 
     def context_proba(self, X: ContextData) -> dict[str, np.ndarray]:
         """``Pr_c(class | x)`` per context, in ``classes_`` order; zero rows where unobserved."""
+        check_fitted(self)
         n = _row_count(X)
         out = {}
         for name in self.contexts_:
@@ -91,7 +101,8 @@ class MultiContextKNN:
 
     def predict(self, X: ContextData) -> np.ndarray:
         """The most probable class per row."""
-        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
 
     def score(self, X: ContextData, y: Sequence) -> float:
         """Accuracy of ``predict`` against ``y``."""

@@ -44,6 +44,7 @@ from scipy.special import ndtri
 
 from semrob.errors import ValidationError
 from semrob.learn import _c45_loops
+from semrob.learn._estimator import check_fitted, keeps_state_when_failing
 from semrob.learn._java_double import java_double_to_string
 
 EPS = 1e-6
@@ -594,25 +595,44 @@ class C45:
         self.subtree_raising = subtree_raising
 
     @_as_java_runs
+    @keeps_state_when_failing
     def fit(self, X: np.ndarray, y: np.ndarray, *, kinds: Sequence[str],
             n_values: Sequence[int], classes: Sequence[str], names: Sequence[str],
             weights: np.ndarray | None = None) -> "C45":
         """Grow, collapse and prune a tree on X (nominal as value indices, NaN missing)."""
-        X = np.asarray(X, dtype=np.float64)
-        y = np.asarray(y, dtype=np.float64)
+        X = _numbers(X, "X", ndim=2)
+        y = _numbers(y, "y", ndim=1)
+        if not isinstance(self.confidence, (int, float)) or isinstance(self.confidence, bool):
+            raise ValidationError(f"confidence factor must be a number, not "
+                                  f"{self.confidence!r}", where="-C")
         if not 0 < self.confidence <= 0.5 and not self.unpruned:
             raise ValidationError(f"confidence factor must lie in (0, 0.5], not "
                                   f"{self.confidence}", where="-C")
-        if self.min_leaf < 1:
-            raise ValidationError("minimum instances per leaf must be at least 1", where="-M")
+        if (not isinstance(self.min_leaf, (int, np.integer)) or isinstance(self.min_leaf, bool)
+                or self.min_leaf < 1):
+            raise ValidationError(f"minimum instances per leaf must be a whole number of at "
+                                  f"least 1, not {self.min_leaf!r}", where="-M")
+        kinds, n_values, classes, names = list(kinds), list(n_values), list(classes), list(names)
+        _check_columns(X, kinds, n_values, names)
+        if len(y) != len(X):
+            raise ValidationError(f"{len(y)} class values for {len(X)} rows", where="y")
+        if not classes:
+            raise ValidationError("no classes named", where="classes")
+        _check_codes(y, len(classes), "y", "class")
+        w = np.ones(len(y)) if weights is None else _numbers(weights, "weights", ndim=1)
+        if len(w) != len(y):
+            raise ValidationError(f"{len(w)} weights for {len(y)} rows", where="weights")
+        if not (np.isfinite(w) & (w >= 0)).all():
+            raise ValidationError("every weight must be a finite number of at least 0",
+                                  where="weights")
         self.CF_ = float(np.float32(self.confidence))  # J48 keeps it as a Java float
-        self.kinds_, self.n_values_ = list(kinds), np.asarray(n_values, dtype=np.float64)
-        self.classes_, self.names_ = list(classes), list(names)
+        self.kinds_, self.n_values_ = kinds, np.asarray(n_values, dtype=np.float64)
+        self.classes_, self.names_ = classes, names
+        self.n_features_in_ = X.shape[1]
         all_rows = np.arange(len(y))
         keep = ~np.isnan(y)
         if not keep.any():
             raise ValidationError("no instance has a class value", where="fit")
-        w = np.ones(len(y)) if weights is None else np.asarray(weights, dtype=np.float64)
         yi = np.where(keep, y, 0).astype(np.int64)
         # A missing value splits an instance's weight into fractions; so do fractional weights.
         # Whole weights sum exactly in any order only while the sums stay below 2^53.
@@ -718,7 +738,12 @@ class C45:
     @_as_java_runs
     def predict_proba(self, X: np.ndarray) -> np.ndarray:
         """Class probabilities per row, J48's getProbs (missing values split the weight)."""
-        X = np.asarray(X, dtype=np.float64)
+        check_fitted(self)
+        X = _numbers(X, "X", ndim=2)
+        if X.shape[1] != self.n_features_in_:
+            raise ValidationError(f"{X.shape[1]} attributes, but the tree was grown on "
+                                  f"{self.n_features_in_}", where="X")
+        _check_columns(X, self.kinds_, self.n_values_.astype(np.int64).tolist(), self.names_)
         return self._probs(self.root_, X, np.arange(len(X)), np.ones(len(X)))
 
     def _probs(self, node: Node, X, rows, weight) -> np.ndarray:
@@ -761,18 +786,21 @@ class C45:
     @_as_java_runs
     def num_leaves(self, node: Node | None = None) -> int:
         """Leaves of the tree."""
+        check_fitted(self)
         node = node or self.root_
         return 1 if node.is_leaf else sum(self.num_leaves(c) for c in node.children)
 
     @_as_java_runs
     def num_nodes(self, node: Node | None = None) -> int:
         """Nodes of the tree, leaves included."""
+        check_fitted(self)
         node = node or self.root_
         return 1 if node.is_leaf else 1 + sum(self.num_nodes(c) for c in node.children)
 
     @_as_java_runs
     def to_text(self, values: Sequence[Sequence[str]]) -> str:
         """The tree in J48's format (``values``: the nominal values of each attribute)."""
+        check_fitted(self)
         title = "J48 unpruned tree" if self.unpruned else "J48 pruned tree"
         if self.root_.is_leaf:
             body = ": " + self._leaf_label(self.root_.dist, None)
@@ -809,6 +837,41 @@ class C45:
 
 
 JAVA_LONG_MAX = 2.0 ** 63
+
+
+def _numbers(values, name: str, *, ndim: int) -> np.ndarray:
+    """``values`` as a float array of ``ndim`` dimensions, or ValidationError naming them."""
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValidationError(f"must hold numbers only ({exc})", where=name) from None
+    if array.ndim != ndim:
+        shape = "a matrix, a row per instance" if ndim == 2 else "one value per instance"
+        raise ValidationError(f"must be {shape}, not of shape {array.shape}", where=name)
+    return array
+
+
+def _check_columns(X: np.ndarray, kinds: list, n_values: list, names: list) -> None:
+    """The attributes' descriptions fit X, and its nominal cells are value indices or NaN."""
+    for given, what in ((kinds, "kinds"), (n_values, "n_values"), (names, "names")):
+        if len(given) != X.shape[1]:
+            raise ValidationError(f"{len(given)} entries for {X.shape[1]} attributes",
+                                  where=what)
+    for att, kind in enumerate(kinds):
+        if kind not in ("nominal", "numeric"):
+            raise ValidationError(f"attribute {names[att]!r} is {kind!r}; C4.5 reads nominal "
+                                  "and numeric attributes", where="kinds")
+        if kind == "nominal":
+            _check_codes(X[:, att], int(n_values[att]), "X", f"attribute {names[att]!r}")
+
+
+def _check_codes(codes: np.ndarray, count: int, where: str, what: str) -> None:
+    """Nominal codes are NaN (missing) or whole numbers from 0 to ``count`` - 1."""
+    known = codes[~np.isnan(codes)]
+    bad = known[(known != np.floor(known)) | (known < 0) | (known >= count)]
+    if len(bad):
+        raise ValidationError(f"{what}: {bad[0]!r} is no index of its {count} values (0 to "
+                              f"{count - 1}, NaN missing)", where=where)
 
 
 def round_double(value: float, places: int = 2) -> float:

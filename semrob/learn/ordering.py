@@ -24,6 +24,7 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from semrob.errors import ValidationError
+from semrob.learn._estimator import check_fitted, keeps_state_when_failing
 from semrob.learn.behaviour import ContextData, observed
 
 DEFAULT_C = 1.0
@@ -61,6 +62,7 @@ class PairwiseOrderSVM:
         self.gamma = gamma
         self.symmetric = symmetric
 
+    @keeps_state_when_failing
     def fit(self, X: ContextData, first: np.ndarray, second: np.ndarray, y: np.ndarray,
             weights: Mapping[str, float] | None = None) -> "PairwiseOrderSVM":
         """Fit one SVM per context on the pairs it observed; ``weights`` are the vote weights."""
@@ -69,7 +71,12 @@ class PairwiseOrderSVM:
                                   f"{self.kernel!r}", where="PairwiseOrderSVM")
         if not X:
             raise ValidationError("no contexts to fit", where="PairwiseOrderSVM.fit")
-        first, second, y = (np.asarray(a, dtype=np.int64) for a in (first, second, y))
+        first, second = _pairs(X, first, second, "PairwiseOrderSVM.fit")
+        y = np.asarray(y)
+        if y.shape != first.shape or not np.isin(y, (0, 1)).all():
+            raise ValidationError(f"y must be one answer (0 or 1) per pair, {len(first)} in "
+                                  "all", where="PairwiseOrderSVM.fit")
+        y = y.astype(np.int64)
         self.contexts_ = sorted(X)
         # Threads suffice: libsvm and numpy's gathers release the GIL.
         fitted = Parallel(n_jobs=self.n_jobs, prefer="threads")(
@@ -77,6 +84,9 @@ class PairwiseOrderSVM:
             for name in self.contexts_)
         self.models_: dict[str, _ContextSVM] = {
             name: model for name, model in zip(self.contexts_, fitted) if model is not None}
+        if not self.models_:
+            raise ValidationError("no context saw pairs with both answers, so none can learn "
+                                  "an order", where="PairwiseOrderSVM.fit")
         self.weights_ = {name: float((weights or {}).get(name, 1.0)) for name in self.models_}
         return self
 
@@ -118,7 +128,12 @@ class PairwiseOrderSVM:
     def context_predict(self, X: ContextData, first: np.ndarray, second: np.ndarray
                         ) -> dict[str, np.ndarray]:
         """Per context: 1 (j exceeds i), 0 (it does not) or -1 where the context saw no pair."""
-        first, second = np.asarray(first, dtype=np.int64), np.asarray(second, dtype=np.int64)
+        check_fitted(self)
+        missing = sorted(set(self.models_) - set(X))
+        if missing:
+            raise ValidationError(f"context {missing[0]} is missing", where="predict")
+        first, second = _pairs({name: X[name] for name in self.models_}, first, second,
+                               "predict")
         out = {}
         for name, model in self.models_.items():
             features = np.asarray(X[name], dtype=np.float64)
@@ -146,6 +161,29 @@ class PairwiseOrderSVM:
     def predict(self, X: ContextData, first: np.ndarray, second: np.ndarray) -> np.ndarray:
         """The accuracy-weighted vote of the contexts (ties and unseen pairs answer 0)."""
         return weighted_vote(self.context_predict(X, first, second), self.weights_)
+
+
+def _pairs(X: ContextData, first, second, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs' row indices as integer arrays, each pointing at a row of every context."""
+    try:
+        first, second = np.asarray(first), np.asarray(second)
+    except (TypeError, ValueError) as exc:
+        raise ValidationError(f"pairs must be row indices ({exc})", where=where) from None
+    if first.ndim != 1 or first.shape != second.shape:
+        raise ValidationError(f"first and second must be two equal rows of indices, not of "
+                              f"shapes {first.shape} and {second.shape}", where=where)
+    if len(first) and not all(np.issubdtype(a.dtype, np.integer) for a in (first, second)):
+        raise ValidationError("pairs must be row indices (whole numbers)", where=where)
+    for name, features in X.items():
+        shape = np.shape(features)
+        if len(shape) != 2:
+            raise ValidationError(f"context {name} has shape {shape}, expected a matrix",
+                                  where=where)
+        if len(first) and (min(first.min(), second.min()) < 0
+                           or max(first.max(), second.max()) >= shape[0]):
+            raise ValidationError(f"a pair's row index is outside context {name}'s "
+                                  f"{shape[0]} rows", where=where)
+    return first.astype(np.int64), second.astype(np.int64)
 
 
 class _SupportOnly:

@@ -66,14 +66,16 @@ class ColourRange:
             value = getattr(self, name)
             if not (isinstance(value, (tuple, list)) and len(value) == 3 and all(
                     isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in value)):
-                raise DatasetError(f"ColourRange.{name} must be three integers, got {value!r}")
+                raise DatasetError(f"ColourRange.{name} must be three integers, got {value!r}",
+                                   where="ColourRange")
             h, s, v = (int(c) for c in value)
             if not (0 <= h <= 179 and 0 <= s <= 255 and 0 <= v <= 255):
-                raise DatasetError(f"ColourRange.{name} {(h, s, v)} is outside H 0-179, S/V 0-255")
+                raise DatasetError(f"ColourRange.{name} {(h, s, v)} is outside H 0-179, S/V 0-255",
+                                   where="ColourRange")
             object.__setattr__(self, name, (h, s, v))
         if self.lower[1] > self.upper[1] or self.lower[2] > self.upper[2]:
             raise DatasetError(f"ColourRange lower {self.lower} exceeds upper {self.upper} "
-                               "in S or V")
+                               "in S or V", where="ColourRange")
 
     @property
     def wraps(self) -> bool:

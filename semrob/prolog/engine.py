@@ -271,11 +271,11 @@ class PrologEngine:
         if threading.current_thread() is self._thread and not self._closed:
             return fn(*args)
         if self._closed:
-            raise PrologError("the Prolog engine is closed")
+            raise PrologError("the Prolog engine is closed", where="prolog")
         if self._queue is None:
             raise PrologThreadError(
                 f"the Prolog engine belongs to thread {self._thread.name!r}; "
-                "create it with threaded=True to call it from several threads")
+                "create it with threaded=True to call it from several threads", where="prolog")
         future: Future = Future()
         self._queue.put((fn, args, future))
         return future.result()
@@ -543,7 +543,7 @@ class PrologEngine:
             ffi.put_atom_chars(t + 1, module.encode())
             ffi.put_atom_chars(t + 2, b"true" if safe else b"false")
             if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._batch_pred, t):
-                raise PrologError("the engine bridge failed on a batch")
+                raise PrologError("the engine bridge failed on a batch", where="prolog")
             return json.loads(self._text(t + 3))
         finally:
             ffi.discard_frame(fid)
@@ -556,7 +556,7 @@ class PrologEngine:
     def _text(self, term: int) -> str:
         text = self._ffi.text(term)
         if text is None:
-            raise PrologError("the engine bridge returned no text")
+            raise PrologError("the engine bridge returned no text", where="prolog")
         return text
 
 
@@ -614,5 +614,6 @@ def get_engine(*, threaded: bool = False) -> PrologEngine:
         if _ENGINE is None or _ENGINE._closed:
             _ENGINE = PrologEngine(threaded=threaded)
         elif threaded and not _ENGINE.threaded:
-            raise PrologThreadError("the process's Prolog engine is already running inline")
+            raise PrologThreadError("the process's Prolog engine is already running inline",
+                                   where="prolog")
         return _ENGINE

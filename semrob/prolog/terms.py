@@ -34,7 +34,8 @@ def _escape(text: str, quote: str) -> str:
         elif ch in _ESCAPES:
             out.append(_ESCAPES[ch])
         elif 0xD800 <= ord(ch) <= 0xDFFF:
-            raise InvalidNameError(f"{text!r} holds a lone surrogate, which Prolog cannot read")
+            raise InvalidNameError(f"{text!r} holds a lone surrogate, which Prolog cannot read",
+                                   where="prolog text")
         elif ord(ch) < 0x20 or ord(ch) == 0x7F:
             out.append(f"\\x{ord(ch):x}\\")
         elif ord(ch) < 0x7F:
@@ -71,7 +72,8 @@ class Var:
     def __post_init__(self) -> None:
         if not self.name or not (self.name[0].isupper() or self.name[0] == "_") or \
                 not all(c.isalnum() or c == "_" for c in self.name):
-            raise InvalidNameError(f"{self.name!r} is not a Prolog variable name")
+            raise InvalidNameError(f"{self.name!r} is not a Prolog variable name",
+                                   where="prolog variable")
 
 
 @dataclass(frozen=True)

@@ -155,11 +155,12 @@ def topological_order(n: int, before: Iterable[tuple[int, int]],
                       names: Sequence[str] | None = None) -> tuple[list[int], bool]:
     """Kahn's order of ``range(n)`` under (i before j) pairs, and whether it is the only one."""
     if names is not None and len(names) != n:
-        raise ValidationError(f"{len(names)} names given for {n} steps")
+        raise ValidationError(f"{len(names)} names given for {n} steps", where="ordering")
     successors: list[set[int]] = [set() for _ in range(n)]
     for i, j in before:
         if not (0 <= i < n and 0 <= j < n):
-            raise ValidationError(f"ordering constraint ({i}, {j}) is outside 0..{n - 1}")
+            raise ValidationError(f"ordering constraint ({i}, {j}) is outside 0..{n - 1}",
+                                  where="ordering")
         successors[i].add(j)
     indegree = [0] * n
     for succ in successors:
@@ -183,7 +184,7 @@ def topological_order(n: int, before: Iterable[tuple[int, int]],
         cycle = _find_cycle(n, successors, set(range(n)) - set(order))
         label = (lambda i: names[i]) if names is not None else str
         text = " before ".join(label(i) for i in cycle + [cycle[0]])
-        raise OrderingCycleError(f"ordering constraints form a cycle: {text}")
+        raise OrderingCycleError(f"ordering constraints form a cycle: {text}", where="ordering")
     return order, total
 
 

@@ -124,6 +124,8 @@ def is_full_iri(text: str) -> bool:
 def expand(name: str, prefixes: dict[str, str] | None = None) -> str:
     """Full IRI for a full IRI, ``<IRI>``, ``prefix:local`` or a bare local name (semrob's)."""
     table = PREFIXES if prefixes is None else prefixes
+    if not isinstance(name, str):
+        raise InvalidNameError(f"a name is text, not {type(name).__name__}", where=repr(name))
     text = name.strip()
     if text.startswith("<") and text.endswith(">"):
         text = text[1:-1]

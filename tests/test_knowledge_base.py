@@ -145,8 +145,18 @@ def test_api_input_of_the_wrong_shape_is_one_typed_error():
     with pytest.raises(ValidationError, match="not a \\(sub, super\\) pair"):
         kb.subsumes_pairs(["ab"])
 
+    with pytest.raises(ValidationError, match="a name is text, not NoneType"):
+        kb.subsumes(None, "semrob:Food")
+    import io
+    with pytest.raises(ValidationError, match="no RDF syntax 'yaml'"):
+        kb.export(io.BytesIO(), "yaml")
+    with pytest.raises(ValidationError, match="no answer format 'yaml'"):
+        kb.query_serialized("SELECT * WHERE { ?s ?p ?o }", "yaml")
+    assert kb.query_serialized("ASK { }", "json").startswith(b"{")  # a format by its name
+
     class NoStore:
         capabilities = None
 
     with pytest.raises(CapabilityError, match="is no Store"):
         KnowledgeBase(NoStore())
+

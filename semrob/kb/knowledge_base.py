@@ -9,6 +9,7 @@ as in KnowRob 2: this class only wires them together.
 from __future__ import annotations
 
 import fcntl
+import itertools
 from contextlib import contextmanager
 import json
 import os
@@ -51,6 +52,9 @@ _DROP_INFERRED = f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>"
 _MAY_REMOVE = re.compile(r"\b(DELETE|DROP|CLEAR|MOVE|COPY)\b", re.IGNORECASE)
 
 
+_SERIALS = itertools.count()
+
+
 class KnowledgeBase:
     """Triples, taxonomy, Prolog and reasoner over one store."""
 
@@ -66,6 +70,9 @@ class KnowledgeBase:
         self.read_only = not Capability.UPDATE & store.capabilities
         self._taxonomy: Taxonomy | None = None
         self._changes = 0  # writes made through this object, for the Prolog facts' freshness
+        # Which knowledge base the engine's facts are of: not id(self), which a new object
+        # takes over once an old one is freed (its facts were then taken for the new one's).
+        self._serial = next(_SERIALS)
         self._saved_tag: str | None = None  # the generation the taxonomy cache on disk is of
         self._generation, self._last_generation = self._read_generation()
         # Derived indexes of other parts (name → [index, generation tag its cache was saved at]).
@@ -527,7 +534,7 @@ class KnowledgeBase:
         engine = get_engine()
         # One SWI-Prolog per process: the fact module is rewritten whenever another knowledge
         # base, or this one after a change, asks next.
-        owner = (id(self), self._changes)
+        owner = (self._serial, self._changes)
         if engine.tags.get("semrob_kb") != owner:
             self._load_prolog_facts(engine)
             engine.tags["semrob_kb"] = owner

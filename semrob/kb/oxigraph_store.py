@@ -19,7 +19,7 @@ import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, ParseError, QueryError,
-                           StoreCorruptError, StoreError)
+                           StoreCorruptError, StoreError, ValidationError)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction)
 
@@ -131,10 +131,9 @@ class OxigraphStore:
             raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
 
     def _syntax(self, sparql: str, exc: SyntaxError) -> str:
-        """oxigraph's message, or for an undeclared prefix (which it reports as a list of the
-        characters it expected) the prefix by name."""
-        if "Prefix not found" not in str(exc):
-            return str(exc)
+        """oxigraph's message, or for an undeclared prefix the prefix by name (Oxigraph reports
+        one as a list of the characters it expected, or, in a subject, as a keyword it
+        expected instead)."""
         text = re.sub(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*", " ", sparql)
         declared = set(re.findall(r"(?i)\bPREFIX\s+([A-Za-z][\w.-]*)?:", text))
         for name in re.findall(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:", text):
@@ -165,6 +164,12 @@ class OxigraphStore:
     def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
                          union: bool = True) -> bytes:
         """Evaluate a query and serialise the answer (results formats, or RDF for graphs)."""
+        if not isinstance(fmt, (ResultFormat, RdfSyntax)):
+            names = {f.value: f for f in (*ResultFormat, *RdfSyntax)}
+            if fmt not in names:
+                raise ValidationError(f"no answer format {fmt!r}; semrob writes "
+                                      f"{', '.join(names)}", where="format")
+            fmt = names[fmt]
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         answer = self._run_query(sparql, union)
@@ -224,7 +229,7 @@ class OxigraphStore:
         """Parse a document into one named graph; atomic unless ``bulk`` (faster, for staging)."""
         self._check_writable()
         where = str(source) if isinstance(source, Path) else "input"
-        kwargs = {"format": RDF_FORMATS[syntax], "base_iri": base_iri, "to_graph": graph}
+        kwargs = {"format": _rdf_format(syntax), "base_iri": base_iri, "to_graph": graph}
         if isinstance(source, Path):
             kwargs["path"] = str(source)
         else:
@@ -292,7 +297,8 @@ class OxigraphStore:
     # --- export --------------------------------------------------------------------------------
     def export(self, out: IO[bytes], syntax: RdfSyntax, *, graph: GraphName | None = None) -> None:
         """Serialise one graph, or all graphs (quads syntaxes) / their union as triples."""
-        fmt = RDF_FORMATS[syntax]
+        fmt = _rdf_format(syntax)
+        syntax = RdfSyntax(syntax)
         try:
             if graph is not None and syntax in _QUAD_SYNTAXES:
                 # A quads syntax names the graph: the quads of that one graph, with its name.
@@ -356,8 +362,17 @@ def _quad_pattern(q: ox.Quad) -> str:
     return f"GRAPH {_ntriples_term(q.graph_name)} {{ {triple} }}"
 
 
+def _rdf_format(syntax: RdfSyntax | str) -> ox.RdfFormat:
+    """Oxigraph's format for an RDF syntax (or its name), or ValidationError naming them all."""
+    try:
+        return RDF_FORMATS[RdfSyntax(syntax)]
+    except ValueError:
+        raise ValidationError(f"no RDF syntax {syntax!r}; semrob writes "
+                              f"{', '.join(s.value for s in RdfSyntax)}", where="syntax") from None
+
+
 def serialize_triples(triples: Iterable[ox.Triple], syntax: RdfSyntax) -> bytes:
     """Serialise triples (a CONSTRUCT answer, say) in an RDF syntax."""
     buf = io.BytesIO()
-    ox.serialize(triples, buf, RDF_FORMATS[syntax], prefixes=vocab.PREFIXES)
+    ox.serialize(triples, buf, _rdf_format(syntax), prefixes=vocab.PREFIXES)
     return buf.getvalue()

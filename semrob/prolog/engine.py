@@ -373,7 +373,8 @@ class PrologEngine:
         if not path.is_file():
             return ConsultReport(str(path), False, (Diagnostic("file not found", str(path)),))
         if compile and sandboxed:
-            raise ValueError("a sandboxed file is consulted from source, not compiled")
+            raise PrologError("a sandboxed file is consulted from source, not compiled",
+                              where=str(path))
         pred = (self._qcompile_pred if compile
                 else self._sandboxed_pred if sandboxed else self._consult_pred)
         raw = self._run(self._consult, pred, str(path.resolve()), module)

@@ -162,3 +162,13 @@ def test_activity_labels_need_one_motion_object_and_held_object_per_state():
     with pytest.raises(ValidationError, match="5 motions, 1 acted-on and 1 in-hand"):
         model.add_activity(["move"] * 5, [S + "Cup"], ["none"], "Reach",
                            generalise=lambda c: S + "Something", is_granular=lambda a: False)
+
+
+def test_activity_labelling_refuses_what_the_model_file_could_not_hold():
+    from semrob.learn.activity import ActivityRecogniser
+    model = _fit_activities(ActivityRecogniser(), *_states())
+    before = model.to_json()
+    with pytest.raises(ValidationError, match="'Re ach' is not a valid IRI or name"):
+        model.add_activity(["move"] * 20, [S + "Bread"] * 20, [S + "Knife"] * 20, "Re ach",
+                           generalise=lambda c: S + "Something", is_granular=lambda a: False)
+    assert model.to_json() == before

@@ -207,6 +207,7 @@ class ActivityRecogniser:
                 raise ValidationError(f"the relearned {step} tree has no rule for {activity}: "
                                       "too few labelled states, or states the tree gives to "
                                       "another activity", where="add_activity")
+            self.to_json()  # as in fit: nothing its own file could not hold
         except BaseException:
             self._restore(saved)
             raise

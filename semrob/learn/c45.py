@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -602,13 +603,13 @@ class C45:
         """Grow, collapse and prune a tree on X (nominal as value indices, NaN missing)."""
         X = _numbers(X, "X", ndim=2)
         y = _numbers(y, "y", ndim=1)
-        if not isinstance(self.confidence, (int, float)) or isinstance(self.confidence, bool):
+        if not isinstance(self.confidence, numbers.Real) or isinstance(self.confidence, bool):
             raise ValidationError(f"confidence factor must be a number, not "
                                   f"{self.confidence!r}", where="-C")
         if not 0 < self.confidence <= 0.5 and not self.unpruned:
             raise ValidationError(f"confidence factor must lie in (0, 0.5], not "
                                   f"{self.confidence}", where="-C")
-        if (not isinstance(self.min_leaf, (int, np.integer)) or isinstance(self.min_leaf, bool)
+        if (not isinstance(self.min_leaf, numbers.Integral) or isinstance(self.min_leaf, bool)
                 or self.min_leaf < 1):
             raise ValidationError(f"minimum instances per leaf must be a whole number of at "
                                   f"least 1, not {self.min_leaf!r}", where="-M")

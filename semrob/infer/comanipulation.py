@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
+from semrob.display import Display
 from semrob.infer.online import Segment
 from semrob.infer.recognise import UNKNOWN
 
@@ -96,7 +96,7 @@ def dependency_table(per_hand: Mapping[str, Sequence[Segment]], *, overlap: floa
     return DependencyTable(steps, constraints)
 
 
-class DependencyDisplay:
+class DependencyDisplay(Display):
     """The two hands' steps as bars on one time axis, constraints as links (a figure)."""
 
     def __init__(self, table: DependencyTable) -> None:
@@ -111,12 +111,8 @@ class DependencyDisplay:
     def plot(self, ax: Axes | None = None) -> "DependencyDisplay":
         """Draw on the matplotlib axes ``ax``, or on a figure of its own (``figure_``,
         ``ax_``)."""
-        from matplotlib.figure import Figure
         hands = sorted({s.hand for s in self.table.steps})
-        if ax is None:
-            ax = Figure(figsize=(9, 1.2 + 0.9 * len(hands)), dpi=100,
-                        layout="constrained").add_subplot()
-        self.ax_, self.figure_ = ax, ax.figure
+        ax = self._axes(ax, (9, 1.2 + 0.9 * len(hands)))
         names = sorted({s.activity for s in self.table.steps})
         colour = {n: f"C{i % 10}" for i, n in enumerate(names)}
         span = max((s.end for s in self.table.steps), default=1.0) - min(
@@ -147,9 +143,3 @@ class DependencyDisplay:
         ax.set_xlabel("time (s)")
         ax.set_title("Dependency table: steps per hand; arrows = before, dotted = together")
         return self
-
-    def savefig(self, path: Path | str) -> Path:
-        """Write the figure (PNG by suffix)."""
-        path = Path(path)
-        self.figure_.savefig(path)
-        return path

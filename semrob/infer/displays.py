@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from semrob.errors import NotFittedError, ValidationError
+from semrob.display import Display
+from semrob.errors import ValidationError
 
 
-class RecognitionTimelineDisplay:
+class RecognitionTimelineDisplay(Display):
     """Per hand, two bands over time: the annotated activities and the recognised ones."""
 
     def __init__(self, times: Mapping[str, np.ndarray], truth: Mapping[str, Sequence[str]],
@@ -41,7 +41,7 @@ class RecognitionTimelineDisplay:
                                           f"{len(self.times[hand])} times", where="timeline")
         names = sorted({str(a) for h in hands for a in (*self.truth[h], *self.recognised[h])})
         colour = {n: f"C{i % 10}" for i, n in enumerate(names)}
-        ax = _axes(self, ax, (10, 0.8 + 1.1 * len(hands)))
+        ax = self._axes(ax, (10, 0.8 + 1.1 * len(hands)))
         labels = []
         for row, (hand, kind, values) in enumerate(
                 (h, k, v) for h in hands
@@ -66,12 +66,8 @@ class RecognitionTimelineDisplay:
         ax.set_title(self.title or "Annotated against recognised activities")
         return self
 
-    def savefig(self, path: Path | str) -> Path:
-        """Write the figure (PNG by suffix)."""
-        return _savefig(self, path)
 
-
-class ActivityConfusionDisplay:
+class ActivityConfusionDisplay(Display):
     """The row-normalised confusion matrix of activities, drawn by scikit-learn."""
 
     def __init__(self, truth: Sequence[str], recognised: Sequence[str], *,
@@ -94,7 +90,7 @@ class ActivityConfusionDisplay:
                                   "activities: one of each per frame, at least one",
                                   where="confusion")
         labels = sorted({*truth.tolist(), *recognised.tolist()})
-        ax = _axes(self, ax, (1.2 + 0.75 * len(labels), 1.0 + 0.7 * len(labels)))
+        ax = self._axes(ax, (1.2 + 0.75 * len(labels), 1.0 + 0.7 * len(labels)))
         ConfusionMatrixDisplay.from_predictions(
             truth, recognised, labels=labels, normalize="true", values_format=".2f",
             xticks_rotation=45, colorbar=False, ax=ax)
@@ -102,28 +98,6 @@ class ActivityConfusionDisplay:
             tick.set_horizontalalignment("right")
         ax.set_title(self.title or "Confusion (rows: annotated, normalised)")
         return self
-
-    def savefig(self, path: Path | str) -> Path:
-        """Write the figure (PNG by suffix)."""
-        return _savefig(self, path)
-
-
-def _axes(display, ax: Axes | None, size: tuple[float, float]) -> Axes:
-    """The axes to draw on: ``ax``, or those of a new figure (no pyplot: no window, no global
-    state); kept on the display as ``ax_`` and ``figure_``."""
-    if ax is None:
-        ax = Figure(figsize=size, dpi=100, layout="constrained").add_subplot()
-    display.ax_, display.figure_ = ax, ax.figure
-    return ax
-
-
-def _savefig(display, path: Path | str) -> Path:
-    if not hasattr(display, "figure_"):
-        raise NotFittedError(f"this {type(display).__name__} has not been drawn: call plot() "
-                             "first", where=type(display).__name__)
-    path = Path(path)
-    display.figure_.savefig(path)
-    return path
 
 
 def _patch(colour: str, label: str):

@@ -65,9 +65,6 @@ class KnowledgeBase:
         self.store = store
         self.path = path
         self._lock = lock
-        # Opened to read only (its store lacks UPDATE): other readers may have it open too, so
-        # the caches it writes are written under the cache lock (:meth:`_writing_caches`).
-        self.read_only = not Capability.UPDATE & store.capabilities
         self._taxonomy: Taxonomy | None = None
         self._changes = 0  # writes made through this object, for the Prolog facts' freshness
         # Which knowledge base the engine's facts are of: not id(self), which a new object
@@ -78,6 +75,12 @@ class KnowledgeBase:
         # Derived indexes of other parts (name → [index, generation tag its cache was saved at]).
         self._derived: dict[str, list] = {}
         self._dirty = False  # the generation file says "dirty" (writes made, not yet closed)
+
+    @property
+    def read_only(self) -> bool:
+        """Opened to read only (its store lacks UPDATE): other readers may have it open too, so
+        the caches it writes are written under the cache lock (:meth:`_writing_caches`)."""
+        return not Capability.UPDATE & self.store.capabilities
 
     # --- opening -------------------------------------------------------------------------------
     @classmethod

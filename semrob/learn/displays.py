@@ -1,41 +1,19 @@
 """Small display objects for learned results, in the manner of scikit-learn's ``*Display``.
 
 Each is built from a result (``from_*``), draws with ``plot(ax=None)`` and keeps ``figure_``
-and ``ax_``. Figures are made with matplotlib's object API (no pyplot state, no screen), so
-they work the same in a server, a test and a headless CI run.
+and ``ax_`` (:class:`semrob.display.Display`).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
-from matplotlib.figure import Figure
 
 from semrob.datasets.cy101 import category_of
+from semrob.display import Display
 from semrob.learn.behaviour_eval import ContextCurve, PairGrouping
 
 
-class _Display:
-    figure_: Figure
-
-    def _axes(self, ax, size=(6.0, 4.0)):
-        if ax is None:
-            self.figure_ = Figure(figsize=size, dpi=100, layout="constrained")
-            ax = self.figure_.add_subplot()
-        else:
-            self.figure_ = ax.figure
-        self.ax_ = ax
-        return ax
-
-    def savefig(self, path: Path | str) -> Path:
-        """Write the figure (PNG by the file's suffix) and return its path."""
-        path = Path(path)
-        self.figure_.savefig(path)
-        return path
-
-
-class ContextCurveDisplay(_Display):
+class ContextCurveDisplay(Display):
     """Recognition accuracy against the number of contexts combined."""
 
     def __init__(self, sizes, mean, std, *, repeats: int) -> None:
@@ -60,7 +38,7 @@ class ContextCurveDisplay(_Display):
         return self
 
 
-class EmbeddingDisplay(_Display):
+class EmbeddingDisplay(Display):
     """The spectral embedding of one category pair's objects, coloured by true category."""
 
     def __init__(self, points: np.ndarray, objects: list[str], groups: np.ndarray,

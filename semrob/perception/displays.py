@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 from matplotlib.figure import Figure
 
+from semrob.display import Display
 from semrob.perception.detector import MOTION_NAMES, States
 
 MOTION_COLOURS = {"not_move": "#bbbbbb", "move": "#4c72b0", "tool_use": "#c44e52",
                   "unknown": "#ffffff"}
 
 
-class StateTimelineDisplay:
+class StateTimelineDisplay(Display):
     """Speed, distances to the nearest objects and state bands, one column of panels per hand."""
 
     def __init__(self, states: dict[str, States], *, speed_threshold: float | None = None,
@@ -66,9 +65,3 @@ class StateTimelineDisplay:
             object_ax.set_xlabel("time (s)")
             object_ax.legend(fontsize=6, ncol=2, loc="upper right")
         return self
-
-    def savefig(self, path: Path | str) -> Path:
-        """Write the figure (PNG by suffix)."""
-        path = Path(path)
-        self.figure_.savefig(path)
-        return path

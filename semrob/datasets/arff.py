@@ -730,25 +730,31 @@ def to_arrays(data: ArffData, attributes: Sequence[str] | None = None
     else:
         chosen = list(attributes)
     indices = [data.index_of(n) for n in chosen]
-    X = np.full((len(data.rows), len(indices)), np.nan)
+    X = np.empty((len(data.rows), len(indices)))
     for j, i in enumerate(indices):
         attribute = data.attributes[i]
-        if attribute.kind in ("numeric", "date"):
-            codes = None
-        elif attribute.kind == "nominal":
-            codes = {v: float(k) for k, v in enumerate(attribute.values)}
-        else:
+        if attribute.kind not in ("numeric", "date", "nominal"):
             raise DatasetError(f"{attribute.kind} attribute {attribute.name!r} has no numeric "
                                "form", where=data.relation)
-        for r, row in enumerate(data.rows):
-            value = row[i]
-            if value is None:
-                continue
-            if codes is not None and value not in codes:
-                raise DatasetError(f"{value!r} is not a value of nominal attribute "
-                                   f"{attribute.name!r}", where=f"{data.relation} row {r}")
-            X[r, j] = float(value) if codes is None else codes[value]
+        X[:, j] = column_codes(data, i)
     return X, chosen
+
+
+def column_codes(data: ArffData, i: int) -> np.ndarray:
+    """Column ``i`` as floats: a number or date as it is, a nominal value as its index, NaN
+    where missing."""
+    attribute, rows = data.attributes[i], data.rows
+    if attribute.kind != "nominal":
+        return np.array([math.nan if row[i] is None else row[i] for row in rows],
+                        dtype=np.float64)
+    codes = {v: float(k) for k, v in enumerate(attribute.values)}
+    codes[None] = math.nan
+    try:
+        return np.array([codes[row[i]] for row in rows], dtype=np.float64)
+    except KeyError:
+        r = next(r for r, row in enumerate(rows) if row[i] not in codes)
+        raise DatasetError(f"{rows[r][i]!r} is not a value of nominal attribute "
+                           f"{attribute.name!r}", where=f"{data.relation} row {r}") from None
 
 
 def to_xy(data: ArffData, class_index: int = -1) -> tuple[np.ndarray, np.ndarray, list[str]]:

@@ -23,11 +23,12 @@ def is_learned(name: str) -> bool:
     return name.endswith("_") and not name.startswith("_")
 
 
-def check_fitted(estimator: object) -> None:
-    """Raise NotFittedError unless ``estimator`` has learned something (fitted or loaded)."""
+def check_fitted(estimator: object, *, how: str = "fit it first") -> None:
+    """Raise NotFittedError unless ``estimator`` has learned something (fitted or loaded);
+    ``how`` says what would teach it."""
     if not any(is_learned(name) for name in vars(estimator)):
-        raise NotFittedError(f"this {type(estimator).__name__} has learned nothing yet: fit "
-                             "it first", where=type(estimator).__name__)
+        raise NotFittedError(f"this {type(estimator).__name__} has learned nothing yet: {how}",
+                             where=type(estimator).__name__)
 
 
 def keeps_state_when_failing(fit: Fit) -> Fit:

@@ -23,7 +23,8 @@ from typing import NoReturn
 import numpy as np
 
 from semrob import vocab
-from semrob.errors import NotFittedError, ValidationError
+from semrob.errors import ValidationError
+from semrob.learn._estimator import check_fitted as _check_fitted
 from semrob.learn._estimator import is_learned as _is_learned
 from semrob.learn.c45 import C45, Node
 
@@ -414,9 +415,7 @@ class ActivityRecogniser:
 def check_fitted(model: ActivityRecogniser) -> None:
     """Raise :class:`NotFittedError` unless ``model`` has been fitted or loaded (scikit-learn's
     test: a learned attribute, one whose name ends in ``_``, exists)."""
-    if not any(_is_learned(name) for name in vars(model)):
-        raise NotFittedError(f"this {type(model).__name__} has learned nothing yet: fit it, or "
-                             "load a model file", where=type(model).__name__)
+    _check_fitted(model, how="fit it, or load a model file")
 
 
 # --- reading a model file -------------------------------------------------------------------

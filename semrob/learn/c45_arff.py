@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from semrob.datasets.arff import ArffData, Attribute
+from semrob.datasets.arff import ArffData, Attribute, column_codes
 from semrob.errors import DatasetError, ValidationError
 from semrob.learn.c45 import C45, evaluated, sequential_sum
 
@@ -58,9 +58,9 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     # A date is numeric to J48 (milliseconds since the epoch), split in two as a number is.
     features = [Attribute(a.name, "numeric") if a.kind == "date" else a for a in features]
     X = np.empty((len(data.rows), len(features)))
-    for j, (a, i) in enumerate(zip(features, index)):
-        X[:, j] = _codes(data.rows, i, a)
-    y = _codes(data.rows, t_index, target)
+    for j, i in enumerate(index):
+        X[:, j] = column_codes(data, i)
+    y = column_codes(data, t_index)
     if labelled and np.isnan(y).all():
         raise DatasetError(f"no instance has a value of the class attribute {target.name!r}",
                            where=where)
@@ -68,16 +68,6 @@ def table(data: ArffData, class_index: int = -1, *, source: str | None = None,
     return Table(X, y, [a.kind for a in features], [len(a.values) for a in features],
                  [a.values for a in features], [a.name for a in features], target.values,
                  target.name, weights, declared)
-
-
-def _codes(rows: list[list], i: int, attribute: Attribute) -> np.ndarray:
-    """Column ``i`` as floats: a nominal value as its index, NaN where missing."""
-    nan = math.nan
-    if attribute.kind == "nominal":
-        lookup = {v: float(k) for k, v in enumerate(attribute.values)}
-        lookup[None] = nan
-        return np.array([lookup[row[i]] for row in rows], dtype=np.float64)
-    return np.array([nan if row[i] is None else row[i] for row in rows], dtype=np.float64)
 
 
 def aligned(train: Table, test: Table) -> Table:

@@ -12,6 +12,7 @@ import pytest
 from semrob.datasets.arff import read_arff
 from semrob.errors import NotFittedError, ValidationError
 from semrob.learn import c45_arff as ca
+from semrob.learn.activity import ActivityRecogniser
 from semrob.learn.behaviour import MultiContextKNN
 from semrob.learn.c45 import C45
 from semrob.learn.ordering import PairwiseOrderSVM
@@ -172,3 +173,50 @@ def test_activity_labelling_refuses_what_the_model_file_could_not_hold():
         model.add_activity(["move"] * 20, [S + "Bread"] * 20, [S + "Knife"] * 20, "Re ach",
                            generalise=lambda c: S + "Something", is_granular=lambda a: False)
     assert model.to_json() == before
+
+
+@pytest.mark.parametrize("make, changes", [
+    (lambda: C45(), dict(confidence=0.1, min_leaf=5, unpruned=True)),
+    (lambda: MultiContextKNN(), dict(k=7)),
+    (lambda: PairwiseOrderSVM(), dict(C=2.0, kernel="linear", symmetric=False)),
+    (lambda: ActivityRecogniser(), dict(min_leaf=3, confidence=0.2)),
+])
+def test_parameters_are_read_set_and_cloned_as_scikit_learn_does(make, changes):
+    from sklearn.base import clone
+    model = make()
+    defaults = model.get_params()
+    assert set(changes) <= set(defaults)
+    assert model.set_params(**changes) is model
+    assert model.get_params() == {**defaults, **changes}
+    copy = clone(model)
+    assert copy is not model and type(copy) is type(model)
+    assert copy.get_params() == model.get_params()
+    with pytest.raises(ValidationError, match="has no parameter 'speed'") as caught:
+        model.set_params(speed=1)
+    assert caught.value.where.endswith(".set_params")
+    assert model.get_params() == {**defaults, **changes}
+
+
+def test_a_clone_of_a_fitted_tree_is_unfitted_and_grows_the_same_tree(iris):
+    from sklearn.base import clone
+    fitted = _fit(iris, C45(min_leaf=4))
+    copy = clone(fitted)
+    with pytest.raises(NotFittedError):
+        copy.predict(iris.X)
+    assert _fit(iris, copy).to_text(iris.values) == fitted.to_text(iris.values)
+
+
+def test_c45_score_is_weighted_accuracy_leaving_out_rows_with_no_class(iris):
+    model = _fit(iris)
+    right = model.predict(iris.X) == iris.y
+    assert model.score(iris.X, iris.y) == pytest.approx(right.mean())
+    y = iris.y.astype(float).copy()
+    y[:10] = np.nan
+    w = np.linspace(0.5, 2.0, len(y))
+    expected = (w[10:] * right[10:]).sum() / w[10:].sum()
+    assert model.score(iris.X, y, sample_weight=w) == pytest.approx(expected)
+    with pytest.raises(ValidationError) as caught:
+        model.score(iris.X, y, sample_weight=np.ones(3))
+    assert caught.value.where == "sample_weight"
+    with pytest.raises(ValidationError, match="no row with a class value"):
+        model.score(iris.X, np.full(len(y), np.nan))

@@ -24,6 +24,7 @@ import numpy as np
 
 from semrob import vocab
 from semrob.errors import ValidationError
+from semrob.learn._estimator import Parameters
 from semrob.learn._estimator import check_fitted as _check_fitted
 from semrob.learn._estimator import is_learned as _is_learned
 from semrob.learn.c45 import C45, Node
@@ -74,7 +75,7 @@ class LabelledSegment:
 
 
 @dataclass(eq=False)  # two models are the same model only when they are one object
-class ActivityRecogniser:
+class ActivityRecogniser(Parameters):
     """Two-step C4.5 activity recogniser (scikit-learn style: ``fit`` returns self).
 
     The fields are the settings. What it learns exists only once :meth:`fit` or :meth:`load`

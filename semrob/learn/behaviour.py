@@ -27,7 +27,7 @@ from scipy.spatial.distance import cdist
 from sklearn.neighbors import KNeighborsClassifier, NearestNeighbors
 
 from semrob.errors import ValidationError
-from semrob.learn._estimator import check_fitted, keeps_state_when_failing
+from semrob.learn._estimator import Parameters, check_fitted, keeps_state_when_failing
 
 DEFAULT_K = 3
 
@@ -39,7 +39,7 @@ def observed(features: np.ndarray) -> np.ndarray:
     return ~np.isnan(features).any(axis=1)
 
 
-class MultiContextKNN:
+class MultiContextKNN(Parameters):
     """One k-NN classifier per context; the class probabilities are summed over contexts."""
 
     def __init__(self, k: int = DEFAULT_K) -> None:

@@ -45,7 +45,7 @@ from scipy.special import ndtri
 
 from semrob.errors import ValidationError
 from semrob.learn import _c45_loops
-from semrob.learn._estimator import check_fitted, keeps_state_when_failing
+from semrob.learn._estimator import Parameters, check_fitted, keeps_state_when_failing
 from semrob.learn._java_double import java_double_to_string
 
 EPS = 1e-6
@@ -584,7 +584,7 @@ def _as_java_runs(method):
     return walking
 
 
-class C45:
+class C45(Parameters):
     """J48's C4.5 (gain ratio, multiway nominal, binary numeric, fractional missing values,
     collapse, confidence-factor pruning with subtree raising)."""
 
@@ -782,6 +782,26 @@ class C45:
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Class index per row, as J48's classifyInstance (what ``weka ... -p`` prints)."""
         return classify(self.predict_proba(X))
+
+    def score(self, X: np.ndarray, y: np.ndarray,
+              sample_weight: np.ndarray | None = None) -> float:
+        """Accuracy of ``predict`` against the class indices ``y``, weighted as ``fit`` weighs;
+        rows with no class value (NaN) are left out, as Weka's Evaluation leaves them."""
+        check_fitted(self)
+        X, y = _numbers(X, "X", ndim=2), _numbers(y, "y", ndim=1)
+        if len(y) != len(X):
+            raise ValidationError(f"{len(y)} class values for {len(X)} rows", where="y")
+        w = np.ones(len(y)) if sample_weight is None else _numbers(sample_weight, "sample_weight",
+                                                                   ndim=1)
+        if len(w) != len(y) or not (np.isfinite(w) & (w >= 0)).all():
+            raise ValidationError(f"sample_weight must hold a finite weight of at least 0 for "
+                                  f"each of the {len(y)} rows", where="sample_weight")
+        known = ~np.isnan(y)
+        if not w[known].sum() > 0:
+            raise ValidationError("no row with a class value and some weight to score",
+                                  where="y")
+        right = self.predict(X)[known] == y[known]
+        return float(np.sum(w[known] * right) / np.sum(w[known]))
 
     # --- J48's text ---------------------------------------------------------------------------
     @_as_java_runs

@@ -24,7 +24,7 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 
 from semrob.errors import ValidationError
-from semrob.learn._estimator import check_fitted, keeps_state_when_failing
+from semrob.learn._estimator import Parameters, check_fitted, keeps_state_when_failing
 from semrob.learn.behaviour import ContextData, observed
 
 DEFAULT_C = 1.0
@@ -46,7 +46,7 @@ class _ContextSVM:
     gamma: float
 
 
-class PairwiseOrderSVM:
+class PairwiseOrderSVM(Parameters):
     """One SVM per context on ``[x_j, x_i]`` → ``j`` exceeds ``i``; contexts vote by accuracy.
 
     ``X`` maps each context to its interaction matrix (NaN rows unobserved); a pair is two row

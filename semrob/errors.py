@@ -44,6 +44,10 @@ class CapabilityError(StoreError):
     """The store backend does not offer the capability an operation needs."""
 
 
+class StoreClosedError(StoreError):
+    """The store was closed; open it again to use it."""
+
+
 # --- parsing and loading ---------------------------------------------------------------------
 class ParseError(SemrobError):
     """An RDF/OWL document (or a catalog) is malformed."""

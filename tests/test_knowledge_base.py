@@ -160,3 +160,24 @@ def test_api_input_of_the_wrong_shape_is_one_typed_error():
     with pytest.raises(CapabilityError, match="is no Store"):
         KnowledgeBase(NoStore())
 
+
+
+def test_a_closed_knowledge_base_refuses_every_use_and_leaves_its_files_alone(tmp_path):
+    import pyoxigraph as ox
+
+    from semrob.errors import StoreClosedError
+    path = tmp_path / "kb"
+    kb = KnowledgeBase.open(path, create=True)
+    kb.add([ox.Quad(ox.NamedNode("http://e/a"), ox.NamedNode("http://e/p"),
+                    ox.NamedNode("http://e/b"), ox.NamedNode("http://e/g"))])
+    kb.close()
+    generation = (path / GENERATION_FILE).read_text()
+    for use in (lambda: kb.query("ASK {}"), lambda: len(kb),
+                lambda: kb.add([]), lambda: kb.update("DROP ALL"),
+                lambda: kb.subsumes("http://e/a", "http://e/b")):
+        with pytest.raises(StoreClosedError, match="closed"):
+            use()
+    kb.close()  # again: nothing to do
+    assert (path / GENERATION_FILE).read_text() == generation
+    with KnowledgeBase.open(path) as again:
+        assert len(again) == 1

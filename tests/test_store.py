@@ -80,3 +80,44 @@ def test_operations_apply_in_the_order_queued():
         tx.update(f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>")
         tx.add([q("new", "p", "x", vocab.GRAPH_INFERRED)])
     assert [x.subject.value for x in store.quads()] == [EX + "new"]
+
+
+@pytest.mark.parametrize("use, where, says", [
+    (lambda s: list(s.quads(EX + "a")), "subject", r"wrap an IRI as NamedNode"),
+    (lambda s: list(s.quads(None, ox.Literal("p"))), "predicate", "not Literal"),
+    (lambda s: list(s.quads(None, None, 3)), "object", "not int"),
+    (lambda s: list(s.quads(None, None, None, vocab.GRAPH_ASSERTED)), "graph", "not str"),
+    (lambda s: s.add([q("x", "p", "y"), ("x", "p", "y")]), "add", "item 1 is a tuple"),
+    (lambda s: s.add(x for x in [q("x", "p", "y"), 1]), "add", "not an instance of 'Quad'"),
+    (lambda s: s.remove(q("a", "p", "b")), "remove", "iterable of pyoxigraph Quads, not Quad"),
+    (lambda s: s.remove([q("a", "p", "b"), "x"]), "remove", "item 1 is a str"),
+    (lambda s: s.query(3), "query", "SPARQL is text, not int"),
+    (lambda s: s.update(b"DROP ALL"), "update", "not bytes"),
+    (lambda s: s.clear_graph(vocab.GRAPH_ASSERTED), "graph", "not str"),
+    (lambda s: s.load(b"", "turtle", graph=vocab.GRAPH_ASSERTED), "graph", "not str"),
+])
+def test_wrongly_typed_terms_are_refused_naming_where_and_nothing_changes(use, where, says):
+    from semrob.errors import ValidationError
+    store = OxigraphStore(None)
+    store.add([q("a", "p", "b")])
+    with pytest.raises(ValidationError, match=says) as caught:
+        use(store)
+    assert caught.value.where == where
+    assert set(store.quads()) == {q("a", "p", "b")}
+
+
+def test_a_closed_store_says_so_for_every_use(tmp_path):
+    from semrob.errors import StoreClosedError
+    store = OxigraphStore(tmp_path / "db")
+    store.add([q("a", "p", "b")])
+    store.close()
+    store.close()  # again: nothing to do
+    assert store.closed
+    for use in (len, lambda s: s.graphs(), lambda s: list(s.quads()),
+                lambda s: s.query("ASK {}"), lambda s: s.add([q("x", "p", "y")]),
+                lambda s: s.update("DROP ALL"), lambda s: s.flush()):
+        with pytest.raises(StoreClosedError, match="closed") as caught:
+            use(store)
+        assert caught.value.where == str(tmp_path / "db")
+    reopened = OxigraphStore(tmp_path / "db", existing=True)
+    assert set(reopened.quads()) == {q("a", "p", "b")}

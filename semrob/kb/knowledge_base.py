@@ -23,7 +23,7 @@ import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, KnowledgeBasePathError,
-                           StoreError, UnknownTermError, ValidationError)
+                           StoreClosedError, StoreError, UnknownTermError, ValidationError)
 from semrob.kb.catalog import Catalog
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
@@ -75,6 +75,7 @@ class KnowledgeBase:
         # Derived indexes of other parts (name → [index, generation tag its cache was saved at]).
         self._derived: dict[str, list] = {}
         self._dirty = False  # the generation file says "dirty" (writes made, not yet closed)
+        self._closed = False
 
     @property
     def read_only(self) -> bool:
@@ -138,7 +139,11 @@ class KnowledgeBase:
         return cls(OxigraphStore(None))
 
     def close(self) -> None:
-        """Save the taxonomy and derived indexes if they moved on, flush, release the lock."""
+        """Save the taxonomy and derived indexes if they moved on, flush, release the lock;
+        closing again does nothing (after the first, every use raises StoreClosedError)."""
+        if self._closed:
+            return
+        self._closed = True
         with self._writing_caches() as may:
             if may:
                 self._save_taxonomy()
@@ -209,6 +214,9 @@ class KnowledgeBase:
         ever taken for current, while a session of many small writes (task saves) touches the
         file once, not twice a write.
         """
+        if self._closed:  # before the generation file, which is no longer this process's
+            raise StoreClosedError("the knowledge base is closed; open it again to use it",
+                                   where=str(self.path or "knowledge base in memory"))
         if self.read_only:
             raise CapabilityError("the knowledge base is open read-only: it cannot be written",
                                   where=str(self.path))

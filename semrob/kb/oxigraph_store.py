@@ -19,9 +19,9 @@ import pyoxigraph as ox
 
 from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, ParseError, QueryError,
-                           StoreCorruptError, StoreError, ValidationError)
+                           StoreClosedError, StoreCorruptError, StoreError, ValidationError)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
-                             Transaction)
+                             Transaction, quad_list)
 
 RDF_FORMATS: dict[RdfSyntax, ox.RdfFormat] = {
     RdfSyntax.TURTLE: ox.RdfFormat.TURTLE,
@@ -93,9 +93,9 @@ class OxigraphStore:
                 "knowledge base from a copy, or create a new one", where=str(path))
         try:
             if read_only:
-                self._store = ox.Store.read_only(str(path))
+                self._database = ox.Store.read_only(str(path))
             else:
-                self._store = ox.Store(str(path)) if path is not None else ox.Store()
+                self._database = ox.Store(str(path)) if path is not None else ox.Store()
         except OSError as exc:
             if "lock" in str(exc).lower():
                 raise KnowledgeBaseLockedError(
@@ -107,10 +107,18 @@ class OxigraphStore:
             raise _corrupt(exc, path) from exc
         self._prefixes = vocab.sparql_prefixes()
 
+    @property
+    def _store(self) -> ox.Store:
+        if self._database is None:
+            raise StoreClosedError("the store is closed; open it again to use it",
+                                   where=str(self.path or "store in memory"))
+        return self._database
+
     # --- reading -------------------------------------------------------------------------------
     def quads(self, subject: Term | None = None, predicate: ox.NamedNode | None = None,
               obj: Term | None = None, graph: GraphName | None = None) -> Iterator[ox.Quad]:
         """Quads matching a pattern (``None`` matches anything)."""
+        _check_pattern(subject=subject, predicate=predicate, object=obj, graph=graph)
         return self._store.quads_for_pattern(subject, predicate, obj, graph)
 
     def __len__(self) -> int:
@@ -144,6 +152,7 @@ class OxigraphStore:
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query and materialise its answer."""
+        _check_text(sparql, "query")
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         answer = self._run_query(sparql, union)
@@ -170,6 +179,7 @@ class OxigraphStore:
                 raise ValidationError(f"no answer format {fmt!r}; semrob writes "
                                       f"{', '.join(names)}", where="format")
             fmt = names[fmt]
+        _check_text(sparql, "query")
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         answer = self._run_query(sparql, union)
@@ -194,6 +204,7 @@ class OxigraphStore:
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update atomically."""
         self._check_writable()
+        _check_text(sparql, "update")
         try:
             self._store.update(sparql, prefixes=self._prefixes)
         except SyntaxError as exc:
@@ -207,6 +218,10 @@ class OxigraphStore:
         self._check_writable()
         try:
             self._store.extend(quads)
+        except TypeError as exc:  # Oxigraph checks every item before it commits any
+            if isinstance(quads, list):
+                quad_list(quads, "add")  # names the item
+            raise ValidationError(f"expects pyoxigraph Quads: {exc}", where="add") from None
         except OSError as exc:
             raise StoreError(f"adding quads failed: {exc}", where=str(self.path)) from exc
 
@@ -221,6 +236,7 @@ class OxigraphStore:
     def remove(self, quads: Iterable[ox.Quad]) -> None:
         """Remove quads in one transaction."""
         self._check_writable()
+        quads = quad_list(quads, "remove")
         with self.transaction() as tx:
             tx.remove(quads)
 
@@ -228,6 +244,7 @@ class OxigraphStore:
              base_iri: str | None = None, bulk: bool = False) -> None:
         """Parse a document into one named graph; atomic unless ``bulk`` (faster, for staging)."""
         self._check_writable()
+        _check_pattern(graph=graph)
         where = str(source) if isinstance(source, Path) else "input"
         kwargs = {"format": _rdf_format(syntax), "base_iri": base_iri, "to_graph": graph}
         if isinstance(source, Path):
@@ -299,6 +316,7 @@ class OxigraphStore:
         """Serialise one graph, or all graphs (quads syntaxes) / their union as triples."""
         fmt = _rdf_format(syntax)
         syntax = RdfSyntax(syntax)
+        _check_pattern(graph=graph)
         try:
             if graph is not None and syntax in _QUAD_SYNTAXES:
                 # A quads syntax names the graph: the quads of that one graph, with its name.
@@ -331,6 +349,7 @@ class OxigraphStore:
     def clear_graph(self, graph: ox.NamedNode) -> None:
         """Remove every quad of one named graph."""
         self._check_writable()
+        _check_pattern(graph=graph)
         if self._store.contains_named_graph(graph):
             self._store.remove_graph(graph)
 
@@ -339,14 +358,45 @@ class OxigraphStore:
         if Capability.UPDATE & self.capabilities:
             self._store.flush()
 
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has run (every other method then raises StoreClosedError)."""
+        return self._database is None
+
     def close(self) -> None:
-        """Flush and release the database (RocksDB frees its lock when the object goes)."""
-        if self._store is not None:
+        """Flush and release the database (RocksDB frees its lock when the object goes); closing
+        again does nothing."""
+        if self._database is not None:
             try:
                 self.flush()
             except OSError:
                 pass
-            self._store = None  # type: ignore[assignment]
+            self._database = None
+
+
+_PATTERN_TERMS = {
+    "subject": (ox.NamedNode, ox.BlankNode),
+    "predicate": (ox.NamedNode,),
+    "object": (ox.NamedNode, ox.BlankNode, ox.Literal, ox.Triple),
+    "graph": (ox.NamedNode, ox.BlankNode, ox.DefaultGraph),
+}
+
+
+def _check_text(sparql: object, where: str) -> None:
+    if not isinstance(sparql, str):
+        raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where=where)
+
+
+def _check_pattern(**terms: object) -> None:
+    """Each given term is None or of a pyoxigraph type its position takes, else ValidationError
+    naming the position (a str is the usual slip: ``NamedNode(iri)`` makes a term of it)."""
+    for position, term in terms.items():
+        allowed = _PATTERN_TERMS[position]
+        if term is not None and type(term) not in allowed:
+            names = " or ".join(t.__name__ for t in allowed)
+            hint = f" (wrap an IRI as NamedNode({term!r}))" if isinstance(term, str) else ""
+            raise ValidationError(f"a {position} must be a pyoxigraph {names}, not "
+                                  f"{type(term).__name__}{hint}", where=position)
 
 
 def _corrupt(exc: Exception, path: Path | None) -> StoreCorruptError:

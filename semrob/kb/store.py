@@ -16,6 +16,8 @@ from typing import IO, Protocol, runtime_checkable
 
 from pyoxigraph import BlankNode, DefaultGraph, Literal, NamedNode, Quad, Triple
 
+from semrob.errors import ValidationError
+
 Term = NamedNode | BlankNode | Literal
 GraphName = NamedNode | BlankNode | DefaultGraph
 
@@ -122,14 +124,16 @@ class Transaction:
 
     def add(self, quads: Iterable[Quad]) -> None:
         """Queue quads to add."""
-        self.operations.append(("add", list(quads)))
+        self.operations.append(("add", quad_list(quads, "add")))
 
     def remove(self, quads: Iterable[Quad]) -> None:
         """Queue quads to remove."""
-        self.operations.append(("remove", list(quads)))
+        self.operations.append(("remove", quad_list(quads, "remove")))
 
     def update(self, sparql: str) -> None:
         """Queue a SPARQL update to run inside the same commit."""
+        if not isinstance(sparql, str):
+            raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where="update")
         self.operations.append(("update", sparql))
 
     @property
@@ -140,3 +144,20 @@ class Transaction:
     def quads(self, kind: str) -> list[Quad]:
         """Every quad queued for ``kind`` ("add" or "remove")."""
         return [q for k, payload in self.operations if k == kind for q in payload]
+
+
+def quad_list(quads: Iterable[Quad], where: str) -> list[Quad]:
+    """``quads`` as a list, or ValidationError naming the first item that is not a Quad."""
+    if isinstance(quads, (str, bytes, Quad)):  # one quad, or text: not a collection of quads
+        raise ValidationError(f"expects an iterable of pyoxigraph Quads, not "
+                              f"{type(quads).__name__}", where=where)
+    try:
+        quads = list(quads)
+    except TypeError:
+        raise ValidationError(f"expects an iterable of pyoxigraph Quads, not "
+                              f"{type(quads).__name__}", where=where) from None
+    for i, q in enumerate(quads):
+        if type(q) is not Quad:
+            raise ValidationError(f"item {i} is a {type(q).__name__}, not a pyoxigraph Quad",
+                                  where=where)
+    return quads

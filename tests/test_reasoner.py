@@ -138,12 +138,6 @@ def test_taking_a_class_axiom_away_takes_its_conclusions_with_it(tmp_path: Path)
     graph = ox.NamedNode(vocab.GRAPH_ASSERTED)
     axiom = ox.Quad(ox.NamedNode(EX + "Cake"), ox.NamedNode(vocab.RDFS_SUBCLASS_OF),
                     ox.NamedNode(EX + "Food"), graph)
-    # Facts about individuals (as the task store writes them) leave the conclusions alone.
-    bob = ox.Quad(ox.NamedNode(EX + "bob"), ox.NamedNode(EX + "eats"),
-                  ox.NamedNode(EX + "cake1"), graph)
-    kb.remove([bob])
-    assert kb.has_inferences
-    kb.add([bob])
     kb.remove([axiom])
     assert not kb.has_inferences and not kb.subsumes(EX + "Cake", EX + "Sweet")
     kb.reason(timeout=120)  # and the reasoner agrees: Cake ⊑ Sweet no longer follows
@@ -255,3 +249,67 @@ def test_no_java(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(JavaNotFoundError) as info:
         kb.reason()
     assert "apt-get install openjdk-17-jre-headless" in str(info.value)
+
+
+# Two eaters in separate parts of the ABox: what HermiT concludes about bob and cake1 rests on
+# bob's meal, what it concludes about ann and pie on hers.
+MEALS = PREFIXES + """
+ex:Eater a owl:Class .
+ex:Food a owl:Class .
+ex:eats a owl:ObjectProperty ; rdfs:domain ex:Eater ; rdfs:range ex:Food .
+ex:bob a owl:NamedIndividual .
+ex:cake1 a owl:NamedIndividual .
+ex:ann a owl:NamedIndividual ; ex:eats ex:pie .
+ex:pie a owl:NamedIndividual .
+"""
+MEAL_GRAPH = vocab.GRAPH + "meal"
+
+
+def _inferred(kb: KnowledgeBase) -> set[tuple[str, str, str]]:
+    return {(q.subject.value, q.predicate.value, q.object.value)
+            for q in kb.store.quads(None, None, None, ox.NamedNode(vocab.GRAPH_INFERRED))}
+
+
+def _bobs_meal() -> list[ox.Quad]:
+    return [ox.Quad(ox.NamedNode(EX + "bob"), ox.NamedNode(EX + "eats"),
+                    ox.NamedNode(EX + "cake1"), ox.NamedNode(MEAL_GRAPH))]
+
+
+@pytest.mark.parametrize("take_away", [
+    lambda kb: kb.remove(_bobs_meal()),
+    lambda kb: kb.clear_graph(MEAL_GRAPH),
+    lambda kb: kb.replace_graph(MEAL_GRAPH, []),
+])
+def test_taking_a_fact_away_takes_back_exactly_the_conclusions_it_bore_on(tmp_path, take_away):
+    kb = _kb_with(tmp_path, MEALS)
+    kb.add(_bobs_meal())
+    kb.reason(timeout=120)
+    with_meal = _inferred(kb)
+    assert {(EX + "bob", vocab.RDF_TYPE, EX + "Eater"),
+            (EX + "cake1", vocab.RDF_TYPE, EX + "Food"),
+            (EX + "ann", vocab.RDF_TYPE, EX + "Eater")} <= with_meal
+    assert EX + "bob" in kb.instances(EX + "Eater")
+    take_away(kb)
+    left = _inferred(kb)
+    assert (EX + "bob", vocab.RDF_TYPE, EX + "Eater") not in left
+    assert (EX + "cake1", vocab.RDF_TYPE, EX + "Food") not in left
+    assert (EX + "ann", vocab.RDF_TYPE, EX + "Eater") in left  # ann's meal is not bob's
+    assert EX + "bob" not in kb.instances(EX + "Eater")
+    assert EX + "ann" in kb.instances(EX + "Eater")
+    kb.reason(timeout=120)  # and HermiT, asked again, concludes just what was left
+    assert _inferred(kb) == left
+
+
+def test_with_nominals_every_conclusion_is_taken_back(tmp_path):
+    # {ann} makes a class of an individual: through it, a fact anywhere may bear on her.
+    kb = _kb_with(tmp_path, MEALS + """
+ex:Annish a owl:Class ; owl:equivalentClass [ a owl:Class ; owl:oneOf ( ex:ann ) ] .
+ex:Picky a owl:Class ; rdfs:subClassOf ex:Annish .
+""")
+    kb.add(_bobs_meal())
+    kb.reason(timeout=120)
+    # ... and on a class: Annish ⊑ Eater follows from ann's meal.
+    assert {(EX + "ann", vocab.RDF_TYPE, EX + "Annish"),
+            (EX + "Annish", vocab.RDFS_SUBCLASS_OF, EX + "Eater")} <= _inferred(kb)
+    kb.remove(_bobs_meal())
+    assert not kb.has_inferences

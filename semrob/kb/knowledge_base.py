@@ -25,10 +25,11 @@ from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, KnowledgeBasePathError,
                            StoreClosedError, StoreError, UnknownTermError, ValidationError)
 from semrob.kb.catalog import Catalog
+from semrob.kb.inferences import taken_back
 from semrob.kb.loading import LoadReport, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.properties import PropertyHierarchy
-from semrob.kb.store import Capability, QueryResult, RdfSyntax, ResultFormat, Store
+from semrob.kb.store import Capability, QueryResult, RdfSyntax, ResultFormat, Store, quad_list
 from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
 
 if TYPE_CHECKING:  # for annotations only: the methods import these when called
@@ -362,19 +363,29 @@ class KnowledgeBase:
         self._changed(None)
 
     def clear_graph(self, graph: str) -> None:
-        """Empty one named graph (and the ``inferred`` one, if it held class axioms)."""
+        """Empty one named graph; the ``inferred`` one too if it held class axioms, else the
+        conclusions about the individuals its facts bear on."""
         iri = vocab.expand(graph)
         with self._writing(), self.store.transaction() as tx:
             if self._holds_class_axioms(iri):
                 tx.update(_DROP_INFERRED)
+            else:
+                self._take_back(tx, self.store.quads(None, None, None, ox.NamedNode(iri)))
             tx.update(f"DROP SILENT GRAPH <{iri}>")
         self._changed(None)
 
     # Inferred triples follow from what was asserted when `reason` ran. Adding never takes a
     # conclusion back (OWL is monotonic); taking away a class axiom can, so a write that does
-    # empties the inferred graph in the same transaction, and `reason` fills it again. (Taking
-    # away facts about individuals leaves it: the class hierarchy cannot depend on them
-    # without nominals, and the task store does so at every edit.)
+    # empties the inferred graph in the same transaction, and `reason` fills it again. Taking
+    # away facts about individuals (the task store does at every edit) leaves the class
+    # hierarchy, which cannot depend on them without nominals, and takes back the conclusions
+    # about the individuals they bear on (semrob.kb.inferences).
+    def _take_back(self, tx, removed: Iterable[ox.Quad]) -> list[ox.Quad]:
+        stale = taken_back(self.store, removed)
+        if stale:
+            tx.remove(stale)
+        return stale
+
     def _removes_class_axioms(self, quads: Sequence[ox.Quad]) -> bool:
         inferred = ox.NamedNode(vocab.GRAPH_INFERRED)
         edges, classes, _ = taxonomy_triples(q for q in quads if q.graph_name != inferred)
@@ -401,7 +412,7 @@ class KnowledgeBase:
     def replace_graph(self, graph: str, quads: Iterable[ox.Quad]) -> None:
         """Make one named graph hold exactly ``quads`` (given in that graph), in one transaction."""
         iri = vocab.expand(graph)
-        quads = list(quads)
+        quads = quad_list(quads, "replace_graph")
         stray = next((q for q in quads if str(q.graph_name.value) != iri), None)
         if stray is not None:
             raise ValidationError(f"quad is in graph {stray.graph_name}, not <{iri}>",
@@ -409,19 +420,27 @@ class KnowledgeBase:
         with self._writing(), self.store.transaction() as tx:
             if self._holds_class_axioms(iri):
                 tx.update(_DROP_INFERRED)
+            else:
+                kept = set(quads)
+                self._take_back(tx, (q for q in self.store.quads(None, None, None,
+                                                                 ox.NamedNode(iri))
+                                     if q not in kept))
             tx.update(f"DROP SILENT GRAPH <{iri}>")
             tx.add(quads)
         self._changed(None)
 
     def apply(self, remove: Iterable[ox.Quad], add: Iterable[ox.Quad]) -> None:
         """Remove some quads and add others in one transaction (all or nothing)."""
-        remove, add = list(remove), list(add)
+        remove, add = quad_list(remove, "remove"), quad_list(add, "add")
+        stale: list[ox.Quad] = []
         with self._writing(), self.store.transaction() as tx:
             if self._removes_class_axioms(remove):
                 tx.update(_DROP_INFERRED)
+            else:
+                stale = self._take_back(tx, remove)
             tx.remove(remove)
             tx.add(add)
-        self._changed(add, remove)
+        self._changed(add, remove + stale)
 
     # --- asking --------------------------------------------------------------------------------
     def query(self, sparql: str) -> QueryResult:

@@ -57,28 +57,43 @@ def init(ctx: click.Context, empty: bool) -> None:
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--catalog", type=click.Path(path_type=Path),
               help="OASIS XML catalog mapping imported IRIs to local files.")
-@click.option("--graph", default=vocab.GRAPH_ASSERTED, show_default=True,
-              help="Named graph to load into.")
+@click.option("--graph", help=f"Named graph to load into.  [default: {vocab.GRAPH_ASSERTED}]")
+@click.option("--replace", is_flag=True,
+              help="Make --graph hold exactly what the files say: an edited file loaded again "
+                   "takes the place of its earlier version there.")
 @click.pass_context
 @_fail_cleanly
-def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, graph: str) -> None:
+def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, graph: str | None,
+         replace: bool) -> None:
     """Load ontology files (RDF/XML, Turtle, N-Triples, OWL/XML...) with their imports."""
-    graph_iri = vocab.expand(graph)
+    if replace and graph is None:
+        # graph:asserted holds semrob's own ontology too, which a replacement would take away.
+        raise ValidationError("name the graph to replace with --graph (graph:asserted holds "
+                              "semrob's ontology and KnowRob's too)", where="--replace")
+    graph_iri = vocab.expand(graph or vocab.GRAPH_ASSERTED)
     with _open(ctx) as kb:
         update, progress = _progress_bar("loading")
         before = len(kb)
         try:
-            report = kb.load(files, catalog=catalog, graph=graph_iri, progress=update)
+            report = kb.load(files, catalog=catalog, graph=graph_iri, replace=replace,
+                             progress=update)
         finally:
             if progress.live.is_started:  # stopping a bar never drawn prints a blank line
                 progress.stop()
         # Files repeat one another's triples (declarations, imports): say what was new too.
         into = ", ".join(vocab.compact(g) for g in [graph_iri] + [
             g for g in report.graphs if g != graph_iri])
+        change = (f"{len(kb) - before:+d} in all" if replace
+                  else f"{len(kb) - before} new")
         click.echo(f"loaded {report.quads} triples from {len(report.documents)} files into "
-                   f"{into} ({len(kb) - before} new)")
+                   f"{into} ({change})")
         for path in report.documents:
             click.echo(f"  {path}")
+        for iri in report.changed:
+            click.echo(f"note: {vocab.compact(graph_iri)} held <{iri}> already, and its file "
+                       "now says something more: what the earlier version said stays beside "
+                       "it. Load an ontology you edit into a graph of its own (--graph NAME), "
+                       "then load it again with --replace", err=True)
 
 
 QUERY_FORMATS = ["table", "json", "csv", "tsv", "xml", "turtle", "ntriples", "rdfxml"]

@@ -229,3 +229,97 @@ def test_blank_nodes_inside_triple_terms_are_the_document_s_too(tmp_path):
     outer = {q.subject for q in kb.store.quads(None, None, None, None)
              if q.predicate.value == "http://example.org/a#p"}
     assert len(inner) == 2 and outer < inner  # _:b0 is one node, inside the term and out
+
+
+MINE = vocab.GRAPH + "mine"
+KITCHEN = ("ex:Bread a owl:Class ; rdfs:subClassOf ex:Food .\nex:Food a owl:Class .\n"
+           "ex:Toast a owl:Class ; rdfs:subClassOf [ a owl:Restriction ; "
+           "owl:onProperty ex:madeFrom ; owl:someValuesFrom ex:Bread ] .\n")
+EDITED = KITCHEN.replace("rdfs:subClassOf ex:Food", "rdfs:subClassOf ex:Meal").replace(
+    "ex:Food a owl:Class", "ex:Meal a owl:Class")
+A = "http://example.org/a#"
+
+
+def _graph(kb: KnowledgeBase, graph: str) -> set:
+    import pyoxigraph as ox
+    return set(kb.store.quads(None, None, None, ox.NamedNode(graph)))
+
+
+def test_an_edited_file_loaded_again_with_replace_takes_its_earlier_version_s_place(tmp_path):
+    kb = KnowledgeBase.in_memory()
+    kb.load_semrob_ontology()
+    elsewhere = _graph(kb, vocab.GRAPH_ASSERTED)
+    # The kitchen imports an ontology loaded with it, and semrob's, which another graph holds.
+    shared = write(tmp_path / "shared.ttl", ontology("http://example.org/shared", body=(
+        "ex:Thing2 a owl:Class .\n")))
+    write(tmp_path / "catalog-v001.xml",
+          '<catalog xmlns="urn:oasis:names:tc:entity:xmlns:xml:catalog">'
+          '<uri name="http://example.org/shared" uri="shared.ttl"/></catalog>')
+    first = kb.load(write(tmp_path / "kitchen.ttl", ontology(
+        "http://example.org/a", ["http://example.org/shared", vocab.SEMROB_ONTOLOGY],
+        KITCHEN)), graph=MINE)
+    assert first.changed == () and shared.resolve() in first.documents
+    assert kb.subsumes(A + "Bread", A + "Food")
+    write(tmp_path / "kitchen.ttl", ontology(
+        "http://example.org/a", ["http://example.org/shared", vocab.SEMROB_ONTOLOGY], EDITED))
+
+    fresh = KnowledgeBase.in_memory()
+    fresh.load_semrob_ontology()
+    fresh.load(tmp_path / "kitchen.ttl", graph=MINE)
+    report = kb.load(tmp_path / "kitchen.ttl", graph=MINE, replace=True)
+    assert report.graph == MINE and report.changed == ()
+    # Just what a knowledge base that never saw the first version holds, the old
+    # restriction's blank nodes and Bread ⊑ Food gone, the import loaded with it kept.
+    assert _graph(kb, MINE) == _graph(fresh, MINE)
+    assert any(q.subject.value == A + "Thing2" for q in _graph(kb, MINE))
+    assert _graph(kb, vocab.GRAPH_ASSERTED) == elsewhere
+    assert not kb.subsumes(A + "Bread", A + "Food") and kb.subsumes(A + "Bread", A + "Meal")
+
+
+def test_loading_a_changed_file_without_replace_says_its_earlier_version_stays(tmp_path):
+    kb = KnowledgeBase.in_memory()
+    path = write(tmp_path / "kitchen.ttl", ontology("http://example.org/a", body=KITCHEN))
+    kb.load(path, graph=MINE)
+    assert kb.load(path, graph=MINE).changed == ()  # unchanged: nothing to say
+    write(path, ontology("http://example.org/a", body=EDITED))
+    assert kb.load(path, graph=MINE).changed == ("http://example.org/a",)
+    assert kb.subsumes(A + "Bread", A + "Food") and kb.subsumes(A + "Bread", A + "Meal")
+    # In another graph it is another load, not an earlier version.
+    assert kb.load(path, graph=vocab.GRAPH + "other").changed == ()
+
+
+def test_a_replacing_load_that_fails_changes_nothing(tmp_path):
+    kb = KnowledgeBase.in_memory()
+    path = write(tmp_path / "kitchen.ttl", ontology("http://example.org/a", body=KITCHEN))
+    kb.load(path, graph=MINE)
+    before = snapshot(kb)
+    write(path, ontology("http://example.org/a", body=EDITED) + "ex:broken a .\n")
+    with pytest.raises(ParseError):
+        kb.load(path, graph=MINE, replace=True)
+    named = write(tmp_path / "named.trig", PREFIX + "ex:g { ex:A rdfs:subClassOf ex:B . }\n")
+    from semrob.errors import ValidationError
+    with pytest.raises(ValidationError, match="replacing fills one graph") as caught:
+        kb.load(named, graph=MINE, replace=True)
+    assert caught.value.where == str(named.resolve())
+    assert snapshot(kb) == before
+
+
+def test_the_cli_replaces_a_named_graph_only(tmp_path):
+    from conftest import semrob_cli
+    kb = tmp_path / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    path = write(tmp_path / "kitchen.ttl", ontology("http://example.org/a", body=KITCHEN))
+    assert semrob_cli("load", "--graph", "graph:mine", str(path), kb=kb).returncode == 0
+    write(path, ontology("http://example.org/a", body=EDITED))
+    grown = semrob_cli("load", "--graph", "graph:mine", str(path), kb=kb)
+    assert grown.returncode == 0 and "--replace" in grown.stderr
+    assert "graph:mine held <http://example.org/a> already" in grown.stderr
+    refused = semrob_cli("load", "--replace", str(path), kb=kb)
+    assert refused.returncode == 1 and refused.stderr.count("\n") == 1
+    assert "--replace: name the graph to replace with --graph" in refused.stderr
+    replaced = semrob_cli("load", "--graph", "graph:mine", "--replace", str(path), kb=kb)
+    assert replaced.returncode == 0, replaced.stderr
+    assert "(-6 in all)" in replaced.stdout
+    said = semrob_cli("subsumes", A + "Bread", A + "Food", kb=kb)
+    assert said.stdout.strip() == "false"
+    assert semrob_cli("subsumes", "semrob:Bread", "semrob:Something", kb=kb).stdout.strip() == "true"

@@ -8,13 +8,14 @@ as in KnowRob 2: this class only wires them together.
 
 from __future__ import annotations
 
+import dataclasses
 import fcntl
 import itertools
-from contextlib import contextmanager
 import json
 import os
 import re
 from collections.abc import Callable, Iterable, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
@@ -26,7 +27,7 @@ from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, KnowledgeB
                            StoreClosedError, StoreError, UnknownTermError, ValidationError)
 from semrob.kb.catalog import Catalog
 from semrob.kb.inferences import taken_back
-from semrob.kb.loading import LoadReport, plan_load, write_documents
+from semrob.kb.loading import Document, LoadReport, load_report, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.properties import PropertyHierarchy
 from semrob.kb.store import Capability, QueryResult, RdfSyntax, ResultFormat, Store, quad_list
@@ -308,15 +309,24 @@ class KnowledgeBase:
                 entry[1] = tag
 
     def load(self, paths: Iterable[Path | str], *, catalog: Path | str | Catalog | None = None,
-             graph: str = vocab.GRAPH_ASSERTED,
+             graph: str = vocab.GRAPH_ASSERTED, replace: bool = False,
              progress: Callable[[int, int], None] | None = None) -> LoadReport:
-        """Load ontology files and their imports; all or nothing (one path, or several)."""
+        """Load ontology files and their imports; all or nothing (one path, or several).
+
+        ``replace``: make ``graph`` hold exactly what the files and their imports say, so that
+        an edited file loaded again takes the place of its earlier version there (without it,
+        its triples join the old ones). Imports that other graphs hold are not read again.
+        """
         if isinstance(paths, (str, Path)):  # one file, not the characters of its name
             paths = [paths]
         if catalog is not None and not isinstance(catalog, Catalog):
             catalog = Catalog.from_file(catalog)
+        known = self.ontologies(outside=graph) if replace else self.ontologies()
         documents = plan_load([Path(p) for p in paths], catalog=catalog, graph=graph,
-                              known_ontologies=self.ontologies())
+                              known_ontologies=known)
+        if replace:
+            return self._replace_with(documents, graph, progress)
+        changed = self._changed_versions(documents, graph)
         total = sum(len(d.quads) for d in documents)
         done = 0
 
@@ -329,7 +339,30 @@ class KnowledgeBase:
         with self._writing():
             report = write_documents(self.store, documents, graph=graph, progress=step)
         self._changed([q for d in documents for q in d.quads])
-        return report
+        return dataclasses.replace(report, changed=changed)
+
+    def _changed_versions(self, documents: list[Document], graph: str) -> tuple[str, ...]:
+        """The ontologies ``graph`` holds already whose documents say something it lacks."""
+        held = {q.subject.value for q in self.store.quads(
+            None, ox.NamedNode(vocab.RDF_TYPE), ox.NamedNode(vocab.OWL_ONTOLOGY),
+            ox.NamedNode(graph))}
+        return tuple(doc.ontology_iri for doc in documents if doc.ontology_iri in held
+                     and any(next(iter(self.store.quads(q.subject, q.predicate, q.object,
+                                                        q.graph_name)), None) is None
+                             for q in doc.quads))
+
+    def _replace_with(self, documents: list[Document], graph: str,
+                      progress: Callable[[int, int], None] | None) -> LoadReport:
+        quads = [q for d in documents for q in d.quads]
+        for doc in documents:
+            other = next((q.graph_name for q in doc.quads if q.graph_name.value != graph), None)
+            if other is not None:
+                raise ValidationError(f"the file puts triples in graph {other} of its own, and "
+                                      f"replacing fills one graph, <{graph}>", where=str(doc.path))
+        self.replace_graph(graph, quads)
+        if progress:
+            progress(len(quads), len(quads))
+        return load_report(documents, graph)
 
     def load_semrob_ontology(self) -> LoadReport:
         """Load semrob's own ontology and its KnowRob alignment."""
@@ -468,12 +501,12 @@ class KnowledgeBase:
             out.setdefault(row["v"].value, []).append(row["s"].value)
         return {k: sorted(v) for k, v in sorted(out.items())}
 
-    def ontologies(self) -> list[str]:
-        """IRIs of the ontologies loaded."""
+    def ontologies(self, *, outside: str | None = None) -> list[str]:
+        """IRIs of the ontologies loaded (``outside``: declared in some other graph than it)."""
         owl_ontology = ox.NamedNode(vocab.OWL_ONTOLOGY)
         return sorted({q.subject.value for q in self.store.quads(
             None, ox.NamedNode(vocab.RDF_TYPE), owl_ontology, None)
-            if isinstance(q.subject, ox.NamedNode)})
+            if isinstance(q.subject, ox.NamedNode) and q.graph_name.value != outside})
 
     def __len__(self) -> int:
         return len(self.store)

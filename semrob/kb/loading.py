@@ -66,6 +66,9 @@ class LoadReport:
     graph: str
     # Every graph written: ``graph``, and the named graphs a TriG or N-Quads file gives its own.
     graphs: tuple[str, ...] = ()
+    # Ontologies ``graph`` held already whose files now say something they did not: their
+    # earlier triples stay beside the new ones (a load with ``replace`` takes them away).
+    changed: tuple[str, ...] = ()
 
 
 def detect_syntax(path: Path) -> DocumentSyntax:
@@ -330,11 +333,16 @@ def write_documents(store: Store, documents: list[Document], *, graph: str,
         bulk_extend(all_quads())
     else:
         store.add(list(all_quads()))
+    return load_report(documents, graph)
+
+
+def load_report(documents: list[Document], graph: str) -> LoadReport:
+    """What loading ``documents`` into ``graph`` wrote."""
     graphs = {graph}
     for doc in documents:
         if doc.syntax in (DocumentSyntax.TRIG, DocumentSyntax.NQUADS):
             graphs.update(q.graph_name.value for q in doc.quads
                           if isinstance(q.graph_name, ox.NamedNode))
     return LoadReport(tuple(d.path for d in documents),
-                      tuple(d.ontology_iri for d in documents if d.ontology_iri), total, graph,
-                      tuple(sorted(graphs)))
+                      tuple(d.ontology_iri for d in documents if d.ontology_iri),
+                      sum(len(d.quads) for d in documents), graph, tuple(sorted(graphs)))

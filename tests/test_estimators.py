@@ -100,6 +100,12 @@ def test_knn_contract():
     with pytest.raises(ValidationError, match="context z has 0 observed rows"):
         model.fit({"a": X["a"], "z": np.full((12, 3), np.nan)}, y)
     assert model.contexts_ == ["a", "b"] and np.array_equal(model.predict_proba(X), before)
+    unseen = {name: rows.copy() for name, rows in X.items()}
+    for rows in unseen.values():
+        rows[[2, 5]] = np.nan
+    assert not model.predict_proba(unseen)[[2, 5]].any()
+    with pytest.raises(ValidationError, match=r"2 rows are observed in no context .*row 2\)"):
+        model.predict(unseen)
 
 
 def test_pairwise_order_contract():

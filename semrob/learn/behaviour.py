@@ -100,8 +100,14 @@ class MultiContextKNN(Parameters):
         return np.divide(total, sums, out=np.zeros_like(total), where=sums > 0)
 
     def predict(self, X: ContextData) -> np.ndarray:
-        """The most probable class per row."""
+        """The most probable class per row; a row that no context observed has none, and is
+        refused (``predict_proba`` gives it zeros)."""
         proba = self.predict_proba(X)
+        unseen = np.flatnonzero(~proba.any(axis=1))
+        if len(unseen):
+            raise ValidationError(f"{len(unseen)} rows are observed in no context (the first: "
+                                  f"row {unseen[0]}), so nothing predicts their class",
+                                  where="MultiContextKNN.predict")
         return self.classes_[np.argmax(proba, axis=1)]
 
     def score(self, X: ContextData, y: Sequence) -> float:

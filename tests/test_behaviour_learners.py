@@ -98,6 +98,11 @@ def test_normalised_cut_follows_the_generalised_fiedler_vector():
     assert split.ncut == pytest.approx(best)
     with pytest.raises(ValidationError, match="symmetric"):
         normalised_cut(np.triu(W))
+    for bad in (np.inf, np.nan):
+        odd = W.copy()
+        odd[3, 3] = bad
+        with pytest.raises(ValidationError, match=rf"finite numbers; W\[3, 3\] is {bad}"):
+            normalised_cut(odd)
 
 
 def test_pairwise_svm_on_the_factorised_kernel_is_svc_on_the_pair_rows():

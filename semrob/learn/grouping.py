@@ -49,6 +49,11 @@ def normalised_cut(W: np.ndarray, *, seed: int = 0) -> Bipartition:
     if W.ndim != 2 or W.shape != (n, n) or n < 2:
         raise ValidationError(f"similarity matrix must be square with n >= 2, not {W.shape}",
                               where="normalised_cut")
+    bad = np.argwhere(~np.isfinite(W))
+    if len(bad):
+        i, j = bad[0]
+        raise ValidationError(f"similarity matrix must hold finite numbers; W[{i}, {j}] is "
+                              f"{W[i, j]}", where="normalised_cut")
     if not np.allclose(W, W.T) or (W < 0).any():
         raise ValidationError("similarity matrix must be symmetric and non-negative",
                               where="normalised_cut")

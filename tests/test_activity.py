@@ -202,6 +202,23 @@ def test_segments_tile_uneven_frames_keep_runs_of_the_minimum_and_refuse_time_go
             segments(times, ["Idle"] * 3)
 
 
+def test_segments_take_the_frame_step_when_the_rate_is_known():
+    from semrob.infer.online import segments
+    # One frame has no step between frames; three around a gap have a median that hides it.
+    assert [(s.start, s.end) for s in segments([2.0], ["Reach"])] == [(2.0, 2.0)]
+    assert [(s.start, s.end) for s in segments([2.0], ["Reach"], step=0.01)] == [(2.0, 2.01)]
+    times, acts = [0.0, 0.01, 5.0], ["Reach", "Reach", "Take"]
+    guessed = segments(times, acts, min_duration=0.001)  # the median step: 2.5 s
+    assert [s.end for s in guessed] == pytest.approx([2.51, 7.5])
+    known = segments(times, acts, min_duration=0.001, step=0.01)
+    assert [(s.activity, s.start) for s in known] == [("Reach", 0.0), ("Take", 5.0)]
+    assert [s.end for s in known] == pytest.approx([0.02, 5.01])
+    for bad in (0, -0.01, float("nan"), float("inf"), True, "0.01"):
+        with pytest.raises(ValidationError, match="frame step") as caught:
+            segments(times, acts, step=bad)
+        assert caught.value.where == "segments"
+
+
 def test_an_untracked_frame_is_unknown_on_every_path(tools_model, kb, tmp_path):
     from semrob.infer.online import OnlineRecogniser
     compiled = CompiledRecogniser(tools_model, kb.taxonomy)

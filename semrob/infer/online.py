@@ -10,6 +10,7 @@ generalised to (:mod:`semrob.infer.recognise`), said so; ``unknown`` when nothin
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -51,18 +52,25 @@ class Segment:
     activity: str
 
 
-def segments(times: Sequence[float], activities: Sequence[str], *, min_duration: float = 0.1
-             ) -> list[Segment]:
+def segments(times: Sequence[float], activities: Sequence[str], *, min_duration: float = 0.1,
+             step: float | None = None) -> list[Segment]:
     """Runs of one activity; a run shorter than ``min_duration`` joins the one before it (short
     runs at the start join the first long one, and a recording of short runs only is one
     segment, of the activity that lasted longest).
 
     A run ends where the next frame begins, so the segments tile the frames' time however
-    unevenly they come; across a gap of more than 1.5 frame steps (the median step: frames
-    nobody tracked), and after the last frame, it ends one step after its own last frame, so
-    no segment claims time at its end that no frame saw. Durations are compared with a
-    nanosecond of slack: ten frames at 100 Hz last ``min_duration=0.1`` wherever they fall.
+    unevenly they come; across a gap of more than 1.5 frame steps (frames nobody tracked), and
+    after the last frame, it ends one step after its own last frame, so no segment claims time
+    at its end that no frame saw. ``step`` is the frames' period when it is known (1 / the
+    recording's rate); without it, the median step between frames, which a recording of one
+    frame does not have (its segment then lasts no time) and one of three frames around a gap
+    does not tell. Durations are compared with a nanosecond of slack: ten frames at 100 Hz
+    last ``min_duration=0.1`` wherever they fall.
     """
+    if step is not None and (not isinstance(step, numbers.Real) or isinstance(step, bool)
+                             or not 0 < step < float("inf")):
+        raise ValidationError(f"the frame step must be a positive number of seconds, not "
+                              f"{step!r}", where="segments")
     times = np.asarray(times, dtype=np.float64)
     if len(times) == 0:
         return []
@@ -76,7 +84,8 @@ def segments(times: Sequence[float], activities: Sequence[str], *, min_duration:
         i = int(np.flatnonzero(steps <= 0)[0]) + 1
         raise ValidationError(f"time goes backwards (or repeats) at frame {i}: "
                               f"{times[i]:g} after {times[i - 1]:g}", where="segments")
-    step = float(np.median(steps)) if len(steps) else 0.0
+    if step is None:
+        step = float(np.median(steps)) if len(steps) else 0.0
     ends = np.append(np.where(steps <= 1.5 * step, times[1:], times[:-1] + step),
                      times[-1] + step)
     runs: list[list] = []

@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 from collections import Counter
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -46,6 +46,8 @@ class LabelledStates:
     hands: np.ndarray
     sources: np.ndarray
     frames: np.ndarray  # each state's frame number in its hand's recording (from 0)
+    # Each demonstration's frame period in seconds, where its manifest gives the rate.
+    frame_steps: dict[str, float] = field(default_factory=dict)
 
 
 def activity_name(kb: KnowledgeBase, activity: str) -> str:
@@ -122,6 +124,7 @@ def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceiv
     parts = {k: [] for k in ("motion", "acted_on", "in_hand", "labels", "times", "hands",
                              "sources", "frames")}
     seen: dict[Path, Path] = {}
+    frame_steps: dict[str, float] = {}
     for folder in folders:
         folder = Path(folder)
         first = seen.get(folder.resolve())
@@ -136,6 +139,9 @@ def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceiv
         annotated = None if unannotated else annotated_segments(kb, folder, truth, annotator)
         classes = {name: pw.object_class(kb, name, cls, where=str(folder))
                    for name, cls in demo.objects.items()}
+        rate = demo.rate if perceived else demo.manifest.get("truth_rate_hz")
+        if rate:
+            frame_steps[str(folder)] = 1.0 / float(rate)
         if perceived:
             states = pw.perceive(folder, kb).states
             per_hand = {h: (s.times, [s.names(i) for i in range(len(s))])
@@ -167,7 +173,7 @@ def labelled_states(kb: KnowledgeBase, folders: Iterable[Path | str], *, perceiv
     joined = {k: np.concatenate(v) for k, v in parts.items()}
     # Unknown frames carry no activity evidence: they are neither learned from nor scored.
     keep = joined["motion"] != "unknown"
-    return LabelledStates(**{k: v[keep] for k, v in joined.items()})
+    return LabelledStates(**{k: v[keep] for k, v in joined.items()}, frame_steps=frame_steps)
 
 
 def _taxonomy_functions(kb: KnowledgeBase, level: str):
@@ -398,7 +404,8 @@ def recognise(kb: KnowledgeBase, model: ActivityRecogniser | None, folder: Path 
             answer = compiled.recognise(data.motion[rows], data.acted_on[rows],
                                         data.in_hand[rows]).activity
         activities[hand] = answer
-        segs[hand] = segments(data.times[rows], answer, min_duration=min_duration)
+        segs[hand] = segments(data.times[rows], answer, min_duration=min_duration,
+                              step=data.frame_steps.get(str(folder)))
         if len(answer) and data.labels[rows][0] is not None:
             accuracy[hand] = float(np.mean(answer == data.labels[rows]))
         times[hand], labels[hand] = data.times[rows], data.labels[rows]

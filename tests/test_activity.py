@@ -213,6 +213,15 @@ def test_segments_take_the_frame_step_when_the_rate_is_known():
     known = segments(times, acts, min_duration=0.001, step=0.01)
     assert [(s.activity, s.start) for s in known] == [("Reach", 0.0), ("Take", 5.0)]
     assert [s.end for s in known] == pytest.approx([0.02, 5.01])
+    # One activity on both sides of an untracked stretch is two segments, not one across it;
+    # a short run beside the gap stays on its own side.
+    times = np.r_[np.arange(30), np.arange(60, 95)] / 100
+    got = segments(times, ["Reach"] * 30 + ["Reach"] * 5 + ["Take"] * 30, step=0.01)
+    assert [(s.activity, round(s.start, 2), round(s.end, 2)) for s in got] == [
+        ("Reach", 0.0, 0.3), ("Take", 0.6, 0.95)]
+    got = segments(times, ["Reach"] * 65, step=0.01)
+    assert [(s.activity, round(s.start, 2), round(s.end, 2)) for s in got] == [
+        ("Reach", 0.0, 0.3), ("Reach", 0.6, 0.95)]
     for bad in (0, -0.01, float("nan"), float("inf"), True, "0.01"):
         with pytest.raises(ValidationError, match="frame step") as caught:
             segments(times, acts, step=bad)

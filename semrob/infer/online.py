@@ -61,7 +61,8 @@ def segments(times: Sequence[float], activities: Sequence[str], *, min_duration:
     A run ends where the next frame begins, so the segments tile the frames' time however
     unevenly they come; across a gap of more than 1.5 frame steps (frames nobody tracked), and
     after the last frame, it ends one step after its own last frame, so no segment claims time
-    at its end that no frame saw. ``step`` is the frames' period when it is known (1 / the
+    that no frame saw. A gap longer than ``min_duration`` too parts the recording: the frames
+    on either side are segmented apart, even where one activity goes on across it. ``step`` is the frames' period when it is known (1 / the
     recording's rate); without it, the median step between frames, which a recording of one
     frame does not have (its segment then lasts no time) and one of three frames around a gap
     does not tell. Durations are compared with a nanosecond of slack: ten frames at 100 Hz
@@ -86,10 +87,25 @@ def segments(times: Sequence[float], activities: Sequence[str], *, min_duration:
                               f"{times[i]:g} after {times[i - 1]:g}", where="segments")
     if step is None:
         step = float(np.median(steps)) if len(steps) else 0.0
-    ends = np.append(np.where(steps <= 1.5 * step, times[1:], times[:-1] + step),
-                     times[-1] + step)
+    gap = steps > 1.5 * step
+    ends = np.append(np.where(gap, times[:-1] + step, times[1:]), times[-1] + step)
+    # A stretch nobody tracked parts the recording, each side segmented on its own, once it
+    # lasts as long as an activity may (shorter, it is a hole a run bridges, and jittered
+    # clocks make steps of over 1.5 periods without a frame missing).
+    cuts = (np.flatnonzero(steps > max(1.5 * step, min_duration)) + 1).tolist()
+    activities = list(activities)
+    found: list[Segment] = []
+    for lo, hi in zip([0] + cuts, cuts + [len(times)]):
+        found += _stretch_segments(times[lo:hi].tolist(), ends[lo:hi].tolist(),
+                                   activities[lo:hi], min_duration)
+    return found
+
+
+def _stretch_segments(times: list[float], ends: list[float], activities: list[str],
+                      min_duration: float) -> list[Segment]:
+    """The segments of frames with no gap between them (each frame ends at ``ends``)."""
     runs: list[list] = []
-    for t, end, a in zip(times.tolist(), ends.tolist(), activities):
+    for t, end, a in zip(times, ends, activities):
         if runs and runs[-1][2] == a:
             runs[-1][1] = end
         else:

@@ -18,7 +18,7 @@
             instance_of/2,          % ?Individual, ?Class
             triple/3,               % ?Subject, ?Predicate, ?Object
             subproperty_of/2,       % ?Sub, ?Super
-            holds/3,                % ?Subject, ?Property, ?Object (sub-properties too)
+            holds/3,                % ?Subject, ?Property, ?Object (sub-properties, inverses)
             iri/2,                  % +Name, -IRI
             rdfs_subclass_of/2,     % KnowRob-era alias of subclass_of/2
             owl_subclass_of/2,      % KnowRob-era alias of subclass_of/2
@@ -92,18 +92,76 @@ subproperty_of(Sub, Super) :-
 %
 %   A triple of the knowledge base with Property or any of its sub-properties, as KnowRob's
 %   holds/3 and rdf_has/3 read one: with hasPart below hasComponent, every hasPart triple
-%   also holds for hasComponent. Each answer is given once.
+%   also holds for hasComponent. A triple of an inverse property (owl:inverseOf, declared
+%   either way round) holds read backwards, and so does one of a symmetric property: with
+%   partOf the inverse of hasPart, wheel partOf car gives car hasPart wheel. What follows
+%   from transitive properties and property chains is HermiT's to infer: after
+%   `semrob reason --property-values` those triples are in graph:inferred, which holds/3
+%   reads with the rest. Each answer is given once.
 holds(Subject, Property, Object) :-
     iri(Subject, S),
     iri(Property, P),
     object_iri(Object, O),
     (   nonvar(P)
-    ->  distinct(S-O, ( semrob_kb:kb_triple(S, P, O)
-                      ; semrob_kb:kb_subproperty(Sub, P), Sub \== P,
-                        semrob_kb:kb_triple(S, Sub, O) ))
-    ;   distinct(S-P-O, ( semrob_kb:kb_triple(S, Asserted, O),
-                          ( P = Asserted
-                          ; semrob_kb:kb_subproperty(Asserted, P), P \== Asserted ) ))
+    ->  property_ways(P, below, Ways),
+        distinct(S-O, ( member(Stated-Way, Ways), stated(Way, S, Stated, O) ))
+    ;   distinct(S-P-O, ( (   Way = forward, semrob_kb:kb_triple(S, Stated, O)
+                          ;   Way = backward, semrob_kb:kb_triple(O, Stated, S),
+                              \+ S = literal(_)
+                          ),
+                          property_ways(Stated, above, Ways),
+                          member(P-Way, Ways) ))
+    ).
+
+stated(forward, S, Property, O) :-
+    semrob_kb:kb_triple(S, Property, O).
+stated(backward, S, Property, O) :-
+    semrob_kb:kb_triple(O, Property, S),
+    \+ S = literal(_).
+
+%   property_ways(+Property, +Toward, -Ways): with Toward = below, each property whose triples
+%   say something of Property, as Stated-Way: forward (S Stated O says S Property O) or
+%   backward (O Stated S says it). With Toward = above, each property a triple of Property
+%   says something of, the same way. A property's own triples come first; the ways go down
+%   (up) sub-properties and turn at every inverse and symmetric property, to a fixpoint.
+property_ways(Property, Toward, Ways) :-
+    ways_from([Property-forward], Toward, [Property-forward], Ways).
+
+ways_from([], _, Ways, Ways).
+ways_from([Property-Way|Todo], Toward, Seen, Ways) :-
+    findall(Next-Way, related_property(Toward, Property, Next), Along),
+    turned(Way, Turned),
+    findall(Next-Turned, read_backwards(Property, Next), Back),
+    append(Along, Back, Found),
+    unseen(Found, Seen, New),
+    append(Seen, New, Seen1),
+    append(Todo, New, Todo1),
+    ways_from(Todo1, Toward, Seen1, Ways).
+
+unseen([], _, []).
+unseen([Way|Ways], Seen, New) :-
+    (   memberchk(Way, Seen)
+    ->  unseen(Ways, Seen, New)
+    ;   New = [Way|New1],
+        unseen(Ways, [Way|Seen], New1)
+    ).
+
+turned(forward, backward).
+turned(backward, forward).
+
+related_property(below, Super, Sub) :-
+    semrob_kb:kb_subproperty(Sub, Super), Sub \== Super.
+related_property(above, Sub, Super) :-
+    semrob_kb:kb_subproperty(Sub, Super), Super \== Sub.
+
+% read_backwards(+P, ?Q): a triple S Q O also says O P S (each is the other's inverse, or
+% P = Q is symmetric).
+read_backwards(P, Q) :-
+    (   semrob_kb:kb_triple(P, 'http://www.w3.org/2002/07/owl#inverseOf', Q)
+    ;   semrob_kb:kb_triple(Q, 'http://www.w3.org/2002/07/owl#inverseOf', P)
+    ;   semrob_kb:kb_triple(P, 'http://www.w3.org/1999/02/22-rdf-syntax-ns#type',
+                            'http://www.w3.org/2002/07/owl#SymmetricProperty'),
+        Q = P
     ).
 
 object_iri(O, O) :- var(O), !.

@@ -361,13 +361,17 @@ def _write_rdf(kb, fh, fmt: str, graph: str | None) -> None:
               help="Seconds before the reasoner is stopped.")
 @click.option("--memory-mb", type=click.IntRange(min=64), default=2000, show_default=True,
               help="Java heap limit for HermiT.")
+@click.option("--property-values", is_flag=True,
+              help="Infer the property assertions between individuals too (transitive "
+                   "properties, property chains), which holds/3 then reads.")
 @click.pass_context
 @_fail_cleanly
-def reason(ctx: click.Context, timeout: float, memory_mb: int) -> None:
+def reason(ctx: click.Context, timeout: float, memory_mb: int, property_values: bool) -> None:
     """Classify with HermiT; what it infers goes into the inferred graph only."""
     with _open(ctx) as kb:
         with _stderr_console().status("HermiT is classifying..."):
-            report = kb.reason(timeout=timeout, memory_mb=memory_mb)
+            report = kb.reason(timeout=timeout, memory_mb=memory_mb,
+                               property_values=property_values)
     click.echo(f"consistent: {len(report.triples)} inferred triples in "
                f"{vocab.compact(vocab.GRAPH_INFERRED)} ({report.seconds:.1f} s)")
     for iri in report.unsatisfiable:

@@ -181,3 +181,32 @@ def test_a_closed_knowledge_base_refuses_every_use_and_leaves_its_files_alone(tm
     assert (path / GENERATION_FILE).read_text() == generation
     with KnowledgeBase.open(path) as again:
         assert len(again) == 1
+
+
+def test_holds_reads_inverse_and_symmetric_properties_backwards():
+    kb = KnowledgeBase.in_memory()
+    kb.update(f"""INSERT DATA {{ <{EX}partOf> owl:inverseOf <{EX}hasPart> .
+                <{EX}fixedTo> rdfs:subPropertyOf <{EX}partOf> .
+                <{EX}hasComponent> owl:inverseOf <{EX}componentOf> .
+                <{EX}hasPart> rdfs:subPropertyOf <{EX}hasComponent> .
+                <{EX}near> a owl:SymmetricProperty .
+                <{EX}wheel> <{EX}partOf> <{EX}car> . <{EX}bolt> <{EX}fixedTo> <{EX}wheel> .
+                <{EX}car> <{EX}near> <{EX}house> . <{EX}car> <{EX}label> "car" . }}""")
+
+    def pairs(prop):
+        return sorted((a["S"].removeprefix(EX), a["O"].removeprefix(EX))
+                      for a in kb.ask(f"holds(S, '{EX}{prop}', O)").solutions)
+    assert pairs("hasPart") == [("car", "wheel"), ("wheel", "bolt")]  # a sub-property's too
+    assert pairs("partOf") == [("bolt", "wheel"), ("wheel", "car")]
+    # hasPart ⊑ hasComponent, whose inverse is componentOf: wheel partOf car says that too.
+    assert pairs("componentOf") == [("bolt", "wheel"), ("wheel", "car")]
+    assert pairs("near") == [("car", "house"), ("house", "car")]
+    label = kb.ask(f"triple('{EX}car', '{EX}label', O)").solutions[0]["O"]
+    every = kb.ask(f"holds('{EX}car', P, O)").solutions
+    assert sorted((a["P"].removeprefix(EX), a["O"] if a["O"] == label
+                   else a["O"].removeprefix(EX)) for a in every) == sorted([
+        ("hasPart", "wheel"), ("hasComponent", "wheel"), ("near", "house"), ("label", label)])
+    towards = kb.ask(f"holds(S, P, '{EX}car')").solutions
+    assert sorted((a["S"].removeprefix(EX), a["P"].removeprefix(EX)) for a in towards) == [
+        ("house", "near"), ("wheel", "componentOf"), ("wheel", "partOf")]
+    assert kb.ask(f"holds(S, '{EX}label', O)").solutions == [{"S": EX + "car", "O": label}]

@@ -313,3 +313,68 @@ ex:Picky a owl:Class ; rdfs:subClassOf ex:Annish .
             (EX + "Annish", vocab.RDFS_SUBCLASS_OF, EX + "Eater")} <= _inferred(kb)
     kb.remove(_bobs_meal())
     assert not kb.has_inferences
+
+
+PARTS = PREFIXES + """
+ex:partOf a owl:ObjectProperty , owl:TransitiveProperty ; owl:inverseOf ex:hasPart .
+ex:hasPart a owl:ObjectProperty .
+ex:near a owl:ObjectProperty , owl:SymmetricProperty .
+ex:grandparentOf a owl:ObjectProperty ; owl:propertyChainAxiom ( ex:parentOf ex:parentOf ) .
+ex:parentOf a owl:ObjectProperty .
+ex:wheel a owl:NamedIndividual ; ex:partOf ex:axle .
+ex:axle a owl:NamedIndividual .
+ex:car a owl:NamedIndividual ; ex:near ex:house .
+ex:house a owl:NamedIndividual .
+ex:a a owl:NamedIndividual ; ex:parentOf ex:b .
+ex:b a owl:NamedIndividual ; ex:parentOf ex:c .
+ex:c a owl:NamedIndividual .
+"""
+AXLE = ox.Quad(ox.NamedNode(EX + "axle"), ox.NamedNode(EX + "partOf"), ox.NamedNode(EX + "car"),
+               ox.NamedNode(vocab.GRAPH + "assembly"))
+STATED = {"partOf": {("wheel", "axle"), ("axle", "car")},
+          "hasPart": {("axle", "wheel"), ("car", "axle")},  # partOf read backwards
+          "near": {("car", "house"), ("house", "car")},     # symmetric
+          "parentOf": {("a", "b"), ("b", "c")}, "grandparentOf": set()}
+INFERRED = {"partOf": {("wheel", "car")}, "hasPart": {("car", "wheel")},  # transitive
+            "grandparentOf": {("a", "c")}}                                # the chain
+
+
+def _holds(kb: KnowledgeBase) -> dict[str, set[tuple[str, str]]]:
+    out = {}
+    for name in STATED:
+        answers = kb.ask(f"holds(S, '{EX}{name}', O)").solutions
+        out[name] = {(a["S"].removeprefix(EX), a["O"].removeprefix(EX)) for a in answers}
+    return out
+
+
+def test_reasoning_property_values_lets_holds_follow_transitivity_and_chains(tmp_path):
+    kb = _kb_with(tmp_path, PARTS)
+    kb.add([AXLE])
+    assert _holds(kb) == STATED  # inverses and symmetry without the reasoner
+    kb.reason(timeout=120)  # classifying alone infers no property values
+    assert _holds(kb) == STATED
+    kb.reason(timeout=120, property_values=True)
+    assert _holds(kb) == {name: pairs | INFERRED.get(name, set())
+                          for name, pairs in STATED.items()}
+    # Without the axle's place in the car, what followed from it goes with it.
+    kb.remove([AXLE])
+    left = _holds(kb)
+    assert ("wheel", "car") not in left["partOf"] and ("car", "wheel") not in left["hasPart"]
+    assert left["grandparentOf"] == {("a", "c")}  # another part of the ABox
+    kb.reason(timeout=120, property_values=True)
+    assert _holds(kb) == left
+
+
+def test_the_cli_reasons_property_values_on_request(tmp_path):
+    from conftest import semrob_cli
+    kb = tmp_path / "kb"
+    assert semrob_cli("init", kb=kb).returncode == 0
+    path = tmp_path / "parts.ttl"
+    path.write_text(PARTS)
+    assert semrob_cli("load", str(path), kb=kb).returncode == 0
+    goal = f"holds('{EX}a', '{EX}grandparentOf', O)"
+    assert semrob_cli("reason", kb=kb).returncode == 0
+    assert semrob_cli("ask", goal, kb=kb).stdout.strip() == "false"
+    done = semrob_cli("reason", "--property-values", kb=kb)
+    assert done.returncode == 0, done.stderr
+    assert semrob_cli("ask", goal, kb=kb).stdout.strip() == f"O = {EX}c"

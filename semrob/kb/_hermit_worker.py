@@ -108,8 +108,9 @@ def inferred_lines(world: Any) -> list[str]:
     return sorted(set(lines))
 
 
-def run(in_path: Path, memory_mb: int) -> dict[str, Any]:
-    """Classify the N-Triples file and describe the outcome as the JSON-ready dict."""
+def run(in_path: Path, memory_mb: int, *, property_values: bool = False) -> dict[str, Any]:
+    """Classify the N-Triples file and describe the outcome as the JSON-ready dict;
+    ``property_values``: also infer the object property assertions between individuals."""
     t0 = time.monotonic()
     result: dict[str, Any] = {"status": "error", "message": "", "triples": [],
                               "unsatisfiable": [], "java": "", "seconds": 0.0}
@@ -136,7 +137,7 @@ def run(in_path: Path, memory_mb: int) -> dict[str, Any]:
         return _done(result, t0)
 
     try:
-        owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
+        owlready2.sync_reasoner_hermit(world, infer_property_values=property_values, debug=0)
     except owlready2.OwlReadyInconsistentOntologyError as exc:
         # owlready2 drops HermiT's output but raises from inside the CalledProcessError handler.
         hermit = _java_message(getattr(exc.__context__, "output", None))
@@ -165,13 +166,15 @@ def _done(result: dict[str, Any], t0: float) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point: classify IN, write OUT, return the exit code."""
     args = sys.argv[1:] if argv is None else argv
-    if len(args) != 3 or not args[2].isdigit():
-        print("usage: python -m semrob.kb._hermit_worker IN.nt OUT.json MEMORY_MB", file=sys.stderr)
+    property_values = args[3:] == ["--property-values"]
+    if len(args) != 3 + property_values or not args[2].isdigit():
+        print("usage: python -m semrob.kb._hermit_worker IN.nt OUT.json MEMORY_MB "
+              "[--property-values]", file=sys.stderr)
         return 2
     in_path, out_path, memory = Path(args[0]), Path(args[1]), int(args[2])
     # owlready2 and HermiT may chat; stdout is not ours to write on.
     with contextlib.redirect_stdout(sys.stderr):
-        result = run(in_path.resolve(), memory)
+        result = run(in_path.resolve(), memory, property_values=property_values)
     tmp = out_path.with_name(out_path.name + ".part")
     tmp.write_text(json.dumps(result))
     os.replace(tmp, out_path)  # the parent never reads half a file

@@ -1,8 +1,8 @@
 """Which of the reasoner's conclusions about individuals a removal takes back.
 
 ``graph:inferred`` holds what HermiT concluded at the last ``semrob reason``: class subsumptions
-and equivalences (the TBox's), and the types and identities (``rdf:type``, ``owl:sameAs``) of
-individuals (the ABox's). Taking a fact about individuals away cannot change the first kind
+and equivalences (the TBox's), and the types of individuals, with ``--property-values`` their
+property assertions too (the ABox's, every conclusion whose subject is no class or property). Taking a fact about individuals away cannot change the first kind
 (short of nominals, the class hierarchy does not follow from individuals), but it can take the
 second back: ``bob eats cake1`` and the domain of ``eats`` gave bob the type Eater.
 
@@ -28,7 +28,6 @@ from semrob.kb.store import Store
 
 _INFERRED = ox.NamedNode(vocab.GRAPH_INFERRED)
 _TYPE = ox.NamedNode(vocab.RDF_TYPE)
-_ABOX_CONCLUSIONS = (vocab.RDF_TYPE, vocab.OWL + "sameAs")
 # Declaring a node one of these makes it a class or property, which no fact connects through.
 _SCHEMA_TYPES = frozenset(vocab.OWL + t for t in (
     "Class", "Restriction", "ObjectProperty", "DatatypeProperty", "AnnotationProperty",
@@ -56,8 +55,7 @@ def taken_back(store: Store, removed: Iterable[ox.Quad]) -> list[ox.Quad]:
         return []
     if _has_nominals(store):
         return list(store.quads(None, None, None, _INFERRED))
-    conclusions = [q for p in _ABOX_CONCLUSIONS
-                   for q in store.quads(None, ox.NamedNode(p), None, _INFERRED)
+    conclusions = [q for q in store.quads(None, None, None, _INFERRED)
                    if not _is_schema(store, q.subject)]
     if not conclusions:
         return []

@@ -658,11 +658,14 @@ class KnowledgeBase:
             raise ValidationError("no such graph in the knowledge base", where=graph)
         self.store.export(out, syntax, graph=ox.NamedNode(vocab.expand(graph)) if graph else None)
 
-    def reason(self, *, timeout: float = 300.0, memory_mb: int = 2000) -> ReasonerReport:
-        """Classify with HermiT and replace the ``inferred`` graph with what it infers."""
+    def reason(self, *, timeout: float = 300.0, memory_mb: int = 2000,
+               property_values: bool = False) -> ReasonerReport:
+        """Classify with HermiT and replace the ``inferred`` graph with what it infers
+        (``property_values``: the property assertions between individuals too)."""
         from semrob.kb.reasoner import classify
 
-        report = classify(self.store, self.taxonomy, timeout=timeout, memory_mb=memory_mb)
+        report = classify(self.store, self.taxonomy, timeout=timeout, memory_mb=memory_mb,
+                          property_values=property_values)
         graph = ox.NamedNode(vocab.GRAPH_INFERRED)
         with self._writing(), self.store.transaction() as tx:
             tx.update(_DROP_INFERRED)

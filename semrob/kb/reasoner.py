@@ -58,11 +58,13 @@ class ReasonerReport:
 
 
 def classify(store: Store, taxonomy: Taxonomy, *, timeout: float = 300.0,
-             memory_mb: int = 2000) -> ReasonerReport:
+             memory_mb: int = 2000, property_values: bool = False) -> ReasonerReport:
     """Classify a store's ontology with HermiT; report what it infers (the store is untouched).
 
-    The taxonomy serves only to explain an inconsistency (which individuals sit in two
-    disjoint classes).
+    ``property_values``: infer the object property assertions between named individuals too
+    (transitive properties, property chains, sub-properties); owlready2 leaves out one whose
+    inverse, or whose symmetric twin, is asserted. The taxonomy serves only to explain an
+    inconsistency (which individuals sit in two disjoint classes).
     """
     if not timeout > 0:
         raise ValidationError(f"the reasoner timeout must be positive, not {timeout!r}",
@@ -80,7 +82,8 @@ def classify(store: Store, taxonomy: Taxonomy, *, timeout: float = 300.0,
         with in_path.open("wb") as f:
             ox.serialize(_input_triples(store), f, format=ox.RdfFormat.N_TRIPLES)
         result = _run_worker(in_path, out_path, Path(tmp) / "stderr.txt",
-                             timeout=timeout, memory_mb=int(memory_mb))
+                             timeout=timeout, memory_mb=int(memory_mb),
+                             property_values=property_values)
     # The worker's input file is gone with its folder: name what it held instead.
     status = result.get("status")
     message = str(result.get("message") or "").replace(str(in_path), "the knowledge base's "
@@ -151,9 +154,11 @@ def _input_triples(store: Store) -> Iterator[ox.Triple]:
 
 
 def _run_worker(in_path: Path, out_path: Path, err_path: Path, *, timeout: float,
-                memory_mb: int) -> dict:
+                memory_mb: int, property_values: bool = False) -> dict:
     """Run the worker in its own session; kill the whole group when time runs out."""
     cmd = [sys.executable, "-m", WORKER, str(in_path), str(out_path), str(memory_mb)]
+    if property_values:
+        cmd.append("--property-values")
     with err_path.open("wb") as err:
         # The worker's own temporary files (owlready2 leaves some when Java fails) go in the
         # folder that is removed after it.

@@ -121,3 +121,24 @@ def test_a_closed_store_says_so_for_every_use(tmp_path):
         assert caught.value.where == str(tmp_path / "db")
     reopened = OxigraphStore(tmp_path / "db", existing=True)
     assert set(reopened.quads()) == {q("a", "p", "b")}
+
+
+def test_a_dropped_graph_comes_back_when_a_later_step_fails():
+    # With blank nodes the transaction runs step by step; the drop is undone like the rest.
+    store = OxigraphStore(None)
+    kept = [q("a", "p", ox.BlankNode("b1"), vocab.GRAPH + "model/x"), q("c", "p", "d")]
+    store.add(kept)
+    with pytest.raises(QueryError):
+        with store.transaction() as tx:
+            tx.drop_graph(ox.NamedNode(vocab.GRAPH + "model/x"))
+            tx.add([q("e", "p", ox.BlankNode("b2"), vocab.GRAPH + "model/x")])
+            tx.update("DELETE nonsense")
+    assert set(store.quads()) == set(kept)
+    with store.transaction() as tx:  # and without a failure, it is dropped
+        tx.drop_graph(ox.NamedNode(vocab.GRAPH + "model/x"))
+        tx.add([q("e", "p", ox.BlankNode("b2"), vocab.GRAPH + "model/x")])
+    assert set(store.quads()) == {q("c", "p", "d"), q("e", "p", ox.BlankNode("b2"),
+                                                        vocab.GRAPH + "model/x")}
+    with pytest.raises(Exception, match="NamedNode, not str"):
+        with store.transaction() as tx:
+            tx.drop_graph(vocab.GRAPH + "model/x")

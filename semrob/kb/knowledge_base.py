@@ -49,6 +49,7 @@ PROLOG_FACT_ARITIES = {"kb_subclass": 2, "kb_cover": 2, "kb_subproperty": 2, "kb
                        "kb_triple": 3, "kb_prefix": 2}
 STORE_DIR = "store"
 _DROP_INFERRED = f"DROP SILENT GRAPH <{vocab.GRAPH_INFERRED}>"
+_INFERRED = ox.NamedNode(vocab.GRAPH_INFERRED)
 # SPARQL update operations that can take triples away (a word in an IRI or a literal can match
 # too: then the inferred graph is emptied without need, never kept without reason).
 _MAY_REMOVE = re.compile(r"\b(DELETE|DROP|CLEAR|MOVE|COPY)\b", re.IGNORECASE)
@@ -401,10 +402,10 @@ class KnowledgeBase:
         iri = vocab.expand(graph)
         with self._writing(), self.store.transaction() as tx:
             if self._holds_class_axioms(iri):
-                tx.update(_DROP_INFERRED)
+                tx.drop_graph(_INFERRED)
             else:
                 self._take_back(tx, self.store.quads(None, None, None, ox.NamedNode(iri)))
-            tx.update(f"DROP SILENT GRAPH <{iri}>")
+            tx.drop_graph(ox.NamedNode(iri))
         self._changed(None)
 
     # Inferred triples follow from what was asserted when `reason` ran. Adding never takes a
@@ -452,13 +453,13 @@ class KnowledgeBase:
                                   where=str(stray.subject))
         with self._writing(), self.store.transaction() as tx:
             if self._holds_class_axioms(iri):
-                tx.update(_DROP_INFERRED)
+                tx.drop_graph(_INFERRED)
             else:
                 kept = set(quads)
                 self._take_back(tx, (q for q in self.store.quads(None, None, None,
                                                                  ox.NamedNode(iri))
                                      if q not in kept))
-            tx.update(f"DROP SILENT GRAPH <{iri}>")
+            tx.drop_graph(ox.NamedNode(iri))
             tx.add(quads)
         self._changed(None)
 
@@ -468,7 +469,7 @@ class KnowledgeBase:
         stale: list[ox.Quad] = []
         with self._writing(), self.store.transaction() as tx:
             if self._removes_class_axioms(remove):
-                tx.update(_DROP_INFERRED)
+                tx.drop_graph(_INFERRED)
             else:
                 stale = self._take_back(tx, remove)
             tx.remove(remove)
@@ -668,7 +669,7 @@ class KnowledgeBase:
                           property_values=property_values)
         graph = ox.NamedNode(vocab.GRAPH_INFERRED)
         with self._writing(), self.store.transaction() as tx:
-            tx.update(_DROP_INFERRED)
+            tx.drop_graph(_INFERRED)
             tx.add(ox.Quad(t.subject, t.predicate, t.object, graph) for t in report.triples)
         self._changed(None)
         return report

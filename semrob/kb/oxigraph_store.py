@@ -279,6 +279,8 @@ class OxigraphStore:
             for kind, payload in tx.operations:
                 if kind == "update":
                     parts.append(payload)
+                elif kind == "drop":
+                    parts.append(f"DROP SILENT GRAPH {_ntriples_term(payload)}")
                 elif payload:
                     verb = "INSERT DATA" if kind == "add" else "DELETE DATA"
                     parts.append(f"{verb} {{ " + " ".join(map(_quad_pattern, payload)) + " }")
@@ -287,12 +289,16 @@ class OxigraphStore:
             return
         # SPARQL data blocks cannot name existing blank nodes, and Oxigraph's update parser
         # takes no RDF 1.2 triple terms: apply step by step, undoing the quad changes made so
-        # far if a later step fails.
+        # far if a later step fails (a dropped graph's quads too; an update's text cannot be).
         undo: list[tuple[str, list[ox.Quad]]] = []
         try:
             for kind, payload in tx.operations:
                 if kind == "update":
                     self.update(payload)
+                elif kind == "drop":
+                    present = list(self._store.quads_for_pattern(None, None, None, payload))
+                    self.update(f"DROP SILENT GRAPH {_ntriples_term(payload)}")
+                    undo.append(("add", present))
                 elif kind == "add":
                     fresh = [q for q in payload if q not in self._store]
                     self.add(fresh)

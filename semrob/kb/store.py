@@ -120,7 +120,7 @@ class Transaction:
     """Adds, removes and updates in the order queued, applied together when the block ends."""
 
     def __init__(self) -> None:
-        self.operations: list[tuple[str, list[Quad] | str]] = []
+        self.operations: list[tuple[str, list[Quad] | str | NamedNode]] = []
 
     def add(self, quads: Iterable[Quad]) -> None:
         """Queue quads to add."""
@@ -129,6 +129,14 @@ class Transaction:
     def remove(self, quads: Iterable[Quad]) -> None:
         """Queue quads to remove."""
         self.operations.append(("remove", quad_list(quads, "remove")))
+
+    def drop_graph(self, graph: NamedNode) -> None:
+        """Queue the removal of every quad of one named graph (as SPARQL's DROP SILENT GRAPH,
+        but undone with the rest should a later step fail)."""
+        if type(graph) is not NamedNode:
+            raise ValidationError(f"a graph to drop is a pyoxigraph NamedNode, not "
+                                  f"{type(graph).__name__}", where="drop_graph")
+        self.operations.append(("drop", graph))
 
     def update(self, sparql: str) -> None:
         """Queue a SPARQL update to run inside the same commit."""

@@ -30,6 +30,7 @@
             task_together/3         % ?Name, ?Index, ?Other
           ]).
 :- use_module(library(solution_sequences)).
+:- use_module(library(assoc)).
 
 %!  iri(+Name, -IRI) is det.
 %
@@ -105,11 +106,18 @@ holds(Subject, Property, Object) :-
     (   nonvar(P)
     ->  property_ways(P, below, Ways),
         distinct(S-O, ( member(Stated-Way, Ways), stated(Way, S, Stated, O) ))
-    ;   distinct(S-P-O, ( (   Way = forward, semrob_kb:kb_triple(S, Stated, O)
+    ;   % The ways up from each property stated, worked out once for all its triples.
+        findall(Stated, ( semrob_kb:kb_triple(S, Stated, O)
+                        ; semrob_kb:kb_triple(O, Stated, S) ), Found),
+        sort(Found, Properties),
+        findall(Stated-Ways, ( member(Stated, Properties),
+                               property_ways(Stated, above, Ways) ), Pairs),
+        list_to_assoc(Pairs, WaysOf),
+        distinct(S-P-O, ( (   Way = forward, semrob_kb:kb_triple(S, Stated, O)
                           ;   Way = backward, semrob_kb:kb_triple(O, Stated, S),
                               \+ S = literal(_)
                           ),
-                          property_ways(Stated, above, Ways),
+                          get_assoc(Stated, WaysOf, Ways),
                           member(P-Way, Ways) ))
     ).
 

@@ -57,20 +57,17 @@ def init(ctx: click.Context, empty: bool) -> None:
 @click.argument("files", nargs=-1, required=True, type=click.Path(path_type=Path))
 @click.option("--catalog", type=click.Path(path_type=Path),
               help="OASIS XML catalog mapping imported IRIs to local files.")
-@click.option("--graph", help=f"Named graph to load into.  [default: {vocab.GRAPH_ASSERTED}]")
+@click.option("--graph", default=vocab.GRAPH_ASSERTED, show_default=True,
+              help="Named graph to load into.")
 @click.option("--replace", is_flag=True,
               help="Make --graph hold exactly what the files say: an edited file loaded again "
                    "takes the place of its earlier version there.")
 @click.pass_context
 @_fail_cleanly
-def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, graph: str | None,
+def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, graph: str,
          replace: bool) -> None:
     """Load ontology files (RDF/XML, Turtle, N-Triples, OWL/XML...) with their imports."""
-    if replace and graph is None:
-        # graph:asserted holds semrob's own ontology too, which a replacement would take away.
-        raise ValidationError("name the graph to replace with --graph (graph:asserted holds "
-                              "semrob's ontology and KnowRob's too)", where="--replace")
-    graph_iri = vocab.expand(graph or vocab.GRAPH_ASSERTED)
+    graph_iri = vocab.expand(graph)
     with _open(ctx) as kb:
         update, progress = _progress_bar("loading")
         before = len(kb)

@@ -226,3 +226,9 @@ def test_c45_score_is_weighted_accuracy_leaving_out_rows_with_no_class(iris):
     assert caught.value.where == "sample_weight"
     with pytest.raises(ValidationError, match="no row with a class value"):
         model.score(iris.X, np.full(len(y), np.nan))
+    with pytest.raises(ValidationError, match="class: 5.0 is no index of its 3 values") as caught:
+        model.score(iris.X, iris.y + 5)
+    assert caught.value.where == "y"
+    # As `semrob c45` prints it: Weka's Evaluation, not classifyInstance, decides each row.
+    assert model.score(iris.X, iris.y) == pytest.approx(
+        ca.percent_correct(iris, model.predict_proba(iris.X)) / 100)

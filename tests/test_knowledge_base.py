@@ -153,6 +153,20 @@ def test_api_input_of_the_wrong_shape_is_one_typed_error():
     with pytest.raises(ValidationError, match="no answer format 'yaml'"):
         kb.query_serialized("SELECT * WHERE { ?s ?p ?o }", "yaml")
     assert kb.query_serialized("ASK { }", "json").startswith(b"{")  # a format by its name
+    import pyoxigraph as ox
+    quad = ox.Quad(ox.NamedNode("http://e/a"), ox.NamedNode("http://e/p"),
+                   ox.NamedNode("http://e/b"))
+    for use, where in ((lambda: kb.add(5), "add"), (lambda: kb.add(quad), "add"),
+                       (lambda: kb.store.add(quad), "add"),
+                       (lambda: kb.sparql(b"ASK {}"), "sparql"),
+                       (lambda: kb.apply([quad], [1]), "add"),
+                       (lambda: kb.replace_graph("graph:x", [None]), "replace_graph"),
+                       (lambda: kb.load("/nonexistent.owl", graph=ox.NamedNode("http://g")),
+                        "graph")):
+        with pytest.raises(ValidationError) as caught:
+            use()
+        assert caught.value.where == where
+    assert len(kb) == 0
 
     class NoStore:
         capabilities = None
@@ -170,11 +184,13 @@ def test_a_closed_knowledge_base_refuses_every_use_and_leaves_its_files_alone(tm
     kb = KnowledgeBase.open(path, create=True)
     kb.add([ox.Quad(ox.NamedNode("http://e/a"), ox.NamedNode("http://e/p"),
                     ox.NamedNode("http://e/b"), ox.NamedNode("http://e/g"))])
+    assert not kb.subsumes("http://e/a", "http://e/b")  # the taxonomy is built, and cached
     kb.close()
     generation = (path / GENERATION_FILE).read_text()
     for use in (lambda: kb.query("ASK {}"), lambda: len(kb),
                 lambda: kb.add([]), lambda: kb.update("DROP ALL"),
-                lambda: kb.subsumes("http://e/a", "http://e/b")):
+                lambda: kb.subsumes("http://e/a", "http://e/b"), lambda: kb.ancestors("http://e/a"),
+                lambda: kb.subproperty("http://e/p", "http://e/p"), lambda: kb.ask("true")):
         with pytest.raises(StoreClosedError, match="closed"):
             use()
     kb.close()  # again: nothing to do

@@ -314,12 +314,35 @@ def test_the_cli_replaces_a_named_graph_only(tmp_path):
     grown = semrob_cli("load", "--graph", "graph:mine", str(path), kb=kb)
     assert grown.returncode == 0 and "--replace" in grown.stderr
     assert "graph:mine held <http://example.org/a> already" in grown.stderr
-    refused = semrob_cli("load", "--replace", str(path), kb=kb)
-    assert refused.returncode == 1 and refused.stderr.count("\n") == 1
-    assert "--replace: name the graph to replace with --graph" in refused.stderr
+    for default in ([], ["--graph", "graph:asserted"]):
+        refused = semrob_cli("load", "--replace", *default, str(path), kb=kb)
+        assert refused.returncode == 1 and refused.stderr.count("\n") == 1
+        assert "--replace: graph:asserted holds semrob's ontology" in refused.stderr
     replaced = semrob_cli("load", "--graph", "graph:mine", "--replace", str(path), kb=kb)
     assert replaced.returncode == 0, replaced.stderr
     assert "(-6 in all)" in replaced.stdout
     said = semrob_cli("subsumes", A + "Bread", A + "Food", kb=kb)
     assert said.stdout.strip() == "false"
-    assert semrob_cli("subsumes", "semrob:Bread", "semrob:Something", kb=kb).stdout.strip() == "true"
+    kept = semrob_cli("subsumes", "semrob:Bread", "semrob:Something", kb=kb)
+    assert kept.stdout.strip() == "true"  # graph:asserted, semrob's ontology, untouched
+
+
+def test_a_replacing_load_failing_while_it_writes_changes_nothing(tmp_path, monkeypatch):
+    # The kitchen's restriction is a blank node, so the replacement runs step by step: the
+    # old graph is dropped before the new one is written, and must come back.
+    from semrob.errors import StoreError
+    from semrob.kb.oxigraph_store import OxigraphStore
+    kb = KnowledgeBase.in_memory()
+    path = write(tmp_path / "kitchen.ttl", ontology("http://example.org/a", body=KITCHEN))
+    kb.load(path, graph=MINE)
+    before = snapshot(kb)
+    write(path, ontology("http://example.org/a", body=EDITED))
+
+    def disk_full(self, quads):
+        raise StoreError("adding quads failed: No space left on device", where="store")
+    monkeypatch.setattr(OxigraphStore, "add", disk_full)
+    with pytest.raises(StoreError, match="No space left"):
+        kb.load(path, graph=MINE, replace=True)
+    monkeypatch.undo()
+    assert snapshot(kb) == before
+    assert kb.subsumes(A + "Bread", A + "Food")

@@ -378,3 +378,34 @@ def test_the_cli_reasons_property_values_on_request(tmp_path):
     done = semrob_cli("reason", "--property-values", kb=kb)
     assert done.returncode == 0, done.stderr
     assert semrob_cli("ask", goal, kb=kb).stdout.strip() == f"O = {EX}c"
+
+
+@pytest.mark.parametrize("turtle, removed, concluded", [
+    # A property axiom is a schema fact: without the domain, bob is no Eater.
+    (MEALS + "ex:bob ex:eats ex:cake1 .\n", ("eats", vocab.RDFS + "domain", "Eater"),
+     ("bob", vocab.RDF_TYPE, "Eater")),
+    # A key joins a and b through an equal value, which no property assertion connects.
+    (PREFIXES + """ex:Person a owl:Class ; owl:hasKey ( ex:ssn ) . ex:Tall a owl:Class .
+ex:ssn a owl:DatatypeProperty .
+ex:a a owl:NamedIndividual , ex:Person , ex:Tall ; ex:ssn "1" .
+ex:b a owl:NamedIndividual , ex:Person ; ex:ssn "1" .
+""", ("a", "ssn", ox.Literal("1")), ("b", vocab.RDF_TYPE, "Tall")),
+    # A class used as a value is an individual there: Fruit gets the range's type.
+    (PREFIXES + """ex:Fruit a owl:Class . ex:Role a owl:Class .
+ex:role a owl:ObjectProperty ; rdfs:range ex:Role .
+ex:step1 a owl:NamedIndividual ; ex:role ex:Fruit .
+""", ("step1", "role", "Fruit"), ("Fruit", vocab.RDF_TYPE, "Role")),
+])
+def test_what_a_removed_fact_gave_goes_with_it(tmp_path, turtle, removed, concluded):
+    def node(name):
+        return name if isinstance(name, ox.Literal) else ox.NamedNode(
+            name if name.startswith("http") else EX + name)
+    kb = _kb_with(tmp_path, turtle)
+    kb.reason(timeout=120)
+    conclusion = tuple(node(n).value for n in concluded)
+    assert conclusion in _inferred(kb)
+    s, p, o = (node(n) for n in removed)
+    kb.remove([ox.Quad(s, p, o, ox.NamedNode(vocab.GRAPH_ASSERTED))])
+    assert conclusion not in _inferred(kb)
+    kb.reason(timeout=120)
+    assert conclusion not in _inferred(kb)  # HermiT agrees it no longer follows

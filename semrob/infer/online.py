@@ -62,10 +62,11 @@ def segments(times: Sequence[float], activities: Sequence[str], *, min_duration:
     unevenly they come; across a gap of more than 1.5 frame steps (frames nobody tracked), and
     after the last frame, it ends one step after its own last frame, so no segment claims time
     that no frame saw. A gap longer than ``min_duration`` too parts the recording: the frames
-    on either side are segmented apart, even where one activity goes on across it. ``step`` is the frames' period when it is known (1 / the
-    recording's rate); without it, the median step between frames, which a recording of one
-    frame does not have (its segment then lasts no time) and one of three frames around a gap
-    does not tell. Durations are compared with a nanosecond of slack: ten frames at 100 Hz
+    on either side are segmented apart, even where one activity goes on across it.
+
+    ``step`` is the frames' period when it is known (1 / the recording's rate); without it,
+    the median step between frames, which a recording of one frame does not have (its segment
+    then lasts no time) and one of three frames around a gap does not tell. Durations are compared with a nanosecond of slack: ten frames at 100 Hz
     last ``min_duration=0.1`` wherever they fall.
     """
     if step is not None and (not isinstance(step, numbers.Real) or isinstance(step, bool)

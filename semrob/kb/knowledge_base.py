@@ -26,7 +26,7 @@ from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, KnowledgeBasePathError,
                            StoreClosedError, StoreError, UnknownTermError, ValidationError)
 from semrob.kb.catalog import Catalog
-from semrob.kb.inferences import taken_back
+from semrob.kb.inferences import SCHEMA_PREDICATES, is_schema_fact, taken_back
 from semrob.kb.loading import Document, LoadReport, load_report, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.properties import PropertyHierarchy
@@ -157,6 +157,12 @@ class KnowledgeBase:
             self._lock.close()
             self._lock = None
 
+    def _check_open(self) -> None:
+        # What the knowledge base holds in memory (the taxonomy, the indexes) is closed too.
+        if self._closed:
+            raise StoreClosedError("the knowledge base is closed; open it again to use it",
+                                   where=str(self.path or "knowledge base in memory"))
+
     def __enter__(self) -> "KnowledgeBase":
         return self
 
@@ -217,9 +223,7 @@ class KnowledgeBase:
         ever taken for current, while a session of many small writes (task saves) touches the
         file once, not twice a write.
         """
-        if self._closed:  # before the generation file, which is no longer this process's
-            raise StoreClosedError("the knowledge base is closed; open it again to use it",
-                                   where=str(self.path or "knowledge base in memory"))
+        self._check_open()  # before the generation file, which is no longer this process's
         if self.read_only:
             raise CapabilityError("the knowledge base is open read-only: it cannot be written",
                                   where=str(self.path))
@@ -281,6 +285,7 @@ class KnowledgeBase:
     def derived(self, name: str, kind: type) -> Any:
         """The index ``kind`` (a :class:`~semrob.kb.derived.DerivedIndex`) of this knowledge base:
         from its cache when current, else built; kept up to date from then on."""
+        self._check_open()
         entry = self._derived.get(name)
         if entry is not None:
             return entry[0]
@@ -320,6 +325,14 @@ class KnowledgeBase:
         """
         if isinstance(paths, (str, Path)):  # one file, not the characters of its name
             paths = [paths]
+        if not isinstance(graph, str):
+            raise ValidationError(f"a graph is named by its IRI as text, not a "
+                                  f"{type(graph).__name__}", where="graph")
+        graph = vocab.expand(graph)
+        if replace and graph == vocab.GRAPH_ASSERTED:
+            raise ValidationError("graph:asserted holds semrob's ontology (and KnowRob's), "
+                                  "which replacing it would take away: load what you replace "
+                                  "into a graph of its own (--graph NAME)", where="--replace")
         if catalog is not None and not isinstance(catalog, Catalog):
             catalog = Catalog.from_file(catalog)
         known = self.ontologies(outside=graph) if replace else self.ontologies()
@@ -372,7 +385,7 @@ class KnowledgeBase:
 
     def add(self, quads: Iterable[ox.Quad]) -> None:
         """Add quads in one transaction."""
-        quads = list(quads)
+        quads = quad_list(quads, "add")
         with self._writing():
             self.store.add(quads)
         self._changed(quads)
@@ -397,7 +410,7 @@ class KnowledgeBase:
         self._changed(None)
 
     def clear_graph(self, graph: str) -> None:
-        """Empty one named graph; the ``inferred`` one too if it held class axioms, else the
+        """Empty one named graph; the ``inferred`` one too if it held schema facts, else the
         conclusions about the individuals its facts bear on."""
         iri = vocab.expand(graph)
         with self._writing(), self.store.transaction() as tx:
@@ -409,11 +422,12 @@ class KnowledgeBase:
         self._changed(None)
 
     # Inferred triples follow from what was asserted when `reason` ran. Adding never takes a
-    # conclusion back (OWL is monotonic); taking away a class axiom can, so a write that does
-    # empties the inferred graph in the same transaction, and `reason` fills it again. Taking
-    # away facts about individuals (the task store does at every edit) leaves the class
-    # hierarchy, which cannot depend on them without nominals, and takes back the conclusions
-    # about the individuals they bear on (semrob.kb.inferences).
+    # conclusion back (OWL is monotonic); taking away a schema fact (a class or property axiom,
+    # a restriction, a declaration) can, so a write that does empties the inferred graph in
+    # the same transaction, and `reason` fills it again. Taking away facts about individuals
+    # (the task store does at every edit) leaves the class hierarchy, which cannot depend on
+    # them without nominals, and takes back the conclusions about the individuals they bear
+    # on (semrob.kb.inferences).
     def _take_back(self, tx, removed: Iterable[ox.Quad]) -> list[ox.Quad]:
         stale = taken_back(self.store, removed)
         if stale:
@@ -421,20 +435,17 @@ class KnowledgeBase:
         return stale
 
     def _removes_class_axioms(self, quads: Sequence[ox.Quad]) -> bool:
-        inferred = ox.NamedNode(vocab.GRAPH_INFERRED)
-        edges, classes, _ = taxonomy_triples(q for q in quads if q.graph_name != inferred)
-        return bool(edges or classes)
+        return any(is_schema_fact(q) for q in quads if q.graph_name != _INFERRED)
 
     def _holds_class_axioms(self, graph_iri: str) -> bool:
         if graph_iri == vocab.GRAPH_INFERRED:
             return False
         graph = ox.NamedNode(graph_iri)
-        for predicate in (vocab.RDFS_SUBCLASS_OF, vocab.OWL_EQUIVALENT_CLASS):
-            if next(iter(self.store.quads(None, ox.NamedNode(predicate), None, graph)), None):
-                return True
-        return any(next(iter(self.store.quads(None, ox.NamedNode(vocab.RDF_TYPE),
-                                              ox.NamedNode(cls), graph)), None)
-                   for cls in (vocab.OWL_CLASS, vocab.RDFS_CLASS))
+        if any(next(iter(self.store.quads(None, ox.NamedNode(p), None, graph)), None)
+               for p in SCHEMA_PREDICATES):
+            return True
+        return any(is_schema_fact(q) for q in self.store.quads(
+            None, ox.NamedNode(vocab.RDF_TYPE), None, graph))
 
     @property
     def has_inferences(self) -> bool:
@@ -487,6 +498,8 @@ class KnowledgeBase:
 
     def sparql(self, text: str) -> QueryResult | None:
         """Run a query or an update, whichever the text is (an update answers None)."""
+        if not isinstance(text, str):
+            raise ValidationError(f"SPARQL is text, not {type(text).__name__}", where="sparql")
         if is_update(text):
             self.update(text)
             return None
@@ -515,6 +528,7 @@ class KnowledgeBase:
     @property
     def taxonomy(self) -> Taxonomy:
         """The class closure, computed on first use and kept up to date."""
+        self._check_open()
         if self._taxonomy is None:
             cache = self._taxonomy_cache()
             tag = f"facts {PROLOG_FACTS_VERSION}, generation {self._generation}"
@@ -592,6 +606,7 @@ class KnowledgeBase:
     @property
     def prolog(self) -> PrologEngine:
         """The process's Prolog engine, with semrob's rules and this knowledge base's facts."""
+        self._check_open()
         from semrob.prolog.engine import get_engine
         from semrob.resources import rules_dir
 

@@ -216,6 +216,8 @@ class OxigraphStore:
     def add(self, quads: Iterable[ox.Quad]) -> None:
         """Add quads in one transaction."""
         self._check_writable()
+        if isinstance(quads, (str, bytes, ox.Quad)):
+            quad_list(quads, "add")  # one quad, or text: names what it is
         try:
             self._store.extend(quads)
         except TypeError as exc:  # Oxigraph checks every item before it commits any

@@ -785,10 +785,13 @@ class C45(Parameters):
 
     def score(self, X: np.ndarray, y: np.ndarray,
               sample_weight: np.ndarray | None = None) -> float:
-        """Accuracy of ``predict`` against the class indices ``y``, weighted as ``fit`` weighs;
-        rows with no class value (NaN) are left out, as Weka's Evaluation leaves them."""
+        """Accuracy against the class indices ``y``, weighted, as Weka's Evaluation scores it
+        (and ``semrob c45`` prints it): each row's class is the first strictly likeliest,
+        which on probabilities tied within 1e-6 can differ from ``predict``'s; rows with no
+        class value (NaN) are left out."""
         check_fitted(self)
         X, y = _numbers(X, "X", ndim=2), _numbers(y, "y", ndim=1)
+        _check_codes(y, len(self.classes_), "y", "class")
         if len(y) != len(X):
             raise ValidationError(f"{len(y)} class values for {len(X)} rows", where="y")
         w = np.ones(len(y)) if sample_weight is None else _numbers(sample_weight, "sample_weight",
@@ -800,7 +803,7 @@ class C45(Parameters):
         if not w[known].sum() > 0:
             raise ValidationError("no row with a class value and some weight to score",
                                   where="y")
-        right = self.predict(X)[known] == y[known]
+        right = evaluated(self.predict_proba(X))[known] == y[known]
         return float(np.sum(w[known] * right) / np.sum(w[known]))
 
     # --- J48's text ---------------------------------------------------------------------------
@@ -891,7 +894,7 @@ def _check_codes(codes: np.ndarray, count: int, where: str, what: str) -> None:
     known = codes[~np.isnan(codes)]
     bad = known[(known != np.floor(known)) | (known < 0) | (known >= count)]
     if len(bad):
-        raise ValidationError(f"{what}: {bad[0]!r} is no index of its {count} values (0 to "
+        raise ValidationError(f"{what}: {float(bad[0])!r} is no index of its {count} values (0 to "
                               f"{count - 1}, NaN missing)", where=where)
 
 

@@ -405,7 +405,7 @@ def recognise(kb: KnowledgeBase, model: ActivityRecogniser | None, folder: Path 
                                         data.in_hand[rows]).activity
         activities[hand] = answer
         segs[hand] = segments(data.times[rows], answer, min_duration=min_duration,
-                              step=data.frame_steps.get(str(folder)))
+                              step=data.frame_steps.get(str(Path(folder))))
         if len(answer) and data.labels[rows][0] is not None:
             accuracy[hand] = float(np.mean(answer == data.labels[rows]))
         times[hand], labels[hand] = data.times[rows], data.labels[rows]

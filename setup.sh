@@ -2,7 +2,8 @@
 # One entry point for a fresh Debian machine:
 #   ./setup.sh demo   install everything semrob needs, then run `semrob demo`
 #   ./setup.sh test   install everything semrob needs, then run the whole test suite
-# Debian packages: SWI-Prolog (pyswip's engine), Java 17 (HermiT), Python venv support.
+# Debian packages: SWI-Prolog (pyswip's engine), Java 17 (HermiT), Python venv support; for the
+# tests also Chromium and its driver, in which the web page's tests run.
 set -eu
 cd "$(dirname "$0")"
 VENV=${SEMROB_VENV:-.venv}
@@ -10,7 +11,7 @@ VENV=${SEMROB_VENV:-.venv}
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
 install() {
-    packages="swi-prolog-nox openjdk-17-jre-headless weka python3 python3-venv python3-pip"
+    packages="swi-prolog-nox openjdk-17-jre-headless weka python3 python3-venv python3-pip $*"
     missing=""
     for p in $packages; do
         dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing="$missing $p"
@@ -27,6 +28,6 @@ install() {
 
 case "${1:-}" in
     demo) install; exec "$VENV/bin/semrob" demo ;;
-    test) install; exec "$VENV/bin/python" -m pytest -q -p no:cacheprovider tests ;;
+    test) install chromium chromium-driver; exec "$VENV/bin/python" -m pytest -q -p no:cacheprovider tests ;;
     *) echo "usage: ./setup.sh demo|test" >&2; exit 2 ;;
 esac

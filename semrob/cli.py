@@ -19,6 +19,7 @@ from semrob.cli_activity import activity, evaluate, label
 from semrob.cli_task import task
 from semrob.cli_behaviour import behaviour
 from semrob.cli_learn import c45
+from semrob.cli_server import serve
 from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly, _kb_path,
                                _open, _progress_bar, _stderr_console, check_name)
@@ -409,6 +410,7 @@ cli.add_command(activity)
 cli.add_command(label)
 cli.add_command(evaluate)
 cli.add_command(task)
+cli.add_command(serve)
 
 
 # click 8.2 raises this for a bare group; click 8.1 prints the help itself.

@@ -492,9 +492,13 @@ class KnowledgeBase:
         """Evaluate a SPARQL query (the default graph is the union of all graphs)."""
         return self.store.query(sparql)
 
-    def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax) -> bytes:
-        """Evaluate a SPARQL query and serialise its answer."""
-        return self.store.query_serialized(sparql, fmt)
+    def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
+                         default_graphs: Sequence[str] | None = None,
+                         named_graphs: Sequence[str] | None = None) -> bytes:
+        """Evaluate a SPARQL query and serialise its answer (over the union of every graph,
+        or over the dataset ``default_graphs`` and ``named_graphs`` name)."""
+        return self.store.query_serialized(sparql, fmt, default_graphs=default_graphs,
+                                           named_graphs=named_graphs)
 
     def sparql(self, text: str) -> QueryResult | None:
         """Run a query or an update, whichever the text is (an update answers None)."""

@@ -10,7 +10,7 @@ import errno
 
 import io
 import re
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
@@ -45,15 +45,29 @@ _PROLOGUE = re.compile(r"^\s*(?:#[^\n]*\n|PREFIX\s+[^:\s]*:\s*<[^>]*>|BASE\s*<[^
                        re.IGNORECASE)
 
 
-def is_update(sparql: str) -> bool:
-    """True when the SPARQL text is an update rather than a query."""
+def _after_prologue(sparql: str) -> str:
+    """The text after the PREFIX and BASE declarations and comments that open it."""
     text = sparql
     while True:
         m = _PROLOGUE.match(text)
         if not m or not m.group(0):
-            break
+            return text
         text = text[m.end():]
-    return bool(_UPDATE_KEYWORDS.match(text))
+
+
+def is_update(sparql: str) -> bool:
+    """True when the SPARQL text is an update rather than a query."""
+    return bool(_UPDATE_KEYWORDS.match(_after_prologue(sparql)))
+
+
+_QUERY_FORMS = re.compile(r"^\s*(SELECT|ASK|CONSTRUCT|DESCRIBE)\b", re.IGNORECASE)
+
+
+def query_form(sparql: str) -> str | None:
+    """The form of a SPARQL query ("select", "ask", "construct", "describe"), read from its
+    first keyword after the prologue; None for an update or text that is neither."""
+    m = _QUERY_FORMS.match(_after_prologue(sparql))
+    return m.group(1).lower() if m else None
 
 
 def _ntriples_term(term: Term | GraphName) -> str:
@@ -128,10 +142,16 @@ class OxigraphStore:
         """The named graphs present."""
         return list(self._store.named_graphs())
 
-    def _run_query(self, sparql: str, union: bool):
+    def _run_query(self, sparql: str, union: bool, default_graphs: Sequence[str] | None = None,
+                   named_graphs: Sequence[str] | None = None):
+        dataset = {}
+        if default_graphs is not None or named_graphs is not None:
+            dataset = {"default_graph": _graph_nodes(default_graphs, "default-graph-uri"),
+                       "named_graphs": _graph_nodes(named_graphs, "named-graph-uri")}
+            union = False
         try:
             return self._store.query(sparql, prefixes=self._prefixes,
-                                     use_default_graph_as_union=union)
+                                     use_default_graph_as_union=union, **dataset)
         except SyntaxError as exc:
             raise QueryError(f"SPARQL syntax error: {self._syntax(sparql, exc)}",
                              where="query") from exc
@@ -171,8 +191,10 @@ class OxigraphStore:
             raise QueryError(f"SPARQL evaluation failed: {exc}", where="query") from exc
 
     def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
-                         union: bool = True) -> bytes:
-        """Evaluate a query and serialise the answer (results formats, or RDF for graphs)."""
+                         union: bool = True, default_graphs: Sequence[str] | None = None,
+                         named_graphs: Sequence[str] | None = None) -> bytes:
+        """Evaluate a query and serialise the answer (results formats, or RDF for graphs);
+        ``default_graphs``/``named_graphs`` name the dataset (the one not given is empty)."""
         if not isinstance(fmt, (ResultFormat, RdfSyntax)):
             names = {f.value: f for f in (*ResultFormat, *RdfSyntax)}
             if fmt not in names:
@@ -182,7 +204,7 @@ class OxigraphStore:
         _check_text(sparql, "query")
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
-        answer = self._run_query(sparql, union)
+        answer = self._run_query(sparql, union, default_graphs, named_graphs)
         graph = isinstance(answer, ox.QueryTriples)
         if graph != isinstance(fmt, RdfSyntax):  # a graph needs RDF, solutions a results format
             kind = ("a CONSTRUCT or DESCRIBE answer is RDF" if graph
@@ -388,6 +410,16 @@ _PATTERN_TERMS = {
     "object": (ox.NamedNode, ox.BlankNode, ox.Literal, ox.Triple),
     "graph": (ox.NamedNode, ox.BlankNode, ox.DefaultGraph),
 }
+
+
+def _graph_nodes(iris: Sequence[str] | None, where: str) -> list[ox.NamedNode]:
+    nodes = []
+    for iri in iris or ():
+        try:
+            nodes.append(ox.NamedNode(iri))
+        except (TypeError, ValueError) as exc:
+            raise ValidationError(f"not a graph IRI: {iri!r} ({exc})", where=where) from None
+    return nodes
 
 
 def _check_text(sparql: object, where: str) -> None:

@@ -8,7 +8,7 @@ through ``capabilities`` (as rdflib's stores do), and callers check before they 
 from __future__ import annotations
 
 import enum
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -91,8 +91,11 @@ class Store(Protocol):
         """Evaluate a SPARQL 1.1 query; ``union`` makes the default graph the union of all."""
 
     def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
-                         union: bool = True) -> bytes:
-        """Evaluate a query and serialise its answer in a standard result format."""
+                         union: bool = True, default_graphs: Sequence[str] | None = None,
+                         named_graphs: Sequence[str] | None = None) -> bytes:
+        """Evaluate a query and serialise its answer in a standard result format; the
+        dataset, when either is given, is the merge of ``default_graphs`` and the
+        ``named_graphs`` (by IRI; the one not given is empty), as SPARQL's protocol has it."""
 
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update atomically."""

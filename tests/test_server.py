@@ -1,0 +1,281 @@
+"""The HTTP server, started as `semrob serve` on 127.0.0.1: the SPARQL 1.1 Protocol (spoken by
+SPARQLWrapper and rdflib's SPARQLStore), the JSON Prolog services, the tasks and the web page
+in a real headless Chromium."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import urllib.error
+import urllib.parse
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from semrob import vocab
+
+S = vocab.SEMROB
+
+
+class Served:
+    """A `semrob serve` process and its URL."""
+
+    def __init__(self, kb: Path, *options: str) -> None:
+        exe = Path(sys.executable).with_name("semrob")
+        env = {k: v for k, v in os.environ.items() if k != "SEMROB_KB"}
+        self.process = subprocess.Popen([str(exe), "--kb", str(kb), "serve", "--port", "0",
+                                         *options], stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE, text=True, env=env)
+        self.url = self.process.stdout.readline().strip()
+        if not self.url.startswith("http://127.0.0.1:"):
+            self.process.kill()
+            raise AssertionError(f"no URL from semrob serve: {self.process.stderr.read()}")
+
+    def stop(self) -> int:
+        self.process.send_signal(signal.SIGTERM)
+        return self.process.wait(timeout=30)
+
+
+def request(url: str, *, data: bytes | None = None, headers: dict | None = None,
+            method: str | None = None) -> tuple[int, dict, bytes]:
+    req = urllib.request.Request(url, data=data, headers=headers or {}, method=method)
+    try:
+        with urllib.request.urlopen(req, timeout=60) as response:
+            return response.status, dict(response.headers), response.read()
+    except urllib.error.HTTPError as exc:
+        return exc.code, dict(exc.headers), exc.read()
+
+
+def post_json(url: str, value: dict) -> dict:
+    status, _, body = request(url, data=json.dumps(value).encode(),
+                              headers={"Content-Type": "application/json"})
+    assert status == 200, body
+    return json.loads(body)
+
+
+@pytest.fixture(scope="module")
+def kb_path(tmp_path_factory):
+    from semrob.kb.knowledge_base import KnowledgeBase
+    from semrob.tasks.model import Step, Task
+    from semrob.tasks.store import TaskStore
+    path = tmp_path_factory.mktemp("server") / "kb"
+    with KnowledgeBase.open(path, create=True) as kb:
+        kb.load_semrob_ontology()
+        TaskStore(kb).save(Task("Pack_Orange", (
+            Step.of("Take", "right_hand", object_in_hand="Orange"),
+            Step.of("PutSomethingSomewhere", "right_hand", object_in_hand="Orange",
+                    target="Box")), before=((0, 1),)))
+    return path
+
+
+@pytest.fixture(scope="module")
+def server(kb_path):
+    served = Served(kb_path)
+    yield served
+    assert served.stop() == 0
+
+
+FRUIT = "SELECT ?c WHERE { ?c rdfs:subClassOf semrob:Fruit } ORDER BY ?c"
+
+
+def test_queries_come_by_get_form_or_body_in_the_format_asked(server):
+    sparql = f"{server.url}/sparql"
+    status, headers, body = request(sparql + "?" + urllib.parse.urlencode({"query": FRUIT}),
+                                    headers={"Accept": "application/sparql-results+json"})
+    assert status == 200 and headers["Content-Type"].startswith(
+        "application/sparql-results+json")
+    got = [b["c"]["value"] for b in json.loads(body)["results"]["bindings"]]
+    assert S + "Orange" in got and S + "Apple" in got
+    for data, kind in ((urllib.parse.urlencode({"query": FRUIT}).encode(),
+                        "application/x-www-form-urlencoded"),
+                       (FRUIT.encode(), "application/sparql-query")):
+        status, headers, body = request(sparql, data=data, headers={
+            "Content-Type": kind, "Accept": "text/csv"})
+        assert status == 200 and headers["Content-Type"].startswith("text/csv")
+        assert body.decode().splitlines()[1:] == got
+    # The Accept header's preference decides, q-values and wildcards included.
+    for accept, media in (("text/tab-separated-values;q=0.5, application/sparql-results+xml",
+                           "application/sparql-results+xml"),
+                          ("*/*", "application/sparql-results+json"),
+                          ("text/*", "text/csv")):
+        status, headers, _ = request(sparql + "?" + urllib.parse.urlencode({"query": FRUIT}),
+                                     headers={"Accept": accept})
+        assert (status, headers["Content-Type"].split(";")[0]) == (200, media), accept
+    construct = "CONSTRUCT { ?c a owl:Class } WHERE { ?c rdfs:subClassOf semrob:Fruit }"
+    status, headers, body = request(sparql + "?" + urllib.parse.urlencode(
+        {"query": construct}), headers={"Accept": "application/n-triples"})
+    assert status == 200 and headers["Content-Type"].startswith("application/n-triples")
+    assert f"<{S}Orange> <{vocab.RDF_TYPE}> <{vocab.OWL_CLASS}> ." in body.decode()
+
+
+def test_the_dataset_is_named_by_default_and_named_graph_uris(server):
+    query = urllib.parse.urlencode({"query": "ASK { ?s a owl:Class }",
+                                    "default-graph-uri": vocab.GRAPH + "no-such-graph"})
+    status, _, body = request(f"{server.url}/sparql?{query}",
+                              headers={"Accept": "application/json"})
+    assert status == 200 and json.loads(body)["boolean"] is False
+    query = urllib.parse.urlencode({"query": "ASK { ?s a owl:Class }",
+                                    "default-graph-uri": vocab.GRAPH_ASSERTED})
+    assert json.loads(request(f"{server.url}/sparql?{query}")[2])["boolean"] is True
+
+
+@pytest.mark.parametrize("how, status, says", [
+    (dict(path="/sparql?query=SELECT%20%3Fx%20WHERE%20%7B"), 400, "syntax error"),
+    (dict(path="/sparql"), 400, "give one query or one update"),
+    (dict(path="/sparql?update=DROP%20ALL"), 405, "GET is not allowed here"),
+    (dict(path="/sparql?query=ASK%7B%7D", headers={"Accept": "image/png"}), 406,
+     "no answer format for Accept: image/png"),
+    (dict(path="/sparql", data=b"ASK {}", headers={"Content-Type": "text/plain"}), 415,
+     "not text/plain"),
+    (dict(path="/sparql?query=ASK%7B%7D&query=ASK%7B%7D"), 400, "query is given 2 times"),
+    (dict(path="/nowhere"), 404, "no such resource"),
+    (dict(path="/tasks/No_Such_Task"), 404, "No_Such_Task"),
+    (dict(path="/prolog/query", data=b"{", headers={"Content-Type": "application/json"}),
+     400, "not JSON"),
+])
+def test_a_bad_request_gets_its_status_and_one_line_naming_what_is_wrong(server, how, status,
+                                                                          says):
+    got, headers, body = request(server.url + how["path"], data=how.get("data"),
+                                 headers=how.get("headers"))
+    assert got == status
+    assert headers["Content-Type"].startswith("text/plain")
+    assert says in body.decode() and body.decode().count("\n") == 1
+
+
+def test_updates_apply_by_form_and_by_body(server):
+    sparql = f"{server.url}/sparql"
+    insert = f"INSERT DATA {{ GRAPH <{vocab.GRAPH}web> {{ <{S}orange_9> a <{S}Orange> }} }}"
+    status, _, _ = request(sparql, data=urllib.parse.urlencode({"update": insert}).encode(),
+                           headers={"Content-Type": "application/x-www-form-urlencoded"})
+    assert status == 204
+    ask = f"ASK {{ <{S}orange_9> a <{S}Orange> }}"
+    assert json.loads(request(sparql + "?" + urllib.parse.urlencode({"query": ask}))[2])[
+        "boolean"] is True
+    delete = f"DELETE DATA {{ GRAPH <{vocab.GRAPH}web> {{ <{S}orange_9> a <{S}Orange> }} }}"
+    status, _, _ = request(sparql, data=delete.encode(),
+                           headers={"Content-Type": "application/sparql-update"})
+    assert status == 204
+    assert json.loads(request(sparql + "?" + urllib.parse.urlencode({"query": ask}))[2])[
+        "boolean"] is False
+    status, _, body = request(sparql, data=b"INSERT DATA { nonsense }",
+                              headers={"Content-Type": "application/sparql-update"})
+    assert status == 400 and b"syntax error" in body
+
+
+def test_a_read_only_server_answers_beside_other_readers_and_refuses_updates(tmp_path):
+    from semrob.kb.knowledge_base import KnowledgeBase
+    path = tmp_path / "kb"
+    with KnowledgeBase.open(path, create=True) as kb:
+        kb.load_semrob_ontology()
+    served = Served(path, "--read-only")
+    try:
+        with KnowledgeBase.open(path, read_only=True) as reader:  # beside it
+            assert reader.subsumes("semrob:Orange", "semrob:Fruit")
+        status, _, body = request(f"{served.url}/sparql", data=b"DROP ALL",
+                                  headers={"Content-Type": "application/sparql-update"})
+        assert status == 403 and b"read-only" in body
+    finally:
+        assert served.stop() == 0
+    with KnowledgeBase.open(path) as kb:
+        assert len(kb) > 1000
+
+
+def test_sparqlwrapper_and_rdflib_speak_to_it_unchanged(server):
+    from rdflib import Graph, URIRef
+    from rdflib.plugins.stores.sparqlstore import SPARQLStore
+    from SPARQLWrapper import JSON, SPARQLWrapper
+    client = SPARQLWrapper(f"{server.url}/sparql")
+    client.setQuery(f"PREFIX rdfs: <{vocab.RDFS}> PREFIX semrob: <{S}> " + FRUIT)
+    client.setReturnFormat(JSON)
+    rows = client.query().convert()["results"]["bindings"]
+    assert {r["c"]["value"] for r in rows} >= {S + "Orange", S + "Apple"}
+    graph = Graph(store=SPARQLStore(f"{server.url}/sparql"))
+    found = {row.c for row in graph.query(
+        f"SELECT ?c WHERE {{ ?c <{vocab.RDFS_SUBCLASS_OF}> <{S}Fruit> }}")}
+    assert URIRef(S + "Orange") in found
+    assert (URIRef(S + "Orange"), URIRef(vocab.RDFS_SUBCLASS_OF), URIRef(S + "Fruit")) in graph
+
+
+def test_json_prolog_sessions_as_rosprolog_has_them(server):
+    prolog = f"{server.url}/prolog"
+    assert post_json(f"{prolog}/query", {"id": "q1", "query": "subclass_of(C, semrob:'Fruit')."}
+                     ) == {"ok": True, "message": ""}
+    assert post_json(f"{prolog}/query", {"id": "q1", "query": "true"})["ok"] is False
+    found = []
+    while (answer := post_json(f"{prolog}/next_solution", {"id": "q1"}))["status"] == 3:
+        found.append(json.loads(answer["solution"])["C"])
+    assert answer["status"] == 0 and S + "Orange" in found and len(found) == len(set(found))
+    assert post_json(f"{prolog}/finish", {"id": "q1"}) == {}
+    assert post_json(f"{prolog}/next_solution", {"id": "q1"})["status"] == 1  # wrong id
+    # Tasks through the rules library; an unsafe goal is refused at the query.
+    assert post_json(f"{prolog}/query", {"id": "q2", "query": "task(N)"})["ok"] is True
+    assert json.loads(post_json(f"{prolog}/next_solution", {"id": "q2"})["solution"]) == {
+        "N": "Pack_Orange"}
+    refused = post_json(f"{prolog}/query", {"id": "q3", "query": "shell('touch /tmp/x')"})
+    assert refused["ok"] is False and refused["message"]
+    assert post_json(f"{prolog}/finish", {"id": "*"}) == {}
+
+
+def test_tasks_are_listed_and_shown_as_json(server):
+    status, headers, body = request(f"{server.url}/tasks")
+    assert status == 200 and headers["Content-Type"] == "application/json"
+    rows = json.loads(body)
+    assert [(r["name"], r["version"], r["steps"]) for r in rows] == [("Pack_Orange", 1, 2)]
+    task = json.loads(request(f"{server.url}/tasks/Pack_Orange")[2])
+    assert [step["activity"] for step in task["steps"]] == [S + "Take",
+                                                            S + "PutSomethingSomewhere"]
+    assert task["before"] == [[0, 1]]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+    options = webdriver.ChromeOptions()
+    options.binary_location = shutil.which("chromium") or "/usr/bin/chromium"
+    # This machine's network is closed: Chromium's own background connections are turned off.
+    for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                 "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync",
+                 "--disable-dev-shm-usage"):
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")
+                                              or "/usr/bin/chromedriver"), options=options)
+    yield driver
+    driver.quit()
+
+
+def test_the_page_runs_sparql_and_prolog_and_shows_the_tasks(server, browser):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.support import expected_conditions as ready
+    from selenium.webdriver.support.ui import WebDriverWait
+    wait = WebDriverWait(browser, 30)
+    browser.get(server.url + "/")
+    assert browser.title == "semrob"
+    # The task store's list, and one task when its name is clicked.
+    wait.until(ready.element_to_be_clickable((By.CSS_SELECTOR, "button.task"))).click()
+    detail = wait.until(ready.visibility_of_element_located((By.ID, "task-detail")))
+    wait.until(lambda _: "PutSomethingSomewhere" in detail.text)
+    # SPARQL: the query in the box, run, gives a table of the fruits.
+    browser.find_element(By.ID, "sparql-run").click()
+    wait.until(lambda _: "rows" in browser.find_element(By.ID, "sparql-status").text)
+    cells = [td.text for td in browser.find_elements(By.CSS_SELECTOR, "#sparql-result td")]
+    assert S + "Orange" in cells and S + "Apple" in cells
+    # A malformed query shows the server's one line.
+    box = browser.find_element(By.ID, "sparql-text")
+    box.clear()
+    box.send_keys("SELECT ?x WHERE {")
+    browser.find_element(By.ID, "sparql-run").click()
+    error = wait.until(ready.visibility_of_element_located((By.CSS_SELECTOR,
+                                                            "#sparql-result .error")))
+    assert "syntax error" in error.text
+    # Prolog: the goal in the box, asked, gives one row per solution.
+    browser.find_element(By.ID, "prolog-run").click()
+    wait.until(lambda _: "solutions" in browser.find_element(By.ID, "prolog-status").text)
+    cells = [td.text for td in browser.find_elements(By.CSS_SELECTOR, "#prolog-result td")]
+    assert S + "Orange" in cells

@@ -1,4 +1,4 @@
-"""``semrob serve``: the knowledge base over HTTP (SPARQL 1.1 Protocol, JSON Prolog, tasks, web page)."""
+"""``semrob serve``: the knowledge base over HTTP (SPARQL, JSON Prolog, tasks, a web page)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,9 @@ import signal
 import click
 
 from semrob.cli_common import _fail_cleanly, _open
+
+# How long a request in progress may take to finish once the server is told to stop.
+STOP_GRACE_SECONDS = 30.0
 
 
 @click.command()
@@ -26,21 +29,28 @@ def serve(ctx: click.Context, host: str, port: int, read_only: bool) -> None:
 
     # Requests run on threads: the Prolog engine gets a thread of its own before anything
     # asks it (an engine started inline answers only the thread that started it).
-    get_engine(threaded=True)
-    with _open(ctx, read_only=read_only) as kb:
-        server = make_server(kb, host, port, read_only=read_only)
-        # SIGTERM (a service manager, a test) stops it as Ctrl-C does: the knowledge base is
-        # closed, its caches saved.
-        signal.signal(signal.SIGTERM, _interrupt)
-        click.echo(f"serving {kb.path} on {server.url} (SPARQL at {server.url}/sparql)",
-                   err=True)
-        click.echo(server.url, nl=True)
-        try:
-            server.serve_forever(poll_interval=0.2)
-        except KeyboardInterrupt:
-            pass
-        finally:
-            server.server_close()
+    engine = get_engine(threaded=True)
+    # SIGTERM (a service manager, a test) stops it as Ctrl-C does.
+    signal.signal(signal.SIGTERM, _interrupt)
+    try:
+        with _open(ctx, read_only=read_only) as kb:
+            server = make_server(kb, host, port, read_only=read_only)
+            try:
+                click.echo(f"serving {kb.path} on {server.url} (SPARQL at {server.url}/sparql)",
+                           err=True)
+                click.echo(server.url)
+                server.serve_forever(poll_interval=0.2)
+            except KeyboardInterrupt:
+                pass
+            finally:
+                server.server_close()
+                # A request still at work on the knowledge base finishes before it is closed.
+                if server.kb_lock.acquire(timeout=STOP_GRACE_SECONDS):
+                    server.kb_lock.release()
+    except KeyboardInterrupt:  # before the server was up: nothing to stop but the engine
+        pass
+    finally:
+        engine.close()
 
 
 def _interrupt(signum: int, frame: object) -> None:

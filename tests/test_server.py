@@ -51,6 +51,18 @@ def request(url: str, *, data: bytes | None = None, headers: dict | None = None,
         return exc.code, dict(exc.headers), exc.read()
 
 
+def raw(url: str, data: bytes) -> bytes:
+    """What the server sends back on one connection for the bytes ``data``, to its close."""
+    import socket
+    host, port = urllib.parse.urlsplit(url).netloc.split(":")
+    with socket.create_connection((host, int(port)), timeout=30) as connection:
+        connection.sendall(data)
+        answer = b""
+        while chunk := connection.recv(65536):
+            answer += chunk
+    return answer
+
+
 def post_json(url: str, value: dict) -> dict:
     status, _, body = request(url, data=json.dumps(value).encode(),
                               headers={"Content-Type": "application/json"})
@@ -127,7 +139,7 @@ def test_the_dataset_is_named_by_default_and_named_graph_uris(server):
 @pytest.mark.parametrize("how, status, says", [
     (dict(path="/sparql?query=SELECT%20%3Fx%20WHERE%20%7B"), 400, "syntax error"),
     (dict(path="/sparql"), 400, "give one query or one update"),
-    (dict(path="/sparql?update=DROP%20ALL"), 405, "GET is not allowed here"),
+    (dict(path="/sparql?update=DROP%20ALL"), 405, "an update comes by POST"),
     (dict(path="/sparql?query=ASK%7B%7D", headers={"Accept": "image/png"}), 406,
      "no answer format for Accept: image/png"),
     (dict(path="/sparql", data=b"ASK {}", headers={"Content-Type": "text/plain"}), 415,
@@ -137,6 +149,20 @@ def test_the_dataset_is_named_by_default_and_named_graph_uris(server):
     (dict(path="/tasks/No_Such_Task"), 404, "No_Such_Task"),
     (dict(path="/prolog/query", data=b"{", headers={"Content-Type": "application/json"}),
      400, "not JSON"),
+    (dict(path="/prolog/next_solution", data=b'{"id": [1]}',
+          headers={"Content-Type": "application/json"}), 400, "id must be text, not list"),
+    # What a page elsewhere could send: refused (a form's POST, a simple-request Prolog call).
+    (dict(path="/sparql", data=b"update=DROP%20ALL", headers={
+        "Content-Type": "application/x-www-form-urlencoded", "Origin": "http://evil.example"}),
+     403, "requests from http://evil.example are refused"),
+    (dict(path="/tasks", headers={"Host": "rebound.example:80"}), 403, "not Host: rebound"),
+    (dict(path="/tasks", headers={"Sec-Fetch-Site": "cross-site"}), 403, "cross-site"),
+    (dict(path="/prolog/query", data=b'{"id": "x", "query": "true"}',
+          headers={"Content-Type": "text/plain"}), 415, "application/json body, not text/plain"),
+    (dict(path="/sparql", data=b"LOAD <http://127.0.0.1:1/x.nt>",
+          headers={"Content-Type": "application/sparql-update"}), 403, "LOAD would fetch"),
+    (dict(path="/sparql?using-graph-uri=http%3A%2F%2Fg", data=b"DROP SILENT GRAPH <http://g>",
+          headers={"Content-Type": "application/sparql-update"}), 400, "no using-graph-uri"),
 ])
 def test_a_bad_request_gets_its_status_and_one_line_naming_what_is_wrong(server, how, status,
                                                                           says):
@@ -145,6 +171,37 @@ def test_a_bad_request_gets_its_status_and_one_line_naming_what_is_wrong(server,
     assert got == status
     assert headers["Content-Type"].startswith("text/plain")
     assert says in body.decode() and body.decode().count("\n") == 1
+    assert headers["Connection"] == "close"
+
+
+def test_a_body_left_unread_never_becomes_the_next_request(server):
+    host = urllib.parse.urlsplit(server.url).netloc
+    smuggled = f"GET /tasks HTTP/1.1\r\nHost: {host}\r\n\r\n".encode()
+    for head in (f"POST / HTTP/1.1\r\nHost: {host}\r\nContent-Length: {len(smuggled)}",
+                 f"POST /sparql HTTP/1.1\r\nHost: {host}\r\nTransfer-Encoding: chunked",
+                 f"POST /sparql HTTP/1.1\r\nHost: {host}\r\nContent-Length: {10 ** 9}"):
+        answer = raw(server.url, head.encode() + b"\r\n\r\n" + smuggled)
+        assert answer.count(b"HTTP/1.1 ") == 1, answer  # one answer, then the connection ends
+        assert answer.split(b" ")[1] in (b"405", b"411", b"413")
+    # A request answered in full keeps the connection for the next.
+    both = raw(server.url, (f"GET /tasks HTTP/1.1\r\nHost: {host}\r\n\r\n"
+                            f"GET /tasks HTTP/1.1\r\nHost: {host}\r\nConnection: close"
+                            "\r\n\r\n").encode())
+    assert both.count(b"HTTP/1.1 200") == 2
+
+
+def test_head_allow_from_and_refused_types_under_a_wildcard(server):
+    status, headers, body = request(f"{server.url}/", method="HEAD")
+    assert (status, body) == (200, b"") and int(headers["Content-Length"]) > 1000
+    status, headers, _ = request(f"{server.url}/", data=b"", method="POST")
+    assert status == 405 and headers["Allow"] == "GET"
+    # FROM names the default graph, which otherwise is the union of all.
+    query = f"ASK FROM <{vocab.GRAPH}no-such-graph> {{ ?s a owl:Class }}"
+    answer = request(f"{server.url}/sparql?" + urllib.parse.urlencode({"query": query}))
+    assert json.loads(answer[2])["boolean"] is False
+    status, headers, _ = request(f"{server.url}/sparql?" + urllib.parse.urlencode(
+        {"query": "ASK {}"}), headers={"Accept": "application/sparql-results+json;q=0, */*"})
+    assert headers["Content-Type"].startswith("application/sparql-results+xml")
 
 
 def test_updates_apply_by_form_and_by_body(server):
@@ -218,7 +275,34 @@ def test_json_prolog_sessions_as_rosprolog_has_them(server):
         "N": "Pack_Orange"}
     refused = post_json(f"{prolog}/query", {"id": "q3", "query": "shell('touch /tmp/x')"})
     assert refused["ok"] is False and refused["message"]
+    odd = post_json(f"{prolog}/query", {"id": "q4", "query": "atom_length('\ud800', N)"})
+    assert odd["ok"] is False  # text Prolog cannot take, and the id is free again
+    assert post_json(f"{prolog}/next_solution", {"id": "q4"})["status"] == 1
     assert post_json(f"{prolog}/finish", {"id": "*"}) == {}
+
+
+def test_sessions_make_room_and_close_when_left():
+    from semrob.kb.knowledge_base import KnowledgeBase
+    from semrob.server.prolog_sessions import NO_SOLUTION, OK, WRONG_ID, PrologSessions
+    with KnowledgeBase.in_memory() as kb:
+        sessions = PrologSessions(lambda goal, limit: kb.ask(goal, limit=limit, safe=True),
+                                  max_sessions=2, max_bytes=2000, idle_seconds=3600)
+        for name in "abc":  # the least recently used goes when a third opens
+            assert sessions.query(name, "between(1, 3, X)")["ok"]
+            assert sessions.next_solution(name) == {"status": OK, "solution": '{"X": 1}'}
+        assert len(sessions) == 2 and sessions.next_solution("a")["status"] == WRONG_ID
+        big = sessions.query("d", "numlist(1, 1000, L)")
+        assert big["ok"] is False and "more than a session holds (2000)" in big["message"]
+        assert sessions.query("e", "between(1, 100, X)")["ok"]  # 900 bytes: b goes, c stays
+        assert sessions.next_solution("b")["status"] == WRONG_ID
+        assert sessions.next_solution("c")["status"] == OK
+        assert sessions.query("e", "true")["ok"] is False  # an id open already
+        sessions.finish("*")
+        assert len(sessions) == 0
+        left = PrologSessions(lambda goal, limit: kb.ask(goal, limit=limit, safe=True),
+                              idle_seconds=0.0)
+        assert left.query("x", "true")["ok"] and left.query("y", "fail")["ok"]
+        assert len(left) == 1 and left.next_solution("y")["status"] == NO_SOLUTION
 
 
 def test_tasks_are_listed_and_shown_as_json(server):
@@ -274,6 +358,12 @@ def test_the_page_runs_sparql_and_prolog_and_shows_the_tasks(server, browser):
     error = wait.until(ready.visibility_of_element_located((By.CSS_SELECTOR,
                                                             "#sparql-result .error")))
     assert "syntax error" in error.text
+    # An update whose PREFIX stands on its own line is an update.
+    box.clear()
+    box.send_keys(f"PREFIX ex: <{S}> INSERT DATA {{ GRAPH <{vocab.GRAPH}page> "
+                  "{ ex:page_orange a ex:Orange } }")
+    browser.find_element(By.ID, "sparql-run").click()
+    wait.until(lambda _: "update applied" in browser.find_element(By.ID, "sparql-status").text)
     # Prolog: the goal in the box, asked, gives one row per solution.
     browser.find_element(By.ID, "prolog-run").click()
     wait.until(lambda _: "solutions" in browser.find_element(By.ID, "prolog-status").text)

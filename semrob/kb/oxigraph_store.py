@@ -60,6 +60,9 @@ def is_update(sparql: str) -> bool:
     return bool(_UPDATE_KEYWORDS.match(_after_prologue(sparql)))
 
 
+# IRIs, literals and comments, which may hold any word; then a dataset clause's keyword.
+_STRIPPED = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
+_DATASET_CLAUSE = re.compile(r"(?<![\w:?$])FROM\b", re.IGNORECASE)
 _QUERY_FORMS = re.compile(r"^\s*(SELECT|ASK|CONSTRUCT|DESCRIBE)\b", re.IGNORECASE)
 
 
@@ -145,6 +148,8 @@ class OxigraphStore:
     def _run_query(self, sparql: str, union: bool, default_graphs: Sequence[str] | None = None,
                    named_graphs: Sequence[str] | None = None):
         dataset = {}
+        if union and _DATASET_CLAUSE.search(_STRIPPED.sub(" ", sparql)):
+            union = False  # FROM names the default graph; the union would overrule it
         if default_graphs is not None or named_graphs is not None:
             dataset = {"default_graph": _graph_nodes(default_graphs, "default-graph-uri"),
                        "named_graphs": _graph_nodes(named_graphs, "named-graph-uri")}
@@ -162,7 +167,7 @@ class OxigraphStore:
         """oxigraph's message, or for an undeclared prefix the prefix by name (Oxigraph reports
         one as a list of the characters it expected, or, in a subject, as a keyword it
         expected instead)."""
-        text = re.sub(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*", " ", sparql)
+        text = _STRIPPED.sub(" ", sparql)
         declared = set(re.findall(r"(?i)\bPREFIX\s+([A-Za-z][\w.-]*)?:", text))
         for name in re.findall(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:", text):
             if name not in self._prefixes and name not in declared:

@@ -5,24 +5,33 @@ Routes:
 - ``GET /`` — the web page (``page.html``): SPARQL, Prolog and the task store in a browser.
 - ``GET|POST /sparql`` — the SPARQL 1.1 Protocol: a query as ``query=`` (URL or form) or as an
   ``application/sparql-query`` body, an update as ``update=`` (form) or as an
-  ``application/sparql-update`` body; ``default-graph-uri`` and ``named-graph-uri`` name the
-  dataset. Results in the format the ``Accept`` header prefers (JSON, XML, CSV, TSV for SELECT
-  and ASK; Turtle, N-Triples, RDF/XML, N-Quads, TriG for CONSTRUCT and DESCRIBE), so
+  ``application/sparql-update`` body; ``default-graph-uri`` and ``named-graph-uri`` name a
+  query's dataset. Results in the format the ``Accept`` header prefers (JSON, XML, CSV, TSV for
+  SELECT and ASK; Turtle, N-Triples, RDF/XML, N-Quads, TriG for CONSTRUCT and DESCRIBE), so
   SPARQLWrapper and rdflib's SPARQLStore work unchanged.
 - ``POST /prolog/query``, ``/prolog/next_solution``, ``/prolog/finish`` — rosprolog's
   json_prolog services as JSON bodies (:mod:`semrob.server.prolog_sessions`); every goal passes
   SWI-Prolog's sandbox.
 - ``GET /tasks`` and ``GET /tasks/NAME`` — the task store's list and one task, as JSON.
 
-Errors answer with a status (400 for a malformed request or query, 403 for an update to a
-read-only server, 404, 405, 406 for an ``Accept`` no format meets, 413, 500) and one line of
-text naming what is wrong. Requests are served on threads; the knowledge base answers one at
-a time, under a lock, as its Prolog engine and caches are one process's.
+Errors answer with a status (400 for a malformed request or query, 403 for a refused one, 404,
+405, 406 for an ``Accept`` no format meets, 411, 413, 415, 500) and one line of text naming
+what is wrong, and close the connection. Requests are served on threads: SPARQL queries read
+the store at once (Oxigraph reads from snapshots); updates, Prolog and tasks take the
+knowledge base one at a time, under a lock, as its Prolog engine and caches are one process's.
+
+The server listens on 127.0.0.1 and has no accounts. Being local is not enough against a web
+page in the user's own browser, so it answers only requests whose ``Host`` is its own address
+(against DNS rebinding) and that no other site sent (``Origin``, ``Sec-Fetch-Site``), takes
+JSON Prolog requests as ``application/json`` only (which a cross-site page cannot send without
+asking first), and refuses SPARQL ``LOAD``, which would fetch from the network.
 """
 
 from __future__ import annotations
 
 import json
+import re
+import sys
 import threading
 from dataclasses import asdict
 from http import HTTPStatus
@@ -55,14 +64,18 @@ GRAPH_TYPES = {
     RdfSyntax.NQUADS: ("application/n-quads",),
     RdfSyntax.TRIG: ("application/trig",),
 }
+_LOAD = re.compile(r"(?:^|[;}\s])LOAD\s", re.IGNORECASE)
+_LOCAL_NAMES = ("127.0.0.1", "localhost", "[::1]")
 
 
 class HttpError(SemrobError):
     """A request the server answers with an error status."""
 
-    def __init__(self, status: HTTPStatus, message: str, *, where: str = "request") -> None:
+    def __init__(self, status: HTTPStatus, message: str, *, where: str = "request",
+                 allow: str | None = None) -> None:
         super().__init__(message, where=where)
         self.status = status
+        self.allow = allow
 
 
 class SemrobServer(ThreadingHTTPServer):
@@ -84,6 +97,14 @@ class SemrobServer(ThreadingHTTPServer):
         host, port = self.server_address[:2]
         return f"http://{host}:{port}"
 
+    def hosts(self) -> set[str] | None:
+        """The ``Host`` values that name this server when it listens on this machine only
+        (None, any, when it listens on a network)."""
+        host, port = self.server_address[:2]
+        if host not in ("127.0.0.1", "::1"):
+            return None
+        return {f"{name}:{port}" for name in _LOCAL_NAMES}
+
     def _ask(self, goal: str, limit: int):
         with self.kb_lock:
             return self.kb.ask(goal, limit=limit, time_limit=PROLOG_TIME_LIMIT, safe=True)
@@ -101,13 +122,20 @@ class _Handler(BaseHTTPRequestHandler):
     def do_GET(self) -> None:
         self._dispatch("GET")
 
+    def do_HEAD(self) -> None:
+        self._dispatch("GET")  # answered as GET is; _send leaves the body out
+
     def do_POST(self) -> None:
         self._dispatch("POST")
 
     def _dispatch(self, method: str) -> None:
         url = urlsplit(self.path)
         path = url.path.rstrip("/") or "/"
+        # A body this server will not read (a GET's, a chunked one) ends the connection.
+        self._body_read = method != "POST" and self.headers.get("Content-Length") in (
+            None, "0") and not self.headers.get("Transfer-Encoding")
         try:
+            self._check_origin()
             if path == "/":
                 self._only(method, "GET")
                 self._send(HTTPStatus.OK, _page(), "text/html; charset=utf-8")
@@ -126,18 +154,37 @@ class _Handler(BaseHTTPRequestHandler):
                 raise HttpError(HTTPStatus.NOT_FOUND, f"no such resource: {url.path}",
                                 where=url.path)
         except HttpError as exc:
-            self._fail(exc.status, str(exc))
+            self._fail(exc.status, str(exc), allow=exc.allow)
         except (QueryError, ValidationError, PrologError) as exc:
             self._fail(HTTPStatus.BAD_REQUEST, str(exc))
         except CapabilityError as exc:
             self._fail(HTTPStatus.FORBIDDEN, str(exc))
         except SemrobError as exc:
             self._fail(HTTPStatus.INTERNAL_SERVER_ERROR, str(exc))
+        except Exception as exc:  # a defect: the client still gets an answer, the log a line
+            print(f"semrob serve: {self.command} {url.path}: {type(exc).__name__}: {exc}",
+                  file=sys.stderr)
+            self._fail(HTTPStatus.INTERNAL_SERVER_ERROR,
+                       f"{url.path}: the server failed ({type(exc).__name__})")
+
+    def _check_origin(self) -> None:
+        host, local = self.headers.get("Host"), self.server.hosts()
+        if local is not None and host not in local:  # a name rebound to 127.0.0.1
+            raise HttpError(HTTPStatus.FORBIDDEN, f"this server answers to "
+                            f"{', '.join(sorted(local))}, not Host: {host}", where="Host")
+        origin = self.headers.get("Origin")
+        if origin is not None and urlsplit(origin).netloc != host:
+            raise HttpError(HTTPStatus.FORBIDDEN, f"requests from {origin} are refused: "
+                            "only this server's own page may call it from a browser",
+                            where="Origin")
+        if self.headers.get("Sec-Fetch-Site") == "cross-site":
+            raise HttpError(HTTPStatus.FORBIDDEN, "cross-site requests are refused",
+                            where="Sec-Fetch-Site")
 
     def _only(self, method: str, allowed: str) -> None:
         if method != allowed:
             raise HttpError(HTTPStatus.METHOD_NOT_ALLOWED, f"{method} is not allowed here; "
-                            f"use {allowed}", where=self.path)
+                            f"use {allowed}", where=self.path, allow=allowed)
 
     # --- SPARQL 1.1 Protocol ------------------------------------------------------------------
     def _sparql(self, method: str, params: dict[str, list[str]]) -> None:
@@ -145,28 +192,28 @@ class _Handler(BaseHTTPRequestHandler):
         body = self._body() if method == "POST" else b""
         if kind == "application/x-www-form-urlencoded":
             params = {**params, **parse_qs(_text(body), keep_blank_values=True)}
-            body = b""
+        elif kind not in ("", "application/sparql-query", "application/sparql-update"):
+            raise HttpError(HTTPStatus.UNSUPPORTED_MEDIA_TYPE,
+                            f"a SPARQL request is a form or an application/sparql-query or "
+                            f"-update body, not {kind}", where="Content-Type")
         query = _one(params, "query")
         update = _one(params, "update")
         if kind == "application/sparql-query":
             query = _text(body)
         elif kind == "application/sparql-update":
             update = _text(body)
-        elif method == "POST" and kind != "application/x-www-form-urlencoded":
-            raise HttpError(HTTPStatus.UNSUPPORTED_MEDIA_TYPE,
-                            f"a SPARQL request is a form or an application/sparql-query or "
-                            f"-update body, not {kind}", where="Content-Type")
         if (query is None) == (update is None):
             raise HttpError(HTTPStatus.BAD_REQUEST, "give one query or one update",
                             where="/sparql")
-        dataset = (params.get("default-graph-uri", []), params.get("named-graph-uri", []))
         if query is not None:
-            self._query(query, params, dataset)
+            self._query(query, params)
         else:
-            self._only(method, "POST")  # an update never comes by GET (the Protocol, 2.2)
-            self._update(update, dataset)
+            if method != "POST":  # an update never comes by GET (the Protocol, 2.2)
+                raise HttpError(HTTPStatus.METHOD_NOT_ALLOWED, "an update comes by POST",
+                                where="update", allow="POST")
+            self._update(update, params)
 
-    def _query(self, query: str, params: dict[str, list[str]], dataset) -> None:
+    def _query(self, query: str, params: dict[str, list[str]]) -> None:
         form = query_form(query)
         if form is None:
             raise HttpError(HTTPStatus.BAD_REQUEST, "not a SPARQL query (SELECT, ASK, "
@@ -175,19 +222,24 @@ class _Handler(BaseHTTPRequestHandler):
         types = GRAPH_TYPES if form in ("construct", "describe") else RESULT_TYPES
         fmt, media = _negotiate(types, self.headers.get("Accept"), _one(params, "format")
                                 or _one(params, "output"))
-        with self.server.kb_lock:
-            answer = self.server.kb.query_serialized(
-                query, fmt, default_graphs=dataset[0] or None, named_graphs=dataset[1] or None)
+        defaults, named = params.get("default-graph-uri"), params.get("named-graph-uri")
+        answer = self.server.kb.query_serialized(query, fmt, default_graphs=defaults,
+                                                 named_graphs=named)
         self._send(HTTPStatus.OK, answer, f"{media}; charset=utf-8")
 
-    def _update(self, update: str, dataset) -> None:
-        if dataset[0] or dataset[1]:
-            raise HttpError(HTTPStatus.BAD_REQUEST, "this endpoint takes no using-graph-uri "
-                            "for updates; name graphs in the update (WITH, USING)",
-                            where="default-graph-uri")
+    def _update(self, update: str, params: dict[str, list[str]]) -> None:
+        given = [p for p in ("using-graph-uri", "using-named-graph-uri", "default-graph-uri",
+                             "named-graph-uri") if p in params]
+        if given:
+            raise HttpError(HTTPStatus.BAD_REQUEST, f"this endpoint takes no {given[0]} with "
+                            "an update; name the graphs in it (WITH, USING, GRAPH)",
+                            where=given[0])
         if self.server.read_only:
             raise HttpError(HTTPStatus.FORBIDDEN, "the server is read-only: it takes no "
                             "updates", where="update")
+        if _LOAD.search(update):
+            raise HttpError(HTTPStatus.FORBIDDEN, "LOAD would fetch from the network, which "
+                            "semrob never does; load files with `semrob load`", where="update")
         with self.server.kb_lock:
             self.server.kb.update(update)
         self._send(HTTPStatus.NO_CONTENT, b"", None)
@@ -196,13 +248,16 @@ class _Handler(BaseHTTPRequestHandler):
     def _prolog(self, service: str) -> None:
         request = self._json()
         sessions = self.server.prolog
+        query_id = request.get("id")
+        if not isinstance(query_id, str):
+            raise HttpError(HTTPStatus.BAD_REQUEST, f"id must be text, not "
+                            f"{type(query_id).__name__}", where="id")
         if service == "query":
-            answer = sessions.query(request.get("id"), request.get("query"),
-                                    request.get("mode", 0))
+            answer = sessions.query(query_id, request.get("query"), request.get("mode", 0))
         elif service == "next_solution":
-            answer = sessions.next_solution(request.get("id"))
+            answer = sessions.next_solution(query_id)
         elif service == "finish":
-            answer = sessions.finish(request.get("id"))
+            answer = sessions.finish(query_id)
         else:
             raise HttpError(HTTPStatus.NOT_FOUND, f"no Prolog service {service!r} (query, "
                             "next_solution, finish)", where=self.path)
@@ -224,18 +279,31 @@ class _Handler(BaseHTTPRequestHandler):
 
     # --- bodies ---------------------------------------------------------------------------------
     def _body(self) -> bytes:
+        if self.headers.get("Transfer-Encoding"):
+            raise HttpError(HTTPStatus.LENGTH_REQUIRED, "send the body with a Content-Length "
+                            "(this server takes no chunked bodies)", where="Transfer-Encoding")
+        length = self.headers.get("Content-Length")
+        if length is None:
+            raise HttpError(HTTPStatus.LENGTH_REQUIRED, "a POST needs a Content-Length",
+                            where="Content-Length")
         try:
-            length = int(self.headers.get("Content-Length") or 0)
+            size = int(length)
         except ValueError:
             raise HttpError(HTTPStatus.BAD_REQUEST, "Content-Length is not a number",
                             where="Content-Length") from None
-        if length > MAX_BODY:
-            raise HttpError(HTTPStatus.REQUEST_ENTITY_TOO_LARGE, f"a body of {length} bytes "
-                            f"is more than the {MAX_BODY} this server takes",
+        if not 0 <= size <= MAX_BODY:
+            raise HttpError(HTTPStatus.REQUEST_ENTITY_TOO_LARGE, f"a body of {size} bytes "
+                            f"is not one this server takes (at most {MAX_BODY})",
                             where="Content-Length")
-        return self.rfile.read(length) if length > 0 else b""
+        body = self.rfile.read(size)
+        self._body_read = len(body) == size
+        return body
 
     def _json(self) -> dict[str, Any]:
+        kind = self.headers.get_content_type()
+        if kind != "application/json":
+            raise HttpError(HTTPStatus.UNSUPPORTED_MEDIA_TYPE, f"a Prolog request is an "
+                            f"application/json body, not {kind}", where="Content-Type")
         try:
             request = json.loads(_text(self._body()) or "{}")
         except ValueError as exc:
@@ -249,16 +317,27 @@ class _Handler(BaseHTTPRequestHandler):
     def _send_json(self, value: Any) -> None:
         self._send(HTTPStatus.OK, json.dumps(value).encode(), "application/json")
 
-    def _fail(self, status: HTTPStatus, message: str) -> None:
+    def _fail(self, status: HTTPStatus, message: str, *, allow: str | None = None) -> None:
+        # After an error the request's body may be unread, or read in part: the connection
+        # ends, so that no byte of it is taken for the next request.
+        self.close_connection = True
+        headers = {"Connection": "close"}
+        if allow:
+            headers["Allow"] = allow
         self._send(status, (" ".join(message.split()) + "\n").encode(),
-                   "text/plain; charset=utf-8")
+                   "text/plain; charset=utf-8", headers)
 
-    def _send(self, status: HTTPStatus, body: bytes, media: str | None) -> None:
+    def _send(self, status: HTTPStatus, body: bytes, media: str | None,
+              headers: dict[str, str] | None = None) -> None:
+        if not self._body_read:
+            self.close_connection = True
         self.send_response(status)
         if media is not None:
             self.send_header("Content-Type", media)
         if status != HTTPStatus.NO_CONTENT:
             self.send_header("Content-Length", str(len(body)))
+        for name, value in (headers or {}).items():
+            self.send_header(name, value)
         self.end_headers()
         if body and self.command != "HEAD":
             self.wfile.write(body)
@@ -284,12 +363,13 @@ def _text(body: bytes) -> str:
 
 def _negotiate(types: dict, accept: str | None, named: str | None):
     """The format and media type to answer with: ``named`` (a format= parameter, by name or
-    media type) first, else the Accept header's most preferred one we write, else the first."""
+    media type) first, else the Accept header's most preferred one we write (a type given
+    q=0 is refused, under a wildcard too), else 406."""
     if named:
         for fmt, media in types.items():
             if named == fmt.value or named in media:
                 return fmt, media[0]
-    ranked = []
+    ranked, refused = [], set()
     for i, part in enumerate((accept or "*/*").split(",")):
         media, *options = [p.strip() for p in part.split(";")]
         q = 1.0
@@ -300,16 +380,18 @@ def _negotiate(types: dict, accept: str | None, named: str | None):
                     q = float(value)
                 except ValueError:
                     q = 0.0
-        ranked.append((-q, i, media.lower()))
-    for neg_q, _, media in sorted(ranked):
-        if neg_q >= 0:
-            break
+        if q > 0:
+            ranked.append((-q, i, media.lower()))
+        else:
+            refused.add(media.lower())
+    for _, _, media in sorted(ranked):
         for fmt, names in types.items():
+            if refused & set(names):
+                continue
             if media in names or media == "*/*" or (
                     media.endswith("/*") and names[0].startswith(media[:-1])):
                 return fmt, names[0]
-    wanted = accept or named
-    raise HttpError(HTTPStatus.NOT_ACCEPTABLE, f"no answer format for Accept: {wanted}; this "
+    raise HttpError(HTTPStatus.NOT_ACCEPTABLE, f"no answer format for Accept: {accept}; this "
                     f"query is answered as {', '.join(m[0] for m in types.values())}",
                     where="Accept")
 

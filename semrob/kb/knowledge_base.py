@@ -414,7 +414,7 @@ class KnowledgeBase:
         conclusions about the individuals its facts bear on."""
         iri = vocab.expand(graph)
         with self._writing(), self.store.transaction() as tx:
-            if self._holds_class_axioms(iri):
+            if self._holds_schema_facts(iri):
                 tx.drop_graph(_INFERRED)
             else:
                 self._take_back(tx, self.store.quads(None, None, None, ox.NamedNode(iri)))
@@ -434,10 +434,10 @@ class KnowledgeBase:
             tx.remove(stale)
         return stale
 
-    def _removes_class_axioms(self, quads: Sequence[ox.Quad]) -> bool:
+    def _removes_schema_facts(self, quads: Sequence[ox.Quad]) -> bool:
         return any(is_schema_fact(q) for q in quads if q.graph_name != _INFERRED)
 
-    def _holds_class_axioms(self, graph_iri: str) -> bool:
+    def _holds_schema_facts(self, graph_iri: str) -> bool:
         if graph_iri == vocab.GRAPH_INFERRED:
             return False
         graph = ox.NamedNode(graph_iri)
@@ -463,7 +463,7 @@ class KnowledgeBase:
             raise ValidationError(f"quad is in graph {stray.graph_name}, not <{iri}>",
                                   where=str(stray.subject))
         with self._writing(), self.store.transaction() as tx:
-            if self._holds_class_axioms(iri):
+            if self._holds_schema_facts(iri):
                 tx.drop_graph(_INFERRED)
             else:
                 kept = set(quads)
@@ -479,7 +479,7 @@ class KnowledgeBase:
         remove, add = quad_list(remove, "remove"), quad_list(add, "add")
         stale: list[ox.Quad] = []
         with self._writing(), self.store.transaction() as tx:
-            if self._removes_class_axioms(remove):
+            if self._removes_schema_facts(remove):
                 tx.drop_graph(_INFERRED)
             else:
                 stale = self._take_back(tx, remove)

@@ -114,6 +114,9 @@ class _Handler(BaseHTTPRequestHandler):
     server: SemrobServer
     server_version = "semrob"
     protocol_version = "HTTP/1.1"
+    # Headers and body go out as two writes: with Nagle's algorithm the body then waits for
+    # the client's delayed ACK, 40 ms a request on a kept-alive connection.
+    disable_nagle_algorithm = True
 
     def log_message(self, format: str, *args: Any) -> None:  # noqa: A002 (the stdlib's name)
         pass  # no line per request on the server's terminal

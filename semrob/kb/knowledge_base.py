@@ -30,7 +30,8 @@ from semrob.kb.inferences import SCHEMA_PREDICATES, is_schema_fact, taken_back
 from semrob.kb.loading import Document, LoadReport, load_report, plan_load, write_documents
 from semrob.kb.oxigraph_store import OxigraphStore, is_update
 from semrob.kb.properties import PropertyHierarchy
-from semrob.kb.store import Capability, QueryResult, RdfSyntax, ResultFormat, Store, quad_list
+from semrob.kb.store import (Capability, QueryResult, RdfSyntax, ResultFormat, Store, quad_list,
+                             sparql_text)
 from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
 
 if TYPE_CHECKING:  # for annotations only: the methods import these when called
@@ -502,9 +503,7 @@ class KnowledgeBase:
 
     def sparql(self, text: str) -> QueryResult | None:
         """Run a query or an update, whichever the text is (an update answers None)."""
-        if not isinstance(text, str):
-            raise ValidationError(f"SPARQL is text, not {type(text).__name__}", where="sparql")
-        if is_update(text):
+        if is_update(sparql_text(text, "sparql")):
             self.update(text)
             return None
         return self.query(text)

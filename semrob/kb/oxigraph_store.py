@@ -21,7 +21,7 @@ from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, ParseError, QueryError,
                            StoreClosedError, StoreCorruptError, StoreError, ValidationError)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
-                             Transaction, quad_list)
+                             Transaction, quad_list, sparql_text)
 
 RDF_FORMATS: dict[RdfSyntax, ox.RdfFormat] = {
     RdfSyntax.TURTLE: ox.RdfFormat.TURTLE,
@@ -177,7 +177,7 @@ class OxigraphStore:
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query and materialise its answer."""
-        _check_text(sparql, "query")
+        sparql_text(sparql, "query")
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         answer = self._run_query(sparql, union)
@@ -206,7 +206,7 @@ class OxigraphStore:
                 raise ValidationError(f"no answer format {fmt!r}; semrob writes "
                                       f"{', '.join(names)}", where="format")
             fmt = names[fmt]
-        _check_text(sparql, "query")
+        sparql_text(sparql, "query")
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         answer = self._run_query(sparql, union, default_graphs, named_graphs)
@@ -231,7 +231,7 @@ class OxigraphStore:
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update atomically."""
         self._check_writable()
-        _check_text(sparql, "update")
+        sparql_text(sparql, "update")
         try:
             self._store.update(sparql, prefixes=self._prefixes)
         except SyntaxError as exc:
@@ -425,11 +425,6 @@ def _graph_nodes(iris: Sequence[str] | None, where: str) -> list[ox.NamedNode]:
         except (TypeError, ValueError) as exc:
             raise ValidationError(f"not a graph IRI: {iri!r} ({exc})", where=where) from None
     return nodes
-
-
-def _check_text(sparql: object, where: str) -> None:
-    if not isinstance(sparql, str):
-        raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where=where)
 
 
 def _check_pattern(**terms: object) -> None:

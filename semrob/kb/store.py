@@ -143,9 +143,7 @@ class Transaction:
 
     def update(self, sparql: str) -> None:
         """Queue a SPARQL update to run inside the same commit."""
-        if not isinstance(sparql, str):
-            raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where="update")
-        self.operations.append(("update", sparql))
+        self.operations.append(("update", sparql_text(sparql, "update")))
 
     @property
     def empty(self) -> bool:
@@ -160,15 +158,25 @@ class Transaction:
 def quad_list(quads: Iterable[Quad], where: str) -> list[Quad]:
     """``quads`` as a list, or ValidationError naming the first item that is not a Quad."""
     if isinstance(quads, (str, bytes, Quad)):  # one quad, or text: not a collection of quads
-        raise ValidationError(f"expects an iterable of pyoxigraph Quads, not "
-                              f"{type(quads).__name__}", where=where)
+        raise _not_quads(quads, where)
     try:
         quads = list(quads)
     except TypeError:
-        raise ValidationError(f"expects an iterable of pyoxigraph Quads, not "
-                              f"{type(quads).__name__}", where=where) from None
+        raise _not_quads(quads, where) from None
     for i, q in enumerate(quads):
         if type(q) is not Quad:
             raise ValidationError(f"item {i} is a {type(q).__name__}, not a pyoxigraph Quad",
                                   where=where)
     return quads
+
+
+def _not_quads(value: object, where: str) -> ValidationError:
+    return ValidationError(f"expects an iterable of pyoxigraph Quads, not "
+                           f"{type(value).__name__}", where=where)
+
+
+def sparql_text(sparql: object, where: str) -> str:
+    """``sparql`` itself when it is text, or ValidationError naming what it is instead."""
+    if not isinstance(sparql, str):
+        raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where=where)
+    return sparql

@@ -19,6 +19,8 @@ from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any
 
+from semrob.errors import SemrobError
+
 # json_prolog_msgs/PrologNextSolution's status values.
 NO_SOLUTION, WRONG_ID, QUERY_FAILED, OK = 0, 1, 2, 3
 INCREMENTAL, ALL = 0, 1
@@ -70,8 +72,8 @@ class PrologSessions:
         except Exception as exc:  # a Prolog error, or text Prolog cannot take (a lone surrogate)
             with self._lock:
                 self._open.pop(query_id, None)
-            return {"ok": False, "message": f"{type(exc).__name__}: {exc}"
-                    if not hasattr(exc, "where") else str(exc)}
+            said = str(exc) if isinstance(exc, SemrobError) else f"{type(exc).__name__}: {exc}"
+            return {"ok": False, "message": said}
         size = sum(map(len, solutions))
         with self._lock:
             if self._open.get(query_id) is not session:  # finished meanwhile

@@ -22,18 +22,23 @@ from semrob.cli_learn import c45
 from semrob.cli_server import serve
 from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly, _kb_path,
-                               _open, _progress_bar, _stderr_console, check_name)
+                               _open, _progress_bar, _stderr_console, check_name, is_remote)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("--kb", "kb", envvar="SEMROB_KB", default=DEFAULT_KB, show_default=True,
-              help="Knowledge-base directory (or set $SEMROB_KB).")
+              help="Knowledge-base directory, or the URL of a SPARQL 1.1 query endpoint "
+                   "(or set $SEMROB_KB).")
+@click.option("--update-url", envvar="SEMROB_UPDATE_URL", metavar="URL",
+              help="The SPARQL update endpoint, when --kb is a URL [default: its /query made "
+                   "/update, else the same URL].")
 @click.version_option(package_name="semrob")
 @click.pass_context
-def cli(ctx: click.Context, kb: str) -> None:
+def cli(ctx: click.Context, kb: str, update_url: str | None) -> None:
     """semrob: a knowledge base and semantic reasoning engine for robots that learn from people."""
     ctx.ensure_object(dict)
     ctx.obj["kb"] = kb
+    ctx.obj["update_url"] = update_url
 
 
 @cli.command()
@@ -43,6 +48,9 @@ def cli(ctx: click.Context, kb: str) -> None:
 def init(ctx: click.Context, empty: bool) -> None:
     """Create a knowledge base (with semrob's ontology and KnowRob alignment)."""
     from semrob.kb.knowledge_base import MARKER
+    if is_remote(ctx):
+        _init_endpoint(ctx, empty)
+        return
     path = _kb_path(ctx)
     if (path / MARKER).is_file():
         raise ValidationError("a knowledge base already exists here", where=str(path))
@@ -52,6 +60,22 @@ def init(ctx: click.Context, empty: bool) -> None:
             click.echo(f"created {path} with {len(kb)} triples ({', '.join(report.ontologies)})")
         else:
             click.echo(f"created empty knowledge base {path}")
+
+
+def _init_endpoint(ctx: click.Context, empty: bool) -> None:
+    """A SPARQL endpoint needs no creating: semrob's ontology is loaded into it, once."""
+    from semrob import vocab
+    with _open(ctx) as kb:
+        if vocab.SEMROB_ONTOLOGY in kb.ontologies():
+            raise ValidationError("the endpoint already holds semrob's ontology",
+                                  where=ctx.obj["kb"])
+        if empty:
+            click.echo(f"nothing to do: {ctx.obj['kb']} is a SPARQL endpoint, which needs no "
+                       "creating")
+            return
+        report = kb.load_semrob_ontology()
+        click.echo(f"loaded semrob's ontology into {ctx.obj['kb']}: {report.quads} triples "
+                   f"({', '.join(report.ontologies)})")
 
 
 @cli.command()
@@ -105,7 +129,7 @@ QUERY_FORMATS = ["table", "json", "csv", "tsv", "xml", "turtle", "ntriples", "rd
 @_fail_cleanly
 def query(ctx: click.Context, sparql: str, fmt: str) -> None:
     """Run a SPARQL 1.1 query (SELECT, ASK, CONSTRUCT, DESCRIBE) or update."""
-    from semrob.kb.oxigraph_store import is_update
+    from semrob.kb.sparql import is_update
     from semrob.kb.store import RdfSyntax, ResultFormat
     with _open(ctx, read_only=not is_update(sparql)) as kb:
         if is_update(sparql):

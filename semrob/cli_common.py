@@ -19,14 +19,37 @@ EXIT_ERROR = 1
 EXIT_USAGE = 2
 
 
+def is_remote(ctx: click.Context) -> bool:
+    """Whether ``--kb`` names a SPARQL endpoint (an http:// or https:// URL), not a folder."""
+    return ctx.obj["kb"].startswith(("http://", "https://"))
+
+
 def _kb_path(ctx: click.Context) -> Path:
+    if is_remote(ctx):
+        raise ValidationError("this command keeps files beside the knowledge base, so it needs "
+                              "one on disk; --kb names a SPARQL endpoint", where=ctx.obj["kb"])
     return Path(ctx.obj["kb"])
+
+
+def update_url(query_url: str, given: str | None) -> str:
+    """The update endpoint: the one given, else the query endpoint's URL with a last
+    ``/query`` made ``/update`` (as Oxigraph and Fuseki name theirs), else the same URL (as
+    ``semrob serve``, Virtuoso and the SPARQL Protocol's single endpoint have it)."""
+    if given:
+        return given
+    head, sep, tail = query_url.rpartition("/query")
+    return head + "/update" + tail if sep and tail in ("", "/") else query_url
 
 
 def _open(ctx: click.Context, *, create: bool = False, read_only: bool = False):
     """The knowledge base of ``--kb``: a command that only reads opens it ``read_only``, so
-    that any number of them may run at once (while no command writes)."""
+    that any number of them may run at once (while no command writes). A URL opens the
+    endpoint there, read only through its query endpoint alone."""
     from semrob.kb.knowledge_base import KnowledgeBase
+    if is_remote(ctx):
+        url = ctx.obj["kb"]
+        return KnowledgeBase.connect(
+            url, None if read_only else update_url(url, ctx.obj.get("update_url")))
     return KnowledgeBase.open(_kb_path(ctx), create=create, read_only=read_only)
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from semrob.cli_common import (_fail_cleanly, check_distinct, check_figure, check_writable,
-                               figure_bytes, _kb_path, _open, write_outputs)
+                               figure_bytes, _kb_path, _open, is_remote, write_outputs)
 from semrob.errors import KnowledgeBasePathError, ValidationError
 
 
@@ -17,6 +17,10 @@ from semrob.errors import KnowledgeBasePathError, ValidationError
 def _knowledge(ctx: click.Context):
     """The --kb knowledge base if there is one, else semrob's own ontology in memory."""
     from semrob.kb.knowledge_base import MARKER, KnowledgeBase
+    if is_remote(ctx):
+        with _open(ctx) as kb:
+            yield kb
+        return
     path = _kb_path(ctx)
     if (path / MARKER).is_file():
         with _open(ctx) as kb:

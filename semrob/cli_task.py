@@ -9,7 +9,8 @@ from pathlib import Path
 import click
 
 from semrob import vocab
-from semrob.cli_common import _fail_cleanly, _kb_path, _open, check_name, write_outputs
+from semrob.cli_common import (_fail_cleanly, _kb_path, _open, check_name, is_remote,
+                               write_outputs)
 from semrob.errors import TaskError, ValidationError
 
 DRAFT_FILE = "task-draft.json"
@@ -329,7 +330,8 @@ def rename(ctx, old, new) -> None:
     """Give a task, with all its versions, another name."""
     from semrob.tasks.store import TaskStore
     try:
-        recording = _read_draft(ctx).name if _draft_path(ctx).is_file() else None
+        recording = (_read_draft(ctx).name if not is_remote(ctx) and _draft_path(ctx).is_file()
+                     else None)  # an endpoint has no draft beside it
     except TaskError:
         recording = None  # a draft that no longer reads names nothing
     if recording == new:

@@ -48,6 +48,16 @@ class StoreClosedError(StoreError):
     """The store was closed; open it again to use it."""
 
 
+class EndpointError(StoreError):
+    """A remote SPARQL endpoint could not be reached, or answered with a failure of its own;
+    ``status`` is its HTTP status (None when no answer came)."""
+
+    def __init__(self, message: str, *, where: str | None = None,
+                 status: int | None = None) -> None:
+        super().__init__(message, where=where)
+        self.status = status
+
+
 # --- parsing and loading ---------------------------------------------------------------------
 class ParseError(SemrobError):
     """An RDF/OWL document (or a catalog) is malformed."""

@@ -5,7 +5,8 @@ import pytest
 
 from semrob import vocab
 from semrob.errors import QueryError
-from semrob.kb.oxigraph_store import OxigraphStore, is_update
+from semrob.kb.oxigraph_store import OxigraphStore
+from semrob.kb.sparql import is_update
 from semrob.kb.store import Capability, Store
 
 EX = "http://example.org/s#"

@@ -28,7 +28,8 @@ from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, KnowledgeB
 from semrob.kb.catalog import Catalog
 from semrob.kb.inferences import SCHEMA_PREDICATES, is_schema_fact, taken_back
 from semrob.kb.loading import Document, LoadReport, load_report, plan_load, write_documents
-from semrob.kb.oxigraph_store import OxigraphStore, is_update
+from semrob.kb.oxigraph_store import OxigraphStore
+from semrob.kb.sparql import is_update
 from semrob.kb.properties import PropertyHierarchy
 from semrob.kb.store import (Capability, QueryResult, RdfSyntax, ResultFormat, Store, quad_list,
                              sparql_text)
@@ -138,6 +139,21 @@ class KnowledgeBase:
         return cls(store, path=path, lock=lock)
 
     @classmethod
+    def connect(cls, query_url: str, update_url: str | None = None, *,
+                union_default_graph: bool | None = None,
+                timeout: float = 60.0) -> "KnowledgeBase":
+        """A knowledge base on a remote SPARQL 1.1 endpoint (``update_url`` None: read only).
+
+        The taxonomy and the Prolog facts are computed from the endpoint on first use and kept
+        in this process only; writes made by others after that are not seen until it is
+        opened again. See :class:`semrob.kb.sparql_store.SparqlEndpointStore`.
+        """
+        from semrob.kb.sparql_store import SparqlEndpointStore
+        return cls(SparqlEndpointStore(query_url, update_url,
+                                       union_default_graph=union_default_graph,
+                                       timeout=timeout))
+
+    @classmethod
     def in_memory(cls) -> "KnowledgeBase":
         """A throw-away knowledge base in memory (tests, quick experiments)."""
         return cls(OxigraphStore(None))
@@ -195,7 +211,7 @@ class KnowledgeBase:
         """Whether this process may write the caches now: always when it opened the base to
         write (no one else has it open); opened read-only, when it holds the cache lock, which
         one reader at a time takes (the others then keep what they computed to themselves)."""
-        if not self.read_only:
+        if not self.read_only or self.path is None:  # in memory or remote: no cache files
             yield True
             return
         try:

@@ -9,7 +9,6 @@ from __future__ import annotations
 import errno
 
 import io
-import re
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -20,6 +19,9 @@ import pyoxigraph as ox
 from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, ParseError, QueryError,
                            StoreClosedError, StoreCorruptError, StoreError, ValidationError)
+from semrob.kb.sparql import (check_pattern, graph_nodes, is_update, names_blank_nodes,
+                              names_its_dataset, ntriples_term, transaction_update,
+                              unknown_prefix_hint)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction, quad_list, sparql_text)
 
@@ -37,45 +39,6 @@ RESULT_FORMATS: dict[ResultFormat, ox.QueryResultsFormat] = {
     ResultFormat.TSV: ox.QueryResultsFormat.TSV,
 }
 _QUAD_SYNTAXES = {RdfSyntax.NQUADS, RdfSyntax.TRIG}
-
-# A SPARQL request is an update when its first keyword after the prologue is one of these.
-_UPDATE_KEYWORDS = re.compile(
-    r"^\s*(INSERT|DELETE|LOAD|CLEAR|CREATE|DROP|COPY|MOVE|ADD|WITH)\b", re.IGNORECASE)
-_PROLOGUE = re.compile(r"^\s*(?:#[^\n]*\n|PREFIX\s+[^:\s]*:\s*<[^>]*>|BASE\s*<[^>]*>|\s+)",
-                       re.IGNORECASE)
-
-
-def _after_prologue(sparql: str) -> str:
-    """The text after the PREFIX and BASE declarations and comments that open it."""
-    text = sparql
-    while True:
-        m = _PROLOGUE.match(text)
-        if not m or not m.group(0):
-            return text
-        text = text[m.end():]
-
-
-def is_update(sparql: str) -> bool:
-    """True when the SPARQL text is an update rather than a query."""
-    return bool(_UPDATE_KEYWORDS.match(_after_prologue(sparql)))
-
-
-# IRIs, literals and comments, which may hold any word; then a dataset clause's keyword.
-_STRIPPED = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
-_DATASET_CLAUSE = re.compile(r"(?<![\w:?$])FROM\b", re.IGNORECASE)
-_QUERY_FORMS = re.compile(r"^\s*(SELECT|ASK|CONSTRUCT|DESCRIBE)\b", re.IGNORECASE)
-
-
-def query_form(sparql: str) -> str | None:
-    """The form of a SPARQL query ("select", "ask", "construct", "describe"), read from its
-    first keyword after the prologue; None for an update or text that is neither."""
-    m = _QUERY_FORMS.match(_after_prologue(sparql))
-    return m.group(1).lower() if m else None
-
-
-def _ntriples_term(term: Term | GraphName) -> str:
-    return str(term)  # pyoxigraph prints terms in N-Triples syntax, valid in SPARQL data blocks
-
 
 _WRITING = Capability.UPDATE | Capability.TRANSACTIONS | Capability.BULK_LOAD
 
@@ -135,7 +98,7 @@ class OxigraphStore:
     def quads(self, subject: Term | None = None, predicate: ox.NamedNode | None = None,
               obj: Term | None = None, graph: GraphName | None = None) -> Iterator[ox.Quad]:
         """Quads matching a pattern (``None`` matches anything)."""
-        _check_pattern(subject=subject, predicate=predicate, object=obj, graph=graph)
+        check_pattern(subject=subject, predicate=predicate, object=obj, graph=graph)
         return self._store.quads_for_pattern(subject, predicate, obj, graph)
 
     def __len__(self) -> int:
@@ -148,11 +111,11 @@ class OxigraphStore:
     def _run_query(self, sparql: str, union: bool, default_graphs: Sequence[str] | None = None,
                    named_graphs: Sequence[str] | None = None):
         dataset = {}
-        if union and _DATASET_CLAUSE.search(_STRIPPED.sub(" ", sparql)):
+        if union and names_its_dataset(sparql):
             union = False  # FROM names the default graph; the union would overrule it
         if default_graphs is not None or named_graphs is not None:
-            dataset = {"default_graph": _graph_nodes(default_graphs, "default-graph-uri"),
-                       "named_graphs": _graph_nodes(named_graphs, "named-graph-uri")}
+            dataset = {"default_graph": graph_nodes(default_graphs, "default-graph-uri"),
+                       "named_graphs": graph_nodes(named_graphs, "named-graph-uri")}
             union = False
         try:
             return self._store.query(sparql, prefixes=self._prefixes,
@@ -167,13 +130,7 @@ class OxigraphStore:
         """oxigraph's message, or for an undeclared prefix the prefix by name (Oxigraph reports
         one as a list of the characters it expected, or, in a subject, as a keyword it
         expected instead)."""
-        text = _STRIPPED.sub(" ", sparql)
-        declared = set(re.findall(r"(?i)\bPREFIX\s+([A-Za-z][\w.-]*)?:", text))
-        for name in re.findall(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:", text):
-            if name not in self._prefixes and name not in declared:
-                return (f"unknown prefix {name!r}: declare it (PREFIX {name}: <...>) or use "
-                        f"one semrob knows ({', '.join(sorted(self._prefixes))})")
-        return str(exc)
+        return unknown_prefix_hint(sparql, self._prefixes) or str(exc)
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query and materialise its answer."""
@@ -273,7 +230,7 @@ class OxigraphStore:
              base_iri: str | None = None, bulk: bool = False) -> None:
         """Parse a document into one named graph; atomic unless ``bulk`` (faster, for staging)."""
         self._check_writable()
-        _check_pattern(graph=graph)
+        check_pattern(graph=graph)
         where = str(source) if isinstance(source, Path) else "input"
         kwargs = {"format": _rdf_format(syntax), "base_iri": base_iri, "to_graph": graph}
         if isinstance(source, Path):
@@ -300,21 +257,11 @@ class OxigraphStore:
         if all(kind == "add" for kind, _ in tx.operations):
             self.add(tx.quads("add"))
             return
-        touched = tx.quads("add") + tx.quads("remove")
-        if not any(isinstance(t, (ox.BlankNode, ox.Triple)) for q in touched
-                   for t in (q.subject, q.object, q.graph_name)):
+        if not names_blank_nodes(tx.quads("add") + tx.quads("remove")):
             # One SPARQL update, operations in the order queued: Oxigraph applies it atomically.
-            parts = []
-            for kind, payload in tx.operations:
-                if kind == "update":
-                    parts.append(payload)
-                elif kind == "drop":
-                    parts.append(f"DROP SILENT GRAPH {_ntriples_term(payload)}")
-                elif payload:
-                    verb = "INSERT DATA" if kind == "add" else "DELETE DATA"
-                    parts.append(f"{verb} {{ " + " ".join(map(_quad_pattern, payload)) + " }")
-            if parts:
-                self.update(" ;\n".join(parts))
+            update = transaction_update(tx)
+            if update:
+                self.update(update)
             return
         # SPARQL data blocks cannot name existing blank nodes, and Oxigraph's update parser
         # takes no RDF 1.2 triple terms: apply step by step, undoing the quad changes made so
@@ -326,7 +273,7 @@ class OxigraphStore:
                     self.update(payload)
                 elif kind == "drop":
                     present = list(self._store.quads_for_pattern(None, None, None, payload))
-                    self.update(f"DROP SILENT GRAPH {_ntriples_term(payload)}")
+                    self.update(f"DROP SILENT GRAPH {ntriples_term(payload)}")
                     undo.append(("add", present))
                 elif kind == "add":
                     fresh = [q for q in payload if q not in self._store]
@@ -351,7 +298,7 @@ class OxigraphStore:
         """Serialise one graph, or all graphs (quads syntaxes) / their union as triples."""
         fmt = _rdf_format(syntax)
         syntax = RdfSyntax(syntax)
-        _check_pattern(graph=graph)
+        check_pattern(graph=graph)
         try:
             if graph is not None and syntax in _QUAD_SYNTAXES:
                 # A quads syntax names the graph: the quads of that one graph, with its name.
@@ -384,7 +331,7 @@ class OxigraphStore:
     def clear_graph(self, graph: ox.NamedNode) -> None:
         """Remove every quad of one named graph."""
         self._check_writable()
-        _check_pattern(graph=graph)
+        check_pattern(graph=graph)
         if self._store.contains_named_graph(graph):
             self._store.remove_graph(graph)
 
@@ -409,47 +356,10 @@ class OxigraphStore:
             self._database = None
 
 
-_PATTERN_TERMS = {
-    "subject": (ox.NamedNode, ox.BlankNode),
-    "predicate": (ox.NamedNode,),
-    "object": (ox.NamedNode, ox.BlankNode, ox.Literal, ox.Triple),
-    "graph": (ox.NamedNode, ox.BlankNode, ox.DefaultGraph),
-}
-
-
-def _graph_nodes(iris: Sequence[str] | None, where: str) -> list[ox.NamedNode]:
-    nodes = []
-    for iri in iris or ():
-        try:
-            nodes.append(ox.NamedNode(iri))
-        except (TypeError, ValueError) as exc:
-            raise ValidationError(f"not a graph IRI: {iri!r} ({exc})", where=where) from None
-    return nodes
-
-
-def _check_pattern(**terms: object) -> None:
-    """Each given term is None or of a pyoxigraph type its position takes, else ValidationError
-    naming the position (a str is the usual slip: ``NamedNode(iri)`` makes a term of it)."""
-    for position, term in terms.items():
-        allowed = _PATTERN_TERMS[position]
-        if term is not None and type(term) not in allowed:
-            names = " or ".join(t.__name__ for t in allowed)
-            hint = f" (wrap an IRI as NamedNode({term!r}))" if isinstance(term, str) else ""
-            raise ValidationError(f"a {position} must be a pyoxigraph {names}, not "
-                                  f"{type(term).__name__}{hint}", where=position)
-
-
 def _corrupt(exc: Exception, path: Path | None) -> StoreCorruptError:
     # Opening never repairs: RocksDB's repair drops what it cannot read, silently.
     return StoreCorruptError(f"the triple store is corrupt ({exc}); restore the knowledge base "
                              "from a copy, or create a new one", where=str(path))
-
-
-def _quad_pattern(q: ox.Quad) -> str:
-    triple = f"{_ntriples_term(q.subject)} {_ntriples_term(q.predicate)} {_ntriples_term(q.object)} ."
-    if isinstance(q.graph_name, ox.DefaultGraph):
-        return triple
-    return f"GRAPH {_ntriples_term(q.graph_name)} {{ {triple} }}"
 
 
 def _rdf_format(syntax: RdfSyntax | str) -> ox.RdfFormat:

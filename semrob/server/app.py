@@ -43,7 +43,7 @@ from urllib.parse import parse_qs, unquote, urlsplit
 from semrob.errors import (CapabilityError, PrologError, QueryError, SemrobError,
                            UnknownTaskError, ValidationError)
 from semrob.kb.knowledge_base import KnowledgeBase
-from semrob.kb.oxigraph_store import query_form
+from semrob.kb.sparql import query_form
 from semrob.kb.store import RdfSyntax, ResultFormat
 from semrob.server.prolog_sessions import PrologSessions
 

@@ -1,0 +1,144 @@
+"""SPARQL text as the store backends read and write it: what a request is, and data blocks.
+
+Both backends, the embedded one and the remote endpoint, build their SPARQL from here, so that
+a quad is written the same way whichever store it goes to (DESIGN.md: the store is the only
+place that builds SPARQL that touches data).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Mapping, Sequence
+
+import pyoxigraph as ox
+
+from semrob.errors import ValidationError
+from semrob.kb.store import GraphName, Term, Transaction
+
+# A SPARQL request is an update when its first keyword after the prologue is one of these.
+_UPDATE_KEYWORDS = re.compile(
+    r"^\s*(INSERT|DELETE|LOAD|CLEAR|CREATE|DROP|COPY|MOVE|ADD|WITH)\b", re.IGNORECASE)
+_PROLOGUE = re.compile(r"^\s*(?:#[^\n]*\n|PREFIX\s+[^:\s]*:\s*<[^>]*>|BASE\s*<[^>]*>|\s+)",
+                       re.IGNORECASE)
+# IRIs, literals and comments, which may hold any word; then a dataset clause's keyword.
+STRIPPED = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
+_DATASET_CLAUSE = re.compile(r"(?<![\w:?$])FROM\b", re.IGNORECASE)
+_QUERY_FORMS = re.compile(r"^\s*(SELECT|ASK|CONSTRUCT|DESCRIBE)\b", re.IGNORECASE)
+_PREFIX_USE = re.compile(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:")
+_PREFIX_DECLARATION = re.compile(r"(?i)\bPREFIX\s+([A-Za-z][\w.-]*)?:")
+
+
+def after_prologue(sparql: str) -> str:
+    """The text after the PREFIX and BASE declarations and comments that open it."""
+    text = sparql
+    while True:
+        m = _PROLOGUE.match(text)
+        if not m or not m.group(0):
+            return text
+        text = text[m.end():]
+
+
+def is_update(sparql: str) -> bool:
+    """True when the SPARQL text is an update rather than a query."""
+    return bool(_UPDATE_KEYWORDS.match(after_prologue(sparql)))
+
+
+def query_form(sparql: str) -> str | None:
+    """The form of a SPARQL query ("select", "ask", "construct", "describe"), read from its
+    first keyword after the prologue; None for an update or text that is neither."""
+    m = _QUERY_FORMS.match(after_prologue(sparql))
+    return m.group(1).lower() if m else None
+
+
+def names_its_dataset(sparql: str) -> bool:
+    """True when the query has a FROM or FROM NAMED clause (outside IRIs, strings, comments)."""
+    return bool(_DATASET_CLAUSE.search(STRIPPED.sub(" ", sparql)))
+
+
+def undeclared_prefixes(sparql: str) -> set[str]:
+    """The prefixes the text uses (outside IRIs, strings and comments) without declaring."""
+    text = STRIPPED.sub(" ", sparql)
+    declared = set(_PREFIX_DECLARATION.findall(text))
+    return {name for name in _PREFIX_USE.findall(text) if name not in declared}
+
+
+def unknown_prefix_hint(sparql: str, known: Mapping[str, str]) -> str | None:
+    """A message naming the first prefix the text uses that is neither declared nor known,
+    or None: the endpoints' own messages for one do not name it."""
+    text = STRIPPED.sub(" ", sparql)
+    declared = set(_PREFIX_DECLARATION.findall(text))
+    for name in _PREFIX_USE.findall(text):
+        if name not in known and name not in declared:
+            return (f"unknown prefix {name!r}: declare it (PREFIX {name}: <...>) or use "
+                    f"one semrob knows ({', '.join(sorted(known))})")
+    return None
+
+
+def ntriples_term(term: Term | GraphName) -> str:
+    """A term as N-Triples writes it, which SPARQL data blocks read."""
+    return str(term)  # pyoxigraph prints terms in N-Triples syntax
+
+
+def quad_pattern(q: ox.Quad) -> str:
+    """One quad as a SPARQL data block statement."""
+    triple = f"{ntriples_term(q.subject)} {ntriples_term(q.predicate)} {ntriples_term(q.object)} ."
+    if isinstance(q.graph_name, ox.DefaultGraph):
+        return triple
+    return f"GRAPH {ntriples_term(q.graph_name)} {{ {triple} }}"
+
+
+def data_block(verb: str, quads: Iterable[ox.Quad]) -> str:
+    """``INSERT DATA { ... }`` or ``DELETE DATA { ... }`` for the quads."""
+    return f"{verb} {{ " + " ".join(map(quad_pattern, quads)) + " }"
+
+
+def transaction_update(tx: Transaction) -> str:
+    """A transaction's operations, in the order queued, as one SPARQL update request (which
+    a store applies atomically); empty when nothing is to be done."""
+    parts = []
+    for kind, payload in tx.operations:
+        if kind == "update":
+            parts.append(payload)
+        elif kind == "drop":
+            parts.append(f"DROP SILENT GRAPH {ntriples_term(payload)}")
+        elif payload:
+            parts.append(data_block("INSERT DATA" if kind == "add" else "DELETE DATA", payload))
+    return " ;\n".join(parts)
+
+
+def names_blank_nodes(quads: Iterable[ox.Quad]) -> bool:
+    """True when a quad holds a blank node or an RDF 1.2 triple term, which a SPARQL data
+    block cannot name as a node already stored."""
+    return any(isinstance(t, (ox.BlankNode, ox.Triple))
+               for q in quads for t in (q.subject, q.object, q.graph_name))
+
+
+_PATTERN_TERMS = {
+    "subject": (ox.NamedNode, ox.BlankNode),
+    "predicate": (ox.NamedNode,),
+    "object": (ox.NamedNode, ox.BlankNode, ox.Literal, ox.Triple),
+    "graph": (ox.NamedNode, ox.BlankNode, ox.DefaultGraph),
+}
+
+
+def check_pattern(**terms: object) -> None:
+    """Each given term is None or of a pyoxigraph type its position takes, else ValidationError
+    naming the position (a str is the usual slip: ``NamedNode(iri)`` makes a term of it)."""
+    for position, term in terms.items():
+        allowed = _PATTERN_TERMS[position]
+        if term is not None and type(term) not in allowed:
+            names = " or ".join(t.__name__ for t in allowed)
+            hint = f" (wrap an IRI as NamedNode({term!r}))" if isinstance(term, str) else ""
+            raise ValidationError(f"a {position} must be a pyoxigraph {names}, not "
+                                  f"{type(term).__name__}{hint}", where=position)
+
+
+def graph_nodes(iris: Sequence[str] | None, where: str) -> list[ox.NamedNode]:
+    """Graph IRIs as terms, or ValidationError naming the first that is not an IRI."""
+    nodes = []
+    for iri in iris or ():
+        try:
+            nodes.append(ox.NamedNode(iri))
+        except (TypeError, ValueError) as exc:
+            raise ValidationError(f"not a graph IRI: {iri!r} ({exc})", where=where) from None
+    return nodes

@@ -1,0 +1,437 @@
+"""The remote store backend: any SPARQL 1.1 Query/Update endpoint, over the SPARQL 1.1 Protocol.
+
+DESIGN.md's answer for users who outgrow one machine: Oxigraph server, Fuseki, Virtuoso,
+GraphDB, Neptune, or another ``semrob serve``. Everything goes through one ``Transport``
+(semrob.kb.transport), queries and updates as the Protocol has them (form-encoded POSTs), so
+any compliant endpoint works. What SPARQL itself cannot do, the store declares and refuses:
+
+- **Blank nodes.** SPARQL has no way to name a blank node already stored. A blank node written
+  here names a new node on the endpoint, one per label throughout a request (one ``add``, one
+  ``load``, one transaction), which keeps an OWL restriction or an RDF list whole. Quads that
+  hold a blank node cannot be removed one by one (``CapabilityError``): drop or replace their
+  graph. Reading them works: patterns with a blank node match it by the endpoint's label,
+  which Oxigraph, Fuseki, Virtuoso and GraphDB keep from one answer to the next.
+- **The default graph.** semrob queries the union of all graphs by default. With
+  ``union_default_graph=True`` the endpoint's default graph already is that union
+  (``semrob serve``, ``oxigraph serve --union-default-graph``, Virtuoso, GraphDB); with False
+  (the SPARQL default, and plain ``oxigraph serve``) each union query names every named graph
+  as its dataset, leaving out what the endpoint holds in its own default graph (semrob writes
+  only into named graphs). With None (the default) the store finds out on first need: it
+  takes one triple of a named graph and asks whether the default graph holds it. An endpoint
+  with no triple in a named graph is asked again later: until one is written the two answer
+  alike.
+- **Atomicity.** A transaction is one update request; the Protocol leaves its atomicity to the
+  endpoint. Oxigraph, Fuseki and GraphDB apply a request all or nothing: declare
+  ``atomic_updates=False`` for one that does not, and TRANSACTIONS is not offered.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import IO
+from urllib.parse import urlencode, urlsplit
+
+import pyoxigraph as ox
+
+from semrob import vocab
+from semrob.errors import (CapabilityError, EndpointError, ParseError, QueryError, StoreClosedError,
+                           ValidationError)
+from semrob.kb.sparql import (check_pattern, data_block, graph_nodes, is_update, names_blank_nodes,
+                              names_its_dataset, ntriples_term, query_form, transaction_update,
+                              undeclared_prefixes, unknown_prefix_hint)
+from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
+                             Transaction, quad_list, sparql_text)
+from semrob.kb.transport import HTTPTransport, Response, Transport
+
+RDF_MEDIA: dict[RdfSyntax, tuple[str, ox.RdfFormat]] = {
+    RdfSyntax.TURTLE: ("text/turtle", ox.RdfFormat.TURTLE),
+    RdfSyntax.RDFXML: ("application/rdf+xml", ox.RdfFormat.RDF_XML),
+    RdfSyntax.NTRIPLES: ("application/n-triples", ox.RdfFormat.N_TRIPLES),
+    RdfSyntax.NQUADS: ("application/n-quads", ox.RdfFormat.N_QUADS),
+    RdfSyntax.TRIG: ("application/trig", ox.RdfFormat.TRIG),
+}
+RESULT_MEDIA: dict[ResultFormat, tuple[str, ox.QueryResultsFormat]] = {
+    ResultFormat.JSON: ("application/sparql-results+json", ox.QueryResultsFormat.JSON),
+    ResultFormat.XML: ("application/sparql-results+xml", ox.QueryResultsFormat.XML),
+    ResultFormat.CSV: ("text/csv", ox.QueryResultsFormat.CSV),
+    ResultFormat.TSV: ("text/tab-separated-values", ox.QueryResultsFormat.TSV),
+}
+# What an answer may come back as, by media type (an endpoint may ignore the one asked for).
+_RESULTS_READ = {media: fmt for media, fmt in RESULT_MEDIA.values() if media != "text/csv"}
+_RESULTS_READ["application/json"] = ox.QueryResultsFormat.JSON
+_RDF_READ = {media: fmt for media, fmt in RDF_MEDIA.values()}
+_RDF_READ.update({"text/plain": ox.RdfFormat.N_TRIPLES, "application/x-turtle":
+                  ox.RdfFormat.TURTLE, "application/xml": ox.RdfFormat.RDF_XML})
+_QUAD_SYNTAXES = {RdfSyntax.NQUADS, RdfSyntax.TRIG}
+_ASK_RESULTS = ", ".join((RESULT_MEDIA[ResultFormat.JSON][0] + ";q=1.0",
+                          RESULT_MEDIA[ResultFormat.XML][0] + ";q=0.9",
+                          RESULT_MEDIA[ResultFormat.TSV][0] + ";q=0.8"))
+_ASK_GRAPH = ", ".join((RDF_MEDIA[RdfSyntax.NTRIPLES][0] + ";q=1.0",
+                        RDF_MEDIA[RdfSyntax.TURTLE][0] + ";q=0.9",
+                        RDF_MEDIA[RdfSyntax.RDFXML][0] + ";q=0.8"))
+_FORM = "application/x-www-form-urlencoded"
+_POSITIONS = ("s", "p", "o", "g")
+
+
+class SparqlEndpointStore:
+    """A ``Store`` on a remote SPARQL 1.1 endpoint (``update_url`` None: read only)."""
+
+    def __init__(self, query_url: str, update_url: str | None = None, *,
+                 union_default_graph: bool | None = None, atomic_updates: bool = True,
+                 transport: Transport | None = None, timeout: float = 60.0) -> None:
+        """Talk to the endpoint at ``query_url`` (and write through ``update_url``); see the
+        module's text for ``union_default_graph`` and ``atomic_updates``; ``transport``
+        replaces the default keep-alive HTTP one (whose time limit is ``timeout``)."""
+        self.query_url = _endpoint_url(query_url, "query endpoint")
+        self.update_url = _endpoint_url(update_url, "update endpoint") if update_url else None
+        self._union_default_graph = union_default_graph
+        self._transport = transport if transport is not None else HTTPTransport(timeout=timeout)
+        if not isinstance(self._transport, Transport):
+            raise CapabilityError(f"a {type(self._transport).__name__} is no Transport: it "
+                                  "lacks request() or close()", where="transport")
+        capabilities = Capability.QUERY | Capability.NAMED_GRAPHS | Capability.EXPORT
+        if self.update_url:
+            capabilities |= Capability.UPDATE
+            if atomic_updates:
+                capabilities |= Capability.TRANSACTIONS
+        self.capabilities = capabilities
+        self._prefixes = vocab.sparql_prefixes()
+        self._closed = False
+
+    @property
+    def union_default_graph(self) -> bool:
+        """Whether the endpoint's default graph is the union of its named graphs (as given, or
+        found out: see the module's text)."""
+        if self._union_default_graph is None:
+            probe = list(self._select(
+                "SELECT ?s ?p ?o WHERE { GRAPH ?g { ?s ?p ?o "
+                "FILTER(isIRI(?s) && (isIRI(?o) || isLiteral(?o))) } } LIMIT 1"))
+            if not probe:
+                return False  # nothing in a named graph: both readings give the same answers
+            s, p, o = (ntriples_term(t) for t in probe[0])
+            self._union_default_graph = self._ask_boolean(f"ASK {{ {s} {p} {o} }}")
+        return self._union_default_graph
+
+    def _ask_boolean(self, sparql: str) -> bool:
+        answer = _read_results(self._ask(sparql, _ASK_RESULTS, []), self.query_url)
+        if not isinstance(answer, ox.QueryBoolean):
+            raise EndpointError("answered an ASK with solutions", where=self.query_url)
+        return bool(answer)
+
+    @property
+    def path(self) -> str:
+        """Where the store is, for messages (the query endpoint's URL)."""
+        return self.query_url
+
+    def __repr__(self) -> str:
+        return f"SparqlEndpointStore({self.query_url!r}, {self.update_url!r})"
+
+    # --- talking to the endpoint ---------------------------------------------------------------
+    def _send(self, url: str, fields: list[tuple[str, str]], accept: str | None) -> Response:
+        if self._closed:
+            raise StoreClosedError("the store is closed; open it again to use it", where=url)
+        headers = {"Content-Type": _FORM + "; charset=utf-8"}
+        if accept:
+            headers["Accept"] = accept
+        return self._transport.request("POST", url, headers=headers,
+                                       body=urlencode(fields).encode("utf-8"))
+
+    def _with_prefixes(self, sparql: str) -> str:
+        # semrob's prefixes, declared on the first line so that the endpoint's line numbers in
+        # a syntax error still match the text as written.
+        used = undeclared_prefixes(sparql) & self._prefixes.keys()
+        return "".join(f"PREFIX {p}: <{self._prefixes[p]}> " for p in sorted(used)) + sparql
+
+    def _check(self, answer: Response, sparql: str, where: str, url: str) -> Response:
+        if 200 <= answer.status < 300:
+            return answer
+        said = _first_line(answer.body) or f"HTTP {answer.status}"
+        if answer.status == 400:  # the endpoint refused the text: malformed, or past its dialect
+            hint = unknown_prefix_hint(sparql, self._prefixes)
+            raise QueryError(f"the endpoint refused the SPARQL {where}: {hint or said}",
+                             where=where)
+        if answer.status in (401, 403):
+            raise EndpointError(f"the endpoint refused access (HTTP {answer.status}): {said}",
+                                where=url, status=answer.status)
+        if answer.status in (404, 405):
+            raise EndpointError(f"no SPARQL {where} endpoint here (HTTP {answer.status})",
+                                where=url, status=answer.status)
+        raise EndpointError(f"the endpoint failed (HTTP {answer.status}): {said}", where=url,
+                            status=answer.status)
+
+    def _ask(self, sparql: str, accept: str, dataset: list[tuple[str, str]] | None = None,
+             *, union: bool = True) -> Response:
+        fields = [("query", self._with_prefixes(sparql))]
+        if dataset is not None:
+            fields += dataset
+        elif union and not self.union_default_graph and not names_its_dataset(sparql):
+            graphs = [g.value for g in self.graphs() if isinstance(g, ox.NamedNode)]
+            fields += [("default-graph-uri", g) for g in graphs]
+            fields += [("named-graph-uri", g) for g in graphs]
+        return self._check(self._send(self.query_url, fields, accept), sparql, "query",
+                           self.query_url)
+
+    def _select(self, sparql: str) -> ox.QuerySolutions:
+        answer = self._ask(sparql, _ASK_RESULTS, [])
+        solutions = _read_results(answer, self.query_url)
+        if isinstance(solutions, ox.QueryBoolean):
+            raise EndpointError("answered a SELECT with a boolean", where=self.query_url)
+        return solutions
+
+    # --- reading -------------------------------------------------------------------------------
+    def quads(self, subject: Term | None = None, predicate: ox.NamedNode | None = None,
+              obj: Term | None = None, graph: GraphName | None = None) -> Iterator[ox.Quad]:
+        """Quads matching a pattern (``None`` matches anything; graph None: every named graph,
+        and the default graph when it is the endpoint's own)."""
+        check_pattern(subject=subject, predicate=predicate, object=obj, graph=graph)
+        if isinstance(graph, ox.DefaultGraph) and self.union_default_graph:
+            raise CapabilityError("this endpoint's default graph is the union of its graphs: "
+                                  "what it holds of its own cannot be read apart",
+                                  where=self.query_url)
+        terms = (subject, predicate, obj, graph)
+        # A blank node cannot be named in a query: its position is a variable, matched here.
+        wanted = [(i, t) for i, t in enumerate(terms) if isinstance(t, ox.BlankNode)]
+        slots = [("?" + _POSITIONS[i]) if t is None or isinstance(t, ox.BlankNode)
+                 else ntriples_term(t) for i, t in enumerate(terms)]
+        s, p, o, g = slots
+        blanks = " ".join(f"FILTER(isBlank(?{_POSITIONS[i]}))" for i, _ in wanted)
+        inner = f"{s} {p} {o} . {blanks}"
+        if isinstance(graph, ox.DefaultGraph):
+            where = f"{{ {inner} }}"
+        elif graph is None and not self.union_default_graph:
+            where = f"{{ GRAPH ?g {{ {inner} }} }} UNION {{ {inner} }}"
+        else:
+            where = f"GRAPH {g} {{ {inner} }}"
+        shown = [v for v in slots if v.startswith("?")]
+        if graph is None and "?g" not in shown:
+            shown.append("?g")
+        solutions = self._select(f"SELECT {' '.join(shown)} WHERE {{ {where} }}")
+        names = [v.value for v in solutions.variables]
+        index = {name: names.index(name) for name in names}
+        fixed = [t if not (t is None or isinstance(t, ox.BlankNode)) else None for t in terms]
+        out = []
+        for row in solutions:
+            quad_terms = [fixed[i] if fixed[i] is not None else row[index[_POSITIONS[i]]]
+                          if _POSITIONS[i] in index else None for i in range(4)]
+            if quad_terms[3] is None:
+                quad_terms[3] = ox.DefaultGraph()
+            if all(quad_terms[i] == t for i, t in wanted):
+                out.append(ox.Quad(*quad_terms))
+        return iter(out)
+
+    def __len__(self) -> int:
+        where = "{ GRAPH ?g { ?s ?p ?o } }"
+        if not self.union_default_graph:
+            where += " UNION { ?s ?p ?o }"
+        rows = list(self._select(f"SELECT (COUNT(*) AS ?n) WHERE {{ {where} }}"))
+        return int(rows[0][0].value) if rows and rows[0][0] is not None else 0
+
+    def graphs(self) -> list[ox.NamedNode | ox.BlankNode]:
+        """The named graphs that hold a triple (an endpoint keeps no empty graph)."""
+        return [row[0] for row in self._select(
+            "SELECT DISTINCT ?g WHERE { GRAPH ?g { ?s ?p ?o } }") if row[0] is not None]
+
+    def query(self, sparql: str, *, union: bool = True) -> QueryResult:
+        """Evaluate a SPARQL 1.1 query on the endpoint and materialise its answer."""
+        sparql_text(sparql, "query")
+        if is_update(sparql):
+            raise QueryError("this is a SPARQL update; use update()", where="query")
+        graph = query_form(sparql) in ("construct", "describe")
+        answer = self._ask(sparql, _ASK_GRAPH if graph else _ASK_RESULTS, union=union)
+        if graph:
+            return QueryResult(kind="graph", triples=tuple(
+                q.triple for q in _read_rdf(answer, self.query_url)))
+        solutions = _read_results(answer, self.query_url)
+        if isinstance(solutions, ox.QueryBoolean):
+            return QueryResult(kind="ask", boolean=bool(solutions))
+        names = tuple(v.value for v in solutions.variables)
+        rows = tuple(tuple(sol[i] for i in range(len(names))) for sol in solutions)
+        return QueryResult(kind="select", variables=names, rows=rows)
+
+    def query_serialized(self, sparql: str, fmt: ResultFormat | RdfSyntax, *,
+                         union: bool = True, default_graphs: Sequence[str] | None = None,
+                         named_graphs: Sequence[str] | None = None) -> bytes:
+        """Evaluate a query and give its answer in ``fmt``, as the endpoint wrote it when it
+        honoured the Accept header, re-serialised here when it answered in another format."""
+        if not isinstance(fmt, (ResultFormat, RdfSyntax)):
+            names = {f.value: f for f in (*ResultFormat, *RdfSyntax)}
+            if fmt not in names:
+                raise QueryError(f"no answer format {fmt!r}; semrob writes "
+                                 f"{', '.join(names)}", where="format")
+            fmt = names[fmt]
+        sparql_text(sparql, "query")
+        if is_update(sparql):
+            raise QueryError("this is a SPARQL update; use update()", where="query")
+        graph = query_form(sparql) in ("construct", "describe")
+        if graph != isinstance(fmt, RdfSyntax):
+            kind = ("a CONSTRUCT or DESCRIBE answer is RDF" if graph
+                    else "SELECT and ASK answers are results")
+            raise QueryError(f"{kind}, not {fmt.value}", where="--format")
+        dataset = None
+        if default_graphs is not None or named_graphs is not None:
+            dataset = ([("default-graph-uri", g.value)
+                        for g in graph_nodes(default_graphs, "default-graph-uri")]
+                       + [("named-graph-uri", g.value)
+                          for g in graph_nodes(named_graphs, "named-graph-uri")])
+        media = (RDF_MEDIA[fmt] if graph else RESULT_MEDIA[fmt])[0]
+        fallback = _ASK_GRAPH if graph else _ASK_RESULTS
+        answer = self._ask(sparql, f"{media}, {fallback.replace('q=1.0', 'q=0.5')}", dataset,
+                           union=union)
+        if answer.media_type == media:
+            return answer.body
+        if graph:
+            out = io.BytesIO()
+            ox.serialize(_read_rdf(answer, self.query_url), out, RDF_MEDIA[fmt][1],
+                         prefixes=vocab.PREFIXES)
+            return out.getvalue()
+        return _read_results(answer, self.query_url).serialize(format=RESULT_MEDIA[fmt][1])
+
+    # --- writing -------------------------------------------------------------------------------
+    def _check_writable(self) -> str:
+        if self.update_url is None:
+            raise CapabilityError("the store has no update endpoint: it cannot be written",
+                                  where=self.query_url)
+        return self.update_url
+
+    def update(self, sparql: str) -> None:
+        """Apply a SPARQL 1.1 update on the endpoint (in one request)."""
+        self._post_update(self._with_prefixes(sparql_text(sparql, "update")))
+
+    def _post_update(self, text: str) -> None:
+        url = self._check_writable()
+        self._check(self._send(url, [("update", text)], None), text, "update", url)
+
+    def add(self, quads: Iterable[ox.Quad]) -> None:
+        """Add quads in one request (blank nodes make new nodes: see the module's text)."""
+        self._check_writable()
+        quads = quad_list(quads, "add")
+        if quads:  # full IRIs only: no prefixes to declare
+            self._post_update(data_block("INSERT DATA", quads))
+
+    def remove(self, quads: Iterable[ox.Quad]) -> None:
+        """Remove quads in one request; quads that hold a blank node are refused."""
+        self._check_writable()
+        quads = quad_list(quads, "remove")
+        self._check_removable(quads)
+        if quads:
+            self._post_update(data_block("DELETE DATA", quads))
+
+    def _check_removable(self, quads: Sequence[ox.Quad]) -> None:
+        if names_blank_nodes(quads):
+            raise CapabilityError("SPARQL cannot name a stored blank node, so a quad that holds "
+                                  "one cannot be removed from a remote endpoint; drop or "
+                                  "replace its graph instead", where=self.query_url)
+
+    def load(self, source: Path | bytes, syntax: RdfSyntax, *, graph: ox.NamedNode,
+             base_iri: str | None = None) -> None:
+        """Parse a document here and add it into one named graph, in one request."""
+        self._check_writable()
+        check_pattern(graph=graph)
+        where = str(source) if isinstance(source, Path) else "input"
+        syntax = _syntax(syntax)
+        fmt = RDF_MEDIA[syntax][1]
+        try:
+            kwargs = {"path": str(source)} if isinstance(source, Path) else {"input": source}
+            quads = [q if not isinstance(q.graph_name, ox.DefaultGraph)
+                     else ox.Quad(q.subject, q.predicate, q.object, graph)
+                     for q in ox.parse(format=fmt, base_iri=base_iri, **kwargs)]
+        except SyntaxError as exc:
+            raise ParseError(f"malformed {syntax.value}: {exc}", where=where) from exc
+        except (ValueError, OSError) as exc:
+            raise ParseError(f"cannot load {syntax.value}: {exc}", where=where) from exc
+        self.add(quads)
+
+    @contextmanager
+    def transaction(self) -> Iterator[Transaction]:
+        """Gather adds, removes, drops and updates; send them as one update request when the
+        block ends cleanly (the endpoint applies it atomically: ``atomic_updates``)."""
+        self._check_writable()
+        if not Capability.TRANSACTIONS & self.capabilities:
+            raise CapabilityError("the endpoint was declared not to apply an update request "
+                                  "atomically (atomic_updates=False)", where=self.query_url)
+        tx = Transaction()
+        yield tx
+        if tx.empty:
+            return
+        self._check_removable(tx.quads("remove"))
+        update = transaction_update(tx)
+        if any(kind == "update" for kind, _ in tx.operations):
+            update = self._with_prefixes(update)  # a caller's text may use semrob's prefixes
+        if update:
+            self._post_update(update)
+
+    def clear_graph(self, graph: ox.NamedNode) -> None:
+        """Remove every quad of one named graph."""
+        self._check_writable()
+        check_pattern(graph=graph)
+        self.update(f"DROP SILENT GRAPH {ntriples_term(graph)}")
+
+    # --- export --------------------------------------------------------------------------------
+    def export(self, out: IO[bytes], syntax: RdfSyntax, *, graph: GraphName | None = None) -> None:
+        """Serialise one graph, or all graphs (quads syntaxes) / their union as triples."""
+        syntax = _syntax(syntax)
+        check_pattern(graph=graph)
+        fmt = RDF_MEDIA[syntax][1]
+        quads = self.quads(None, None, None, graph)
+        if syntax in _QUAD_SYNTAXES:
+            ox.serialize(quads, out, fmt, prefixes=vocab.PREFIXES)
+        else:
+            ox.serialize(list(dict.fromkeys(q.triple for q in quads)), out, fmt,
+                         prefixes=vocab.PREFIXES)
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has run (every other method then raises StoreClosedError)."""
+        return self._closed
+
+    def close(self) -> None:
+        """Close the connection; closing again does nothing (the endpoint keeps its data)."""
+        if not self._closed:
+            self._closed = True
+            self._transport.close()
+
+
+def _endpoint_url(url: str, where: str) -> str:
+    parts = urlsplit(url) if isinstance(url, str) else None
+    if parts is None or parts.scheme not in ("http", "https") or not parts.hostname:
+        raise ValidationError(f"a SPARQL endpoint is an http:// or https:// URL, not {url!r}",
+                              where=where)
+    return url
+
+
+def _syntax(syntax: RdfSyntax | str) -> RdfSyntax:
+    try:
+        return RdfSyntax(syntax)
+    except ValueError:
+        raise ValidationError(f"no RDF syntax {syntax!r}; semrob writes "
+                              f"{', '.join(s.value for s in RdfSyntax)}", where="syntax") from None
+
+
+def _first_line(body: bytes) -> str:
+    text = body.decode("utf-8", "replace").strip()
+    return text.splitlines()[0][:300] if text else ""
+
+
+def _read_results(answer: Response, url: str) -> ox.QuerySolutions | ox.QueryBoolean:
+    fmt = _RESULTS_READ.get(answer.media_type)
+    if fmt is None:
+        raise EndpointError(f"answered with {answer.media_type or 'no Content-Type'}, not "
+                            "SPARQL results", where=url)
+    try:
+        return ox.parse_query_results(answer.body, fmt)
+    except (SyntaxError, ValueError) as exc:
+        raise EndpointError(f"its SPARQL results do not parse: {exc}", where=url) from exc
+
+
+def _read_rdf(answer: Response, url: str) -> list[ox.Quad]:
+    fmt = _RDF_READ.get(answer.media_type)
+    if fmt is None:
+        raise EndpointError(f"answered with {answer.media_type or 'no Content-Type'}, not RDF",
+                            where=url)
+    try:
+        return list(ox.parse(answer.body, fmt))
+    except (SyntaxError, ValueError) as exc:
+        raise EndpointError(f"its RDF answer does not parse: {exc}", where=url) from exc

@@ -1,0 +1,391 @@
+"""The remote store backend against real SPARQL endpoints started on 127.0.0.1 by the tests:
+Oxigraph's own server (`oxigraph serve`, with and without a union default graph) and
+`semrob serve`. Its answers are checked against the embedded store holding the same data."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyoxigraph as ox
+import pytest
+
+from semrob import vocab
+from semrob.errors import (CapabilityError, EndpointError, QueryError, StoreClosedError,
+                           ValidationError)
+from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.kb.oxigraph_store import OxigraphStore
+from semrob.kb.sparql_store import SparqlEndpointStore
+from semrob.kb.store import Capability, RdfSyntax, ResultFormat, Store
+from semrob.kb.transport import HTTPTransport
+
+from conftest import one_error_line, semrob_cli, shared_file
+
+EX = "http://example.org/"
+G1, G2 = ox.NamedNode(EX + "g1"), ox.NamedNode(EX + "g2")
+DATA = f"""
+@prefix ex: <{EX}> . @prefix owl: <http://www.w3.org/2002/07/owl#> .
+@prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .
+ex:Orange rdfs:subClassOf ex:Fruit ; rdfs:label "orange"@en , "Orange"@de .
+ex:Fruit rdfs:subClassOf ex:Food , [ a owl:Restriction ; owl:onProperty ex:growsOn ;
+                                     owl:someValuesFrom ex:Plant ] .
+ex:o1 a ex:Orange ; ex:weight 0.2 ; ex:in ex:box1 .
+ex:list ex:items ( ex:o1 ex:box1 ) .
+"""
+QUERIES = [
+    "SELECT ?c WHERE { ?c rdfs:subClassOf ?d } ORDER BY ?c",
+    f"SELECT ?l WHERE {{ <{EX}Orange> rdfs:label ?l FILTER(lang(?l) = 'de') }}",
+    f"SELECT (COUNT(*) AS ?n) WHERE {{ ?s ?p ?o }}",
+    f"SELECT ?g ?s WHERE {{ GRAPH ?g {{ ?s a <{EX}Orange> }} }}",
+    f"ASK {{ <{EX}o1> <{EX}weight> 0.2 }}",
+    f"ASK {{ <{EX}o1> <{EX}weight> 0.3 }}",
+    f"SELECT ?x WHERE {{ <{EX}list> <{EX}items>/rdf:rest*/rdf:first ?x }} ORDER BY ?x",
+]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def oxigraph_binary() -> str:
+    found = shutil.which("oxigraph", path=str(Path(sys.executable).parent)) or \
+        shutil.which("oxigraph")
+    if found is None:
+        pytest.fail("the oxigraph server is missing: it comes with the test extra "
+                    "(pip install -e '.[test]')")
+    return found
+
+
+class OxigraphServer:
+    """A real `oxigraph serve` on a free port of 127.0.0.1, its data in ``location``."""
+
+    def __init__(self, location: Path, *, union: bool, port: int | None = None) -> None:
+        self.location, self.union = location, union
+        self.port = port or free_port()
+        self.start()
+
+    def start(self) -> None:
+        args = [oxigraph_binary(), "serve", "--location", str(self.location),
+                "--bind", f"127.0.0.1:{self.port}"]
+        if self.union:
+            args.append("--union-default-graph")
+        self.process = subprocess.Popen(args, stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.PIPE)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise AssertionError(f"oxigraph serve ended: {self.process.stderr.read()!r}")
+            try:
+                socket.create_connection(("127.0.0.1", self.port), timeout=1).close()
+                return
+            except OSError:
+                time.sleep(0.05)
+        raise AssertionError("oxigraph serve did not start listening within 30 s")
+
+    def stop(self) -> None:
+        self.process.terminate()
+        self.process.wait(timeout=30)
+
+    @property
+    def query_url(self) -> str:
+        return f"http://127.0.0.1:{self.port}/query"
+
+    @property
+    def update_url(self) -> str:
+        return f"http://127.0.0.1:{self.port}/update"
+
+    def store(self, **options) -> SparqlEndpointStore:
+        return SparqlEndpointStore(self.query_url, self.update_url, **options)
+
+
+@pytest.fixture(scope="module", params=[False, True], ids=["own-default-graph",
+                                                            "union-default-graph"])
+def endpoint(request, tmp_path_factory):
+    server = OxigraphServer(tmp_path_factory.mktemp("oxigraph"), union=request.param)
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def remote(endpoint):
+    """A remote store on an emptied endpoint (and the embedded store's twin of it)."""
+    store = endpoint.store()
+    store.update("DROP ALL")
+    yield store
+    store.close()
+
+
+def loaded(store) -> None:
+    store.load(DATA.encode(), RdfSyntax.TURTLE, graph=G1)
+    store.add([ox.Quad(ox.NamedNode(EX + "o2"), ox.NamedNode(vocab.RDF_TYPE),
+                       ox.NamedNode(EX + "Orange"), G2)])
+
+
+def canonical(answer) -> object:
+    """An answer with blank nodes' labels left out (each store names them its own way)."""
+    def term(t):
+        return "_:" if isinstance(t, ox.BlankNode) else t
+    if answer.kind == "ask":
+        return answer.boolean
+    if answer.kind == "select":
+        return answer.variables, sorted((tuple(map(term, r)) for r in answer.rows), key=str)
+    return sorted((tuple(map(term, (t.subject, t.predicate, t.object))) for t in answer.triples),
+                  key=str)
+
+
+def test_it_is_a_store_and_declares_what_it_can(endpoint):
+    store = endpoint.store()
+    assert isinstance(store, Store)
+    assert store.capabilities == (Capability.QUERY | Capability.UPDATE | Capability.NAMED_GRAPHS
+                                  | Capability.TRANSACTIONS | Capability.EXPORT)
+    reader = SparqlEndpointStore(endpoint.query_url)
+    assert not Capability.UPDATE & reader.capabilities
+    with pytest.raises(CapabilityError, match="no update endpoint"):
+        reader.add([ox.Quad(G1, G1, G1, G1)])
+    loose = endpoint.store(atomic_updates=False)
+    assert not Capability.TRANSACTIONS & loose.capabilities
+    with pytest.raises(CapabilityError, match="atomic"):
+        with loose.transaction():
+            pass
+
+
+def test_it_answers_as_the_embedded_store_does(remote):
+    embedded = OxigraphStore(None)
+    loaded(remote)
+    loaded(embedded)
+    assert len(remote) == len(embedded)
+    assert sorted(g.value for g in remote.graphs()) == sorted(g.value for g in embedded.graphs())
+    for sparql in QUERIES + ["CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }",
+                             f"DESCRIBE <{EX}o1>"]:
+        assert canonical(remote.query(sparql)) == canonical(embedded.query(sparql)), sparql
+    # Every pattern shape: each position bound or free, in each graph or all of them.
+    orange, rdf_type = ox.NamedNode(EX + "Orange"), ox.NamedNode(vocab.RDF_TYPE)
+    for pattern in [(None, None, None, None), (None, rdf_type, orange, None),
+                    (ox.NamedNode(EX + "o1"), None, None, G1), (None, None, None, G2),
+                    (None, None, ox.Literal("orange", language="en"), None)]:
+        got = sorted(map(str, remote.quads(*pattern)))
+        want = sorted(map(str, embedded.quads(*pattern)))
+        if not any(isinstance(t, ox.BlankNode) for q in remote.quads(*pattern) for t in q):
+            assert got == want, pattern
+        assert len(got) == len(want), pattern
+
+
+def test_a_blank_node_read_back_names_the_same_node(remote):
+    loaded(remote)
+    restriction = next(q.object for q in remote.quads(
+        ox.NamedNode(EX + "Fruit"), ox.NamedNode(vocab.RDFS_SUBCLASS_OF), None, None)
+        if isinstance(q.object, ox.BlankNode))
+    about = {q.predicate.value: q.object for q in remote.quads(restriction, None, None, None)}
+    assert about[vocab.OWL + "someValuesFrom"] == ox.NamedNode(EX + "Plant")
+    assert about[vocab.OWL + "onProperty"] == ox.NamedNode(EX + "growsOn")
+    # An RDF list walked node by node, as the reasoner's reader does.
+    head = next(remote.quads(ox.NamedNode(EX + "list"), None, None, None)).object
+    items = []
+    while head != ox.NamedNode(vocab.RDF + "nil"):
+        items.append(next(remote.quads(head, ox.NamedNode(vocab.RDF + "first"))).object)
+        head = next(remote.quads(head, ox.NamedNode(vocab.RDF + "rest"))).object
+    assert items == [ox.NamedNode(EX + "o1"), ox.NamedNode(EX + "box1")]
+
+
+def test_answers_come_in_every_format_the_embedded_store_writes(remote):
+    embedded = OxigraphStore(None)
+    loaded(remote)
+    loaded(embedded)
+    select = "SELECT ?c ?d WHERE { ?c rdfs:subClassOf ?d FILTER(isIRI(?d)) } ORDER BY ?c ?d"
+    for fmt in ResultFormat:
+        got = remote.query_serialized(select, fmt)
+        assert got == embedded.query_serialized(select, fmt), fmt
+    construct = "CONSTRUCT { ?s a ?c } WHERE { ?s a ?c FILTER(isIRI(?s)) }"
+    for syntax in RdfSyntax:
+        got = remote.query_serialized(construct, syntax)
+        fmt = {RdfSyntax.TURTLE: ox.RdfFormat.TURTLE, RdfSyntax.RDFXML: ox.RdfFormat.RDF_XML,
+               RdfSyntax.NTRIPLES: ox.RdfFormat.N_TRIPLES, RdfSyntax.NQUADS:
+               ox.RdfFormat.N_QUADS, RdfSyntax.TRIG: ox.RdfFormat.TRIG}[syntax]
+        assert {q.triple for q in ox.parse(got, fmt)} == set(embedded.query(construct).triples)
+    with pytest.raises(QueryError, match="results, not turtle"):
+        remote.query_serialized(select, RdfSyntax.TURTLE)
+    # The dataset named by the protocol's parameters: the one graph G2 as the default graph.
+    count = "SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }"
+    got = json.loads(remote.query_serialized(count, ResultFormat.JSON,
+                                             default_graphs=[G2.value]))
+    assert got["results"]["bindings"][0]["n"]["value"] == "1"
+
+
+def test_export_writes_each_graph_or_all_of_them(remote):
+    loaded(remote)
+    out = io.BytesIO()
+    remote.export(out, RdfSyntax.NQUADS)
+    assert {q.graph_name for q in ox.parse(out.getvalue(), ox.RdfFormat.N_QUADS)} == {G1, G2}
+    out = io.BytesIO()
+    remote.export(out, RdfSyntax.TURTLE, graph=G2)
+    assert len(list(ox.parse(out.getvalue(), ox.RdfFormat.TURTLE))) == 1
+
+
+def test_a_transaction_applies_whole_or_not_at_all(remote):
+    loaded(remote)
+    before = sorted(map(str, remote.quads()))
+    o1, weight = ox.NamedNode(EX + "o1"), ox.NamedNode(EX + "weight")
+    # CREATE GRAPH of a graph that exists fails when run, after the steps before it ran: the
+    # endpoint says so as a failure of its own (HTTP 500), and undoes them.
+    with pytest.raises(EndpointError, match="already exists") as caught:
+        with remote.transaction() as tx:
+            tx.remove([ox.Quad(o1, weight, ox.Literal("0.2", datatype=ox.NamedNode(
+                vocab.XSD + "decimal")), G1)])
+            tx.drop_graph(G2)
+            tx.add([ox.Quad(o1, weight, ox.Literal("0.3"), G1)])
+            tx.update(f"CREATE GRAPH <{G1.value}>")
+    assert caught.value.status == 500
+    assert sorted(map(str, remote.quads())) == before
+    with remote.transaction() as tx:
+        tx.drop_graph(G2)
+        tx.update(f"INSERT DATA {{ GRAPH <{EX}g3> {{ <{EX}a> <{EX}b> <{EX}c> }} }}")
+    assert {g.value for g in remote.graphs()} == {G1.value, EX + "g3"}
+
+
+def test_semrob_prefixes_need_no_declaring_and_line_numbers_hold(remote):
+    loaded(remote)
+    assert remote.query("ASK { ?c rdfs:subClassOf ?d }").boolean is True
+    with pytest.raises(QueryError, match="unknown prefix 'nope'"):
+        remote.query("SELECT * WHERE { ?s nope:p ?o }")
+    with pytest.raises(QueryError, match="1:"):  # the endpoint's position, as written
+        remote.query("SELECT * WHERE { ?s rdfs:label ?o ")
+
+
+def test_blank_nodes_cannot_be_removed_one_by_one(remote):
+    loaded(remote)
+    before = len(remote)
+    restriction = next(q for q in remote.quads() if isinstance(q.object, ox.BlankNode))
+    with pytest.raises(CapabilityError, match="blank node"):
+        remote.remove([restriction])
+    with pytest.raises(CapabilityError, match="blank node"):
+        with remote.transaction() as tx:
+            tx.add([ox.Quad(G1, G1, G1, G1)])
+            tx.remove([restriction])
+    assert len(remote) == before
+    remote.clear_graph(G1)  # the way to take them away: their graph
+    assert {g.value for g in remote.graphs()} == {G2.value}
+
+
+def test_failures_are_typed_and_name_the_endpoint(endpoint, remote):
+    dead = SparqlEndpointStore(f"http://127.0.0.1:{free_port()}/query")
+    with pytest.raises(EndpointError, match="cannot reach") as caught:
+        dead.query("ASK {}")
+    assert caught.value.where.startswith("http://127.0.0.1:") and caught.value.status is None
+    wrong = SparqlEndpointStore(f"http://127.0.0.1:{endpoint.port}/nothing")
+    with pytest.raises(EndpointError, match="no SPARQL query endpoint") as caught:
+        wrong.query("ASK {}")
+    assert caught.value.status == 404
+    with pytest.raises(ValidationError, match="http:// or https://"):
+        SparqlEndpointStore("ftp://127.0.0.1/query")
+    with pytest.raises(ValidationError, match="pyoxigraph NamedNode"):
+        list(remote.quads(EX + "o1"))
+    with pytest.raises(ValidationError, match="SPARQL is text"):
+        remote.query(b"ASK {}")
+    with pytest.raises(QueryError, match="use update"):
+        remote.query("DROP ALL")
+    remote.close()
+    remote.close()
+    with pytest.raises(StoreClosedError):
+        remote.query("ASK {}")
+
+
+def test_a_connection_the_server_closed_is_opened_again(tmp_path):
+    server = OxigraphServer(tmp_path / "data", union=False)
+    try:
+        store = server.store(transport=HTTPTransport(timeout=30))
+        store.add([ox.Quad(G1, G1, G1, G1)])
+        server.stop()  # the kept-alive connection dies with the server
+        server.start()
+        assert len(store) == 1
+    finally:
+        server.stop()
+
+
+def test_the_default_graph_reading_is_found_out(endpoint, remote):
+    loaded(remote)
+    fresh = endpoint.store()
+    assert fresh.union_default_graph is endpoint.union
+    assert len(list(fresh.quads())) == len(remote)
+    if endpoint.union:
+        with pytest.raises(CapabilityError, match="union"):
+            list(fresh.quads(graph=ox.DefaultGraph()))
+
+
+# --- a knowledge base on an endpoint ------------------------------------------------------------
+def test_a_knowledge_base_on_an_endpoint_reasons_as_one_on_disk(endpoint, remote):
+    from semrob.tasks.model import Step, Task
+    from semrob.tasks.store import TaskStore
+    local = KnowledgeBase.in_memory()
+    kb = KnowledgeBase.connect(endpoint.query_url, endpoint.update_url)
+    for base in (local, kb):
+        base.load_semrob_ontology()
+        TaskStore(base).save(Task("Pack_Orange", (
+            Step.of("Take", "right_hand", object_in_hand="Orange"),
+            Step.of("PutSomethingSomewhere", "right_hand", object_in_hand="Orange",
+                    target="Box")), before=((0, 1),)))
+    classes = local.descendants("owl:Thing", include_self=True)
+    assert kb.descendants("owl:Thing", include_self=True) == classes
+    for name in classes[::7]:
+        assert kb.ancestors(name) == local.ancestors(name), name
+    assert kb.ask("subclass_of(semrob:'Orange', X)").solutions == \
+        local.ask("subclass_of(semrob:'Orange', X)").solutions
+    remote_tasks, local_tasks = TaskStore(kb), TaskStore(local)
+    from dataclasses import replace
+    got, want = remote_tasks.get("Pack_Orange"), local_tasks.get("Pack_Orange")
+    assert replace(got, saved_at=None) == replace(want, saved_at=None)
+    assert remote_tasks.involving("semrob:Fruit") == local_tasks.involving("semrob:Fruit")
+    remote_tasks.delete("Pack_Orange")
+    assert [t.name for t in TaskStore(KnowledgeBase.connect(endpoint.query_url)).list()] == []
+    kb.close()
+
+
+def test_the_cli_works_on_an_endpoint_and_a_failed_load_changes_nothing(endpoint, remote,
+                                                                        tmp_path, knowrob_owl):
+    url = endpoint.query_url  # its update endpoint, /update, is found from it
+    assert semrob_cli("init", "--empty", kb=url).returncode == 0
+    done = semrob_cli("load", str(knowrob_owl), kb=url)
+    assert done.returncode == 0, done.stderr
+    rows = [line.split("\t") for line in
+            shared_file("knowrob", "knowrob_subsumption.tsv").read_text().splitlines()[1:]]
+    result = semrob_cli("subsumes", "--pairs",
+                        str(shared_file("knowrob", "knowrob_subsumption.tsv")), kb=url)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.splitlines() == [r[2].strip() for r in rows]
+    before = len(remote)
+    bad = tmp_path / "bad.ttl"
+    bad.write_text(f"<{EX}a> <{EX}b> <{EX}c> .\n<{EX}a> <{EX}b> .\n")
+    one_error_line(semrob_cli("load", str(bad), kb=url), "bad.ttl")
+    assert len(remote) == before
+    one_error_line(semrob_cli("task", "start", "X", kb=url), "on disk")
+    one_error_line(semrob_cli("query", "ASK {}", kb=f"http://127.0.0.1:{free_port()}/query"),
+                   "cannot reach")
+
+
+def test_another_semrob_serve_is_an_endpoint(tmp_path):
+    from test_server import Served
+    from semrob.tasks.model import Step, Task
+    from semrob.tasks.store import TaskStore
+    path = tmp_path / "kb"
+    with KnowledgeBase.open(path, create=True) as kb:
+        kb.load_semrob_ontology()
+    served = Served(path)
+    try:
+        url = served.url + "/sparql"
+        kb = KnowledgeBase.connect(url, url)
+        assert kb.store.union_default_graph is True
+        assert kb.subsumes("semrob:Orange", "knowrob:EdibleFruit")
+        TaskStore(kb).save(Task("Take_Orange", (
+            Step.of("Take", "right_hand", object_in_hand="Orange"),)))
+        assert [t.name for t in TaskStore(KnowledgeBase.connect(url)).list()] == ["Take_Orange"]
+    finally:
+        assert served.stop() == 0
+    with KnowledgeBase.open(path) as kb:  # the write went into the served knowledge base
+        assert [t.name for t in TaskStore(kb).list()] == ["Take_Orange"]

@@ -130,14 +130,22 @@ class SparqlEndpointStore:
         return f"SparqlEndpointStore({self.query_url!r}, {self.update_url!r})"
 
     # --- talking to the endpoint ---------------------------------------------------------------
-    def _send(self, url: str, fields: list[tuple[str, str]], accept: str | None) -> Response:
+    def _send(self, url: str, kind: str, text: str, fields: list[tuple[str, str]],
+              accept: str | None) -> Response:
+        """POST ``text`` as the Protocol's ``kind`` ("query" or "update"): directly as the
+        body, or form-encoded when other ``fields`` (the dataset) go with it. The direct
+        form spares percent-encoding a large INSERT DATA, which costs more than sending it."""
         if self._closed:
             raise StoreClosedError("the store is closed; open it again to use it", where=url)
-        headers = {"Content-Type": _FORM + "; charset=utf-8"}
+        if fields:
+            headers = {"Content-Type": _FORM + "; charset=utf-8"}
+            body = urlencode([(kind, text), *fields]).encode("utf-8")
+        else:
+            headers = {"Content-Type": f"application/sparql-{kind}; charset=utf-8"}
+            body = text.encode("utf-8")
         if accept:
             headers["Accept"] = accept
-        return self._transport.request("POST", url, headers=headers,
-                                       body=urlencode(fields).encode("utf-8"))
+        return self._transport.request("POST", url, headers=headers, body=body)
 
     def _with_prefixes(self, sparql: str) -> str:
         # semrob's prefixes, declared on the first line so that the endpoint's line numbers in
@@ -164,15 +172,15 @@ class SparqlEndpointStore:
 
     def _ask(self, sparql: str, accept: str, dataset: list[tuple[str, str]] | None = None,
              *, union: bool = True) -> Response:
-        fields = [("query", self._with_prefixes(sparql))]
+        fields = []
         if dataset is not None:
-            fields += dataset
+            fields = dataset
         elif union and not self.union_default_graph and not names_its_dataset(sparql):
             graphs = [g.value for g in self.graphs() if isinstance(g, ox.NamedNode)]
-            fields += [("default-graph-uri", g) for g in graphs]
+            fields = [("default-graph-uri", g) for g in graphs]
             fields += [("named-graph-uri", g) for g in graphs]
-        return self._check(self._send(self.query_url, fields, accept), sparql, "query",
-                           self.query_url)
+        return self._check(self._send(self.query_url, "query", self._with_prefixes(sparql),
+                                      fields, accept), sparql, "query", self.query_url)
 
     def _select(self, sparql: str) -> ox.QuerySolutions:
         answer = self._ask(sparql, _ASK_RESULTS, [])
@@ -302,7 +310,7 @@ class SparqlEndpointStore:
 
     def _post_update(self, text: str) -> None:
         url = self._check_writable()
-        self._check(self._send(url, [("update", text)], None), text, "update", url)
+        self._check(self._send(url, "update", text, [], None), text, "update", url)
 
     def add(self, quads: Iterable[ox.Quad]) -> None:
         """Add quads in one request (blank nodes make new nodes: see the module's text)."""

@@ -270,6 +270,10 @@ def test_blank_nodes_cannot_be_removed_one_by_one(remote):
             tx.add([ox.Quad(G1, G1, G1, G1)])
             tx.remove([restriction])
     assert len(remote) == before
+    with pytest.raises(CapabilityError, match="by IRI"):
+        remote.load(b"_:g { <http://example.org/a> <http://example.org/b> 1 }",
+                    RdfSyntax.TRIG, graph=G1)
+    assert len(remote) == before
     remote.clear_graph(G1)  # the way to take them away: their graph
     assert {g.value for g in remote.graphs()} == {G2.value}
 

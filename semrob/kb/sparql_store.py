@@ -205,14 +205,15 @@ class SparqlEndpointStore:
         slots = [("?" + _POSITIONS[i]) if t is None or isinstance(t, ox.BlankNode)
                  else ntriples_term(t) for i, t in enumerate(terms)]
         s, p, o, g = slots
-        blanks = " ".join(f"FILTER(isBlank(?{_POSITIONS[i]}))" for i, _ in wanted)
-        inner = f"{s} {p} {o} . {blanks}"
+        inner = f"{s} {p} {o} ."
         if isinstance(graph, ox.DefaultGraph):
-            where = f"{{ {inner} }}"
+            where = inner
         elif graph is None and not self.union_default_graph:
             where = f"{{ GRAPH ?g {{ {inner} }} }} UNION {{ {inner} }}"
         else:
             where = f"GRAPH {g} {{ {inner} }}"
+        # Outside the GRAPH block, where its variable is bound.
+        where += "".join(f" FILTER(isBlank(?{_POSITIONS[i]}))" for i, _ in wanted)
         shown = [v for v in slots if v.startswith("?")]
         if graph is None and "?g" not in shown:
             shown.append("?g")
@@ -316,6 +317,7 @@ class SparqlEndpointStore:
         """Add quads in one request (blank nodes make new nodes: see the module's text)."""
         self._check_writable()
         quads = quad_list(quads, "add")
+        _check_graph_names(quads)
         if quads:  # full IRIs only: no prefixes to declare
             self._post_update(data_block("INSERT DATA", quads))
 
@@ -365,6 +367,7 @@ class SparqlEndpointStore:
         if tx.empty:
             return
         self._check_removable(tx.quads("remove"))
+        _check_graph_names(tx.quads("add"))
         update = transaction_update(tx)
         if any(kind == "update" for kind, _ in tx.operations):
             update = self._with_prefixes(update)  # a caller's text may use semrob's prefixes
@@ -408,6 +411,13 @@ def _endpoint_url(url: str, where: str) -> str:
         raise ValidationError(f"a SPARQL endpoint is an http:// or https:// URL, not {url!r}",
                               where=where)
     return url
+
+
+def _check_graph_names(quads: Sequence[ox.Quad]) -> None:
+    blank = next((q for q in quads if isinstance(q.graph_name, ox.BlankNode)), None)
+    if blank is not None:
+        raise CapabilityError(f"SPARQL names a graph to write by IRI, not by the blank node "
+                              f"{blank.graph_name}", where="add")
 
 
 def _syntax(syntax: RdfSyntax | str) -> RdfSyntax:

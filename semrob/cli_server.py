@@ -36,8 +36,8 @@ def serve(ctx: click.Context, host: str, port: int, read_only: bool) -> None:
         with _open(ctx, read_only=read_only) as kb:
             server = make_server(kb, host, port, read_only=read_only)
             try:
-                click.echo(f"serving {kb.path} on {server.url} (SPARQL at {server.url}/sparql)",
-                           err=True)
+                click.echo(f"serving {ctx.obj['kb']} on {server.url} "
+                           f"(SPARQL at {server.url}/sparql)", err=True)
                 click.echo(server.url)
                 server.serve_forever(poll_interval=0.2)
             except KeyboardInterrupt:

@@ -22,7 +22,8 @@ from semrob.cli_learn import c45
 from semrob.cli_server import serve
 from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly, _kb_path,
-                               _open, _progress_bar, _stderr_console, check_name, is_remote)
+                               _open, _progress_bar, _stderr_console, check_name, is_remote,
+                               kb_label)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -68,13 +69,13 @@ def _init_endpoint(ctx: click.Context, empty: bool) -> None:
     with _open(ctx) as kb:
         if vocab.SEMROB_ONTOLOGY in kb.ontologies():
             raise ValidationError("the endpoint already holds semrob's ontology",
-                                  where=ctx.obj["kb"])
+                                  where=kb_label(ctx))
         if empty:
-            click.echo(f"nothing to do: {ctx.obj['kb']} is a SPARQL endpoint, which needs no "
+            click.echo(f"nothing to do: {kb_label(ctx)} is a SPARQL endpoint, which needs no "
                        "creating")
             return
         report = kb.load_semrob_ontology()
-        click.echo(f"loaded semrob's ontology into {ctx.obj['kb']}: {report.quads} triples "
+        click.echo(f"loaded semrob's ontology into {kb_label(ctx)}: {report.quads} triples "
                    f"({', '.join(report.ontologies)})")
 
 

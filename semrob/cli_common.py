@@ -24,10 +24,16 @@ def is_remote(ctx: click.Context) -> bool:
     return ctx.obj["kb"].startswith(("http://", "https://"))
 
 
+def kb_label(ctx: click.Context) -> str:
+    """``--kb`` as messages show it (an endpoint's password hidden)."""
+    from semrob.kb.transport import without_password
+    return without_password(ctx.obj["kb"])
+
+
 def _kb_path(ctx: click.Context) -> Path:
     if is_remote(ctx):
         raise ValidationError("this command keeps files beside the knowledge base, so it needs "
-                              "one on disk; --kb names a SPARQL endpoint", where=ctx.obj["kb"])
+                              "one on disk; --kb names a SPARQL endpoint", where=kb_label(ctx))
     return Path(ctx.obj["kb"])
 
 

@@ -6,7 +6,7 @@ import signal
 
 import click
 
-from semrob.cli_common import _fail_cleanly, _open
+from semrob.cli_common import _fail_cleanly, _open, kb_label
 
 # How long a request in progress may take to finish once the server is told to stop.
 STOP_GRACE_SECONDS = 30.0
@@ -36,7 +36,7 @@ def serve(ctx: click.Context, host: str, port: int, read_only: bool) -> None:
         with _open(ctx, read_only=read_only) as kb:
             server = make_server(kb, host, port, read_only=read_only)
             try:
-                click.echo(f"serving {ctx.obj['kb']} on {server.url} "
+                click.echo(f"serving {kb_label(ctx)} on {server.url} "
                            f"(SPARQL at {server.url}/sparql)", err=True)
                 click.echo(server.url)
                 server.serve_forever(poll_interval=0.2)

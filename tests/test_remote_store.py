@@ -393,3 +393,81 @@ def test_another_semrob_serve_is_an_endpoint(tmp_path):
         assert served.stop() == 0
     with KnowledgeBase.open(path) as kb:  # the write went into the served knowledge base
         assert [t.name for t in TaskStore(kb).list()] == ["Take_Orange"]
+
+
+class BasicAuthProxy:
+    """A reverse proxy on 127.0.0.1 that asks for HTTP Basic credentials before it forwards to
+    the endpoint behind it, as an nginx in front of Oxigraph does."""
+
+    def __init__(self, behind: str, user: str, password: str) -> None:
+        import base64
+        import http.client
+        import threading
+        from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+        expected = "Basic " + base64.b64encode(f"{user}:{password}".encode()).decode()
+        target = behind
+        self.seen: list[str | None] = []
+        seen = self.seen
+
+        class Handler(BaseHTTPRequestHandler):
+            protocol_version = "HTTP/1.1"
+
+            def do_POST(self) -> None:
+                body = self.rfile.read(int(self.headers.get("Content-Length", 0)))
+                seen.append(self.headers.get("Authorization"))
+                if self.headers.get("Authorization") != expected:
+                    self.send_response(401)
+                    self.send_header("WWW-Authenticate", 'Basic realm="sparql"')
+                    self.send_header("Content-Length", "13")
+                    self.end_headers()
+                    self.wfile.write(b"who are you?\n")
+                    return
+                host, port = target.split(":")
+                upstream = http.client.HTTPConnection(host, int(port), timeout=30)
+                headers = {k: v for k, v in self.headers.items()
+                           if k.lower() in ("content-type", "accept")}
+                upstream.request("POST", self.path, body=body, headers=headers)
+                answer = upstream.getresponse()
+                data = answer.read()
+                self.send_response(answer.status)
+                self.send_header("Content-Type", answer.getheader("Content-Type", "text/plain"))
+                self.send_header("Content-Length", str(len(data)))
+                self.end_headers()
+                self.wfile.write(data)
+                upstream.close()
+
+            def log_message(self, *args) -> None:
+                pass
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.port = self.server.server_address[1]
+        threading.Thread(target=self.server.serve_forever, daemon=True).start()
+
+    def stop(self) -> None:
+        self.server.shutdown()
+        self.server.server_close()
+
+
+def test_credentials_in_the_url_go_as_basic_auth_and_never_into_a_message(endpoint, remote):
+    loaded(remote)
+    proxy = BasicAuthProxy(f"127.0.0.1:{endpoint.port}", "robot", "s3cret:pw")
+    try:
+        base = f"127.0.0.1:{proxy.port}"
+        store = SparqlEndpointStore(f"http://robot:s3cret%3Apw@{base}/query",
+                                    f"http://robot:s3cret%3Apw@{base}/update")
+        assert store.query_url == f"http://{base}/query"
+        assert len(store) == len(remote)
+        store.add([ox.Quad(G1, G1, G1, G2)])
+        assert len(remote) == len(store)
+        wrong = SparqlEndpointStore(f"http://robot:guess@{base}/query")
+        with pytest.raises(EndpointError, match="refused access") as caught:
+            len(wrong)
+        assert caught.value.status == 401 and "guess" not in str(caught.value)
+        result = semrob_cli("query", "ASK { ?s ?p ?o }", kb=f"http://robot:guess@{base}/query")
+        line = one_error_line(result, "refused access", "HTTP 401")
+        assert "guess" not in line
+        assert semrob_cli("query", "ASK { ?s ?p ?o }",
+                          kb=f"http://robot:s3cret%3Apw@{base}/query").stdout.strip() == "true"
+        assert None not in proxy.seen[:2]  # sent with the first request, not after a 401
+    finally:
+        proxy.stop()

@@ -27,12 +27,13 @@ any compliant endpoint works. What SPARQL itself cannot do, the store declares a
 
 from __future__ import annotations
 
+import base64
 import io
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO
-from urllib.parse import urlencode, urlsplit
+from urllib.parse import unquote, urlencode, urlsplit, urlunsplit
 
 import pyoxigraph as ox
 
@@ -44,7 +45,7 @@ from semrob.kb.sparql import (check_pattern, data_block, graph_nodes, is_update,
                               undeclared_prefixes, unknown_prefix_hint)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction, quad_list, sparql_text)
-from semrob.kb.transport import HTTPTransport, Response, Transport
+from semrob.kb.transport import HTTPTransport, Response, Transport, without_password
 
 RDF_MEDIA: dict[RdfSyntax, tuple[str, ox.RdfFormat]] = {
     RdfSyntax.TURTLE: ("text/turtle", ox.RdfFormat.TURTLE),
@@ -85,8 +86,11 @@ class SparqlEndpointStore:
         """Talk to the endpoint at ``query_url`` (and write through ``update_url``); see the
         module's text for ``union_default_graph`` and ``atomic_updates``; ``transport``
         replaces the default keep-alive HTTP one (whose time limit is ``timeout``)."""
-        self.query_url = _endpoint_url(query_url, "query endpoint")
-        self.update_url = _endpoint_url(update_url, "update endpoint") if update_url else None
+        # Credentials in a URL (http://user:password@host/...) go as HTTP Basic authorisation,
+        # and never into a message: the URLs kept are without them.
+        self._authorization: dict[str, str] = {}
+        self.query_url = self._endpoint(query_url, "query endpoint")
+        self.update_url = self._endpoint(update_url, "update endpoint") if update_url else None
         self._union_default_graph = union_default_graph
         self._transport = transport if transport is not None else HTTPTransport(timeout=timeout)
         if not isinstance(self._transport, Transport):
@@ -100,6 +104,18 @@ class SparqlEndpointStore:
         self.capabilities = capabilities
         self._prefixes = vocab.sparql_prefixes()
         self._closed = False
+
+    def _endpoint(self, url: str, where: str) -> str:
+        parts = urlsplit(url) if isinstance(url, str) else None
+        if parts is None or parts.scheme not in ("http", "https") or not parts.hostname:
+            raise ValidationError(f"a SPARQL endpoint is an http:// or https:// URL, not "
+                                  f"{without_password(url)!r}", where=where)
+        if parts.username is None:
+            return url
+        bare = urlunsplit(parts._replace(netloc=parts.netloc.rpartition("@")[2]))
+        secret = f"{unquote(parts.username)}:{unquote(parts.password or '')}"
+        self._authorization[bare] = "Basic " + base64.b64encode(secret.encode()).decode()
+        return bare
 
     @property
     def union_default_graph(self) -> bool:
@@ -145,6 +161,8 @@ class SparqlEndpointStore:
             body = text.encode("utf-8")
         if accept:
             headers["Accept"] = accept
+        if url in self._authorization:
+            headers["Authorization"] = self._authorization[url]
         return self._transport.request("POST", url, headers=headers, body=body)
 
     def _with_prefixes(self, sparql: str) -> str:
@@ -403,14 +421,6 @@ class SparqlEndpointStore:
         if not self._closed:
             self._closed = True
             self._transport.close()
-
-
-def _endpoint_url(url: str, where: str) -> str:
-    parts = urlsplit(url) if isinstance(url, str) else None
-    if parts is None or parts.scheme not in ("http", "https") or not parts.hostname:
-        raise ValidationError(f"a SPARQL endpoint is an http:// or https:// URL, not {url!r}",
-                              where=where)
-    return url
 
 
 def _check_graph_names(quads: Sequence[ox.Quad]) -> None:

@@ -15,7 +15,7 @@ import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
-from urllib.parse import urlsplit
+from urllib.parse import urlsplit, urlunsplit
 
 from semrob.errors import EndpointError, ValidationError
 
@@ -128,3 +128,14 @@ class HTTPTransport:
         with self._lock:
             for key in list(self._connections):
                 self._drop(key)
+
+
+def without_password(url: object) -> object:
+    """``url`` with the password of its user part (if any) hidden, for messages."""
+    if not isinstance(url, str):
+        return url
+    parts = urlsplit(url)
+    if parts.password is None:
+        return url
+    return urlunsplit(parts._replace(netloc=f"{parts.username}:***@"
+                                     + parts.netloc.rpartition("@")[2]))

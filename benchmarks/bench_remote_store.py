@@ -12,8 +12,8 @@ and interleaved, the two Python clients of it that DESIGN.md names (semrob's
 2. writing ``--triples`` triples into a named graph in one call (semrob ``add``; rdflib
    ``addN``, which batches them into one request too) and reading them back by pattern
    (``quads``; rdflib ``triples``);
-3. a whole knowledge base on the endpoint: loading KnowRob's ontology and building the
-   taxonomy from it, against the embedded store doing the same, as a ratio.
+3. a whole knowledge base on the endpoint: loading KnowRob's ontology, building the taxonomy
+   from it and saving tasks, against the embedded store doing the same, as a ratio.
 
 It writes results/remote-store.json and the remote-store section of RESULTS.md.
 """
@@ -100,6 +100,8 @@ def main() -> int:
 
     from semrob.kb.knowledge_base import KnowledgeBase
     from semrob.kb.sparql_store import SparqlEndpointStore
+    from semrob.tasks.model import Step, Task
+    from semrob.tasks.store import TaskStore
 
     knowrob = Path(os.environ.get("SEMROB_SHARED", REPO.parent / "shared")) / "knowrob" / \
         "knowrob.owl"
@@ -159,6 +161,15 @@ def main() -> int:
             taxonomy_s, taxonomy = once(lambda: kb.taxonomy)
             kb_rows[name] = {"load_s": load_s, "taxonomy_s": taxonomy_s,
                              "classes": len(kb.descendants("owl:Thing", include_self=True))}
+            kb.load_semrob_ontology()
+            tasks = TaskStore(kb)
+            tasks.list()
+            saves = []
+            for i in range(200):
+                task = Task(f"Take_{i}", (Step.of("Take", "right_hand",
+                                                  object_in_hand="Orange"),))
+                saves.append(once(lambda: tasks.save(task))[0])
+            kb_rows[name]["task_save_ms"] = statistics.median(saves) * 1e3
         assert kb_rows["endpoint"]["classes"] == kb_rows["embedded"]["classes"]
         triples_knowrob = len(local_kb)
         semrob.close()
@@ -217,6 +228,9 @@ def main() -> int:
         f"{e['load_s'] / d['load_s']:.2f}× |",
         f"| build the taxonomy | {e['taxonomy_s']:.2f} s | {d['taxonomy_s']:.2f} s | "
         f"{e['taxonomy_s'] / d['taxonomy_s']:.2f}× |",
+        f"| save a one-step task (semrob's ontology added), median of 200 | "
+        f"{e['task_save_ms']:.2f} ms | {d['task_save_ms']:.2f} ms | "
+        f"{e['task_save_ms'] / d['task_save_ms']:.2f}× |",
         "",
     ]
     replace_section("Remote store", lines)

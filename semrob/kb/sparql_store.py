@@ -67,10 +67,10 @@ _RDF_READ = {media: fmt for media, fmt in RDF_MEDIA.values()}
 _RDF_READ.update({"text/plain": ox.RdfFormat.N_TRIPLES, "application/x-turtle":
                   ox.RdfFormat.TURTLE, "application/xml": ox.RdfFormat.RDF_XML})
 _QUAD_SYNTAXES = {RdfSyntax.NQUADS, RdfSyntax.TRIG}
-_ASK_RESULTS = ", ".join((RESULT_MEDIA[ResultFormat.JSON][0] + ";q=1.0",
+_ACCEPT_RESULTS = ", ".join((RESULT_MEDIA[ResultFormat.JSON][0] + ";q=1.0",
                           RESULT_MEDIA[ResultFormat.XML][0] + ";q=0.9",
                           RESULT_MEDIA[ResultFormat.TSV][0] + ";q=0.8"))
-_ASK_GRAPH = ", ".join((RDF_MEDIA[RdfSyntax.NTRIPLES][0] + ";q=1.0",
+_ACCEPT_GRAPH = ", ".join((RDF_MEDIA[RdfSyntax.NTRIPLES][0] + ";q=1.0",
                         RDF_MEDIA[RdfSyntax.TURTLE][0] + ";q=0.9",
                         RDF_MEDIA[RdfSyntax.RDFXML][0] + ";q=0.8"))
 _FORM = "application/x-www-form-urlencoded"
@@ -132,7 +132,7 @@ class SparqlEndpointStore:
         return self._union_default_graph
 
     def _ask_boolean(self, sparql: str) -> bool:
-        answer = _read_results(self._ask(sparql, _ASK_RESULTS, []), self.query_url)
+        answer = _read_results(self._post_query(sparql, _ACCEPT_RESULTS, []), self.query_url)
         if not isinstance(answer, ox.QueryBoolean):
             raise EndpointError("answered an ASK with solutions", where=self.query_url)
         return bool(answer)
@@ -188,8 +188,11 @@ class SparqlEndpointStore:
         raise EndpointError(f"the endpoint failed (HTTP {answer.status}): {said}", where=url,
                             status=answer.status)
 
-    def _ask(self, sparql: str, accept: str, dataset: list[tuple[str, str]] | None = None,
-             *, union: bool = True) -> Response:
+    def _post_query(self, sparql: str, accept: str,
+                    dataset: list[tuple[str, str]] | None = None, *,
+                    union: bool = True) -> Response:
+        """Send a query; ``dataset`` None: a union query names every graph when the endpoint's
+        default graph is not their union already."""
         fields = []
         if dataset is not None:
             fields = dataset
@@ -201,7 +204,7 @@ class SparqlEndpointStore:
                                       fields, accept), sparql, "query", self.query_url)
 
     def _select(self, sparql: str) -> ox.QuerySolutions:
-        answer = self._ask(sparql, _ASK_RESULTS, [])
+        answer = self._post_query(sparql, _ACCEPT_RESULTS, [])
         solutions = _read_results(answer, self.query_url)
         if isinstance(solutions, ox.QueryBoolean):
             raise EndpointError("answered a SELECT with a boolean", where=self.query_url)
@@ -267,7 +270,7 @@ class SparqlEndpointStore:
         if is_update(sparql):
             raise QueryError("this is a SPARQL update; use update()", where="query")
         graph = query_form(sparql) in ("construct", "describe")
-        answer = self._ask(sparql, _ASK_GRAPH if graph else _ASK_RESULTS, union=union)
+        answer = self._post_query(sparql, _ACCEPT_GRAPH if graph else _ACCEPT_RESULTS, union=union)
         if graph:
             return QueryResult(kind="graph", triples=tuple(
                 q.triple for q in _read_rdf(answer, self.query_url)))
@@ -304,8 +307,8 @@ class SparqlEndpointStore:
                        + [("named-graph-uri", g.value)
                           for g in graph_nodes(named_graphs, "named-graph-uri")])
         media = (RDF_MEDIA[fmt] if graph else RESULT_MEDIA[fmt])[0]
-        fallback = _ASK_GRAPH if graph else _ASK_RESULTS
-        answer = self._ask(sparql, f"{media}, {fallback.replace('q=1.0', 'q=0.5')}", dataset,
+        fallback = _ACCEPT_GRAPH if graph else _ACCEPT_RESULTS
+        answer = self._post_query(sparql, f"{media}, {fallback.replace('q=1.0', 'q=0.5')}", dataset,
                            union=union)
         if answer.media_type == media:
             return answer.body

@@ -19,9 +19,9 @@ import pyoxigraph as ox
 from semrob import vocab
 from semrob.errors import (CapabilityError, KnowledgeBaseLockedError, ParseError, QueryError,
                            StoreClosedError, StoreCorruptError, StoreError, ValidationError)
-from semrob.kb.sparql import (check_pattern, graph_nodes, is_update, names_blank_nodes,
-                              names_its_dataset, ntriples_term, transaction_update,
-                              unknown_prefix_hint)
+from semrob.kb.sparql import (answer_format, check_answer_format, check_pattern, check_query,
+                              graph_nodes, names_blank_nodes, names_its_dataset, ntriples_term,
+                              transaction_update, unknown_prefix_hint)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction, quad_list, sparql_text)
 
@@ -134,9 +134,7 @@ class OxigraphStore:
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query and materialise its answer."""
-        sparql_text(sparql, "query")
-        if is_update(sparql):
-            raise QueryError("this is a SPARQL update; use update()", where="query")
+        check_query(sparql)
         answer = self._run_query(sparql, union)
         if isinstance(answer, ox.QueryBoolean):
             return QueryResult(kind="ask", boolean=bool(answer))
@@ -157,21 +155,11 @@ class OxigraphStore:
                          named_graphs: Sequence[str] | None = None) -> bytes:
         """Evaluate a query and serialise the answer (results formats, or RDF for graphs);
         ``default_graphs``/``named_graphs`` name the dataset (the one not given is empty)."""
-        if not isinstance(fmt, (ResultFormat, RdfSyntax)):
-            names = {f.value: f for f in (*ResultFormat, *RdfSyntax)}
-            if fmt not in names:
-                raise ValidationError(f"no answer format {fmt!r}; semrob writes "
-                                      f"{', '.join(names)}", where="format")
-            fmt = names[fmt]
-        sparql_text(sparql, "query")
-        if is_update(sparql):
-            raise QueryError("this is a SPARQL update; use update()", where="query")
+        fmt = answer_format(fmt)
+        check_query(sparql)
         answer = self._run_query(sparql, union, default_graphs, named_graphs)
         graph = isinstance(answer, ox.QueryTriples)
-        if graph != isinstance(fmt, RdfSyntax):  # a graph needs RDF, solutions a results format
-            kind = ("a CONSTRUCT or DESCRIBE answer is RDF" if graph
-                    else "SELECT and ASK answers are results")
-            raise QueryError(f"{kind}, not {fmt.value}", where="--format")
+        check_answer_format(graph, fmt)
         try:
             if graph:
                 return answer.serialize(format=RDF_FORMATS[fmt])

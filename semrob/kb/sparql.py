@@ -12,8 +12,8 @@ from collections.abc import Iterable, Mapping, Sequence
 
 import pyoxigraph as ox
 
-from semrob.errors import ValidationError
-from semrob.kb.store import GraphName, Term, Transaction
+from semrob.errors import QueryError, ValidationError
+from semrob.kb.store import GraphName, RdfSyntax, ResultFormat, Term, Transaction, sparql_text
 
 # A SPARQL request is an update when its first keyword after the prologue is one of these.
 _UPDATE_KEYWORDS = re.compile(
@@ -142,3 +142,30 @@ def graph_nodes(iris: Sequence[str] | None, where: str) -> list[ox.NamedNode]:
         except (TypeError, ValueError) as exc:
             raise ValidationError(f"not a graph IRI: {iri!r} ({exc})", where=where) from None
     return nodes
+
+
+def answer_format(fmt: ResultFormat | RdfSyntax | str) -> ResultFormat | RdfSyntax:
+    """The answer format named (a results format, or an RDF syntax for a graph), or
+    ValidationError listing them."""
+    if isinstance(fmt, (ResultFormat, RdfSyntax)):
+        return fmt
+    names = {f.value: f for f in (*ResultFormat, *RdfSyntax)}
+    if fmt not in names:
+        raise ValidationError(f"no answer format {fmt!r}; semrob writes "
+                              f"{', '.join(names)}", where="format")
+    return names[fmt]
+
+
+def check_query(sparql: object) -> str:
+    """``sparql`` when it is the text of a query; QueryError for an update."""
+    if is_update(sparql_text(sparql, "query")):
+        raise QueryError("this is a SPARQL update; use update()", where="query")
+    return sparql
+
+
+def check_answer_format(graph: bool, fmt: ResultFormat | RdfSyntax) -> None:
+    """A graph answer (CONSTRUCT, DESCRIBE) needs an RDF syntax, solutions a results format."""
+    if graph != isinstance(fmt, RdfSyntax):
+        kind = ("a CONSTRUCT or DESCRIBE answer is RDF" if graph
+                else "SELECT and ASK answers are results")
+        raise QueryError(f"{kind}, not {fmt.value}", where="--format")

@@ -40,9 +40,10 @@ import pyoxigraph as ox
 from semrob import vocab
 from semrob.errors import (CapabilityError, EndpointError, ParseError, QueryError, StoreClosedError,
                            ValidationError)
-from semrob.kb.sparql import (check_pattern, data_block, graph_nodes, is_update, names_blank_nodes,
-                              names_its_dataset, ntriples_term, query_form, transaction_update,
-                              undeclared_prefixes, unknown_prefix_hint)
+from semrob.kb.sparql import (answer_format, check_answer_format, check_pattern, check_query,
+                              data_block, graph_nodes, names_blank_nodes, names_its_dataset,
+                              ntriples_term, query_form, transaction_update, undeclared_prefixes,
+                              unknown_prefix_hint)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction, quad_list, sparql_text)
 from semrob.kb.transport import HTTPTransport, Response, Transport, without_password
@@ -266,9 +267,7 @@ class SparqlEndpointStore:
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query on the endpoint and materialise its answer."""
-        sparql_text(sparql, "query")
-        if is_update(sparql):
-            raise QueryError("this is a SPARQL update; use update()", where="query")
+        check_query(sparql)
         graph = query_form(sparql) in ("construct", "describe")
         answer = self._post_query(sparql, _ACCEPT_GRAPH if graph else _ACCEPT_RESULTS, union=union)
         if graph:
@@ -286,20 +285,10 @@ class SparqlEndpointStore:
                          named_graphs: Sequence[str] | None = None) -> bytes:
         """Evaluate a query and give its answer in ``fmt``, as the endpoint wrote it when it
         honoured the Accept header, re-serialised here when it answered in another format."""
-        if not isinstance(fmt, (ResultFormat, RdfSyntax)):
-            names = {f.value: f for f in (*ResultFormat, *RdfSyntax)}
-            if fmt not in names:
-                raise QueryError(f"no answer format {fmt!r}; semrob writes "
-                                 f"{', '.join(names)}", where="format")
-            fmt = names[fmt]
-        sparql_text(sparql, "query")
-        if is_update(sparql):
-            raise QueryError("this is a SPARQL update; use update()", where="query")
+        fmt = answer_format(fmt)
+        check_query(sparql)
         graph = query_form(sparql) in ("construct", "describe")
-        if graph != isinstance(fmt, RdfSyntax):
-            kind = ("a CONSTRUCT or DESCRIBE answer is RDF" if graph
-                    else "SELECT and ASK answers are results")
-            raise QueryError(f"{kind}, not {fmt.value}", where="--format")
+        check_answer_format(graph, fmt)
         dataset = None
         if default_graphs is not None or named_graphs is not None:
             dataset = ([("default-graph-uri", g.value)

@@ -21,7 +21,7 @@ EXIT_USAGE = 2
 
 def is_remote(ctx: click.Context) -> bool:
     """Whether ``--kb`` names a SPARQL endpoint (an http:// or https:// URL), not a folder."""
-    return ctx.obj["kb"].startswith(("http://", "https://"))
+    return ctx.obj["kb"].lower().startswith(("http://", "https://"))
 
 
 def kb_label(ctx: click.Context) -> str:

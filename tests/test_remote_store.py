@@ -395,19 +395,29 @@ def test_another_semrob_serve_is_an_endpoint(tmp_path):
         assert [t.name for t in TaskStore(kb).list()] == ["Take_Orange"]
 
 
-class BasicAuthProxy:
-    """A reverse proxy on 127.0.0.1 that asks for HTTP Basic credentials before it forwards to
-    the endpoint behind it, as an nginx in front of Oxigraph does."""
+class Proxy:
+    """A reverse proxy on 127.0.0.1 in front of a real endpoint, as an nginx in front of
+    Oxigraph: with ``user``, it asks for HTTP Basic credentials first; with ``relabel``, it
+    labels the blank nodes of each JSON answer anew (b0, b1, ...), as Jena's Fuseki does."""
 
-    def __init__(self, behind: str, user: str, password: str) -> None:
+    def __init__(self, behind: str, *, user: str | None = None, password: str = "",
+                 relabel: bool = False) -> None:
         import base64
         import http.client
+        import re
         import threading
         from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
         expected = "Basic " + base64.b64encode(f"{user}:{password}".encode()).decode()
-        target = behind
         self.seen: list[str | None] = []
         seen = self.seen
+
+        def relabelled(data: bytes) -> bytes:
+            labels: dict[str, str] = {}
+
+            def label(m):
+                name = labels.setdefault(m.group(1), f"b{len(labels)}")
+                return f'"type":"bnode","value":"{name}"'.encode()
+            return re.sub(rb'"type":\s*"bnode",\s*"value":\s*"([^"]+)"', label, data)
 
         class Handler(BaseHTTPRequestHandler):
             protocol_version = "HTTP/1.1"
@@ -415,22 +425,25 @@ class BasicAuthProxy:
             def do_POST(self) -> None:
                 body = self.rfile.read(int(self.headers.get("Content-Length", 0)))
                 seen.append(self.headers.get("Authorization"))
-                if self.headers.get("Authorization") != expected:
+                if user is not None and self.headers.get("Authorization") != expected:
                     self.send_response(401)
                     self.send_header("WWW-Authenticate", 'Basic realm="sparql"')
                     self.send_header("Content-Length", "13")
                     self.end_headers()
                     self.wfile.write(b"who are you?\n")
                     return
-                host, port = target.split(":")
+                host, port = behind.split(":")
                 upstream = http.client.HTTPConnection(host, int(port), timeout=30)
                 headers = {k: v for k, v in self.headers.items()
                            if k.lower() in ("content-type", "accept")}
                 upstream.request("POST", self.path, body=body, headers=headers)
                 answer = upstream.getresponse()
                 data = answer.read()
+                media = answer.getheader("Content-Type", "text/plain")
+                if relabel and "json" in media:
+                    data = relabelled(data)
                 self.send_response(answer.status)
-                self.send_header("Content-Type", answer.getheader("Content-Type", "text/plain"))
+                self.send_header("Content-Type", media)
                 self.send_header("Content-Length", str(len(data)))
                 self.end_headers()
                 self.wfile.write(data)
@@ -450,7 +463,7 @@ class BasicAuthProxy:
 
 def test_credentials_in_the_url_go_as_basic_auth_and_never_into_a_message(endpoint, remote):
     loaded(remote)
-    proxy = BasicAuthProxy(f"127.0.0.1:{endpoint.port}", "robot", "s3cret:pw")
+    proxy = Proxy(f"127.0.0.1:{endpoint.port}", user="robot", password="s3cret:pw")
     try:
         base = f"127.0.0.1:{proxy.port}"
         store = SparqlEndpointStore(f"http://robot:s3cret%3Apw@{base}/query",
@@ -471,3 +484,164 @@ def test_credentials_in_the_url_go_as_basic_auth_and_never_into_a_message(endpoi
         assert None not in proxy.seen[:2]  # sent with the first request, not after a 401
     finally:
         proxy.stop()
+
+
+def test_an_endpoint_that_relabels_blank_nodes_in_each_answer_is_refused(endpoint, remote):
+    loaded(remote)
+    proxy = Proxy(f"127.0.0.1:{endpoint.port}", relabel=True)
+    try:
+        store = SparqlEndpointStore(f"http://127.0.0.1:{proxy.port}/query",
+                                    union_default_graph=endpoint.union)
+        assert store.query("ASK { ?s ?p ?o }").boolean is True  # one answer is fine
+        with pytest.raises(CapabilityError, match="labels blank nodes anew"):
+            list(store.quads())
+        result = semrob_cli("classes", "--under", f"<{EX}Food>",
+                            kb=f"http://127.0.0.1:{proxy.port}/query")
+        one_error_line(result, "labels blank nodes anew")
+    finally:
+        proxy.stop()
+    assert remote._check_blank_labels() is None  # Oxigraph keeps them
+
+
+class OneShotServer:
+    """A real socket server that answers its first request, then reads the second in full
+    and closes the connection without an answer (as a server that crashed after applying
+    it would), then answers again."""
+
+    def __init__(self) -> None:
+        import threading
+        self.received: list[bytes] = []
+        self.listener = socket.socket()
+        self.listener.bind(("127.0.0.1", 0))
+        self.listener.listen(4)
+        self.port = self.listener.getsockname()[1]
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self) -> None:
+        answer = (b"HTTP/1.1 200 OK\r\nContent-Type: application/sparql-results+json\r\n"
+                  b"Content-Length: 27\r\n\r\n" + b'{"head":{},"boolean":true}\n')
+        while True:
+            try:
+                connection, _ = self.listener.accept()
+            except OSError:
+                return
+            with connection:
+                data = b""
+                while True:
+                    while b"\r\n\r\n" not in data:
+                        chunk = connection.recv(65536)
+                        if not chunk:
+                            break
+                        data += chunk
+                    if b"\r\n\r\n" not in data:
+                        break
+                    head, _, rest = data.partition(b"\r\n\r\n")
+                    length = int(next(line.split(b":")[1] for line in head.split(b"\r\n")
+                                      if line.lower().startswith(b"content-length")))
+                    while len(rest) < length:
+                        rest += connection.recv(65536)
+                    self.received.append(rest[:length])
+                    data = rest[length:]
+                    if len(self.received) == 2:
+                        break  # read in full, never answered
+                    connection.sendall(answer)
+
+    def stop(self) -> None:
+        self.listener.close()
+
+
+@pytest.mark.parametrize("kind", ["update", "query"])
+def test_an_update_is_never_sent_twice_a_query_may_be(kind):
+    server = OneShotServer()
+    try:
+        url = f"http://127.0.0.1:{server.port}/sparql"
+        store = SparqlEndpointStore(url, url, union_default_graph=True)  # nothing to probe
+        assert store.query("ASK {}").boolean is True
+        if kind == "update":
+            with pytest.raises(EndpointError, match="may or may not have been carried out"):
+                store.update(f"INSERT DATA {{ <{EX}a> <{EX}b> <{EX}c> }}")
+            assert len(server.received) == 2
+        else:
+            assert store.query("ASK { ?s ?p ?o }").boolean is True
+            assert len(server.received) == 3 and server.received[1] == server.received[2]
+    finally:
+        server.stop()
+
+
+def test_the_union_probe_is_not_fooled_by_a_triple_in_both(tmp_path):
+    server = OxigraphServer(tmp_path / "data", union=False)
+    try:
+        store = server.store()
+        t = f"<{EX}a> <{EX}b> <{EX}c> ."
+        store.update(f"INSERT DATA {{ {t} GRAPH <{EX}onto> {{ {t} }} }}")
+        store.add([ox.Quad(ox.NamedNode(EX + "task"), ox.NamedNode(vocab.RDF_TYPE),
+                           ox.NamedNode(EX + "Task"), ox.NamedNode(EX + "tasks"))])
+        fresh = server.store()
+        assert fresh.union_default_graph is False
+        assert fresh.query(f"ASK {{ <{EX}task> a <{EX}Task> }}").boolean is True
+    finally:
+        server.stop()
+
+
+def test_blank_nodes_in_a_transaction_name_one_node_per_label(remote):
+    embedded = OxigraphStore(None)
+    node = ox.BlankNode("shared")
+    first = ox.Quad(node, ox.NamedNode(EX + "p"), ox.Literal("1"), G1)
+    second = ox.Quad(node, ox.NamedNode(EX + "q"), ox.Literal("2"), G1)
+    for store in (remote, embedded):
+        with store.transaction() as tx:
+            tx.add([first])
+            tx.add([second])
+    count = "SELECT (COUNT(DISTINCT ?b) AS ?n) WHERE { ?b ?p ?o FILTER(isBlank(?b)) }"
+    assert remote.query(count).rows == embedded.query(count).rows
+    assert remote.query(count).rows[0][0].value == "1"
+    before = len(remote)
+    with pytest.raises(CapabilityError, match="_:shared"):
+        with remote.transaction() as tx:
+            tx.add([first])
+            tx.drop_graph(G2)
+            tx.add([second])
+    assert len(remote) == before
+
+
+def test_a_comment_closing_a_queued_update_ends_there(remote):
+    for store in (remote, OxigraphStore(None)):
+        with store.transaction() as tx:
+            tx.update(f"INSERT DATA {{ GRAPH <{G1.value}> {{ <{EX}a> <{EX}b> 1 }} }} # one")
+            tx.add([ox.Quad(ox.NamedNode(EX + "a"), ox.NamedNode(EX + "b"), ox.Literal("2"),
+                            G1)])
+        assert len(store) == 2
+
+
+def test_what_sparql_11_cannot_carry_is_refused(endpoint, remote):
+    loaded(remote)
+    before = len(remote)
+    term = ox.Triple(ox.NamedNode(EX + "a"), ox.NamedNode(EX + "b"), ox.NamedNode(EX + "c"))
+    quad = ox.Quad(ox.NamedNode(EX + "s"), ox.NamedNode(EX + "says"), term, G1)
+    for use in (lambda: remote.add([quad]), lambda: remote.remove([quad]),
+                lambda: list(remote.quads(None, None, term))):
+        with pytest.raises(CapabilityError, match="triple terms"):
+            use()
+    assert len(remote) == before
+    count = "SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }"
+    embedded = OxigraphStore(None)
+    loaded(embedded)
+    for store in (remote, embedded):  # an empty dataset is empty
+        got = json.loads(store.query_serialized(count, ResultFormat.JSON, default_graphs=[]))
+        assert got["results"]["bindings"][0]["n"]["value"] == "0"
+    if endpoint.union:
+        with pytest.raises(CapabilityError, match="union"):
+            remote.query(count, union=False)
+
+
+def test_urls_that_do_not_parse_or_hold_a_token_are_one_clean_line(endpoint):
+    for url in ("http://127.0.0.1:abc/query", "http://[::1/query",
+                "http://u:pw@127.0.0.1:99999/query"):
+        line = one_error_line(semrob_cli("query", "ASK {}", kb=url), "http://")
+        assert "pw" not in line
+    line = one_error_line(semrob_cli("task", "start", "X",
+                                     kb=f"http://s3cr3tT0ken@127.0.0.1:{endpoint.port}/query"),
+                          "on disk")
+    assert "s3cr3tT0ken" not in line
+    done = semrob_cli("query", "ASK {}", kb=f"HTTP://127.0.0.1:{endpoint.port}/query")
+    assert done.returncode == 0 and done.stdout.strip() in ("true", "false"), done.stderr

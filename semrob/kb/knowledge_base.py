@@ -415,15 +415,13 @@ class KnowledgeBase:
         """Apply a SPARQL 1.1 update atomically.
 
         One that may take something away (DELETE, DROP, CLEAR, MOVE, COPY) empties the
-        ``inferred`` graph too: which of its conclusions still follow is not known until
-        :meth:`reason` runs again (see :attr:`has_inferences`). That is a second step, since
-        the user's update text cannot be joined with another safely; a crash between the two
-        leaves the old inferences, as before.
+        ``inferred`` graph too, in the same request: which of its conclusions still follow
+        is not known until :meth:`reason` runs again (see :attr:`has_inferences`).
         """
-        with self._writing():
-            self.store.update(sparql)
+        with self._writing(), self.store.transaction() as tx:
+            tx.update(sparql)
             if _MAY_REMOVE.search(sparql):
-                self.store.update(_DROP_INFERRED)
+                tx.update(_DROP_INFERRED)
         self._changed(None)
 
     def clear_graph(self, graph: str) -> None:

@@ -92,18 +92,41 @@ def data_block(verb: str, quads: Iterable[ox.Quad]) -> str:
     return f"{verb} {{ " + " ".join(map(quad_pattern, quads)) + " }"
 
 
+def transaction_blocks(tx: Transaction) -> list[tuple[str, list[ox.Quad] | str]]:
+    """A transaction's operations in the order queued, adds next to adds (and removes next to
+    removes) joined into one data block: SPARQL scopes a blank node's label to its block."""
+    blocks: list[tuple[str, list[ox.Quad] | str]] = []
+    for kind, payload in tx.operations:
+        if kind in ("add", "remove"):
+            if not payload:
+                continue
+            if blocks and blocks[-1][0] == kind:
+                blocks[-1] = (kind, blocks[-1][1] + payload)
+                continue
+            payload = list(payload)
+        elif kind == "drop":
+            payload = f"DROP SILENT GRAPH {ntriples_term(payload)}"
+        blocks.append((kind, payload))
+    return blocks
+
+
 def transaction_update(tx: Transaction) -> str:
     """A transaction's operations, in the order queued, as one SPARQL update request (which
     a store applies atomically); empty when nothing is to be done."""
-    parts = []
-    for kind, payload in tx.operations:
-        if kind == "update":
-            parts.append(payload)
-        elif kind == "drop":
-            parts.append(f"DROP SILENT GRAPH {ntriples_term(payload)}")
-        elif payload:
-            parts.append(data_block("INSERT DATA" if kind == "add" else "DELETE DATA", payload))
-    return " ;\n".join(parts)
+    parts = [data_block("INSERT DATA" if kind == "add" else "DELETE DATA", payload)
+             if kind in ("add", "remove") else payload for kind, payload in transaction_blocks(tx)]
+    return "\n;\n".join(parts)  # on lines of their own: a text's closing comment ends there
+
+
+def blank_labels(quads: Iterable[ox.Quad]) -> set[str]:
+    """The labels of the blank nodes the quads hold."""
+    return {t.value for q in quads for t in (q.subject, q.object, q.graph_name)
+            if isinstance(t, ox.BlankNode)}
+
+
+def holds_triple_terms(quads: Iterable[ox.Quad]) -> bool:
+    """True when a quad holds an RDF 1.2 triple term."""
+    return any(isinstance(q.object, ox.Triple) for q in quads)
 
 
 def names_blank_nodes(quads: Iterable[ox.Quad]) -> bool:

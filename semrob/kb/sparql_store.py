@@ -2,27 +2,33 @@
 
 DESIGN.md's answer for users who outgrow one machine: Oxigraph server, Fuseki, Virtuoso,
 GraphDB, Neptune, or another ``semrob serve``. Everything goes through one ``Transport``
-(semrob.kb.transport), queries and updates as the Protocol has them (form-encoded POSTs), so
-any compliant endpoint works. What SPARQL itself cannot do, the store declares and refuses:
+(semrob.kb.transport), queries and updates as the Protocol has them (POSTed bodies), so any
+compliant endpoint can serve. It is tested against Oxigraph's server and ``semrob serve``.
+What SPARQL 1.1 itself cannot do, the store declares and refuses:
 
 - **Blank nodes.** SPARQL has no way to name a blank node already stored. A blank node written
-  here names a new node on the endpoint, one per label throughout a request (one ``add``, one
-  ``load``, one transaction), which keeps an OWL restriction or an RDF list whole. Quads that
-  hold a blank node cannot be removed one by one (``CapabilityError``): drop or replace their
-  graph. Reading them works: patterns with a blank node match it by the endpoint's label,
-  which Oxigraph, Fuseki, Virtuoso and GraphDB keep from one answer to the next.
+  here names a new node on the endpoint, one per label throughout a data block; the adds of a
+  transaction that follow one another are one block, so an OWL restriction or an RDF list
+  stays whole. One label in two adds that other operations part is refused
+  (``CapabilityError``), as is removing a quad that holds a blank node: drop or replace its
+  graph instead. Reading works when the endpoint keeps its labels from one answer to the next
+  (Oxigraph does; Jena's Fuseki, by default, labels each answer anew): a pattern with a blank
+  node then matches it by label. An endpoint found to relabel is refused on the first read by
+  pattern, since the taxonomy would take two restrictions for one.
+- **RDF 1.2 triple terms** do not exist in SPARQL 1.1: writing or matching one is refused.
 - **The default graph.** semrob queries the union of all graphs by default. With
   ``union_default_graph=True`` the endpoint's default graph already is that union
-  (``semrob serve``, ``oxigraph serve --union-default-graph``, Virtuoso, GraphDB); with False
-  (the SPARQL default, and plain ``oxigraph serve``) each union query names every named graph
-  as its dataset, leaving out what the endpoint holds in its own default graph (semrob writes
-  only into named graphs). With None (the default) the store finds out on first need: it
-  takes one triple of a named graph and asks whether the default graph holds it. An endpoint
-  with no triple in a named graph is asked again later: until one is written the two answer
-  alike.
+  (``semrob serve``, ``oxigraph serve --union-default-graph``); with False (the SPARQL
+  default, and plain ``oxigraph serve``) each union query first lists the endpoint's graphs
+  (one more request) and names them all as its dataset, leaving out what the endpoint holds in
+  its own default graph (semrob writes only into named graphs). With None (the default) the
+  store finds out on first need, asking whether the default graph lacks any of the first
+  thousand triples of the named graphs. An endpoint with no triple in a named graph is asked
+  again later: until one is written the two readings answer alike. On a union endpoint the
+  default graph's own triples cannot be read apart (``union=False``, ``DefaultGraph``).
 - **Atomicity.** A transaction is one update request; the Protocol leaves its atomicity to the
-  endpoint. Oxigraph, Fuseki and GraphDB apply a request all or nothing: declare
-  ``atomic_updates=False`` for one that does not, and TRANSACTIONS is not offered.
+  endpoint (Oxigraph applies a request all or nothing). Declare ``atomic_updates=False`` for
+  one that does not, and TRANSACTIONS is not offered.
 """
 
 from __future__ import annotations
@@ -40,9 +46,10 @@ import pyoxigraph as ox
 from semrob import vocab
 from semrob.errors import (CapabilityError, EndpointError, ParseError, QueryError, StoreClosedError,
                            ValidationError)
-from semrob.kb.sparql import (answer_format, check_answer_format, check_pattern, check_query,
-                              data_block, graph_nodes, names_blank_nodes, names_its_dataset,
-                              ntriples_term, query_form, transaction_update, undeclared_prefixes,
+from semrob.kb.sparql import (answer_format, blank_labels, check_answer_format, check_pattern,
+                              check_query, data_block, graph_nodes, holds_triple_terms,
+                              names_blank_nodes, names_its_dataset, ntriples_term, query_form,
+                              transaction_blocks, transaction_update, undeclared_prefixes,
                               unknown_prefix_hint)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction, quad_list, sparql_text)
@@ -75,6 +82,7 @@ _ACCEPT_GRAPH = ", ".join((RDF_MEDIA[RdfSyntax.NTRIPLES][0] + ";q=1.0",
                         RDF_MEDIA[RdfSyntax.TURTLE][0] + ";q=0.9",
                         RDF_MEDIA[RdfSyntax.RDFXML][0] + ";q=0.8"))
 _FORM = "application/x-www-form-urlencoded"
+_NO_GRAPH = "urn:semrob:no-graph"  # named as the default graph of a dataset that has none
 _POSITIONS = ("s", "p", "o", "g")
 
 
@@ -93,6 +101,9 @@ class SparqlEndpointStore:
         self.query_url = self._endpoint(query_url, "query endpoint")
         self.update_url = self._endpoint(update_url, "update endpoint") if update_url else None
         self._union_default_graph = union_default_graph
+        self._blank_labels_kept: bool | None = None  # found out on first need
+        self._writes = 0  # update requests sent: the probe above asks again after one
+        self._blank_probe_at: int | None = None
         self._transport = transport if transport is not None else HTTPTransport(timeout=timeout)
         if not isinstance(self._transport, Transport):
             raise CapabilityError(f"a {type(self._transport).__name__} is no Transport: it "
@@ -107,8 +118,13 @@ class SparqlEndpointStore:
         self._closed = False
 
     def _endpoint(self, url: str, where: str) -> str:
-        parts = urlsplit(url) if isinstance(url, str) else None
-        if parts is None or parts.scheme not in ("http", "https") or not parts.hostname:
+        try:
+            parts = urlsplit(url) if isinstance(url, str) else None
+            if parts is not None:
+                parts.port  # noqa: B018 - raises ValueError for a port that is no number
+        except ValueError:
+            parts = None
+        if parts is None or parts.scheme.lower() not in ("http", "https") or not parts.hostname:
             raise ValidationError(f"a SPARQL endpoint is an http:// or https:// URL, not "
                                   f"{without_password(url)!r}", where=where)
         if parts.username is None:
@@ -123,17 +139,41 @@ class SparqlEndpointStore:
         """Whether the endpoint's default graph is the union of its named graphs (as given, or
         found out: see the module's text)."""
         if self._union_default_graph is None:
-            probe = list(self._select(
-                "SELECT ?s ?p ?o WHERE { GRAPH ?g { ?s ?p ?o "
-                "FILTER(isIRI(?s) && (isIRI(?o) || isLiteral(?o))) } } LIMIT 1"))
-            if not probe:
+            if not self._ask_boolean("ASK { GRAPH ?g { ?s ?p ?o } }"):
                 return False  # nothing in a named graph: both readings give the same answers
-            s, p, o = (ntriples_term(t) for t in probe[0])
-            self._union_default_graph = self._ask_boolean(f"ASK {{ {s} {p} {o} }}")
+            # Not the union when a triple of a named graph is missing from the default graph;
+            # the first thousand are asked about, which bounds the cost on a union endpoint.
+            self._union_default_graph = not self._ask_boolean(
+                "ASK { { SELECT ?s ?p ?o WHERE { GRAPH ?g { ?s ?p ?o } } LIMIT 1000 } "
+                "FILTER NOT EXISTS { ?s ?p ?o } }")
         return self._union_default_graph
 
+    def _check_blank_labels(self) -> None:
+        """Refuse an endpoint that labels blank nodes anew in each answer (Jena's Fuseki does
+        by default): their labels then name different nodes in different reads, and the
+        taxonomy would join restrictions that have nothing in common. Asked once two blank
+        nodes exist: is the second of two, asked for alone, labelled as it was?"""
+        if self._blank_labels_kept is not None:
+            if not self._blank_labels_kept:
+                raise CapabilityError(
+                    "this endpoint labels blank nodes anew in each answer (as Jena's Fuseki "
+                    "does by default), so semrob cannot tell them apart from one request to "
+                    "the next; use one that keeps its labels (Oxigraph)", where=self.query_url)
+            return
+        if self._blank_probe_at == self._writes:
+            return  # too few blank nodes when last asked, and this store wrote none since
+        first = "SELECT DISTINCT ?b WHERE { GRAPH ?g { ?b ?p ?o } FILTER(isBlank(?b)) }"
+        two = [row[0] for row in self._select(first + " LIMIT 2")]
+        if len(two) < 2:
+            self._blank_probe_at = self._writes  # one cannot be taken for another
+            return
+        again = [row[0] for row in self._select(first + " LIMIT 1 OFFSET 1")]
+        self._blank_labels_kept = again == two[1:]
+        self._check_blank_labels()
+
     def _ask_boolean(self, sparql: str) -> bool:
-        answer = _read_results(self._post_query(sparql, _ACCEPT_RESULTS, []), self.query_url)
+        answer = _read_results(self._post_query(sparql, _ACCEPT_RESULTS, as_written=True),
+                               self.query_url)
         if not isinstance(answer, ox.QueryBoolean):
             raise EndpointError("answered an ASK with solutions", where=self.query_url)
         return bool(answer)
@@ -164,7 +204,8 @@ class SparqlEndpointStore:
             headers["Accept"] = accept
         if url in self._authorization:
             headers["Authorization"] = self._authorization[url]
-        return self._transport.request("POST", url, headers=headers, body=body)
+        return self._transport.request("POST", url, headers=headers, body=body,
+                                       replayable=kind == "query")
 
     def _with_prefixes(self, sparql: str) -> str:
         # semrob's prefixes, declared on the first line so that the endpoint's line numbers in
@@ -190,13 +231,23 @@ class SparqlEndpointStore:
                             status=answer.status)
 
     def _post_query(self, sparql: str, accept: str,
-                    dataset: list[tuple[str, str]] | None = None, *,
-                    union: bool = True) -> Response:
-        """Send a query; ``dataset`` None: a union query names every graph when the endpoint's
-        default graph is not their union already."""
+                    dataset: list[tuple[str, str]] | None = None, *, union: bool = True,
+                    as_written: bool = False) -> Response:
+        """Send a query: on the dataset given (protocol fields), else a union query names
+        every graph when the endpoint's default graph is not their union already;
+        ``as_written``: semrob's own query, which names its graphs itself."""
         fields = []
-        if dataset is not None:
+        if as_written:
+            pass
+        elif dataset is not None:
             fields = dataset
+            if not any(name == "default-graph-uri" for name, _ in dataset):
+                # No default graph named: it is empty (an endpoint would take its own).
+                fields = [("default-graph-uri", _NO_GRAPH), *dataset]
+        elif not union and self.union_default_graph:
+            raise CapabilityError("this endpoint's default graph is the union of its graphs: "
+                                  "what it holds of its own cannot be queried apart",
+                                  where=self.query_url)
         elif union and not self.union_default_graph and not names_its_dataset(sparql):
             graphs = [g.value for g in self.graphs() if isinstance(g, ox.NamedNode)]
             fields = [("default-graph-uri", g) for g in graphs]
@@ -205,7 +256,7 @@ class SparqlEndpointStore:
                                       fields, accept), sparql, "query", self.query_url)
 
     def _select(self, sparql: str) -> ox.QuerySolutions:
-        answer = self._post_query(sparql, _ACCEPT_RESULTS, [])
+        answer = self._post_query(sparql, _ACCEPT_RESULTS, as_written=True)
         solutions = _read_results(answer, self.query_url)
         if isinstance(solutions, ox.QueryBoolean):
             raise EndpointError("answered a SELECT with a boolean", where=self.query_url)
@@ -217,10 +268,14 @@ class SparqlEndpointStore:
         """Quads matching a pattern (``None`` matches anything; graph None: every named graph,
         and the default graph when it is the endpoint's own)."""
         check_pattern(subject=subject, predicate=predicate, object=obj, graph=graph)
+        if isinstance(obj, ox.Triple):
+            raise CapabilityError("RDF 1.2 triple terms cannot go to a SPARQL 1.1 endpoint",
+                                  where="object")
         if isinstance(graph, ox.DefaultGraph) and self.union_default_graph:
             raise CapabilityError("this endpoint's default graph is the union of its graphs: "
                                   "what it holds of its own cannot be read apart",
                                   where=self.query_url)
+        self._check_blank_labels()
         terms = (subject, predicate, obj, graph)
         # A blank node cannot be named in a query: its position is a variable, matched here.
         wanted = [(i, t) for i, t in enumerate(terms) if isinstance(t, ox.BlankNode)]
@@ -261,9 +316,9 @@ class SparqlEndpointStore:
         return int(rows[0][0].value) if rows and rows[0][0] is not None else 0
 
     def graphs(self) -> list[ox.NamedNode | ox.BlankNode]:
-        """The named graphs that hold a triple (an endpoint keeps no empty graph)."""
+        """The named graphs the endpoint has (asked without reading their triples)."""
         return [row[0] for row in self._select(
-            "SELECT DISTINCT ?g WHERE { GRAPH ?g { ?s ?p ?o } }") if row[0] is not None]
+            "SELECT DISTINCT ?g WHERE { GRAPH ?g { } }") if row[0] is not None]
 
     def query(self, sparql: str, *, union: bool = True) -> QueryResult:
         """Evaluate a SPARQL 1.1 query on the endpoint and materialise its answer."""
@@ -321,6 +376,7 @@ class SparqlEndpointStore:
 
     def _post_update(self, text: str) -> None:
         url = self._check_writable()
+        self._writes += 1
         self._check(self._send(url, "update", text, [], None), text, "update", url)
 
     def add(self, quads: Iterable[ox.Quad]) -> None:
@@ -340,6 +396,7 @@ class SparqlEndpointStore:
             self._post_update(data_block("DELETE DATA", quads))
 
     def _check_removable(self, quads: Sequence[ox.Quad]) -> None:
+        _refuse_triple_terms(quads)
         if names_blank_nodes(quads):
             raise CapabilityError("SPARQL cannot name a stored blank node, so a quad that holds "
                                   "one cannot be removed from a remote endpoint; drop or "
@@ -378,6 +435,7 @@ class SparqlEndpointStore:
             return
         self._check_removable(tx.quads("remove"))
         _check_graph_names(tx.quads("add"))
+        _check_blank_node_scopes(tx)
         update = transaction_update(tx)
         if any(kind == "update" for kind, _ in tx.operations):
             update = self._with_prefixes(update)  # a caller's text may use semrob's prefixes
@@ -415,7 +473,29 @@ class SparqlEndpointStore:
             self._transport.close()
 
 
+def _refuse_triple_terms(quads: Sequence[ox.Quad]) -> None:
+    if holds_triple_terms(quads):
+        raise CapabilityError("RDF 1.2 triple terms cannot go to a SPARQL 1.1 endpoint",
+                              where="quads")
+
+
+def _check_blank_node_scopes(tx: Transaction) -> None:
+    """A blank node's label names one node within one data block only: one label in two adds
+    that other operations part would make two nodes, where the embedded store makes one."""
+    seen: set[str] = set()
+    for kind, payload in transaction_blocks(tx):
+        if kind == "add":
+            labels = blank_labels(payload)
+            shared = labels & seen
+            if shared:
+                raise CapabilityError(f"the blank node _:{min(shared)} is written by two adds "
+                                      "that other operations part: SPARQL would make two "
+                                      "nodes of it; add its quads together", where="transaction")
+            seen |= labels
+
+
 def _check_graph_names(quads: Sequence[ox.Quad]) -> None:
+    _refuse_triple_terms(quads)
     blank = next((q for q in quads if isinstance(q.graph_name, ox.BlankNode)), None)
     if blank is not None:
         raise CapabilityError(f"SPARQL names a graph to write by IRI, not by the blank node "

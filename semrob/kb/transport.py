@@ -5,11 +5,15 @@ remote store touches sockets: a user who needs a proxy, TLS client certificates 
 session passes a transport of their own. The default keeps one persistent connection per
 endpoint host (HTTP/1.1 keep-alive), which matters here: a taxonomy refresh is three queries,
 a task edit one update, and a new TCP connection for each would cost more than the query.
+A connection the server closed while idle is seen before reuse and opened again; one that
+breaks after a request went out is sent again only when the request is replayable (a query),
+never an update, which the server may have applied before the connection broke.
 """
 
 from __future__ import annotations
 
 import http.client
+import select
 import socket
 import threading
 from collections.abc import Mapping
@@ -40,16 +44,30 @@ class Transport(Protocol):
     came (the host is unreachable, the connection broke, the time limit passed)."""
 
     def request(self, method: str, url: str, *, headers: Mapping[str, str],
-                body: bytes | None = None) -> Response:
-        """Send ``method`` to ``url`` and read the whole answer."""
+                body: bytes | None = None, replayable: bool = False) -> Response:
+        """Send ``method`` to ``url`` and read the whole answer; ``replayable``: sending the
+        request twice does no harm (a query), so it may be sent again when the connection
+        breaks before an answer comes."""
 
     def close(self) -> None:
         """Release any open connection."""
 
 
-# An idle keep-alive connection the server has closed fails on reuse with one of these before
-# any answer arrives: the request never reached the server, so it is sent again, once.
-_STALE = (http.client.RemoteDisconnected, BrokenPipeError, ConnectionResetError)
+# A connection that breaks before its answer arrives fails with one of these. Whether the server
+# read the request first cannot be told, so only a replayable one is sent again.
+_BROKEN = (http.client.RemoteDisconnected, BrokenPipeError, ConnectionResetError)
+
+
+def _dropped(connection: http.client.HTTPConnection) -> bool:
+    """Whether an idle kept-alive connection was closed by its server: its socket reads as
+    ready (the end of the stream) while no answer is due, as urllib3 checks it."""
+    sock = connection.sock
+    if sock is None:
+        return True
+    try:
+        return bool(select.select([sock], [], [], 0)[0])
+    except (OSError, ValueError):
+        return True
 
 
 class HTTPTransport:
@@ -65,33 +83,42 @@ class HTTPTransport:
         self._lock = threading.Lock()
 
     def request(self, method: str, url: str, *, headers: Mapping[str, str],
-                body: bytes | None = None) -> Response:
-        """Send one request on the host's connection (opened on first use)."""
-        parts = urlsplit(url)
-        if parts.scheme not in ("http", "https") or not parts.hostname:
-            raise ValidationError(f"an endpoint is an http:// or https:// URL, not {url!r}",
-                                  where="endpoint")
-        key = (parts.scheme, parts.hostname, parts.port or (443 if parts.scheme == "https"
-                                                            else 80))
+                body: bytes | None = None, replayable: bool = False) -> Response:
+        """Send one request on the host's connection (opened on first use, and again when
+        the server has closed it while idle)."""
+        try:
+            parts = urlsplit(url)
+            port = parts.port
+        except ValueError:
+            parts, port = None, None
+        if parts is None or parts.scheme not in ("http", "https") or not parts.hostname:
+            raise ValidationError(f"an endpoint is an http:// or https:// URL, not "
+                                  f"{without_password(url)!r}", where="endpoint")
+        key = (parts.scheme, parts.hostname, port or (443 if parts.scheme == "https" else 80))
         target = parts.path or "/"
         if parts.query:
             target += "?" + parts.query
         with self._lock:
+            connection = self._connections.get(key)
+            if connection is not None and _dropped(connection):
+                self._drop(key)
+                connection = None
             for attempt in (1, 2):
-                connection = self._connections.get(key)
-                reused = connection is not None
                 if connection is None:
                     connection = self._connections[key] = self._connect(key)
                 try:
                     connection.request(method, target, body=body, headers=dict(headers))
                     answer = connection.getresponse()
                     data = answer.read()
-                except _STALE as exc:
+                except _BROKEN as exc:
                     self._drop(key)
-                    if reused and attempt == 1:
+                    connection = None
+                    if replayable and attempt == 1:
                         continue
-                    raise EndpointError(f"the connection broke: {exc or type(exc).__name__}",
-                                        where=url) from exc
+                    said = f"the connection broke: {exc or type(exc).__name__}"
+                    if not replayable:
+                        said += "; the request may or may not have been carried out"
+                    raise EndpointError(said, where=url) from exc
                 except socket.timeout as exc:
                     self._drop(key)
                     raise EndpointError(f"no answer within {self.timeout:g} s",
@@ -131,11 +158,14 @@ class HTTPTransport:
 
 
 def without_password(url: object) -> object:
-    """``url`` with the password of its user part (if any) hidden, for messages."""
-    if not isinstance(url, str):
+    """``url`` with its user part (if any) hidden, for messages: a token may stand there as
+    the user name, with no password."""
+    if not isinstance(url, str) or "@" not in url:
         return url
-    parts = urlsplit(url)
-    if parts.password is None:
+    try:
+        parts = urlsplit(url)
+    except ValueError:
+        return "(a URL that does not parse)"
+    if "@" not in parts.netloc:
         return url
-    return urlunsplit(parts._replace(netloc=f"{parts.username}:***@"
-                                     + parts.netloc.rpartition("@")[2]))
+    return urlunsplit(parts._replace(netloc="***@" + parts.netloc.rpartition("@")[2]))

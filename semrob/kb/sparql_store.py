@@ -102,7 +102,7 @@ class SparqlEndpointStore:
         self.update_url = self._endpoint(update_url, "update endpoint") if update_url else None
         self._union_default_graph = union_default_graph
         self._blank_labels_kept: bool | None = None  # found out on first need
-        self._writes = 0  # update requests sent: the probe above asks again after one
+        self._writes = 0  # update requests sent: the blank-label probe asks again after one
         self._blank_probe_at: int | None = None
         self._transport = transport if transport is not None else HTTPTransport(timeout=timeout)
         if not isinstance(self._transport, Transport):

@@ -21,7 +21,7 @@ _UPDATE_KEYWORDS = re.compile(
 _PROLOGUE = re.compile(r"^\s*(?:#[^\n]*\n|PREFIX\s+[^:\s]*:\s*<[^>]*>|BASE\s*<[^>]*>|\s+)",
                        re.IGNORECASE)
 # IRIs, literals and comments, which may hold any word; then a dataset clause's keyword.
-STRIPPED = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
+_STRIPPED = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
 _DATASET_CLAUSE = re.compile(r"(?<![\w:?$])FROM\b", re.IGNORECASE)
 _QUERY_FORMS = re.compile(r"^\s*(SELECT|ASK|CONSTRUCT|DESCRIBE)\b", re.IGNORECASE)
 _PREFIX_USE = re.compile(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:")
@@ -52,26 +52,25 @@ def query_form(sparql: str) -> str | None:
 
 def names_its_dataset(sparql: str) -> bool:
     """True when the query has a FROM or FROM NAMED clause (outside IRIs, strings, comments)."""
-    return bool(_DATASET_CLAUSE.search(STRIPPED.sub(" ", sparql)))
+    return bool(_DATASET_CLAUSE.search(_STRIPPED.sub(" ", sparql)))
 
 
-def undeclared_prefixes(sparql: str) -> set[str]:
-    """The prefixes the text uses (outside IRIs, strings and comments) without declaring."""
-    text = STRIPPED.sub(" ", sparql)
+def undeclared_prefixes(sparql: str) -> list[str]:
+    """The prefixes the text uses (outside IRIs, strings and comments) without declaring
+    them, each once, in the order first used."""
+    text = _STRIPPED.sub(" ", sparql)
     declared = set(_PREFIX_DECLARATION.findall(text))
-    return {name for name in _PREFIX_USE.findall(text) if name not in declared}
+    return list(dict.fromkeys(n for n in _PREFIX_USE.findall(text) if n not in declared))
 
 
 def unknown_prefix_hint(sparql: str, known: Mapping[str, str]) -> str | None:
     """A message naming the first prefix the text uses that is neither declared nor known,
     or None: the endpoints' own messages for one do not name it."""
-    text = STRIPPED.sub(" ", sparql)
-    declared = set(_PREFIX_DECLARATION.findall(text))
-    for name in _PREFIX_USE.findall(text):
-        if name not in known and name not in declared:
-            return (f"unknown prefix {name!r}: declare it (PREFIX {name}: <...>) or use "
-                    f"one semrob knows ({', '.join(sorted(known))})")
-    return None
+    name = next((n for n in undeclared_prefixes(sparql) if n not in known), None)
+    if name is None:
+        return None
+    return (f"unknown prefix {name!r}: declare it (PREFIX {name}: <...>) or use one semrob "
+            f"knows ({', '.join(sorted(known))})")
 
 
 def ntriples_term(term: Term | GraphName) -> str:

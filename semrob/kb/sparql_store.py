@@ -210,8 +210,8 @@ class SparqlEndpointStore:
     def _with_prefixes(self, sparql: str) -> str:
         # semrob's prefixes, declared on the first line so that the endpoint's line numbers in
         # a syntax error still match the text as written.
-        used = undeclared_prefixes(sparql) & self._prefixes.keys()
-        return "".join(f"PREFIX {p}: <{self._prefixes[p]}> " for p in sorted(used)) + sparql
+        used = sorted(p for p in undeclared_prefixes(sparql) if p in self._prefixes)
+        return "".join(f"PREFIX {p}: <{self._prefixes[p]}> " for p in used) + sparql
 
     def _check(self, answer: Response, sparql: str, where: str, url: str) -> Response:
         if 200 <= answer.status < 300:
@@ -233,27 +233,36 @@ class SparqlEndpointStore:
     def _post_query(self, sparql: str, accept: str,
                     dataset: list[tuple[str, str]] | None = None, *, union: bool = True,
                     as_written: bool = False) -> Response:
-        """Send a query: on the dataset given (protocol fields), else a union query names
-        every graph when the endpoint's default graph is not their union already;
-        ``as_written``: semrob's own query, which names its graphs itself."""
-        fields = []
+        """Send a caller's query, with semrob's prefixes, on the dataset given (protocol
+        fields), else a union query naming every graph when the endpoint's default graph is
+        not their union already; ``as_written``: semrob's own query (full IRIs, its graphs
+        named in it), sent as it is."""
         if as_written:
-            pass
-        elif dataset is not None:
-            fields = dataset
+            text, fields = sparql, []
+        else:
+            text, fields = self._with_prefixes(sparql), self._dataset(sparql, dataset, union)
+        return self._check(self._send(self.query_url, "query", text, fields, accept), sparql,
+                           "query", self.query_url)
+
+    def _dataset(self, sparql: str, dataset: list[tuple[str, str]] | None,
+                 union: bool) -> list[tuple[str, str]]:
+        """The protocol fields naming a caller's query's dataset (none: the endpoint's)."""
+        if dataset is not None:
             if not any(name == "default-graph-uri" for name, _ in dataset):
                 # No default graph named: it is empty (an endpoint would take its own).
-                fields = [("default-graph-uri", _NO_GRAPH), *dataset]
-        elif not union and self.union_default_graph:
-            raise CapabilityError("this endpoint's default graph is the union of its graphs: "
-                                  "what it holds of its own cannot be queried apart",
-                                  where=self.query_url)
-        elif union and not self.union_default_graph and not names_its_dataset(sparql):
-            graphs = [g.value for g in self.graphs() if isinstance(g, ox.NamedNode)]
-            fields = [("default-graph-uri", g) for g in graphs]
-            fields += [("named-graph-uri", g) for g in graphs]
-        return self._check(self._send(self.query_url, "query", self._with_prefixes(sparql),
-                                      fields, accept), sparql, "query", self.query_url)
+                return [("default-graph-uri", _NO_GRAPH), *dataset]
+            return dataset
+        if not union:
+            if self.union_default_graph:
+                raise CapabilityError("this endpoint's default graph is the union of its "
+                                      "graphs: what it holds of its own cannot be queried "
+                                      "apart", where=self.query_url)
+            return []
+        if self.union_default_graph or names_its_dataset(sparql):
+            return []
+        graphs = [g.value for g in self.graphs() if isinstance(g, ox.NamedNode)]
+        return ([("default-graph-uri", g) for g in graphs]
+                + [("named-graph-uri", g) for g in graphs])
 
     def _select(self, sparql: str) -> ox.QuerySolutions:
         answer = self._post_query(sparql, _ACCEPT_RESULTS, as_written=True)
@@ -271,7 +280,10 @@ class SparqlEndpointStore:
         if isinstance(obj, ox.Triple):
             raise CapabilityError("RDF 1.2 triple terms cannot go to a SPARQL 1.1 endpoint",
                                   where="object")
-        if isinstance(graph, ox.DefaultGraph) and self.union_default_graph:
+        # Asked once (it may cost a probe request), and only when it matters.
+        union = (self.union_default_graph if graph is None or isinstance(graph, ox.DefaultGraph)
+                 else True)
+        if isinstance(graph, ox.DefaultGraph) and union:
             raise CapabilityError("this endpoint's default graph is the union of its graphs: "
                                   "what it holds of its own cannot be read apart",
                                   where=self.query_url)
@@ -285,7 +297,7 @@ class SparqlEndpointStore:
         inner = f"{s} {p} {o} ."
         if isinstance(graph, ox.DefaultGraph):
             where = inner
-        elif graph is None and not self.union_default_graph:
+        elif graph is None and not union:
             where = f"{{ GRAPH ?g {{ {inner} }} }} UNION {{ {inner} }}"
         else:
             where = f"GRAPH {g} {{ {inner} }}"

@@ -2,6 +2,8 @@
 
 import os
 import shutil
+import subprocess
+import sys
 import threading
 
 import pytest
@@ -207,6 +209,18 @@ def test_threaded_engine_serves_several_threads():
         assert sorted(results) == [i * 2 for i in range(8)]
     finally:
         worker.close()
+
+
+@pytest.mark.parametrize("closed", [True, False])
+def test_a_threaded_engine_lets_swi_prolog_exit_cleanly(closed):
+    script = ("from semrob.prolog.engine import get_engine\n"
+              "engine = get_engine(threaded=True)\n"
+              "assert engine.ask('X = 1').solutions == [{'X': 1}]\n"
+              + ("engine.close()\n" if closed else ""))
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "Failed to stop Prolog threads" not in done.stderr
 
 
 def _capture(errors, fn):

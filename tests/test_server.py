@@ -37,8 +37,13 @@ class Served:
             raise AssertionError(f"no URL from semrob serve: {self.process.stderr.read()}")
 
     def stop(self) -> int:
+        """Stop it as a service manager does; its exit code, once its log is checked."""
         self.process.send_signal(signal.SIGTERM)
-        return self.process.wait(timeout=30)
+        code = self.process.wait(timeout=30)
+        # SWI-Prolog, stopped with a thread still attached, warns and leaks at exit.
+        log = self.process.stderr.read()
+        assert "WARNING" not in log, log
+        return code
 
 
 def request(url: str, *, data: bytes | None = None, headers: dict | None = None,

@@ -190,6 +190,10 @@ class PrologEngine:
         self._queue: queue.SimpleQueue | None = None
         self._facts_dir = Path(tempfile.mkdtemp(prefix="semrob-prolog-"))
         atexit.register(shutil.rmtree, self._facts_dir, ignore_errors=True)
+        # SWI-Prolog starts in this thread, which becomes its main thread: its exit handler
+        # (PL_cleanup, run by pyswip from the process's main thread) can then stop every other
+        # Prolog thread; started in the engine's own thread it could not, and warned.
+        self._ffi = _Foreign()
         if threaded:
             self._queue = queue.SimpleQueue()
             ready: Future = Future()
@@ -197,6 +201,8 @@ class PrologEngine:
                                             name="semrob-prolog", daemon=True)
             self._thread.start()
             ready.result()
+            # Its Prolog engine is given back before SWI-Prolog's own exit handler runs.
+            atexit.register(self.close)
         else:
             self._thread = threading.current_thread()
             self._start()
@@ -207,7 +213,6 @@ class PrologEngine:
 
     # --- ownership -----------------------------------------------------------------------------
     def _start(self) -> None:
-        self._ffi = _Foreign()
         if self._ffi.thread_self() < 0:
             self._ffi.attach(self._ffi.cffi.NULL)
         self._ask_pred = self._ffi.predicate(b"ask_json", 3, b"semrob_engine")

@@ -33,13 +33,17 @@ from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly
 @click.option("--update-url", envvar="SEMROB_UPDATE_URL", metavar="URL",
               help="The SPARQL update endpoint, when --kb is a URL [default: its /query made "
                    "/update, else the same URL].")
+@click.option("--timeout", envvar="SEMROB_TIMEOUT", metavar="SECONDS", default=60.0,
+              show_default=True, type=click.FloatRange(min=0, min_open=True),
+              help="How long to wait for a SPARQL endpoint's answer, when --kb is a URL.")
 @click.version_option(package_name="semrob")
 @click.pass_context
-def cli(ctx: click.Context, kb: str, update_url: str | None) -> None:
+def cli(ctx: click.Context, kb: str, update_url: str | None, timeout: float) -> None:
     """semrob: a knowledge base and semantic reasoning engine for robots that learn from people."""
     ctx.ensure_object(dict)
     ctx.obj["kb"] = kb
     ctx.obj["update_url"] = update_url
+    ctx.obj["timeout"] = timeout
 
 
 @cli.command()

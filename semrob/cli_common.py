@@ -55,7 +55,8 @@ def _open(ctx: click.Context, *, create: bool = False, read_only: bool = False):
     if is_remote(ctx):
         url = ctx.obj["kb"]
         return KnowledgeBase.connect(
-            url, None if read_only else update_url(url, ctx.obj.get("update_url")))
+            url, None if read_only else update_url(url, ctx.obj.get("update_url")),
+            timeout=ctx.obj.get("timeout", 60.0))
     return KnowledgeBase.open(_kb_path(ctx), create=create, read_only=read_only)
 
 

@@ -645,3 +645,16 @@ def test_urls_that_do_not_parse_or_hold_a_token_are_one_clean_line(endpoint):
     assert "s3cr3tT0ken" not in line
     done = semrob_cli("query", "ASK {}", kb=f"HTTP://127.0.0.1:{endpoint.port}/query")
     assert done.returncode == 0 and done.stdout.strip() in ("true", "false"), done.stderr
+
+
+def test_an_endpoint_that_never_answers_is_given_up_after_timeout():
+    with socket.socket() as silent:  # accepts connections and never says a word
+        silent.bind(("127.0.0.1", 0))
+        silent.listen()
+        url = f"http://127.0.0.1:{silent.getsockname()[1]}/query"
+        started = time.monotonic()
+        line = one_error_line(semrob_cli("--timeout", "0.5", "query", "ASK {}", kb=url), "0.5 s")
+        assert url in line and time.monotonic() - started < 60
+        assert "no answer" in line
+        done = semrob_cli("--timeout", "0", "query", "ASK {}", kb=url)
+        assert done.returncode == 2 and "--timeout" in done.stderr

@@ -49,6 +49,9 @@ QUERIES = [
 ]
 
 
+XSD_INTEGER = "http://www.w3.org/2001/XMLSchema#integer"
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -159,8 +162,12 @@ def test_it_is_a_store_and_declares_what_it_can(endpoint):
 
 def test_it_answers_as_the_embedded_store_does(remote):
     embedded = OxigraphStore(None)
-    loaded(remote)
-    loaded(embedded)
+    # Both stores hold this literal as "1": read back, it must be that, whatever was asked.
+    count = ox.Quad(ox.NamedNode(EX + "o2"), ox.NamedNode(EX + "count"),
+                    ox.Literal("01", datatype=ox.NamedNode(XSD_INTEGER)), G2)
+    for store in (remote, embedded):
+        loaded(store)
+        store.add([count])
     assert len(remote) == len(embedded)
     assert sorted(g.value for g in remote.graphs()) == sorted(g.value for g in embedded.graphs())
     for sparql in QUERIES + ["CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o }",
@@ -170,7 +177,8 @@ def test_it_answers_as_the_embedded_store_does(remote):
     orange, rdf_type = ox.NamedNode(EX + "Orange"), ox.NamedNode(vocab.RDF_TYPE)
     for pattern in [(None, None, None, None), (None, rdf_type, orange, None),
                     (ox.NamedNode(EX + "o1"), None, None, G1), (None, None, None, G2),
-                    (None, None, ox.Literal("orange", language="en"), None)]:
+                    (None, None, ox.Literal("orange", language="en"), None),
+                    (None, None, ox.Literal("01", datatype=ox.NamedNode(XSD_INTEGER)), G2)]:
         got = sorted(map(str, remote.quads(*pattern)))
         want = sorted(map(str, embedded.quads(*pattern)))
         if not any(isinstance(t, ox.BlankNode) for q in remote.quads(*pattern) for t in q):

@@ -291,8 +291,11 @@ class SparqlEndpointStore:
         terms = (subject, predicate, obj, graph)
         # A blank node cannot be named in a query: its position is a variable, matched here.
         wanted = [(i, t) for i, t in enumerate(terms) if isinstance(t, ox.BlankNode)]
+        # A literal is read back as the endpoint stores it ("01"^^xsd:integer may be held as
+        # "1", as Oxigraph does): its position is a variable, bound to the literal by VALUES.
+        stored_form = isinstance(obj, ox.Literal)
         slots = [("?" + _POSITIONS[i]) if t is None or isinstance(t, ox.BlankNode)
-                 else ntriples_term(t) for i, t in enumerate(terms)]
+                 or (i == 2 and stored_form) else ntriples_term(t) for i, t in enumerate(terms)]
         s, p, o, g = slots
         inner = f"{s} {p} {o} ."
         if isinstance(graph, ox.DefaultGraph):
@@ -301,6 +304,8 @@ class SparqlEndpointStore:
             where = f"{{ GRAPH ?g {{ {inner} }} }} UNION {{ {inner} }}"
         else:
             where = f"GRAPH {g} {{ {inner} }}"
+        if stored_form:
+            where = f"VALUES ?o {{ {ntriples_term(obj)} }} {where}"
         # Outside the GRAPH block, where its variable is bound.
         where += "".join(f" FILTER(isBlank(?{_POSITIONS[i]}))" for i, _ in wanted)
         shown = [v for v in slots if v.startswith("?")]
@@ -309,7 +314,8 @@ class SparqlEndpointStore:
         solutions = self._select(f"SELECT {' '.join(shown)} WHERE {{ {where} }}")
         names = [v.value for v in solutions.variables]
         index = {name: names.index(name) for name in names}
-        fixed = [t if not (t is None or isinstance(t, ox.BlankNode)) else None for t in terms]
+        fixed = [None if t is None or isinstance(t, ox.BlankNode) or (i == 2 and stored_form)
+                 else t for i, t in enumerate(terms)]
         out = []
         for row in solutions:
             quad_terms = [fixed[i] if fixed[i] is not None else row[index[_POSITIONS[i]]]

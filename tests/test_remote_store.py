@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import shutil
 import socket
 import subprocess
@@ -263,8 +264,17 @@ def test_semrob_prefixes_need_no_declaring_and_line_numbers_hold(remote):
     assert remote.query("ASK { ?c rdfs:subClassOf ?d }").boolean is True
     with pytest.raises(QueryError, match="unknown prefix 'nope'"):
         remote.query("SELECT * WHERE { ?s nope:p ?o }")
-    with pytest.raises(QueryError, match="1:"):  # the endpoint's position, as written
-        remote.query("SELECT * WHERE { ?s rdfs:label ?o ")
+    # The endpoint's positions, counted in the text as written, as the embedded store has them.
+    embedded = OxigraphStore(None)
+    for broken in ("SELECT * WHERE { ?s rdfs:label ?o . FILTER( }",
+                   "SELECT * WHERE { ?s rdfs:label ?o .\n ?s semrob:x ( }",
+                   "INSERT DATA { semrob:a semrob:b ( }", "INSERT DATA {\n semrob:a ( }"):
+        run = "update" if broken.startswith("INSERT") else "query"
+        with pytest.raises(QueryError) as mine:
+            getattr(embedded, run)(broken)
+        where = re.search(r"at \d+:\d+", str(mine.value)).group()
+        with pytest.raises(QueryError, match=where):
+            getattr(remote, run)(broken)
 
 
 def test_blank_nodes_cannot_be_removed_one_by_one(remote):
@@ -666,3 +676,12 @@ def test_an_endpoint_that_never_answers_is_given_up_after_timeout():
         assert "no answer" in line
         done = semrob_cli("--timeout", "0", "query", "ASK {}", kb=url)
         assert done.returncode == 2 and "--timeout" in done.stderr
+
+
+def test_first_line_columns_are_counted_from_the_callers_text_in_each_wording():
+    from semrob.kb.sparql_store import _line_one_columns
+    jena = 'Encountered " "(" "( "" at line 1, column 104.'
+    assert _line_one_columns(jena, 56) == 'Encountered " "(" "( "" at line 1, column 48.'
+    assert _line_one_columns("error at 1:104: expected", 56) == "error at 1:48: expected"
+    assert _line_one_columns("error at 2:31: expected", 56) == "error at 2:31: expected"
+    assert _line_one_columns("error at 1:10: expected", 56) == "error at 1:10: expected"

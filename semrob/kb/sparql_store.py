@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import base64
 import io
+import re
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -213,12 +214,17 @@ class SparqlEndpointStore:
         used = sorted(p for p in undeclared_prefixes(sparql) if p in self._prefixes)
         return "".join(f"PREFIX {p}: <{self._prefixes[p]}> " for p in used) + sparql
 
-    def _check(self, answer: Response, sparql: str, where: str, url: str) -> Response:
+    def _check(self, answer: Response, sent: str, where: str, url: str, *,
+               written: str | None = None) -> Response:
+        """The answer, if the endpoint took the request; else the error it means. ``written``:
+        the caller's text, of which ``sent`` is semrob's prefixes and then that text."""
         if 200 <= answer.status < 300:
             return answer
         said = _first_line(answer.body) or f"HTTP {answer.status}"
         if answer.status == 400:  # the endpoint refused the text: malformed, or past its dialect
-            hint = unknown_prefix_hint(sparql, self._prefixes)
+            hint = unknown_prefix_hint(sent if written is None else written, self._prefixes)
+            if written is not None and sent.endswith(written):
+                said = _line_one_columns(said, len(sent) - len(written))
             raise QueryError(f"the endpoint refused the SPARQL {where}: {hint or said}",
                              where=where)
         if answer.status in (401, 403):
@@ -241,8 +247,8 @@ class SparqlEndpointStore:
             text, fields = sparql, []
         else:
             text, fields = self._with_prefixes(sparql), self._dataset(sparql, dataset, union)
-        return self._check(self._send(self.query_url, "query", text, fields, accept), sparql,
-                           "query", self.query_url)
+        return self._check(self._send(self.query_url, "query", text, fields, accept), text,
+                           "query", self.query_url, written=sparql)
 
     def _dataset(self, sparql: str, dataset: list[tuple[str, str]] | None,
                  union: bool) -> list[tuple[str, str]]:
@@ -390,12 +396,14 @@ class SparqlEndpointStore:
 
     def update(self, sparql: str) -> None:
         """Apply a SPARQL 1.1 update on the endpoint (in one request)."""
-        self._post_update(self._with_prefixes(sparql_text(sparql, "update")))
+        written = sparql_text(sparql, "update")
+        self._post_update(self._with_prefixes(written), written=written)
 
-    def _post_update(self, text: str) -> None:
+    def _post_update(self, text: str, *, written: str | None = None) -> None:
         url = self._check_writable()
         self._writes += 1
-        self._check(self._send(url, "update", text, [], None), text, "update", url)
+        self._check(self._send(url, "update", text, [], None), text, "update", url,
+                    written=written)
 
     def add(self, quads: Iterable[ox.Quad]) -> None:
         """Add quads in one request (blank nodes make new nodes: see the module's text)."""
@@ -526,6 +534,20 @@ def _syntax(syntax: RdfSyntax | str) -> RdfSyntax:
     except ValueError:
         raise ValidationError(f"no RDF syntax {syntax!r}; semrob writes "
                               f"{', '.join(s.value for s in RdfSyntax)}", where="syntax") from None
+
+
+# Where a syntax error's message gives a position on the first line: Oxigraph's "at 1:45",
+# and Jena's, RDF4J's and Virtuoso's "line 1, column 45" (each endpoint words it its own way).
+_LINE_ONE_COLUMN = re.compile(r"(\bat 1:|\bline 1, column )(\d+)")
+
+
+def _line_one_columns(message: str, shift: int) -> str:
+    """An endpoint's message with its first-line columns counted from where the caller's
+    text begins, not from the prefixes semrob declared before it on that line."""
+    def back(match: re.Match) -> str:
+        column = int(match.group(2))
+        return match.group(1) + str(column - shift if column > shift else column)
+    return _LINE_ONE_COLUMN.sub(back, message) if shift else message
 
 
 def _first_line(body: bytes) -> str:

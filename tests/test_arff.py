@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -196,6 +197,7 @@ HEAD = "@relation r\n@attribute x numeric\n@attribute c {a, b}\n@data\n"
     ("@relation r\n@data\n", "bad.arff:2", "before any @attribute"),
     ("% only a comment\n", "bad.arff", "no @relation"),
     (HEAD + "1,,a\n", "bad.arff:5", "empty value"),
+    (HEAD + ",1,a\n", "bad.arff:5", "empty value"),
     (HEAD + "1,\n2,a\n", "bad.arff:5", "ends with a comma"),
     (HEAD + "1,'a\n", "bad.arff:5", "unterminated"),
     (HEAD + "1,a,{x}\n", "bad.arff:5", "instance weight 'x' is not a number"),
@@ -205,7 +207,6 @@ HEAD = "@relation r\n@attribute x numeric\n@attribute c {a, b}\n@data\n"
     (HEAD + "1,{2},a\n", "bad.arff:5", "unexpected '{' in a row"),
     (HEAD + "1,a,{2} {3}\n", "bad.arff:5", "unexpected '{' in a row"),
     (HEAD + "{0 1, 1 a} x\n", "bad.arff:5", "unexpected 'x' after a sparse row"),
-    (HEAD + "1,a,{0.5},\n", "bad.arff:5", "the row ends with a comma after its instance weight"),
     (HEAD + "{0 1, 2 a}\n", "bad.arff:5", "past the last attribute"),
     (HEAD + "{1 a, 0 1}\n", "bad.arff:5", "must increase"),
     (HEAD + "{0 1, 1}\n", "bad.arff:5", "not '<index> <value>'"),
@@ -392,3 +393,22 @@ def test_property_a_data_section_reads_alike_at_once_line_by_line_and_tokenised(
     at_once = read("".join(line + "\n" for line in lines))
     assert at_once == read("".join(line + "\n" for line in lines) + "% end\n")
     assert at_once == read("".join(line + " %\n" for line in lines))
+
+
+def test_commas_after_a_rows_end_are_skipped_as_weka_skips_them(tmp_path):
+    import shutil
+    import subprocess
+    rows = ["1,a,{2}, ,", "{0 1,1 b},,", "{0 3,1 b} {3},,", "4,b,,", "5,a,", "6,b,{0.5},"]
+    path = tmp_path / "commas.arff"
+    path.write_text(HEAD + "".join(f"{row}\n" for row in rows), encoding="utf-8")
+    if shutil.which("java") is None or not Path("/usr/share/java/weka.jar").is_file():
+        pytest.fail("Weka is not installed: apt-get install weka (setup.sh installs it)")
+    # Weka's own reading of the file, written back out by its identity filter.
+    done = subprocess.run(["java", "-cp", "/usr/share/java/weka.jar", "weka.filters.AllFilter",
+                           "-i", str(path)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    weka = parse_arff(done.stdout)
+    mine = read_arff(path)
+    assert mine.rows == weka.rows == [[1.0, "a"], [1.0, "b"], [3.0, "b"], [4.0, "b"],
+                                      [5.0, "a"], [6.0, "b"]]
+    assert mine.weights == weka.weights == [2.0, 1.0, 3.0, 1.0, 1.0, 0.5]

@@ -20,7 +20,8 @@ commas (``1 2 3`` is a row of three); sparse rows ``{0 1, 3 a}`` give ``index va
 declared value when nominal (a date: 0, the epoch). A string attribute left out has no defined
 value (Weka stores an index into a string table that the file does not show), so that is an error
 here rather than a guess. A row may end with an instance weight in braces, as Weka writes it
-(``1,a,{0.5}`` or ``{0 1, 1 a} {2}``); a weight must be a finite number of at least 0 (Weka also
+(``1,a,{0.5}`` or ``{0 1, 1 a} {2}``); commas after the end of a row shift nothing and
+are skipped, as Weka skips them. A weight must be a finite number of at least 0 (Weka also
 takes negative weights, which have no meaning to a learner, and skips ones it cannot read).
 Relational attributes are not supported and are refused with a clear error.
 
@@ -403,9 +404,13 @@ _PLAIN_WORD = re.compile(r"[^\x00-\x20,]+")
 def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | None]:
     """A row's tokens without its trailing ``{weight}`` (and the comma before it), and the
     weight, or None when the row has none."""
-    if (len(tokens) >= 5 and tokens[-1].is_symbol(",") and tokens[-2].is_symbol("}")
-            and tokens[-4].is_symbol("{")):
-        raise DatasetError("the row ends with a comma after its instance weight", where=where)
+    # Commas after a closing brace (of a weight or a sparse row) end nothing: Weka's reader
+    # takes a comma as white space there, as it does after a row's last value.
+    end = len(tokens)
+    while end > 1 and tokens[end - 1].is_symbol(","):
+        end -= 1
+    if end < len(tokens) and tokens[end - 1].is_symbol("}"):
+        tokens = tokens[:end]
     if len(tokens) < 4 or not tokens[-1].is_symbol("}") or not tokens[-3].is_symbol("{"):
         return tokens, None
     value = tokens[-2]
@@ -493,9 +498,15 @@ def _parse_row(tokens: list[_Token], attributes: list[Attribute], name: str,
                            "at the end of the row)", where=where)
     if any(t.is_symbol("}") for t in tokens):
         raise DatasetError("unexpected '}' in a row", where=where)
+    # Commas after the last value shift nothing (Weka's reader skips them, as it skips any
+    # comma); after fewer values Weka would read on into the next line, so they are refused.
+    end = len(tokens)
+    while end > 1 and tokens[end - 1].is_symbol(","):
+        end -= 1
+    trailing = end < len(tokens)
     cells: list[_Token] = []
     expect_value = True
-    for token in tokens:
+    for token in tokens[:end]:
         if token.is_symbol(","):
             if expect_value:
                 raise DatasetError(f"empty value after {len(cells)} values (write ? for a "
@@ -504,9 +515,7 @@ def _parse_row(tokens: list[_Token], attributes: list[Attribute], name: str,
         else:
             cells.append(token)
             expect_value = False
-    # A comma after the last value shifts nothing (Weka's reader skips it, as it skips any
-    # comma); after fewer values Weka would read on into the next line, so it is refused.
-    if expect_value and len(cells) != len(attributes):
+    if trailing and len(cells) != len(attributes):
         raise DatasetError("the row ends with a comma", where=where)
     if len(cells) != len(attributes):
         raise DatasetError(f"{len(cells)} values, but the header declares {len(attributes)} "

@@ -7,6 +7,7 @@ failed command leaves the knowledge base as it was.
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 from pathlib import Path
@@ -15,6 +16,7 @@ import click
 
 from semrob import vocab
 from semrob.errors import ValidationError
+from semrob.kb.transport import DEFAULT_TIMEOUT, MAX_TIMEOUT
 from semrob.cli_activity import activity, evaluate, label
 from semrob.cli_task import task
 from semrob.cli_behaviour import behaviour
@@ -26,6 +28,13 @@ from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly
                                kb_label)
 
 
+def _a_number(value: float, param: click.Parameter) -> float:
+    """The value, unless it is NaN (which click's ranges let through: it fails no bound)."""
+    if math.isnan(value):
+        raise click.BadParameter("nan is not a number of seconds", param=param)
+    return value
+
+
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("--kb", "kb", envvar="SEMROB_KB", default=DEFAULT_KB, show_default=True,
               help="Knowledge-base directory, or the URL of a SPARQL 1.1 query endpoint "
@@ -33,8 +42,9 @@ from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly
 @click.option("--update-url", envvar="SEMROB_UPDATE_URL", metavar="URL",
               help="The SPARQL update endpoint, when --kb is a URL [default: its /query made "
                    "/update, else the same URL].")
-@click.option("--timeout", envvar="SEMROB_TIMEOUT", metavar="SECONDS", default=60.0,
-              show_default=True, type=click.FloatRange(min=0, min_open=True),
+@click.option("--timeout", envvar="SEMROB_TIMEOUT", metavar="SECONDS", default=DEFAULT_TIMEOUT,
+              show_default=True, type=click.FloatRange(min=0, min_open=True, max=MAX_TIMEOUT),
+              callback=lambda ctx, param, value: _a_number(value, param),
               help="How long to wait for a SPARQL endpoint's answer, when --kb is a URL.")
 @click.version_option(package_name="semrob")
 @click.pass_context

@@ -52,11 +52,12 @@ def _open(ctx: click.Context, *, create: bool = False, read_only: bool = False):
     that any number of them may run at once (while no command writes). A URL opens the
     endpoint there, read only through its query endpoint alone."""
     from semrob.kb.knowledge_base import KnowledgeBase
+    from semrob.kb.transport import DEFAULT_TIMEOUT
     if is_remote(ctx):
         url = ctx.obj["kb"]
         return KnowledgeBase.connect(
             url, None if read_only else update_url(url, ctx.obj.get("update_url")),
-            timeout=ctx.obj.get("timeout", 60.0))
+            timeout=ctx.obj.get("timeout", DEFAULT_TIMEOUT))
     return KnowledgeBase.open(_kb_path(ctx), create=create, read_only=read_only)
 
 

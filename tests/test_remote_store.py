@@ -674,14 +674,21 @@ def test_an_endpoint_that_never_answers_is_given_up_after_timeout():
         line = one_error_line(semrob_cli("--timeout", "0.5", "query", "ASK {}", kb=url), "0.5 s")
         assert url in line and time.monotonic() - started < 60
         assert "no answer" in line
-        done = semrob_cli("--timeout", "0", "query", "ASK {}", kb=url)
-        assert done.returncode == 2 and "--timeout" in done.stderr
+        for wrong in ("0", "inf", "nan", "1e12"):  # usage errors, before anything is sent
+            done = semrob_cli("--timeout", wrong, "query", "ASK {}", kb=url)
+            assert done.returncode == 2 and "--timeout" in done.stderr, (wrong, done.stderr)
+            assert "Traceback" not in done.stderr
+    for wrong in (0.0, -1.0, float("inf"), float("nan"), 1e12):
+        with pytest.raises(ValidationError, match="time limit"):
+            HTTPTransport(timeout=wrong)
 
 
 def test_first_line_columns_are_counted_from_the_callers_text_in_each_wording():
     from semrob.kb.sparql_store import _line_one_columns
     jena = 'Encountered " "(" "( "" at line 1, column 104.'
     assert _line_one_columns(jena, 56) == 'Encountered " "(" "( "" at line 1, column 48.'
+    assert _line_one_columns("Line 1, column 70: Variable used when already in-scope",
+                             56) == "Line 1, column 14: Variable used when already in-scope"
     assert _line_one_columns("error at 1:104: expected", 56) == "error at 1:48: expected"
     assert _line_one_columns("error at 2:31: expected", 56) == "error at 2:31: expected"
     assert _line_one_columns("error at 1:10: expected", 56) == "error at 1:10: expected"

@@ -402,8 +402,8 @@ _PLAIN_WORD = re.compile(r"[^\x00-\x20,]+")
 
 
 def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | None]:
-    """A row's tokens without its trailing ``{weight}`` (and the comma before it), and the
-    weight, or None when the row has none."""
+    """A row's tokens without its trailing ``{weight}`` (and the commas before it), and the
+    weight, or None when the row has none; commas after a closing brace are dropped."""
     # Commas after a closing brace (of a weight or a sparse row) end nothing: Weka's reader
     # takes a comma as white space there, as it does after a row's last value.
     end = len(tokens)
@@ -417,9 +417,13 @@ def _weight(tokens: list[_Token], where: str) -> tuple[list[_Token], float | Non
     if value.symbol:
         return tokens, None
     rest = tokens[:-3]
-    if rest[-1].is_symbol(","):
-        rest = rest[:-1]
     sparse = rest[0].is_symbol("{")
+    # The commas before the weight: a dense row's last ones are its own to judge (one shifts
+    # nothing, more may leave a value out); after a sparse row's brace they are white space.
+    while rest[-1].is_symbol(",") and len(rest) > 1:
+        rest = rest[:-1]
+        if not sparse:
+            break
     if not sparse and any(t.symbol and t.text in "{}" for t in rest):
         return tokens, None  # not a weight: the row's own error says what is wrong
     if sparse and not rest[-1].is_symbol("}"):

@@ -34,6 +34,7 @@ from semrob.kb.properties import PropertyHierarchy
 from semrob.kb.store import (Capability, QueryResult, RdfSyntax, ResultFormat, Store, quad_list,
                              sparql_text)
 from semrob.kb.taxonomy import Taxonomy, taxonomy_triples
+from semrob.kb.transport import DEFAULT_TIMEOUT
 
 if TYPE_CHECKING:  # for annotations only: the methods import these when called
     from semrob.kb.reasoner import ReasonerReport
@@ -141,7 +142,7 @@ class KnowledgeBase:
     @classmethod
     def connect(cls, query_url: str, update_url: str | None = None, *,
                 union_default_graph: bool | None = None,
-                timeout: float = 60.0) -> "KnowledgeBase":
+                timeout: float = DEFAULT_TIMEOUT) -> "KnowledgeBase":
         """A knowledge base on a remote SPARQL 1.1 endpoint (``update_url`` None: read only).
 
         The taxonomy and the Prolog facts are computed from the endpoint on first use and kept

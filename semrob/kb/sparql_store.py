@@ -54,7 +54,8 @@ from semrob.kb.sparql import (answer_format, blank_labels, check_answer_format, 
                               unknown_prefix_hint)
 from semrob.kb.store import (Capability, GraphName, QueryResult, RdfSyntax, ResultFormat, Term,
                              Transaction, quad_list, sparql_text)
-from semrob.kb.transport import HTTPTransport, Response, Transport, without_password
+from semrob.kb.transport import (DEFAULT_TIMEOUT, HTTPTransport, Response, Transport,
+                                 without_password)
 
 RDF_MEDIA: dict[RdfSyntax, tuple[str, ox.RdfFormat]] = {
     RdfSyntax.TURTLE: ("text/turtle", ox.RdfFormat.TURTLE),
@@ -92,7 +93,8 @@ class SparqlEndpointStore:
 
     def __init__(self, query_url: str, update_url: str | None = None, *,
                  union_default_graph: bool | None = None, atomic_updates: bool = True,
-                 transport: Transport | None = None, timeout: float = 60.0) -> None:
+                 transport: Transport | None = None,
+                 timeout: float = DEFAULT_TIMEOUT) -> None:
         """Talk to the endpoint at ``query_url`` (and write through ``update_url``); see the
         module's text for ``union_default_graph`` and ``atomic_updates``; ``transport``
         replaces the default keep-alive HTTP one (whose time limit is ``timeout``)."""
@@ -537,8 +539,8 @@ def _syntax(syntax: RdfSyntax | str) -> RdfSyntax:
 
 
 # Where a syntax error's message gives a position on the first line: Oxigraph's "at 1:45",
-# and Jena's, RDF4J's and Virtuoso's "line 1, column 45" (each endpoint words it its own way).
-_LINE_ONE_COLUMN = re.compile(r"(\bat 1:|\bline 1, column )(\d+)")
+# Jena's "line 1, column 45" and "Line 1, column 45" (others give a line alone, or nothing).
+_LINE_ONE_COLUMN = re.compile(r"(\bat 1:|\b[Ll]ine 1, column )(\d+)")
 
 
 def _line_one_columns(message: str, shift: int) -> str:

@@ -70,14 +70,20 @@ def _dropped(connection: http.client.HTTPConnection) -> bool:
         return True
 
 
+# Seconds to wait for an endpoint: by default, and at most (a socket's time limit must fit
+# the platform's time_t; a day is far past any answer worth waiting for).
+DEFAULT_TIMEOUT = 60.0
+MAX_TIMEOUT = 86400.0
+
+
 class HTTPTransport:
     """HTTP/1.1 over ``http.client`` with one keep-alive connection per host, thread-safe."""
 
-    def __init__(self, *, timeout: float = 60.0) -> None:
+    def __init__(self, *, timeout: float = DEFAULT_TIMEOUT) -> None:
         """``timeout``: seconds to wait for a connection, and then for each read."""
-        if not timeout > 0:
-            raise ValidationError(f"a time limit is a positive number of seconds, not "
-                                  f"{timeout!r}", where="timeout")
+        if not 0 < timeout <= MAX_TIMEOUT:  # NaN fails both
+            raise ValidationError(f"a time limit is a positive number of seconds up to "
+                                  f"{MAX_TIMEOUT:g}, not {timeout!r}", where="timeout")
         self.timeout = timeout
         self._connections: dict[tuple[str, str, int], http.client.HTTPConnection] = {}
         self._lock = threading.Lock()

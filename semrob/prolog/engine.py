@@ -190,9 +190,10 @@ class PrologEngine:
         self._queue: queue.SimpleQueue | None = None
         self._facts_dir = Path(tempfile.mkdtemp(prefix="semrob-prolog-"))
         atexit.register(shutil.rmtree, self._facts_dir, ignore_errors=True)
-        # SWI-Prolog starts in this thread, which becomes its main thread: its exit handler
-        # (PL_cleanup, run by pyswip from the process's main thread) can then stop every other
-        # Prolog thread; started in the engine's own thread it could not, and warned.
+        # SWI-Prolog starts in this thread, which becomes its main thread. When that is the
+        # process's main thread, where pyswip's exit handler runs PL_cleanup, SWI-Prolog can
+        # stop every other Prolog thread at exit; started in the engine's own thread, it could
+        # not, and warned (as it still does if the first engine is made in another thread).
         self._ffi = _Foreign()
         if threaded:
             self._queue = queue.SimpleQueue()

@@ -369,6 +369,24 @@ def test_a_knowledge_base_on_an_endpoint_reasons_as_one_on_disk(endpoint, remote
     kb.close()
 
 
+def test_what_another_writes_is_seen_after_a_refresh(endpoint, remote):
+    mine = KnowledgeBase.connect(endpoint.query_url, endpoint.update_url)
+    mine.load_semrob_ontology()
+    assert not mine.subsumes("semrob:Clementine", "semrob:Fruit")
+    assert mine.ask("subclass_of(semrob:'Clementine', semrob:'Fruit')").solutions == []
+    theirs = KnowledgeBase.connect(endpoint.query_url, endpoint.update_url)
+    theirs.update("INSERT DATA { GRAPH <urn:x:theirs> { semrob:Clementine rdfs:subClassOf "
+                  "semrob:Orange } }")
+    theirs.close()
+    assert not mine.subsumes("semrob:Clementine", "semrob:Fruit")  # computed before, kept
+    mine.refresh()
+    assert mine.subsumes("semrob:Clementine", "semrob:Fruit")
+    assert mine.ask("subclass_of(semrob:'Clementine', semrob:'Fruit')").solutions == [{}]
+    mine.close()
+    with pytest.raises(StoreClosedError):
+        mine.refresh()
+
+
 def test_the_cli_works_on_an_endpoint_and_a_failed_load_changes_nothing(endpoint, remote,
                                                                         tmp_path, knowrob_owl):
     url = endpoint.query_url  # its update endpoint, /update, is found from it

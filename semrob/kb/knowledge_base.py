@@ -146,8 +146,8 @@ class KnowledgeBase:
         """A knowledge base on a remote SPARQL 1.1 endpoint (``update_url`` None: read only).
 
         The taxonomy and the Prolog facts are computed from the endpoint on first use and kept
-        in this process only; writes made by others after that are not seen until it is
-        opened again. See :class:`semrob.kb.sparql_store.SparqlEndpointStore`.
+        in this process only; writes made by others after that are seen once :meth:`refresh`
+        is called (or it is opened again). See :class:`semrob.kb.sparql_store.SparqlEndpointStore`.
         """
         from semrob.kb.sparql_store import SparqlEndpointStore
         return cls(SparqlEndpointStore(query_url, update_url,
@@ -288,6 +288,12 @@ class KnowledgeBase:
             self._taxonomy.remove_instances(
                 [t for t in types if t not in still and not self._typed_elsewhere(*t)])
         self._taxonomy.add_quads(added)
+
+    def refresh(self) -> None:
+        """Forget what was computed from the store (the taxonomy, the Prolog facts, other
+        parts' indexes), so that the next use reads it again: for an endpoint others write to."""
+        self._check_open()
+        self._changed(None)
 
     def _retire_taxonomy(self) -> None:
         # Rebuilt on next use; whoever compiled something from the old one can tell it is stale.

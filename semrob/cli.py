@@ -304,9 +304,13 @@ def _note_unknown_classes(kb, rows: list[tuple[str, str]], numbers: list[int],
 def _read_pairs(path: Path) -> tuple[list[tuple[str, str]], list[int]]:
     """The (sub, super) IRIs of a pairs file, and the line of each."""
     try:
-        text = sys.stdin.read() if str(path) == "-" else path.read_text(encoding="utf-8")
+        text = (sys.stdin.buffer.read() if str(path) == "-" else path.read_bytes()
+                ).decode("utf-8")
     except OSError as exc:
         raise ValidationError(f"cannot read pairs: {exc.strerror}", where=str(path)) from exc
+    except UnicodeDecodeError as exc:
+        raise ValidationError(f"the pairs are not UTF-8 text (byte {exc.start})",
+                              where=str(path)) from None
     rows: list[tuple[str, str]] = []
     numbers: list[int] = []
     for number, line in enumerate(text.splitlines(), start=1):

@@ -311,6 +311,7 @@ def test_corrupt_demonstrations_and_feature_files_areone_error_line(learned, tmp
     ("order=0", "order"), ("order=2.5", "whole number"), ("min_duration=nan", "finite"),
     ("speed_threshold=nan", "finite"), ("skin_threshold=2", "skin_threshold"),
     ("cutoff_hz=0", "must be positive and below the Nyquist rate"),
+    ("heading_cosine=2", "at most 1"), ("approach_speed=-1", "at least 0"),
 ])
 def test_detector_settings_out_of_range_are_refused(learned, tmp_path, setting, words):
     out = tmp_path / "states.csv"

@@ -148,6 +148,17 @@ BAD_INPUTS = {
     "hostile class no spaces": (["classes", "--under", "x'),shell(true),('y"], "no class"),
     "unknown class": (["classes", "--under", "semrob:NoSuchThing"], "no class semrob:NoSuchThing"),
     "bad pairs line": (["subsumes", "--pairs", "{bad_pairs}"], "pairs.tsv:2"),
+    "pairs not utf-8": (["subsumes", "--pairs", "{latin1_pairs}"], "latin1.tsv: the pairs are "
+                        "not UTF-8"),
+    "server host": (["serve", "--host", "nonexistent.invalid", "--port", "0"], "--host"),
+    # Nested past what the parsers' stacks take, these used to end the process (signal 11).
+    "deep sparql": (["query", "ASK { FILTER(" + "(" * 5000 + "1" + ")" * 5000 + ") }"],
+                    "brackets nest 5002 deep"),
+    "deep sparql update": (["query", "INSERT DATA { <urn:a> <urn:b> " + "(" * 5000 + ")" * 5000
+                            + " }"], "brackets nest 5001 deep"),
+    "deep prolog goal": (["ask", "X = " + "[" * 20000 + "]" * 20000], "brackets nest 20000 deep"),
+    "deep prolog answer": (["ask", "numlist(1, 5000, L), foldl([_, A, f(A)]>>true, L, a, T)"],
+                           "the answer nests deeper than semrob can read"),
     "missing file": (["load", "{nowhere}"], "file not found"),
     "prolog error": (["ask", "X is foo + 1"], "Arithmetic"),
     "unsafe goal": (["ask", "--safe", "shell('touch /tmp/semrob-pwned')"], "refused"),
@@ -172,9 +183,11 @@ def bad_files(tmp_path):
     (tmp_path / "c2.ttl").write_text("@prefix owl: <http://www.w3.org/2002/07/owl#> .\n"
                                      "<http://e.org/c2> a owl:Ontology ; owl:imports <c1.ttl> .")
     (tmp_path / "pairs.tsv").write_text("semrob:Bread\tsemrob:Food\nonly-one-column\n")
+    (tmp_path / "latin1.tsv").write_bytes(b"semrob:Caf\xe9\tsemrob:Food\n")
     return {"bad_ttl": tmp_path / "bad.ttl", "bad_owl": tmp_path / "bad.owl",
             "missing_import": tmp_path / "mi.ttl", "cycle": tmp_path / "c1.ttl",
-            "bad_pairs": tmp_path / "pairs.tsv", "nowhere": tmp_path / "nowhere.ttl"}
+            "bad_pairs": tmp_path / "pairs.tsv", "nowhere": tmp_path / "nowhere.ttl",
+            "latin1_pairs": tmp_path / "latin1.tsv"}
 
 
 @pytest.mark.parametrize("case", sorted(BAD_INPUTS))

@@ -238,3 +238,9 @@ def test_an_empty_fact_table_needs_its_arity_and_then_fails_quietly(engine):
     assert engine.ask("test_empty:te_none(X, Y)").solutions == []
     with pytest.raises(PrologError, match="must have arity 1"):
         engine.load_facts("test_empty", {"te_one": [("a",), ("b", "c")]})
+
+
+def test_brackets_in_quoted_text_do_not_count_as_nesting(engine):
+    text = "(" * 3000 + "[{"
+    assert engine.ask(f"X = '{text}', Y = \"{text}\"").solutions == [{"X": text, "Y": text}]
+    assert engine.ask("_X = " + "f(" * 900 + "a" + ")" * 900 + ", atom(a)").solutions == [{}]

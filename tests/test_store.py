@@ -143,3 +143,13 @@ def test_a_dropped_graph_comes_back_when_a_later_step_fails():
     with pytest.raises(Exception, match="NamedNode, not str"):
         with store.transaction() as tx:
             tx.drop_graph(vocab.GRAPH + "model/x")
+
+
+def test_brackets_in_literals_and_iris_do_not_count_as_nesting():
+    from semrob.kb.oxigraph_store import OxigraphStore
+    text = "(" * 3000 + "{["
+    store = OxigraphStore(None)
+    answer = store.query(f'SELECT ?x WHERE {{ BIND("{text}" AS ?x) }} # {text}')
+    assert [row[0].value for row in answer.rows] == [text]
+    nested = "ASK { FILTER(" + "(" * 450 + "true" + ")" * 450 + ") }"
+    assert store.query(nested).boolean is True

@@ -8,6 +8,7 @@ through ``capabilities`` (as rdflib's stores do), and callers check before they 
 from __future__ import annotations
 
 import enum
+import re
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import AbstractContextManager
 from dataclasses import dataclass, field
@@ -16,7 +17,7 @@ from typing import IO, Protocol, runtime_checkable
 
 from pyoxigraph import BlankNode, DefaultGraph, Literal, NamedNode, Quad, Triple
 
-from semrob.errors import ValidationError
+from semrob.errors import QueryError, ValidationError
 
 Term = NamedNode | BlankNode | Literal
 GraphName = NamedNode | BlankNode | DefaultGraph
@@ -175,8 +176,27 @@ def _not_quads(value: object, where: str) -> ValidationError:
                            f"{type(value).__name__}", where=where)
 
 
+# How deep brackets may nest in SPARQL text. Oxigraph's parser recurses on the stack, and a
+# few thousand levels end the process without a word; no query written by hand comes close.
+MAX_SPARQL_NESTING = 500
+# IRIs, literals and comments, whose brackets are not the query's.
+_NOT_BRACKETS = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
+_BRACKETS = re.compile(r"[()\[\]{}]")
+_BRACKET_DEPTH = {"(": 1, "[": 1, "{": 1, ")": -1, "]": -1, "}": -1}
+
+
 def sparql_text(sparql: object, where: str) -> str:
-    """``sparql`` itself when it is text, or ValidationError naming what it is instead."""
+    """``sparql`` itself when it is text and nests no deeper than the parser can take;
+    ValidationError (not text) or QueryError (too deep) otherwise."""
     if not isinstance(sparql, str):
         raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where=where)
+    # Cheap first: text with fewer brackets than the limit cannot nest past it.
+    if sum(sparql.count(b) for b in "([{") > MAX_SPARQL_NESTING:
+        depth = deepest = 0
+        for char in _BRACKETS.findall(_NOT_BRACKETS.sub(" ", sparql)):
+            depth += _BRACKET_DEPTH[char]
+            deepest = max(deepest, depth)
+        if deepest > MAX_SPARQL_NESTING:
+            raise QueryError(f"brackets nest {deepest} deep; at most {MAX_SPARQL_NESTING} "
+                             "are taken", where=where)
     return sparql

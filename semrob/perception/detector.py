@@ -82,8 +82,12 @@ class DetectorConfig:
                                   f"the Nyquist rate {rate / 2:g} Hz", where="cutoff_hz")
         for name in ("speed_threshold", "acted_on_distance", "in_hand_distance",
                      "approach_speed", "heading_cosine", "release_speed", "min_duration"):
-            if getattr(self, name) < 0:
-                raise ValidationError(f"{name} must not be negative", where=name)
+            if not getattr(self, name) >= 0:  # NaN too
+                raise ValidationError(f"{name} must be a number of at least 0, not "
+                                      f"{getattr(self, name)!r}", where=name)
+        if not self.heading_cosine <= 1:
+            raise ValidationError(f"heading_cosine is a cosine: at most 1, not "
+                                  f"{self.heading_cosine!r}", where="heading_cosine")
         if self.in_hand_distance >= self.acted_on_distance:
             raise ValidationError("in_hand_distance must be below acted_on_distance",
                                   where="in_hand_distance")

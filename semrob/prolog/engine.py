@@ -16,6 +16,7 @@ import queue
 import re
 import shutil
 import tempfile
+import sys
 import threading
 from collections.abc import Iterable, Sequence
 from concurrent.futures import Future
@@ -293,12 +294,14 @@ class PrologEngine:
         """All solutions (up to ``limit``) of a goal given as Prolog text, JSON-shaped."""
         if limit < 0:
             raise PrologError(f"solution limit must be >= 0, not {limit}", where=goal)
+        _check_nesting(goal)
         return self._run(self._ask, goal, module, limit, float(time_limit or 0.0), safe)
 
     def ask_batch(self, goals: Sequence[str], *, safe: bool = False,
                   module: str = USER_MODULE) -> list[dict[str, Any] | None]:
         """First-solution bindings (or None) for each goal, all in one call into Prolog."""
         for g in goals:
+            _check_nesting(g)
             if "\0" in g:
                 raise PrologSyntaxError("a goal may not contain a NUL character", where=g[:40])
         text = "\0".join(goals)
@@ -535,7 +538,7 @@ class PrologEngine:
         count = _GROUND_ANSWERS.get(raw)
         if count is not None:
             return Answers([{}] if count else [], False)
-        result = json.loads(raw)
+        result = _json(raw, goal)
         if result.get("status") != "ok":
             raise _answer_error(result, goal)
         return Answers(result["answers"], result["truncated"])
@@ -551,7 +554,7 @@ class PrologEngine:
             ffi.put_atom_chars(t + 2, b"true" if safe else b"false")
             if not ffi.call_predicate(ffi.cffi.NULL, ffi.CALL_FLAGS, self._batch_pred, t):
                 raise PrologError("the engine bridge failed on a batch", where="prolog")
-            return json.loads(self._text(t + 3))
+            return _json(self._text(t + 3), "prolog")
         finally:
             ffi.discard_frame(fid)
 
@@ -565,6 +568,38 @@ class PrologEngine:
         if text is None:
             raise PrologError("the engine bridge returned no text", where="prolog")
         return text
+
+
+# How deep brackets may nest in a goal. SWI-Prolog's reader recurses on the C stack, and
+# embedded it cannot tell where that ends: some thousands of levels end the process.
+MAX_GOAL_NESTING = 1000
+# Quoted text, character codes and comments, whose brackets are not the goal's.
+_NOT_BRACKETS = re.compile(r"'(?:[^'\\]|\\.|'')*'|\"(?:[^\"\\]|\\.|\"\")*\"|`(?:[^`\\]|\\.)*`"
+                           r"|0'.|%[^\n]*|/\*.*?\*/", re.DOTALL)
+_BRACKETS = re.compile(r"[()\[\]{}]")
+_BRACKET_DEPTH = {"(": 1, "[": 1, "{": 1, ")": -1, "]": -1, "}": -1}
+
+
+def _check_nesting(goal: str) -> None:
+    # Cheap first: a goal with fewer brackets than the limit cannot nest past it.
+    if not isinstance(goal, str) or sum(goal.count(b) for b in "([{") <= MAX_GOAL_NESTING:
+        return
+    depth = deepest = 0
+    for char in _BRACKETS.findall(_NOT_BRACKETS.sub(" ", goal)):
+        depth += _BRACKET_DEPTH[char]
+        deepest = max(deepest, depth)
+    if deepest > MAX_GOAL_NESTING:
+        raise PrologSyntaxError(f"brackets nest {deepest} deep; at most {MAX_GOAL_NESTING} "
+                                "are taken", where=goal[:40])
+
+
+def _json(text: str, where: str) -> Any:
+    """The engine's JSON answer; an answer nested past Python's recursion limit is an error."""
+    try:
+        return json.loads(text)
+    except RecursionError:
+        raise PrologError("the answer nests deeper than semrob can read (Python's recursion "
+                          f"limit, {sys.getrecursionlimit()})", where=where[:40]) from None
 
 
 # The two answers of a yes/no question, recognised without parsing JSON: solution counts.

@@ -29,8 +29,10 @@ asking first), and refuses SPARQL ``LOAD``, which would fetch from the network.
 
 from __future__ import annotations
 
+import errno
 import json
 import re
+import socket
 import sys
 import threading
 from dataclasses import asdict
@@ -410,5 +412,9 @@ def serve(kb: KnowledgeBase, host: str = "127.0.0.1", port: int = 8000, *,
     try:
         return SemrobServer(kb, (host, port), read_only=read_only)
     except OSError as exc:
+        # A name that does not resolve, or an address not of this machine, is the host's
+        # fault; a port in use or reserved, the port's.
+        host_at_fault = (isinstance(exc, socket.gaierror)
+                         or exc.errno in (errno.EADDRNOTAVAIL, errno.EAFNOSUPPORT))
         raise ValidationError(f"cannot listen on {host}:{port}: {exc.strerror or exc}",
-                              where="--port") from None
+                              where="--host" if host_at_fault else "--port") from None

@@ -54,6 +54,13 @@ def cli(ctx: click.Context, kb: str, update_url: str | None, timeout: float) -> 
     ctx.obj["kb"] = kb
     ctx.obj["update_url"] = update_url
     ctx.obj["timeout"] = timeout
+    if not is_remote(ctx):
+        # Given on the command line for a folder, an endpoint's option is a mistake (set in
+        # the environment, it may serve other commands, and is let be).
+        for name in ("update_url", "timeout"):
+            if ctx.get_parameter_source(name) is click.core.ParameterSource.COMMANDLINE:
+                raise click.UsageError(f"--{name.replace('_', '-')} is for a SPARQL endpoint, "
+                                       f"and --kb names a folder ({kb})", ctx=ctx)
 
 
 @cli.command()

@@ -6,6 +6,7 @@ import contextlib
 import functools
 import io
 import os
+import shutil
 import sys
 from collections.abc import Iterable
 from pathlib import Path
@@ -135,15 +136,18 @@ def figure_bytes(figure, path: Path) -> bytes:
 
 @contextlib.contextmanager
 def staged_outputs(texts: dict[Path, str | bytes]):
-    """Write files all or nothing: each to a ``.part`` beside it on entry, renamed in on exit.
+    """Write files all or nothing, and keep them so with the work of the block.
 
-    A path that cannot be written fails before any file is replaced; an error inside the block
-    (say, the knowledge base refusing a graph) removes the ``.part`` files and changes nothing.
+    Each is written to a ``.part`` beside it, then every one is moved into place, the file it
+    replaces kept aside (a hard link) until the end. A file that cannot be written or replaced
+    puts back those already moved; so does an error inside the block (the knowledge base
+    refusing a graph), which therefore runs last, once the files are in place.
     """
     check_distinct(texts)
     for path in texts:
         check_writable(path)
     parts: dict[Path, Path] = {}
+    kept: dict[Path, Path | None] = {}  # moved in → the earlier file, kept aside (None: none)
     try:
         for path, text in texts.items():
             parts[path] = path.with_name(path.name + ".part")  # before writing: cleaned if cut
@@ -152,18 +156,38 @@ def staged_outputs(texts: dict[Path, str | bytes]):
                                         else text.encode("utf-8"))
             except OSError as exc:  # the .part is ours: the user named the path
                 raise OSError(exc.errno, exc.strerror, str(path)) from None
+        for path, part in parts.items():
+            try:
+                aside = None
+                if path.exists():
+                    aside = path.with_name(path.name + ".orig")
+                    aside.unlink(missing_ok=True)
+                    try:
+                        os.link(path, aside)
+                    except OSError:  # a file system without hard links: a copy, then
+                        shutil.copy2(path, aside)
+                part.replace(path)
+            except OSError as exc:
+                if aside is not None:
+                    aside.unlink(missing_ok=True)
+                raise OSError(exc.errno, exc.strerror, str(path)) from None
+            kept[path] = aside
         yield
     except BaseException:
+        for path, aside in kept.items():  # best effort: each put back, or left new
+            try:
+                if aside is None:
+                    path.unlink(missing_ok=True)
+                else:
+                    aside.replace(path)
+            except OSError:
+                pass
         for part in parts.values():
             part.unlink(missing_ok=True)
         raise
-    for path, part in parts.items():
-        try:
-            part.replace(path)
-        except OSError as exc:
-            for left in parts.values():
-                left.unlink(missing_ok=True)
-            raise OSError(exc.errno, exc.strerror, str(path)) from None
+    for aside in kept.values():
+        if aside is not None:
+            aside.unlink(missing_ok=True)
 
 
 def write_outputs(texts: dict[Path, str | bytes]) -> None:

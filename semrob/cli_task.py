@@ -51,11 +51,7 @@ def _read_draft(ctx):
 
 
 def _write_draft(ctx, task) -> None:
-    path = _draft_path(ctx)
-    doc = asdict(task)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(doc, indent=1), encoding="utf-8")
-    tmp.replace(path)
+    write_outputs({_draft_path(ctx): json.dumps(asdict(task), indent=1)})
 
 
 def _check_new(store, name: str, new_version: bool) -> None:

@@ -188,6 +188,15 @@ def test_a_rules_file_that_exhausts_the_stack_is_one_short_line(learned, tmp_pat
     assert len(result.stderr) < 300  # not the goals on the stack, with the whole input
 
 
+def test_a_rules_file_not_utf8_is_one_line_without_prolog_warnings(learned, tmp_path):
+    rules = tmp_path / "latin1.pl"
+    rules.write_bytes(b":- module(latin1, [activity_batch/2]).\n% caf\xe9\n"
+                      b"activity_batch(_, []).\n")
+    result = semrob_cli("activity", "recognise", str(learned["sandwich"]), "--rules",
+                        str(rules))
+    one_error_line(result, "latin1.pl:2", "not UTF-8 text")  # one line: no "Warning:" from SWI
+
+
 def test_learning_and_labelling_refuse_what_would_be_silently_wrong(learned, tmp_path):
     before = _state(learned)
     demo, kb = str(learned["sandwich"]), learned["kb"]

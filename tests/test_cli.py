@@ -151,6 +151,11 @@ BAD_INPUTS = {
     "pairs not utf-8": (["subsumes", "--pairs", "{latin1_pairs}"], "latin1.tsv: the pairs are "
                         "not UTF-8"),
     "server host": (["serve", "--host", "nonexistent.invalid", "--port", "0"], "--host"),
+    "catalog folder": (["load", "--catalog", "{folder}", "{bad_ttl}"], "the catalog is a folder"),
+    "iri with a space": (["query", "INSERT DATA { <http://a> <http://b> <http:c d> }"],
+                         "expected IRI"),
+    "endpoint option for a folder": (["--update-url", "http://127.0.0.1:9/update", "query",
+                                      "ASK {}"], "--update-url is for a SPARQL endpoint"),
     # Nested past what the parsers' stacks take, these used to end the process (signal 11).
     "deep sparql": (["query", "ASK { FILTER(" + "(" * 5000 + "1" + ")" * 5000 + ") }"],
                     "brackets nest 5002 deep"),
@@ -187,7 +192,7 @@ def bad_files(tmp_path):
     return {"bad_ttl": tmp_path / "bad.ttl", "bad_owl": tmp_path / "bad.owl",
             "missing_import": tmp_path / "mi.ttl", "cycle": tmp_path / "c1.ttl",
             "bad_pairs": tmp_path / "pairs.tsv", "nowhere": tmp_path / "nowhere.ttl",
-            "latin1_pairs": tmp_path / "latin1.tsv"}
+            "latin1_pairs": tmp_path / "latin1.tsv", "folder": tmp_path}
 
 
 @pytest.mark.parametrize("case", sorted(BAD_INPUTS))

@@ -512,3 +512,12 @@ def test_every_role_of_a_step_is_bound_and_checked_not_only_the_primitive_s(memo
                        scene={"orange_1": S + "Orange", "plate_1": S + "Plate"})
     assert dict(plan.actions[0].arguments) == {"object_in_hand": "orange_1",
                                                 "target": "plate_1"}
+
+
+def test_a_step_that_is_not_there_is_named_with_the_steps_that_are():
+    from semrob.errors import ValidationError
+    from semrob.tasks.model import Step, Task
+    for steps, held in [((), "no steps yet"), ((Step.of("Reach"),), "step 0 only"),
+                        ((Step.of("Reach"), Step.of("Take")), "steps 0-1")]:
+        with pytest.raises(ValidationError, match=f"no step 9; the task has {held}"):
+            Task("T", steps).moved(9, 0)

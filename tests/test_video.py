@@ -302,3 +302,13 @@ def test_pixels_to_metres():
     assert np.isnan(m[2]).all()
     raw = pixels_to_metres(tracks, 0.002, flip_y=False)["a"]
     np.testing.assert_allclose(raw[1], [0.2, 0.0, 0.0])
+
+
+def test_a_corrupt_video_through_the_cli_is_one_line_without_ffmpegs_own(tmp_path):
+    from conftest import one_error_line, semrob_cli
+    video = tmp_path / "corrupt.mp4"  # an MP4 header without its index: FFmpeg says so itself
+    video.write_bytes(b"\x00\x00\x00\x18ftypmp42\x00\x00\x00\x00mp42isom" + bytes(4000))
+    video.with_suffix(".json").write_text(json.dumps(_config().to_json()))
+    result = semrob_cli("perceive", str(video), "--out", str(tmp_path / "states.csv"))
+    one_error_line(result, "corrupt.mp4", "cannot open the video")
+    assert not (tmp_path / "states.csv").exists()

@@ -45,6 +45,9 @@ class Catalog:
         if path in seen:
             return
         seen.add(path)
+        if path.is_dir():
+            raise ParseError("the catalog is a folder; name its file (catalog-v001.xml)",
+                             where=str(path))
         if not path.is_file():
             raise ParseError("catalog file not found", where=str(path))
         try:

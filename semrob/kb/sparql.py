@@ -24,7 +24,9 @@ _PROLOGUE = re.compile(r"^\s*(?:#[^\n]*\n|PREFIX\s+[^:\s]*:\s*<[^>]*>|BASE\s*<[^
 _STRIPPED = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
 _DATASET_CLAUSE = re.compile(r"(?<![\w:?$])FROM\b", re.IGNORECASE)
 _QUERY_FORMS = re.compile(r"^\s*(SELECT|ASK|CONSTRUCT|DESCRIBE)\b", re.IGNORECASE)
-_PREFIX_USE = re.compile(r"(?<![\w:?$])([A-Za-z][\w.-]*)?:")
+# Not right after "<": that is an IRI the stripping above did not take whole (one with a
+# space in it, which is malformed), whose scheme is no prefix.
+_PREFIX_USE = re.compile(r"(?<![\w:?$<])([A-Za-z][\w.-]*)?:")
 _PREFIX_DECLARATION = re.compile(r"(?i)\bPREFIX\s+([A-Za-z][\w.-]*)?:")
 
 

@@ -32,12 +32,17 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-import cv2
+# FFmpeg writes its own complaints about a corrupt file to stderr, past semrob's one line;
+# quiet (-8) unless the user asks otherwise. Read when OpenCV first opens a video.
+os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+
+import cv2  # noqa: E402 - after the setting above
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 

@@ -384,6 +384,16 @@ class PrologEngine:
         if compile and sandboxed:
             raise PrologError("a sandboxed file is consulted from source, not compiled",
                               where=str(path))
+        if sandboxed:
+            # SWI-Prolog reads bytes that are not UTF-8 with a warning of its own on stderr,
+            # past the report: a file from elsewhere is checked here first.
+            data = path.read_bytes()
+            try:
+                data.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                line = data.count(b"\n", 0, exc.start) + 1
+                return ConsultReport(str(path), False, (Diagnostic(
+                    f"not UTF-8 text (byte {exc.start})", str(path), line),))
         pred = (self._qcompile_pred if compile
                 else self._sandboxed_pred if sandboxed else self._consult_pred)
         raw = self._run(self._consult, pred, str(path.resolve()), module)

@@ -146,8 +146,9 @@ class Task:
 
     def _check(self, index: int) -> None:
         if not 0 <= index < len(self.steps):
-            raise ValidationError(f"no step {index}; the task has steps 0-{len(self.steps) - 1}",
-                                  where=self.name)
+            held = (f"steps 0-{len(self.steps) - 1}" if len(self.steps) > 1
+                    else "step 0 only" if self.steps else "no steps yet")
+            raise ValidationError(f"no step {index}; the task has {held}", where=self.name)
 
     def _is_chain(self) -> bool:
         return set(self.before) == {(i, i + 1) for i in range(len(self.steps) - 1)}

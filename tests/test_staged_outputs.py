@@ -1,0 +1,54 @@
+"""Files a command writes go in all or nothing, together with its knowledge-base write: a file
+that cannot be replaced, or a refusal inside the block, puts back every file as it was."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from semrob.cli_common import staged_outputs
+
+
+def _leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.suffix in (".part", ".orig"))
+
+
+def test_files_and_the_block_succeed_together(tmp_path):
+    model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
+    model.write_text("old model")
+    with staged_outputs({model: "new model", rules: b"new rules"}):
+        # Inside the block (where the knowledge base is written) the files are in place.
+        assert model.read_text() == "new model" and rules.read_bytes() == b"new rules"
+    assert model.read_text() == "new model" and _leftovers(tmp_path) == []
+
+
+def test_a_refusal_inside_the_block_puts_every_file_back(tmp_path):
+    model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
+    model.write_text("old model")
+    with pytest.raises(RuntimeError, match="graph refused"):
+        with staged_outputs({model: "new model", rules: "new rules"}):
+            raise RuntimeError("graph refused")
+    assert model.read_text() == "old model" and not rules.exists()
+    assert _leftovers(tmp_path) == []
+
+
+def test_a_file_that_cannot_be_replaced_puts_back_those_moved_before_it(tmp_path, monkeypatch):
+    model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
+    model.write_text("old model")
+    rules.write_text("old rules")
+    replace = Path.replace
+
+    def failing(self, target):  # as an immutable file (chattr +i) refuses, even to root
+        if Path(target) == rules:
+            raise PermissionError(1, "Operation not permitted")
+        return replace(self, target)
+    monkeypatch.setattr(Path, "replace", failing)
+    ran = []
+    with pytest.raises(OSError) as error:
+        with staged_outputs({model: "new model", rules: "new rules"}):
+            ran.append(True)
+    monkeypatch.undo()
+    assert error.value.filename == str(rules) and ran == []
+    assert model.read_text() == "old model" and rules.read_text() == "old rules"
+    assert _leftovers(tmp_path) == []

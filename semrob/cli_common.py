@@ -160,7 +160,8 @@ def staged_outputs(texts: dict[Path, str | bytes]):
             try:
                 aside = None
                 if path.exists():
-                    aside = path.with_name(path.name + ".orig")
+                    # Hidden and this process's own, so no file of the user's is touched.
+                    aside = path.with_name(f".{path.name}.{os.getpid()}.kept")
                     aside.unlink(missing_ok=True)
                     try:
                         os.link(path, aside)

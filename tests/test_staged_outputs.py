@@ -11,16 +11,18 @@ from semrob.cli_common import staged_outputs
 
 
 def _leftovers(folder: Path) -> list[str]:
-    return sorted(p.name for p in folder.iterdir() if p.suffix in (".part", ".orig"))
+    return sorted(p.name for p in folder.iterdir() if p.suffix in (".part", ".kept"))
 
 
 def test_files_and_the_block_succeed_together(tmp_path):
     model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
     model.write_text("old model")
+    (tmp_path / "model.json.orig").write_text("the user's own")  # never touched
     with staged_outputs({model: "new model", rules: b"new rules"}):
         # Inside the block (where the knowledge base is written) the files are in place.
         assert model.read_text() == "new model" and rules.read_bytes() == b"new rules"
     assert model.read_text() == "new model" and _leftovers(tmp_path) == []
+    assert (tmp_path / "model.json.orig").read_text() == "the user's own"
 
 
 def test_a_refusal_inside_the_block_puts_every_file_back(tmp_path):

@@ -190,8 +190,9 @@ def sparql_text(sparql: object, where: str) -> str:
     ValidationError (not text) or QueryError (too deep) otherwise."""
     if not isinstance(sparql, str):
         raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where=where)
-    # Cheap first: text with fewer brackets than the limit cannot nest past it.
-    if sum(sparql.count(b) for b in "([{") > MAX_SPARQL_NESTING:
+    # Cheap first: text shorter than the limit, or with fewer brackets, cannot nest past it.
+    if (len(sparql) > MAX_SPARQL_NESTING
+            and sum(sparql.count(b) for b in "([{") > MAX_SPARQL_NESTING):
         depth = deepest = 0
         for char in _BRACKETS.findall(_NOT_BRACKETS.sub(" ", sparql)):
             depth += _BRACKET_DEPTH[char]

@@ -294,14 +294,16 @@ class PrologEngine:
         """All solutions (up to ``limit``) of a goal given as Prolog text, JSON-shaped."""
         if limit < 0:
             raise PrologError(f"solution limit must be >= 0, not {limit}", where=goal)
-        _check_nesting(goal)
+        if len(goal) > MAX_GOAL_NESTING:  # shorter, it cannot nest past the limit
+            _check_nesting(goal)
         return self._run(self._ask, goal, module, limit, float(time_limit or 0.0), safe)
 
     def ask_batch(self, goals: Sequence[str], *, safe: bool = False,
                   module: str = USER_MODULE) -> list[dict[str, Any] | None]:
         """First-solution bindings (or None) for each goal, all in one call into Prolog."""
         for g in goals:
-            _check_nesting(g)
+            if len(g) > MAX_GOAL_NESTING:
+                _check_nesting(g)
             if "\0" in g:
                 raise PrologSyntaxError("a goal may not contain a NUL character", where=g[:40])
         text = "\0".join(goals)
@@ -592,7 +594,7 @@ _BRACKET_DEPTH = {"(": 1, "[": 1, "{": 1, ")": -1, "]": -1, "}": -1}
 
 def _check_nesting(goal: str) -> None:
     # Cheap first: a goal with fewer brackets than the limit cannot nest past it.
-    if not isinstance(goal, str) or sum(goal.count(b) for b in "([{") <= MAX_GOAL_NESTING:
+    if sum(goal.count(b) for b in "([{") <= MAX_GOAL_NESTING:
         return
     depth = deepest = 0
     for char in _BRACKETS.findall(_NOT_BRACKETS.sub(" ", goal)):

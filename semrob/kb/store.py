@@ -18,6 +18,7 @@ from typing import IO, Protocol, runtime_checkable
 from pyoxigraph import BlankNode, DefaultGraph, Literal, NamedNode, Quad, Triple
 
 from semrob.errors import QueryError, ValidationError
+from semrob.nesting import bracket_depth
 
 Term = NamedNode | BlankNode | Literal
 GraphName = NamedNode | BlankNode | DefaultGraph
@@ -181,8 +182,6 @@ def _not_quads(value: object, where: str) -> ValidationError:
 MAX_SPARQL_NESTING = 500
 # IRIs, literals and comments, whose brackets are not the query's.
 _NOT_BRACKETS = re.compile(r"<[^>\s]*>|\"(?:[^\"\\]|\\.)*\"|'(?:[^'\\]|\\.)*'|#[^\n]*")
-_BRACKETS = re.compile(r"[()\[\]{}]")
-_BRACKET_DEPTH = {"(": 1, "[": 1, "{": 1, ")": -1, "]": -1, "}": -1}
 
 
 def sparql_text(sparql: object, where: str) -> str:
@@ -193,10 +192,7 @@ def sparql_text(sparql: object, where: str) -> str:
     # Cheap first: text shorter than the limit, or with fewer brackets, cannot nest past it.
     if (len(sparql) > MAX_SPARQL_NESTING
             and sum(sparql.count(b) for b in "([{") > MAX_SPARQL_NESTING):
-        depth = deepest = 0
-        for char in _BRACKETS.findall(_NOT_BRACKETS.sub(" ", sparql)):
-            depth += _BRACKET_DEPTH[char]
-            deepest = max(deepest, depth)
+        deepest = bracket_depth(sparql, _NOT_BRACKETS)
         if deepest > MAX_SPARQL_NESTING:
             raise QueryError(f"brackets nest {deepest} deep; at most {MAX_SPARQL_NESTING} "
                              "are taken", where=where)

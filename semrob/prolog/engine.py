@@ -26,6 +26,7 @@ from typing import Any, TextIO
 
 from semrob.errors import (PrologError, PrologSyntaxError, PrologThreadError, PrologTimeoutError,
                            PrologUnavailableError, UnsafeGoalError)
+from semrob.nesting import bracket_depth
 from semrob.prolog import terms
 
 ENGINE_FILE = Path(__file__).with_name("semrob_engine.pl")
@@ -588,18 +589,13 @@ MAX_GOAL_NESTING = 1000
 # Quoted text, character codes and comments, whose brackets are not the goal's.
 _NOT_BRACKETS = re.compile(r"'(?:[^'\\]|\\.|'')*'|\"(?:[^\"\\]|\\.|\"\")*\"|`(?:[^`\\]|\\.)*`"
                            r"|0'.|%[^\n]*|/\*.*?\*/", re.DOTALL)
-_BRACKETS = re.compile(r"[()\[\]{}]")
-_BRACKET_DEPTH = {"(": 1, "[": 1, "{": 1, ")": -1, "]": -1, "}": -1}
 
 
 def _check_nesting(goal: str) -> None:
     # Cheap first: a goal with fewer brackets than the limit cannot nest past it.
     if sum(goal.count(b) for b in "([{") <= MAX_GOAL_NESTING:
         return
-    depth = deepest = 0
-    for char in _BRACKETS.findall(_NOT_BRACKETS.sub(" ", goal)):
-        depth += _BRACKET_DEPTH[char]
-        deepest = max(deepest, depth)
+    deepest = bracket_depth(goal, _NOT_BRACKETS)
     if deepest > MAX_GOAL_NESTING:
         raise PrologSyntaxError(f"brackets nest {deepest} deep; at most {MAX_GOAL_NESTING} "
                                 "are taken", where=goal[:40])

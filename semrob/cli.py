@@ -16,6 +16,7 @@ import click
 
 from semrob import vocab
 from semrob.errors import ValidationError
+from semrob.staging import part_path
 from semrob.kb.transport import DEFAULT_TIMEOUT, MAX_TIMEOUT
 from semrob.cli_activity import activity, evaluate, label
 from semrob.cli_task import task
@@ -382,7 +383,7 @@ def export(ctx: click.Context, out: str, fmt: str | None, graph: str | None) -> 
                 _write_rdf(kb, sys.stdout.buffer, fmt, graph)
             sys.stdout.flush()
             return
-        tmp = out.with_name(out.name + ".part")
+        tmp = part_path(out)
         try:
             if fmt == "prolog":
                 with tmp.open("w", encoding="utf-8") as text:

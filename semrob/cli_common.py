@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 from semrob.errors import SemrobError, ValidationError
+from semrob.staging import kept_path, part_path
 
 DEFAULT_KB = "./semrob-kb"
 EXIT_ERROR = 1
@@ -138,9 +139,9 @@ def figure_bytes(figure, path: Path) -> bytes:
 def staged_outputs(texts: dict[Path, str | bytes]):
     """Write files all or nothing, and keep them so with the work of the block.
 
-    Each is written to a ``.part`` beside it, then every one is moved into place, the file it
-    replaces kept aside (a hard link) until the end. A file that cannot be written or replaced
-    puts back those already moved; so does an error inside the block (the knowledge base
+    Each is written to its part beside it (:mod:`semrob.staging`), then every one is moved into
+    place, the file it replaces kept aside (a hard link) until the end. A file that cannot be
+    written or replaced puts back those already moved; so does an error inside the block (the knowledge base
     refusing a graph), which therefore runs last, once the files are in place.
     """
     check_distinct(texts)
@@ -150,18 +151,17 @@ def staged_outputs(texts: dict[Path, str | bytes]):
     kept: dict[Path, Path | None] = {}  # moved in → the earlier file, kept aside (None: none)
     try:
         for path, text in texts.items():
-            parts[path] = path.with_name(path.name + ".part")  # before writing: cleaned if cut
+            parts[path] = part_path(path)  # before writing: cleaned if cut
             try:
                 parts[path].write_bytes(text if isinstance(text, bytes)
                                         else text.encode("utf-8"))
-            except OSError as exc:  # the .part is ours: the user named the path
+            except OSError as exc:  # the part is ours: the user named the path
                 raise OSError(exc.errno, exc.strerror, str(path)) from None
         for path, part in parts.items():
             try:
                 aside = None
                 if path.exists():
-                    # Hidden and this process's own, so no file of the user's is touched.
-                    aside = path.with_name(f".{path.name}.{os.getpid()}.kept")
+                    aside = kept_path(path)
                     aside.unlink(missing_ok=True)
                     try:
                         os.link(path, aside)

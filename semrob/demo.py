@@ -21,6 +21,7 @@ import numpy as np
 from semrob import vocab
 from semrob.errors import PrologError, ValidationError
 from semrob.kb.knowledge_base import KnowledgeBase
+from semrob.staging import staged_for
 
 TRAIN = (("sandwich", "s1-normal"), ("sandwich", "s2-normal"), ("pancake", "s1-normal"))
 # With the published figure of the same protocol, where there is one: the stand-in pancake
@@ -53,8 +54,9 @@ def prepare(path: Path) -> None:
         if not (path / STAMP).is_file():
             raise ValidationError("holds files an earlier demo did not write (no "
                                   f"{STAMP}); give another --out", where=str(path))
-        own = DEMO_ENTRIES | {f"{e}.part" for e in DEMO_ENTRIES} | {STAMP}
-        foreign = sorted(e.name for e in path.iterdir() if e.name not in own)
+        foreign = sorted(e.name for e in path.iterdir()
+                         if e.name not in DEMO_ENTRIES | {STAMP}
+                         and staged_for(e.name) not in DEMO_ENTRIES)
         if foreign:
             raise ValidationError(f"holds {foreign[0]!r}, which the demo did not write; give "
                                   "another --out", where=str(path))

@@ -7,7 +7,10 @@ from pathlib import Path
 
 import pytest
 
+from semrob import demo
 from semrob.cli_common import staged_outputs
+from semrob.errors import ValidationError
+from semrob.staging import part_path, staged_for, write_whole
 
 
 def _leftovers(folder: Path) -> list[str]:
@@ -17,12 +20,40 @@ def _leftovers(folder: Path) -> list[str]:
 def test_files_and_the_block_succeed_together(tmp_path):
     model, rules = tmp_path / "model.json", tmp_path / "rules.pl"
     model.write_text("old model")
-    (tmp_path / "model.json.orig").write_text("the user's own")  # never touched
+    for own in ("model.json.orig", "model.json.part", "rules.pl.part"):  # never touched
+        (tmp_path / own).write_text("the user's own")
     with staged_outputs({model: "new model", rules: b"new rules"}):
         # Inside the block (where the knowledge base is written) the files are in place.
         assert model.read_text() == "new model" and rules.read_bytes() == b"new rules"
-    assert model.read_text() == "new model" and _leftovers(tmp_path) == []
-    assert (tmp_path / "model.json.orig").read_text() == "the user's own"
+    assert model.read_text() == "new model"
+    assert _leftovers(tmp_path) == ["model.json.part", "rules.pl.part"]
+    for own in ("model.json.orig", "model.json.part", "rules.pl.part"):
+        assert (tmp_path / own).read_text() == "the user's own"
+
+
+def test_a_file_written_whole_leaves_no_part_when_writing_fails(tmp_path):
+    target = tmp_path / "model.json"
+    (tmp_path / "model.json.part").write_text("the user's own")
+    write_whole(target, b"new")
+    assert target.read_bytes() == b"new"
+    (tmp_path / "folder").mkdir()
+    with pytest.raises(IsADirectoryError):
+        write_whole(tmp_path / "folder", b"a folder cannot be replaced by a file")
+    assert _leftovers(tmp_path) == ["model.json.part"]
+    assert (tmp_path / "model.json.part").read_text() == "the user's own"
+
+
+def test_the_demo_takes_its_own_staged_files_as_its_own_but_no_part_of_the_users(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / demo.STAMP).write_text("")
+    part = part_path(run / "rules.pl")  # left by a demo that was cut off
+    part.write_text("half")
+    assert staged_for(part.name) == "rules.pl" and staged_for("rules.pl.part") is None
+    demo.prepare(run)
+    (run / "rules.pl.part").write_text("the user's own")
+    with pytest.raises(ValidationError, match="rules.pl.part"):
+        demo.prepare(run)
 
 
 def test_a_refusal_inside_the_block_puts_every_file_back(tmp_path):

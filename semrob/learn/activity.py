@@ -24,6 +24,7 @@ import numpy as np
 
 from semrob import vocab
 from semrob.errors import ValidationError
+from semrob.staging import write_whole
 from semrob.learn._estimator import Parameters
 from semrob.learn._estimator import check_fitted as _check_fitted
 from semrob.learn._estimator import is_learned as _is_learned
@@ -377,15 +378,13 @@ class ActivityRecogniser(Parameters):
         return text
 
     def save(self, path: Path | str) -> Path:
-        """Write the model file atomically (a ``.part`` renamed into place)."""
+        """Write the model file all or nothing (staged beside it, then renamed into place)."""
         path = Path(path)
         try:
             text = self.to_json()
         except ValidationError as exc:  # the same error, named by the file
             raise type(exc)(exc.message, where=str(path)) from None
-        tmp = path.with_name(path.name + ".part")
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
+        write_whole(path, text.encode("utf-8"))
         return path
 
     @classmethod

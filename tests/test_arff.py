@@ -395,11 +395,11 @@ def test_property_a_data_section_reads_alike_at_once_line_by_line_and_tokenised(
     assert at_once == read("".join(line + " %\n" for line in lines))
 
 
-def test_commas_after_a_rows_end_are_skipped_as_weka_skips_them(tmp_path):
+def test_commas_after_a_rows_end_or_alone_are_skipped_as_weka_skips_them(tmp_path):
     import shutil
     import subprocess
     rows = ["1,a,{2}, ,", "{0 1,1 b},,", "{0 3,1 b} {3},,", "4,b,,", "5,a,", "6,b,{0.5},",
-            "{0 7,1 b},,{2}", "8,a,,{4}"]
+            "{0 7,1 b},,{2}", ",,", " , ", "8,a,,{4}", ","]
     path = tmp_path / "commas.arff"
     path.write_text(HEAD + "".join(f"{row}\n" for row in rows), encoding="utf-8")
     if shutil.which("java") is None or not Path("/usr/share/java/weka.jar").is_file():

@@ -21,7 +21,8 @@ declared value when nominal (a date: 0, the epoch). A string attribute left out 
 value (Weka stores an index into a string table that the file does not show), so that is an error
 here rather than a guess. A row may end with an instance weight in braces, as Weka writes it
 (``1,a,{0.5}`` or ``{0 1, 1 a} {2}``); commas after the end of a row shift nothing and
-are skipped, as Weka skips them. A weight must be a finite number of at least 0 (Weka also
+are skipped, as Weka skips them, and so is a line of commas alone. A comma before a row's first
+value or next to another is refused: Weka skips it too, which shifts the values after it. A weight must be a finite number of at least 0 (Weka also
 takes negative weights, which have no meaning to a learner, and skips ones it cannot read).
 Relational attributes are not supported and are refused with a clear error.
 
@@ -327,7 +328,7 @@ def _read_data(lines: list[str], data_at: int, attributes: list[Attribute], name
                 continue
         where = f"{name}:{lineno}"
         tokens = _tokenise(line, where)
-        if not tokens:
+        if all(t.is_symbol(",") for t in tokens):  # a line of commas alone is blank to Weka
             continue
         tokens, weight = _weight(tokens, where)
         rows.append(_parse_row(tokens, attributes, name, lineno))

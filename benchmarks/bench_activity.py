@@ -91,13 +91,14 @@ def missing_numeric(n: int = 20_000, k: int = 10, seed: int = 20_000) -> str:
 _TIMED_FIT = """
 import json, sys, time
 from semrob.datasets.arff import read_arff
+from semrob.export.j48_text import to_j48_text
 from semrob.learn import c45_arff as ca
 data = ca.table(read_arff(sys.argv[1]))
 t0, w0 = time.process_time(), time.perf_counter()
 model = ca.fit(data)
 cpu, wall = time.process_time() - t0, time.perf_counter() - w0
 print(json.dumps({"rows": len(data.y), "cpu": cpu, "wall": wall,
-                  "tree": model.to_text(data.values).strip()}))
+                  "tree": to_j48_text(model, data.values).strip()}))
 """
 
 

@@ -37,6 +37,7 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
     (accuracy=nan when no test row has a class value)."""
     from semrob.datasets.arff import read_arff
     from semrob.learn import c45_arff as ca
+    from semrob.export.j48_text import to_j48_text
     from semrob.learn.c45 import classify
     data = ca.table(read_arff(train), source=str(train))
     target = data
@@ -46,7 +47,7 @@ def train(train: Path, test: Path | None, predictions: bool, confidence: float, 
     # As Weka: each row's printed class is classifyInstance's, the accuracy is Evaluation's
     # (the two can differ on probabilities tied within 1e-6).
     proba = model.predict_proba(target.X)
-    click.echo(model.to_text(data.values))
+    click.echo(to_j48_text(model, data.values))
     if predictions:
         for p in classify(proba):
             click.echo(f"predicted={target.classes[p]}")

@@ -19,6 +19,7 @@ from semrob.datasets.arff import (ArffData, Attribute, format_arff, parse_arff, 
                                   to_arrays)
 from semrob.datasets.java_dates import format_date, parse_date
 from semrob.errors import DatasetError, ValidationError
+from semrob.export.j48_text import to_j48_text
 from semrob.learn import c45_arff as ca
 
 from conftest import one_error_line, semrob_cli
@@ -343,7 +344,7 @@ def test_random_date_relations_give_j48_s_tree_predictions_and_cv(weka, tmp_path
     data = ca.table(read_arff(train))
     assert all(kind in ("numeric", "nominal") for kind in data.kinds)
     model = ca.fit(data, **_params(options))
-    ours = model.to_text(data.values).strip()
+    ours = to_j48_text(model, data.values).strip()
     assert ours == _weka_tree(weka("-t", str(train), "-no-cv", *options))
     target = ca.table(read_arff(test), labelled=False)
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
@@ -360,7 +361,7 @@ def test_a_date_split_prints_milliseconds_as_j48_prints_them(weka, tmp_path):
     path = tmp_path / "split.arff"
     path.write_text(_relation(["d date", "c {a,b}"], rows))
     data = ca.table(read_arff(path))
-    ours = ca.fit(data).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv"))
     assert "d <= 5918400000: a (10.0)" in ours and "d <= 1583841600000: b (10.0)" in ours
     assert "d <= 1.35754704E13: a (10.0)" in ours

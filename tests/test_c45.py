@@ -13,9 +13,9 @@ import pytest
 
 from semrob.datasets.arff import read_arff
 from semrob.errors import ValidationError
+from semrob.export.j48_text import double_to_string, to_j48_text
 from semrob.learn import c45_arff as ca
-from semrob.learn.c45 import (_double_to_string, add_errs, kept_by_scan, weka_quicksort,
-                              weka_split_point)
+from semrob.learn.c45 import add_errs, kept_by_scan, weka_quicksort, weka_split_point
 
 from conftest import semrob_cli
 
@@ -64,7 +64,7 @@ def _weka_tree(output: str) -> str:
 def test_the_tree_is_j48s_tree(weka, name):
     path = _example(name)
     data = ca.table(read_arff(path))
-    ours = ca.fit(data).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv"))
 
 
@@ -75,7 +75,7 @@ def test_the_tree_is_j48s_tree(weka, name):
 def test_options_give_j48s_tree_too(weka, name, options):
     path = _example(name)
     data = ca.table(read_arff(path))
-    ours = ca.fit(data, **_params(options)).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data, **_params(options)), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
 
 
@@ -132,7 +132,7 @@ def test_a_tree_deeper_than_pythons_stack_limit_is_grown_as_j48_grows_it(weka, t
     sys.setrecursionlimit(250)  # stands in for a deeper chain under the default 1,000
     try:
         model = ca.fit(data, unpruned=True, min_leaf=1)
-        ours = model.to_text(data.values).strip()
+        ours = to_j48_text(model, data.values).strip()
         assert (model.predict(data.X) == data.y).all()
     finally:
         sys.setrecursionlimit(limit)
@@ -278,7 +278,7 @@ def test_a_value_within_1e6_above_the_split_point_goes_left_as_in_j48(weka, tmp_
     path = tmp_path / "train.arff"
     path.write_text(_arff(attributes, rows, classes))
     data = ca.table(read_arff(path))
-    ours = ca.fit(data, **_params(options)).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data, **_params(options)), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv", *options))
 
 
@@ -360,7 +360,7 @@ def test_random_relations_give_j48_s_tree_and_predictions(weka, tmp_path, seed):
     data = ca.table(read_arff(train))
     model = ca.fit(data, **_params(options))
     # Weights summed in Weka's order: the leaf weights print as J48's, to the last digit.
-    assert model.to_text(data.values).strip() == _weka_tree(weka("-t", str(train), "-no-cv",
+    assert to_j48_text(model, data.values).strip() == _weka_tree(weka("-t", str(train), "-no-cv",
                                                                  *options))
     target = ca.table(read_arff(test), labelled=False)
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
@@ -393,7 +393,7 @@ def test_split_points_past_a_java_long_print_as_j48_prints_them(weka, tmp_path, 
     data = ca.table(read_arff(path))
     theirs = _weka_tree(weka("-t", str(path), "-no-cv", "-U"))
     assert theirs.count(" <= ") == 7
-    assert ca.fit(data, unpruned=True).to_text(data.values).strip() == theirs
+    assert to_j48_text(ca.fit(data, unpruned=True), data.values).strip() == theirs
 
 
 def _weka_cv_percent(output: str) -> float:
@@ -470,7 +470,7 @@ def test_weighted_relations_give_j48_s_tree_predictions_and_weighted_accuracy(we
     assert not (data.weights == 1).all()
     model = ca.fit(data, **_params(options))
     evaluation = weka("-t", str(train), "-T", str(test), *options)
-    assert model.to_text(data.values).strip() == _weka_tree(evaluation)
+    assert to_j48_text(model, data.values).strip() == _weka_tree(evaluation)
     target = ca.aligned(data, ca.table(read_arff(test), labelled=False))
     theirs = _weka_predictions(weka("-t", str(train), "-T", str(test), "-p", "0", *options))
     assert [data.classes[p] for p in model.predict(target.X)] == theirs
@@ -558,7 +558,7 @@ def test_a_tree_is_the_same_whichever_loops_grow_it(monkeypatch, tmp_path):
         monkeypatch.setattr(c45, "COMPILED_FROM", start)
         monkeypatch.setattr(c45, "_compiled_loops", None)
         model = ca.fit(data)
-        grown[name] = (model.to_text(data.values),
+        grown[name] = (to_j48_text(model, data.values),
                        [float(p).hex() for p in model.predict_proba(data.X).ravel()])
     assert grown["interpreted"] == grown["compiled"]
     assert grown["interpreted"][0].count(":") > 3  # a tree with splits, not one leaf
@@ -590,7 +590,7 @@ def test_infinity_sorted_after_a_missing_value_drops_out_as_in_j48(weka, tmp_pat
     path.write_text(_arff(["a numeric"], ["1,yes", "8,no", "Infinity,no", "1,yes", "9,no",
                                           "?,yes"], "yes,no"))
     data = ca.table(read_arff(path))
-    ours = ca.fit(data).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv"))
     assert "a <= 1: yes (2.5)\na > 1: no (2.5/0.5)" in ours
 
@@ -628,7 +628,7 @@ def test_the_accuracy_is_weka_s_pct_correct_to_the_last_bit(weka, tmp_path):
     ours = ca.percent_correct(target, ca.fit(data, min_leaf=1).predict_proba(target.X))
     evaluation = weka("-t", str(train), "-T", str(test), "-M", "1")
     assert ours == 3.59375
-    assert _double_to_string(ours, 4) == "3.5938" == f"{_weka_test_percent(evaluation):.4f}"
+    assert double_to_string(ours, 4) == "3.5938" == f"{_weka_test_percent(evaluation):.4f}"
 
 
 def test_leaf_weights_print_as_java_prints_them(weka, tmp_path):
@@ -639,7 +639,7 @@ def test_leaf_weights_print_as_java_prints_them(weka, tmp_path):
         path = tmp_path / "big.arff"
         path.write_text(_arff(["x numeric"], rows, "a,b"))
         data = ca.table(read_arff(path))
-        ours = ca.fit(data).to_text(data.values).strip()
+        ours = to_j48_text(ca.fit(data), data.values).strip()
         assert ours == _weka_tree(weka("-t", str(path), "-no-cv")) and leaf in ours
 
 
@@ -649,7 +649,7 @@ def test_weights_whose_sum_overflows_give_j48s_tree_and_one_clear_line(weka, tmp
     path = tmp_path / "huge.arff"
     path.write_text(_arff(["x numeric"], ["1,a,{1e308}", "2,a,{1e308}", "3,b,{1}"], "a,b"))
     data = ca.table(read_arff(path))
-    ours = ca.fit(data).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(path), "-no-cv"))
     assert ": a (9.223372036854776E16)" in ours
     result = semrob_cli("c45", "train", str(path))
@@ -668,7 +668,7 @@ def test_whole_weights_past_2_to_the_53_are_summed_in_weka_s_order(weka, tmp_pat
                                            "11,b", "12,b"], "a,b"))
     test.write_text(_arff(["x numeric"], ["1,a"], "a,b"))
     data = ca.table(read_arff(train))
-    ours = ca.fit(data, min_leaf=1).to_text(data.values).strip()
+    ours = to_j48_text(ca.fit(data, min_leaf=1), data.values).strip()
     assert ours == _weka_tree(weka("-t", str(train), "-no-cv", "-M", "1"))
     assert "(9.007199254740996E15/2.0)" in ours
 
@@ -699,7 +699,8 @@ def test_a_hex_number_past_double_max_reads_as_infinity_as_in_java(weka, tmp_pat
                           "c0,c1"))
     data = ca.table(read_arff(path))
     assert list(data.X[:, 0]) == [np.inf, -np.inf, 1.0]
-    assert ca.fit(data).to_text(data.values).strip() == _weka_tree(weka("-t", str(path), "-no-cv"))
+    assert (to_j48_text(ca.fit(data), data.values).strip()
+            == _weka_tree(weka("-t", str(path), "-no-cv")))
 
 
 def test_rows_whose_probabilities_are_nan_are_unclassified_as_in_weka(weka, tmp_path):

@@ -11,6 +11,7 @@ import pytest
 
 from semrob.datasets.arff import read_arff
 from semrob.errors import NotFittedError, ValidationError
+from semrob.export.j48_text import to_j48_text
 from semrob.learn import c45_arff as ca
 from semrob.learn.activity import ActivityRecogniser
 from semrob.learn.behaviour import MultiContextKNN
@@ -35,7 +36,7 @@ def _fit(table, model=None, **changes):
 
 def test_c45_used_unfitted_says_so(iris):
     for use in (lambda m: m.predict(iris.X), lambda m: m.predict_proba(iris.X),
-                lambda m: m.num_leaves(), lambda m: m.to_text(iris.values)):
+                lambda m: m.num_leaves(), lambda m: to_j48_text(m, iris.values)):
         with pytest.raises(NotFittedError, match="learned nothing"):
             use(C45())
 
@@ -73,10 +74,10 @@ def test_c45_settings_and_prediction_input_are_checked(iris):
 
 def test_c45_a_failed_refit_leaves_the_tree_it_had(iris):
     model = _fit(iris)
-    text, proba = model.to_text(iris.values), model.predict_proba(iris.X)
+    text, proba = to_j48_text(model, iris.values), model.predict_proba(iris.X)
     with pytest.raises(ValidationError, match="no instance has a class value"):
         _fit(iris, model, y=np.full(150, np.nan))
-    assert model.to_text(iris.values) == text
+    assert to_j48_text(model, iris.values) == text
     assert np.array_equal(model.predict_proba(iris.X), proba)
     fresh = C45()
     with pytest.raises(ValidationError):
@@ -209,7 +210,7 @@ def test_a_clone_of_a_fitted_tree_is_unfitted_and_grows_the_same_tree(iris):
     copy = clone(fitted)
     with pytest.raises(NotFittedError):
         copy.predict(iris.X)
-    assert _fit(iris, copy).to_text(iris.values) == fitted.to_text(iris.values)
+    assert to_j48_text(_fit(iris, copy), iris.values) == to_j48_text(fitted, iris.values)
 
 
 def test_c45_score_is_weighted_accuracy_leaving_out_rows_with_no_class(iris):

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from semrob.learn._java_double import java_double_to_string
+from semrob.export._java_double import java_double_to_string
 
 JAVA_17 = Path("/usr/lib/jvm/java-17-openjdk-amd64/bin/java")
 

@@ -46,7 +46,6 @@ from scipy.special import ndtri
 from semrob.errors import ValidationError
 from semrob.learn import _c45_loops
 from semrob.learn._estimator import Parameters, check_fitted, keeps_state_when_failing
-from semrob.learn._java_double import java_double_to_string
 
 EPS = 1e-6
 LOG2 = math.log(2)
@@ -806,7 +805,7 @@ class C45(Parameters):
         right = evaluated(self.predict_proba(X))[known] == y[known]
         return float(np.sum(w[known] * right) / np.sum(w[known]))
 
-    # --- J48's text ---------------------------------------------------------------------------
+    # --- The tree's size (its text in J48's format: semrob.export.j48_text) ---------------------
     @_as_java_runs
     def num_leaves(self, node: Node | None = None) -> int:
         """Leaves of the tree."""
@@ -821,46 +820,6 @@ class C45(Parameters):
         node = node or self.root_
         return 1 if node.is_leaf else 1 + sum(self.num_nodes(c) for c in node.children)
 
-    @_as_java_runs
-    def to_text(self, values: Sequence[Sequence[str]]) -> str:
-        """The tree in J48's format (``values``: the nominal values of each attribute)."""
-        check_fitted(self)
-        title = "J48 unpruned tree" if self.unpruned else "J48 pruned tree"
-        if self.root_.is_leaf:
-            body = ": " + self._leaf_label(self.root_.dist, None)
-        else:
-            body = self._dump(self.root_, 0, values)
-        text = f"{title}\n{'-' * 18}\n{body}"
-        return (text + "\n\nNumber of Leaves  : \t" + str(self.num_leaves()) +
-                "\n\nSize of the tree : \t" + str(self.num_nodes()) + "\n")
-
-    def _leaf_label(self, d: Dist, bag: int | None) -> str:
-        cls = self.classes_[d.max_class(bag)]
-        total = d.per_bag[bag] if bag is not None else d.total
-        wrong = d.num_incorrect(bag)
-        text = f"{cls} ({java_double_to_string(round_double(total))}"
-        if _gr(wrong, 0):
-            text += f"/{java_double_to_string(round_double(wrong))}"
-        return text + ")"
-
-    def _dump(self, node: Node, depth: int, values) -> str:
-        out = []
-        s = node.split
-        for i, child in enumerate(node.children):
-            line = "\n" + "|   " * depth + self.names_[s.att]
-            if s.numeric:
-                line += (" <= " if i == 0 else " > ") + _double_to_string(s.point, 6)
-            else:
-                line += " = " + values[s.att][i]
-            if child.is_leaf:
-                line += ": " + self._leaf_label(s.dist, i)
-                out.append(line)
-            else:
-                out.append(line + self._dump(child, depth + 1, values))
-        return "".join(out)
-
-
-JAVA_LONG_MAX = 2.0 ** 63
 
 
 def _numbers(values, name: str, *, ndim: int) -> np.ndarray:
@@ -896,30 +855,3 @@ def _check_codes(codes: np.ndarray, count: int, where: str, what: str) -> None:
     if len(bad):
         raise ValidationError(f"{what}: {float(bad[0])!r} is no index of its {count} values (0 to "
                               f"{count - 1}, NaN missing)", where=where)
-
-
-def round_double(value: float, places: int = 2) -> float:
-    """Weka's Utils.roundDouble: Math.round(value * 10^places) / 10^places, where Math.round
-    gives a Java long, so beyond one the value stops at Long.MAX_VALUE (or MIN_VALUE), and
-    NaN rounds to 0."""
-    scale = 10.0 ** places
-    scaled = value * scale + 0.5
-    if math.isnan(scaled):
-        return 0.0
-    rounded = math.floor(scaled) if math.isfinite(scaled) else scaled
-    return float(min(max(rounded, -JAVA_LONG_MAX), float(2 ** 63 - 1))) / scale
-
-
-def _double_to_string(value: float, places: int) -> str:
-    """Weka's Utils.doubleToString(value, afterDecimalPoint): rounded, trailing zeros dropped.
-
-    Beyond a Java long, once scaled, Weka gives Double.toString's text instead.
-    """
-    temp = value * 10.0 ** places
-    if not abs(temp) < JAVA_LONG_MAX:
-        return java_double_to_string(value)
-    precision = int(temp + 0.5) if temp > 0 else -int(abs(temp) + 0.5)
-    digits = str(abs(precision)).rjust(places + 1, "0")
-    whole, frac = digits[:-places], digits[-places:].rstrip("0")
-    text = whole + ("." + frac if frac else "")
-    return ("-" + text) if precision < 0 else text

@@ -42,7 +42,7 @@ ex:list ex:items ( ex:o1 ex:box1 ) .
 QUERIES = [
     "SELECT ?c WHERE { ?c rdfs:subClassOf ?d } ORDER BY ?c",
     f"SELECT ?l WHERE {{ <{EX}Orange> rdfs:label ?l FILTER(lang(?l) = 'de') }}",
-    f"SELECT (COUNT(*) AS ?n) WHERE {{ ?s ?p ?o }}",
+    "SELECT (COUNT(*) AS ?n) WHERE { ?s ?p ?o }",
     f"SELECT ?g ?s WHERE {{ GRAPH ?g {{ ?s a <{EX}Orange> }} }}",
     f"ASK {{ <{EX}o1> <{EX}weight> 0.2 }}",
     f"ASK {{ <{EX}o1> <{EX}weight> 0.3 }}",

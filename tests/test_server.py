@@ -179,6 +179,42 @@ def test_a_bad_request_gets_its_status_and_one_line_naming_what_is_wrong(server,
     assert headers["Connection"] == "close"
 
 
+@pytest.mark.parametrize("method", ["PUT", "DELETE", "PATCH"])
+def test_a_method_a_resource_does_not_take_is_refused_in_one_line_with_what_it_allows(
+        server, method):
+    for path, allow, use in (("/sparql", "GET, HEAD, POST", "GET, HEAD or POST"),
+                             ("/tasks", "GET, HEAD", "GET or HEAD"),
+                             ("/prolog/query", "POST", "POST")):
+        status, headers, body = request(server.url + path, data=b"", method=method)
+        assert (status, headers["Allow"]) == (405, allow), path
+        assert headers["Content-Type"].startswith("text/plain")
+        assert body.decode() == f"{path}: {method} is not allowed here; use {use}\n"
+    # OPTIONS says what each resource allows, and nothing more.
+    status, headers, body = request(server.url + "/sparql", method="OPTIONS")
+    assert (status, headers["Allow"], body) == (204, "GET, HEAD, POST", b"")
+    assert request(server.url + "/nowhere", method="OPTIONS")[0] == 404
+
+
+def test_what_the_standard_library_refuses_is_one_line_of_text_too(server):
+    host = urllib.parse.urlsplit(server.url).netloc
+    for head, status in ((f"BREW /sparql HTTP/1.1\r\nHost: {host}", b"501"),
+                         (f"GET /tasks HTTP/1.1\r\nHost: {host}\r\nX: {'y' * 70_000}", b"431")):
+        answer = raw(server.url, head.encode() + b"\r\n\r\n")
+        top, _, body = answer.partition(b"\r\n\r\n")
+        assert top.split(b" ")[1] == status, answer[:200]
+        assert b"Content-Type: text/plain" in top and b"<" not in body
+        assert body.count(b"\n") == 1, body
+    # A request line it cannot read is answered as HTTP/0.9 is, with no status line: the body
+    # alone, one line still.
+    answer = raw(server.url, b"GET /tasks HTTP/1.1 with words after\r\n\r\n")
+    assert answer.startswith(b"Bad request version") and answer.count(b"\n") == 1, answer
+
+
+def test_an_unknown_task_is_named_once(server):
+    status, _, body = request(server.url + "/tasks/No_Such_Task")
+    assert status == 404 and body.decode().count("No_Such_Task") == 1, body
+
+
 def test_a_body_left_unread_never_becomes_the_next_request(server):
     host = urllib.parse.urlsplit(server.url).netloc
     smuggled = f"GET /tasks HTTP/1.1\r\nHost: {host}\r\n\r\n".encode()
@@ -199,7 +235,7 @@ def test_head_allow_from_and_refused_types_under_a_wildcard(server):
     status, headers, body = request(f"{server.url}/", method="HEAD")
     assert (status, body) == (200, b"") and int(headers["Content-Length"]) > 1000
     status, headers, _ = request(f"{server.url}/", data=b"", method="POST")
-    assert status == 405 and headers["Allow"] == "GET"
+    assert status == 405 and headers["Allow"] == "GET, HEAD"
     # FROM names the default graph, which otherwise is the union of all.
     query = f"ASK FROM <{vocab.GRAPH}no-such-graph> {{ ?s a owl:Class }}"
     answer = request(f"{server.url}/sparql?" + urllib.parse.urlencode({"query": query}))

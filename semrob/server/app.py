@@ -128,10 +128,32 @@ class _Handler(BaseHTTPRequestHandler):
         self._dispatch("GET")
 
     def do_HEAD(self) -> None:
-        self._dispatch("GET")  # answered as GET is; _send leaves the body out
+        self._dispatch("HEAD")  # answered as GET is; _send leaves the body out
 
     def do_POST(self) -> None:
         self._dispatch("POST")
+
+    def do_OPTIONS(self) -> None:
+        self._dispatch("OPTIONS")
+
+    # Methods no resource here takes: refused by the resource (405, with what it allows), not
+    # as methods the server has never heard of (the standard library's 501).
+    def do_PUT(self) -> None:
+        self._dispatch("PUT")
+
+    def do_DELETE(self) -> None:
+        self._dispatch("DELETE")
+
+    def do_PATCH(self) -> None:
+        self._dispatch("PATCH")
+
+    def send_error(self, code: int, message: str | None = None,
+                   explain: str | None = None) -> None:
+        """The standard library's own refusals (a method it does not know, a malformed request
+        line, headers past its limits) as one line of text, as every other error here."""
+        self._body_read = False  # the request was not read as one: the connection ends
+        status = HTTPStatus(code)
+        self._fail(status, f"{message or status.phrase}")
 
     def _dispatch(self, method: str) -> None:
         url = urlsplit(self.path)
@@ -141,23 +163,28 @@ class _Handler(BaseHTTPRequestHandler):
             None, "0") and not self.headers.get("Transfer-Encoding")
         try:
             self._check_origin()
-            if path == "/":
-                self._only(method, "GET")
-                self._send(HTTPStatus.OK, _page(), "text/html; charset=utf-8")
-            elif path == "/sparql":
-                self._sparql(method, parse_qs(url.query, keep_blank_values=True))
-            elif path.startswith("/prolog/"):
-                self._only(method, "POST")
-                self._prolog(path.removeprefix("/prolog/"))
-            elif path == "/tasks":
-                self._only(method, "GET")
-                self._tasks(None)
-            elif path.startswith("/tasks/"):
-                self._only(method, "GET")
-                self._tasks(unquote(path.removeprefix("/tasks/")))
-            else:
+            allowed = _allowed(path)
+            if allowed is None:
                 raise HttpError(HTTPStatus.NOT_FOUND, f"no such resource: {url.path}",
                                 where=url.path)
+            if method == "OPTIONS":
+                self._send(HTTPStatus.NO_CONTENT, b"", None, {"Allow": ", ".join(allowed)})
+            elif method not in allowed:
+                raise HttpError(HTTPStatus.METHOD_NOT_ALLOWED, f"{method} is not allowed "
+                                f"here; use {', '.join(allowed[:-1])} or {allowed[-1]}"
+                                if len(allowed) > 1 else f"{method} is not allowed here; use "
+                                f"{allowed[0]}", where=url.path, allow=", ".join(allowed))
+            elif path == "/":
+                self._send(HTTPStatus.OK, _page(), "text/html; charset=utf-8")
+            elif path == "/sparql":
+                self._sparql("GET" if method == "HEAD" else method,
+                             parse_qs(url.query, keep_blank_values=True))
+            elif path.startswith("/prolog/"):
+                self._prolog(path.removeprefix("/prolog/"))
+            elif path == "/tasks":
+                self._tasks(None)
+            else:
+                self._tasks(unquote(path.removeprefix("/tasks/")))
         except HttpError as exc:
             self._fail(exc.status, str(exc), allow=exc.allow)
         except (QueryError, ValidationError, PrologError) as exc:
@@ -185,11 +212,6 @@ class _Handler(BaseHTTPRequestHandler):
         if self.headers.get("Sec-Fetch-Site") == "cross-site":
             raise HttpError(HTTPStatus.FORBIDDEN, "cross-site requests are refused",
                             where="Sec-Fetch-Site")
-
-    def _only(self, method: str, allowed: str) -> None:
-        if method != allowed:
-            raise HttpError(HTTPStatus.METHOD_NOT_ALLOWED, f"{method} is not allowed here; "
-                            f"use {allowed}", where=self.path, allow=allowed)
 
     # --- SPARQL 1.1 Protocol ------------------------------------------------------------------
     def _sparql(self, method: str, params: dict[str, list[str]]) -> None:
@@ -279,7 +301,8 @@ class _Handler(BaseHTTPRequestHandler):
                 try:
                     answer = asdict(store.get(name))
                 except UnknownTaskError as exc:
-                    raise HttpError(HTTPStatus.NOT_FOUND, str(exc), where=name) from None
+                    # The message names the task already.
+                    raise HttpError(HTTPStatus.NOT_FOUND, exc.message, where="") from None
         self._send_json(answer)
 
     # --- bodies ---------------------------------------------------------------------------------
@@ -346,6 +369,17 @@ class _Handler(BaseHTTPRequestHandler):
         self.end_headers()
         if body and self.command != "HEAD":
             self.wfile.write(body)
+
+
+def _allowed(path: str) -> tuple[str, ...] | None:
+    """The methods a resource answers (HEAD is answered as GET), or None for no such resource."""
+    if path == "/sparql":
+        return ("GET", "HEAD", "POST")
+    if path.startswith("/prolog/"):
+        return ("POST",)
+    if path in ("/", "/tasks") or path.startswith("/tasks/"):
+        return ("GET", "HEAD")
+    return None
 
 
 def _one(params: dict[str, list[str]], name: str) -> str | None:

@@ -96,8 +96,9 @@ def _init_endpoint(ctx: click.Context, empty: bool) -> None:
             click.echo(f"nothing to do: {kb_label(ctx)} is a SPARQL endpoint, which needs no "
                        "creating")
             return
+        before = len(kb)  # the endpoint may hold other data; its files repeat some triples
         report = kb.load_semrob_ontology()
-        click.echo(f"loaded semrob's ontology into {kb_label(ctx)}: {report.quads} triples "
+        click.echo(f"loaded semrob's ontology into {kb_label(ctx)}: {len(kb) - before} triples "
                    f"({', '.join(report.ontologies)})")
 
 

@@ -387,6 +387,17 @@ def test_what_another_writes_is_seen_after_a_refresh(endpoint, remote):
         mine.refresh()
 
 
+def test_init_on_an_endpoint_counts_the_triples_it_holds_as_on_disk(endpoint, remote,
+                                                                   tmp_path):
+    import re
+    on_disk = semrob_cli("init", kb=tmp_path / "kb")
+    done = semrob_cli("init", kb=endpoint.query_url)
+    assert on_disk.returncode == done.returncode == 0, done.stderr
+    count = re.search(r"(\d+) triples", on_disk.stdout)[1]
+    assert re.search(r"(\d+) triples", done.stdout)[1] == count == str(len(remote))
+    one_error_line(semrob_cli("init", kb=endpoint.query_url), "already holds semrob's ontology")
+
+
 def test_the_cli_works_on_an_endpoint_and_a_failed_load_changes_nothing(endpoint, remote,
                                                                         tmp_path, knowrob_owl):
     url = endpoint.query_url  # its update endpoint, /update, is found from it

@@ -136,10 +136,12 @@ def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, grap
         for path in report.documents:
             click.echo(f"  {path}")
         for iri in report.changed:
+            mend = ("load it again with --replace to keep only what it says now"
+                    if graph_iri != vocab.GRAPH_ASSERTED else "load an ontology you edit into "
+                    "a graph of its own (--graph NAME), then again with --replace")
             click.echo(f"note: {vocab.compact(graph_iri)} held <{iri}> already, and its file "
                        "now says something more: what the earlier version said stays beside "
-                       "it. Load an ontology you edit into a graph of its own (--graph NAME), "
-                       "then load it again with --replace", err=True)
+                       f"it; {mend}", err=True)
 
 
 QUERY_FORMATS = ["table", "json", "csv", "tsv", "xml", "turtle", "ntriples", "rdfxml"]

@@ -314,6 +314,8 @@ def test_the_cli_replaces_a_named_graph_only(tmp_path):
     grown = semrob_cli("load", "--graph", "graph:mine", str(path), kb=kb)
     assert grown.returncode == 0 and "--replace" in grown.stderr
     assert "graph:mine held <http://example.org/a> already" in grown.stderr
+    assert "load it again with --replace" in grown.stderr  # it has a graph of its own
+    assert "graph of its own" not in grown.stderr
     for default in ([], ["--graph", "graph:asserted"]):
         refused = semrob_cli("load", "--replace", *default, str(path), kb=kb)
         assert refused.returncode == 1 and refused.stderr.count("\n") == 1
@@ -325,6 +327,13 @@ def test_the_cli_replaces_a_named_graph_only(tmp_path):
     assert said.stdout.strip() == "false"
     kept = semrob_cli("subsumes", "semrob:Bread", "semrob:Something", kb=kb)
     assert kept.stdout.strip() == "true"  # graph:asserted, semrob's ontology, untouched
+    # In graph:asserted, the note says to give the ontology a graph of its own.
+    pantry = write(tmp_path / "pantry.ttl", ontology("http://example.org/p", body=KITCHEN))
+    assert semrob_cli("load", str(pantry), kb=kb).returncode == 0
+    write(pantry, ontology("http://example.org/p", body=EDITED))
+    grown = semrob_cli("load", str(pantry), kb=kb)
+    assert "graph:asserted held <http://example.org/p> already" in grown.stderr
+    assert "a graph of its own (--graph NAME), then again with --replace" in grown.stderr
 
 
 def test_a_replacing_load_failing_while_it_writes_changes_nothing(tmp_path, monkeypatch):

@@ -96,7 +96,7 @@ def _rules_module(kb, rules: Path | None, module: str | None) -> str:
 
 @click.group()
 def activity() -> None:
-    """Two-step C4.5 activity recognition from demonstrations (METHODS.md §1)."""
+    """Two-step C4.5 activity recognition from demonstrations (method §1)."""
 
 
 @activity.command()
@@ -301,7 +301,7 @@ def label(ctx, demo, model_path, hand, start, end, name, rules, store_name, trut
 @click.pass_context
 @_fail_cleanly
 def evaluate(ctx, out, figures, seed, fmt) -> None:
-    """The protocols of METHODS.md §1 on stand-in demonstrations, beside the published figures."""
+    """The protocols of method §1 on stand-in demonstrations, beside the published figures."""
     import tempfile
     from semrob.workflows import activity as wa
     # Checked before minutes of evaluation: the folder, and each figure it would hold.

@@ -94,7 +94,7 @@ def _store(kb, evaluation) -> None:
 
 @click.group()
 def behaviour() -> None:
-    """Behaviour-grounded object perception on CY101 feature files (METHODS.md §4)."""
+    """Behaviour-grounded object perception on CY101 feature files (method §4)."""
 
 
 @behaviour.command()

@@ -63,7 +63,7 @@ def _check_new(store, name: str, new_version: bool) -> None:
 
 @click.group()
 def task() -> None:
-    """Named tasks in the knowledge base: record, edit, retrieve, run (METHODS.md §1, §5)."""
+    """Named tasks in the knowledge base: record, edit, retrieve, run (method §1, §5)."""
 
 
 @task.command()

@@ -9,7 +9,7 @@ the ground truth: the detector's definitions applied to the noise-free kinematic
 detector share one meaning of "move" and "acted on") and the activities of two annotators whose
 segment boundaries differ.
 
-Scenarios (METHODS.md §1–3): ``sandwich``, ``pancake``, ``packing`` (a robot: camera at 30 Hz,
+Scenarios (method §1–3): ``sandwich``, ``pancake``, ``packing`` (a robot: camera at 30 Hz,
 palm skin at 100 Hz, clock offset, a camera dropout, the orange hidden in the gripper),
 ``table-setting`` (TUM-Kitchen style), ``kth`` (object–action sequences of §2) and
 ``object-pairs`` (the five pairs of §3).

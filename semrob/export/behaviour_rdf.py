@@ -1,4 +1,4 @@
-"""What the behaviour-grounded learners found, as RDF for the knowledge base (METHODS.md §4).
+"""What the behaviour-grounded learners found, as RDF for the knowledge base (method §4).
 
 Recognised objects become individuals typed with the ontology class aligned with their
 recognised category, with the recogniser's confidence; learned orderings become

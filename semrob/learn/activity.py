@@ -1,4 +1,4 @@
-"""The activity recogniser of METHODS.md §1: two C4.5 steps over per-hand symbolic states.
+"""The activity recogniser of method §1: two C4.5 steps over per-hand symbolic states.
 
 Step one learns the basic activity (Reach, Take, Release, PutSomethingSomewhere, Idle, or
 GranularActivity) from (motion, acted-on, in-hand) with the objects generalised to one
@@ -155,7 +155,7 @@ class ActivityRecogniser(Parameters):
         tree, which tells it from the old ones by object context: the states given should be
         those the basic rules call GranularActivity. Any other activity relearns the basic
         tree. The other step's rules stay as they are, so the old activities keep their
-        answers wherever the new branch does not reach (METHODS.md §1: a branch is added,
+        answers wherever the new branch does not reach (method §1: a branch is added,
         without losing accuracy on the old activities). The model is unchanged on error.
 
         ``segment`` (source, hand, start, end) says where the states came from, ``times``

@@ -1,4 +1,4 @@
-"""Behaviour-grounded object recognisers (METHODS.md §4): one k-NN per context, summed.
+"""Behaviour-grounded object recognisers (method §4): one k-NN per context, summed.
 
 A *context* is one behaviour–modality pair; its data is a feature matrix with one row per
 interaction. Rows a context did not observe are NaN and are never filled: such a row simply

@@ -1,4 +1,4 @@
-"""The four CY101 evaluations of METHODS.md §4, each a cross-validation on real interactions.
+"""The four CY101 evaluations of method §4, each a cross-validation on real interactions.
 
 - :func:`recognition` — object recognition, 5-fold by trial, per context and combined, and
   :func:`context_curve` for the accuracy against the number of contexts;

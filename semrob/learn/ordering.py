@@ -1,4 +1,4 @@
-"""Ordering objects by a property (weight, height) from how they behave (METHODS.md §4).
+"""Ordering objects by a property (weight, height) from how they behave (method §4).
 
 Per context, an SVM reads a pair of interactions ``[x_j, x_i]`` and says whether ``j`` has more
 of the property than ``i``; the contexts' answers are combined by a vote in which each context

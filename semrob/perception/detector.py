@@ -1,6 +1,6 @@
 """The atomic property detector: per hand and frame, the state (motion, acted-on, in-hand).
 
-METHODS.md §1. Velocities and distances are smoothed by a second-order low-pass Butterworth
+method §1. Velocities and distances are smoothed by a second-order low-pass Butterworth
 filter — zero-phase (``filtfilt``) offline, causal (``lfilter``) online. Then, per frame:
 
 - ``motion`` is ``move`` when the filtered speed exceeds ``speed_threshold``, else ``not_move``,
@@ -44,7 +44,7 @@ NONE = -1  # no object
 
 @dataclass(frozen=True)
 class DetectorConfig:
-    """Thresholds of the detector; the defaults are those of METHODS.md §1."""
+    """Thresholds of the detector; the defaults are those of method §1."""
 
     # Butterworth cut-off, normalised by the Nyquist rate of the data. Under 5 mm of tracking
     # noise at 100 Hz, 5 Hz lets a hand held still "move" (noise alone exceeds 0.04 m/s); on the

@@ -1,6 +1,6 @@
 """Image features the learners use: the gradient-orientation pyramid and colour histograms.
 
-:func:`gradient_orientation_pyramid` is the HOG-like descriptor of Kjellström et al. (METHODS.md
+:func:`gradient_orientation_pyramid` is the HOG-like descriptor of Kjellström et al. (method
 §2) on which the sliding-window object detectors are trained; :func:`colour_histogram` and
 :func:`histogram_change` give the object reaction of Sun et al. (§3), the change of the colour
 histogram around the object acted on.
@@ -37,7 +37,7 @@ def _gray(window: np.ndarray, where: str) -> np.ndarray:
 
 def gradient_orientation_pyramid(window: np.ndarray, *, bins: int = 4,
                                  levels: int = 4) -> np.ndarray:
-    """The HOG-like pyramid of METHODS.md §2: per-cell orientation histograms, levels 1..L.
+    """The HOG-like pyramid of method §2: per-cell orientation histograms, levels 1..L.
 
     The gradient comes from 3×3 Sobel filters (mirrored borders); its orientation
     Φ = arctan(∂W/∂y / ∂W/∂x) is folded into [0, π), so a dark-to-light and a light-to-dark edge

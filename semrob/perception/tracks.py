@@ -1,4 +1,4 @@
-"""Sensor streams put on one timeline (METHODS.md §1: sensors at different rates, clock offsets).
+"""Sensor streams put on one timeline (method §1: sensors at different rates, clock offsets).
 
 Each sensor has its own clock (``times`` plus a ``clock_offset`` to reach the common clock) and
 its own rate. :func:`align` resamples every channel onto one regular timeline by linear

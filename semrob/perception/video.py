@@ -1,6 +1,6 @@
 """Colour-blob tracking of objects and skin-colour tracking of hands: a video file to pixel tracks.
 
-The perception of Ramirez-Amaro et al. (METHODS.md §1) and of Sun et al. (§3) is colour based:
+The perception of Ramirez-Amaro et al. (method §1) and of Sun et al. (§3) is colour based:
 each object class has a colour, the hands are skin coloured, and what the reasoning needs is
 where every hand and object is in every frame, with the same name from start to end. This module
 does that and nothing more; speeds, distances and the symbolic states are computed downstream

@@ -1,6 +1,6 @@
 """Instantiating a task for a robot and running it on a simulated one.
 
-:func:`instantiate` binds the open roles (METHODS.md §1: something = orange, somewhere = box)
+:func:`instantiate` binds the open roles (method §1: something = orange, somewhere = box)
 from arguments or a perceived scene, each binding checked against the role's class by
 subsumption, and maps every step to a robot primitive (through the activity's superclasses, so
 a KnowRob activity aligned with semrob's finds its primitive too). :class:`SimulatedExecutor`

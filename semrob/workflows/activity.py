@@ -416,7 +416,7 @@ def recognise(kb: KnowledgeBase, model: ActivityRecogniser | None, folder: Path 
 
 
 # ================================================================================================
-# The published protocols (METHODS.md §1) on the stand-in demonstrations
+# The published protocols (method §1) on the stand-in demonstrations
 # ================================================================================================
 @dataclass
 class EvaluationRow:

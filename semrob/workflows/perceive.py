@@ -23,7 +23,7 @@ from semrob.perception.detector import (MOTION_NAMES, AtomicPropertyDetector, De
                                         Frames, OnlineDetector, States, rate_of)
 from semrob.perception.tracks import DEFAULT_MAX_GAP, align
 
-# What a hand can act on another object with: tool_use in the detector (METHODS.md §1).
+# What a hand can act on another object with: tool_use in the detector (method §1).
 INSTRUMENT_CLASSES = ("semrob:Tool", "semrob:PouringVessel")
 
 

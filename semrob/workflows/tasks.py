@@ -40,7 +40,7 @@ def record_demonstration(kb: KnowledgeBase, model: ActivityRecogniser, folder: P
     """Perceive, recognise online and record the activities between ``start`` and ``end``.
 
     Objects are generalised to ``level`` (default: the model's own, Something), so the task
-    reads as METHODS.md's Pick_Fruit = [Reach(something)]; ``generalise=False`` keeps the
+    reads as method §1's Pick_Fruit = [Reach(something)]; ``generalise=False`` keeps the
     perceived classes. ``model_name`` (default: what the model was learned from) is recorded
     as the recogniser in the task's provenance.
     """
@@ -84,7 +84,7 @@ def _majority(values: np.ndarray) -> str | None:
 
 def _roles(activity: str, acted: np.ndarray, held: np.ndarray, last_held: str | None
            ) -> dict[str, str]:
-    """The objects a recognised segment involved, as roles (METHODS.md §1's parameters)."""
+    """The objects a recognised segment involved, as roles (method §1's parameters)."""
     acted_on, in_hand = _majority(acted), _majority(held)
     if activity == "Reach":
         return {"acted_on": acted_on} if acted_on else {}

@@ -786,8 +786,8 @@ def _locked(lock: IO, path: Path) -> KnowledgeBaseLockedError:
         return KnowledgeBaseLockedError("is open in another process to read; it can be written "
                                         "once no process reads it", where=str(path))
     return KnowledgeBaseLockedError(
-        f"is locked by {f'process {holder}' if holder else 'another process'} (one writer at "
-        "a time; readers wait for it too)", where=str(path))
+        f"is locked by {f'process {holder}' if holder else 'another process'}, which writes to "
+        "it: no other process may read or write it until that one ends", where=str(path))
 
 
 def _check_marker(marker: Path) -> None:

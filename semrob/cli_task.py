@@ -240,11 +240,14 @@ def _echo_task(task_) -> None:
     click.echo(head)
     for k, step in enumerate(task_.steps):
         click.echo(f"  {k}: {_step_text(step)}")
-    extra = [f"{i} before {j}" for i, j in task_.before
+    # A step before the next on the same hand is what the list shows already: left unsaid.
+    shown = [(i, j) for i, j in task_.before
              if j != i + 1 or task_.steps[i].hand != task_.steps[j].hand]
-    extra += [f"{i} with {j}" for i, j in task_.together]
+    extra = [f"{i} before {j}" for i, j in shown] + [f"{i} with {j}" for i, j in task_.together]
     if extra:
-        click.echo("  constraints: " + ", ".join(extra))
+        unsaid = len(task_.before) - len(shown)
+        click.echo("  constraints: " + ", ".join(extra) + (
+            f" (and {unsaid} of a step before the next on one hand)" if unsaid else ""))
 
 
 @task.command("list")

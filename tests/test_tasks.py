@@ -275,6 +275,9 @@ def test_making_pancakes_imports_in_order_and_round_trips_through_a_plan(
                      "--catalog", str(catalog), kb=kb_dir)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("order: total")
+    # Ten orderings; the four of a step before the next are counted, not listed.
+    assert ("constraints: 0 before 2, 0 before 3, 0 before 4, 1 before 3, 1 before 4, 2 before 4"
+            " (and 4 of a step before the next on one hand)") in out.stdout
     shown = json.loads(semrob_cli("task", "show", "MakingPancakes", "--format", "json",
                                   kb=kb_dir).stdout)
     assert [s["activity"].rsplit("#")[1] for s in shown["steps"]] == [

@@ -133,6 +133,10 @@ def test_activities_must_be_kinds_of_action(learned, tmp_path):
                        "--activity", "semrob:Knife")
     one_error_line(knife, "semrob:Knife is not a kind of semrob:Action")
     assert fingerprint(model) == before
+    wrong_hand = semrob_cli("label", str(learned["pancake"]), "--model", str(model), "--hand",
+                            "right", *span[2:], "--activity", "Pour")
+    one_error_line(wrong_hand, "no hand 'right'; its hands: left_hand, right_hand")
+    assert fingerprint(model) == before
     # A prefixed name is the same activity, and the rules that learned it are printed.
     added = semrob_cli("label", str(learned["pancake"]), "--model", str(model), *span,
                        "--activity", "semrob:Pour")

@@ -207,6 +207,10 @@ def label(kb: KnowledgeBase, model: ActivityRecogniser, folder: Path | str, *, h
         raise ValidationError(f"the segment must end after it starts ({start:g} to {end:g} s)",
                               where="label")
     data = labelled_states(kb, [folder], perceived=perceived, require_labels=False)
+    hands = sorted(set(data.hands.tolist()))
+    if hand not in hands:
+        raise ValidationError(f"the demonstration has no hand {hand!r}; its hands: "
+                              f"{', '.join(hands)}", where="label")
     rows = (data.hands == hand) & (data.times >= start) & (data.times < end)
     if not rows.any():
         raise DatasetError(f"no states of {hand} between {start:g} and {end:g} s",

@@ -430,7 +430,7 @@ BAD = {
     "unknown role": (["task", "run", "Place_Fruit_inBox", "--bind", "colour=red"],
                      "unknown role 'colour'"),
     "hammer for a fruit": (["task", "run", "Place_Fruit_inBox", "--bind",
-                            "something=semrob:HammerTool"], "does not fit role"),
+                            "something=semrob:HammerTool"], ": HammerTool does not fit role"),
     "unknown object": (["task", "run", "Place_Fruit_inBox", "--bind", "something=unicorn_9"],
                        "unknown object 'unicorn_9'"),
     "plan not in the file": (["task", "import-plan", "{cycle}", "--plan",

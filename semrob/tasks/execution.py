@@ -123,8 +123,9 @@ def instantiate(kb: KnowledgeBase, task: Task, bindings: Mapping[str, str] | Non
                     where=task.name)
             key, obj, cls = chosen
             if not tax.subsumes(cls, value):
+                what = _short(obj) if obj == cls else f"{_short(obj)} ({_short(cls)})"
                 raise BindingError(
-                    f"{_short(obj)} ({_short(cls)}) does not fit role {role} of step {index} "
+                    f"{what} does not fit role {role} of step {index} "
                     f"({_short(step.activity)}), which needs a {_short(value)}",
                     where=f"{key}={bindings.get(key, obj)}")
             used.add(key)

@@ -25,8 +25,8 @@ from semrob.cli_learn import c45
 from semrob.cli_server import serve
 from semrob.cli_perception import datasets, perceive
 from semrob.cli_common import (DEFAULT_KB, EXIT_ERROR, EXIT_USAGE, _fail_cleanly, _kb_path,
-                               _open, _progress_bar, _stderr_console, check_name, is_remote,
-                               kb_label)
+                               _open, _progress_bar, _stderr_console, check_name, counted,
+                               is_remote, kb_label)
 
 
 def _a_number(value: float, param: click.Parameter) -> float:
@@ -131,7 +131,8 @@ def load(ctx: click.Context, files: tuple[Path, ...], catalog: Path | None, grap
             g for g in report.graphs if g != graph_iri])
         change = (f"{len(kb) - before:+d} in all" if replace
                   else f"{len(kb) - before} new")
-        click.echo(f"loaded {report.quads} triples from {len(report.documents)} files into "
+        files = counted(len(report.documents), "file")
+        click.echo(f"loaded {report.quads} triples from {files} into "
                    f"{into} ({change})")
         for path in report.documents:
             click.echo(f"  {path}")
@@ -200,7 +201,7 @@ def _print_table(result) -> None:
     click.echo("  ".join(v.ljust(w) for v, w in zip(result.variables, widths)).rstrip())
     for r in rows:
         click.echo("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
-    click.echo(f"({len(rows)} rows)", err=True)
+    click.echo(f"({counted(len(rows), 'row')})", err=True)
 
 
 def _show(term) -> str:

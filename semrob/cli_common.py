@@ -197,6 +197,11 @@ def write_outputs(texts: dict[Path, str | bytes]) -> None:
         pass
 
 
+def counted(n: int, noun: str) -> str:
+    """``n`` and the noun, in the plural unless ``n`` is 1 ("1 step", "3 steps")."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def _one_line(text: str) -> str:
     return " ".join(text.split())
 

@@ -95,6 +95,8 @@ def perceive(ctx, input_path: Path, out: Path, online: bool, settings, figure) -
         click.echo(f"{hand}: {len(s)} frames, " + ", ".join(f"{k} {v}" for k, v in counts.items()
                                                                if v), err=True)
     click.echo(str(out))
+    if figure is not None:
+        click.echo(str(figure))
 
 
 @click.group()
@@ -164,6 +166,9 @@ def validate(ctx, root: Path, fmt: str) -> None:
     else:
         for row in report["demonstrations"]:
             hands = " ".join(f"{h}={100 * v:.1f}%" for h, v in row["agreement"].items())
-            click.echo(f"{row['path']}: ok {row['scenario']} {row['variation']} {hands}")
+            variation = row["variation"]
+            if isinstance(variation, dict):  # a manifest's variation: its settings, by name
+                variation = " ".join(f"{k}={v}" for k, v in variation.items())
+            click.echo(f"{row['path']}: ok {row['scenario']} {variation} {hands}")
         click.echo(f"demonstrations={len(report['demonstrations'])} "
                    f"worst_agreement={100 * report['worst_agreement']:.2f}")

@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from semrob import vocab
-from semrob.cli_common import (_fail_cleanly, _kb_path, _open, check_name, is_remote,
+from semrob.cli_common import (_fail_cleanly, _kb_path, _open, check_name, counted, is_remote,
                                write_outputs)
 from semrob.errors import TaskError, ValidationError
 
@@ -146,7 +146,7 @@ def stop(ctx, discard) -> None:
     with _open(ctx) as kb:
         saved = TaskStore(kb).save(draft)
     _draft_path(ctx).unlink()
-    click.echo(f"saved {saved.name} version {saved.version} ({len(saved.steps)} steps)")
+    click.echo(f"saved {saved.name} version {saved.version} ({counted(len(saved.steps), 'step')})")
 
 
 @task.command()
@@ -269,7 +269,7 @@ def list_(ctx, involving, recent) -> None:
             keep = set(store.involving(involving))
             rows = [r for r in rows if r.name in keep]
     for r in rows:
-        click.echo(f"{r.name}\tv{r.version}\t{r.steps} steps\t{r.saved_at or ''}")
+        click.echo(f"{r.name}\tv{r.version}\t{counted(r.steps, 'step')}\t{r.saved_at or ''}")
 
 
 @task.command()

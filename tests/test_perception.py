@@ -217,11 +217,13 @@ def test_cli_generate_perceive_validate_and_figure(tmp_path):
     assert {r["hand"] for r in rows} == {"left_hand", "right_hand"}
     assert {r["motion"] for r in rows} >= {"move", "not_move", "tool_use"}
     assert figure.read_bytes()[:4] == b"\x89PNG"
+    assert run.stdout.splitlines() == [str(states), str(figure)]  # what it wrote
     online = semrob_cli("perceive", str(demo), "--out", str(tmp_path / "online.csv"), "--online")
     assert online.returncode == 0, online.stderr
     check = semrob_cli("datasets", "validate", str(out))
     assert check.returncode == 0, check.stderr
     assert "worst_agreement=" in check.stdout
+    assert f"{demo}: ok sandwich subject=s1 speed=normal " in check.stdout
     listing = semrob_cli("datasets", "list")
     assert "packing:" in listing.stdout and "kth:" in listing.stdout
 

@@ -338,7 +338,7 @@ def test_cli_records_edits_lists_shows_and_runs(packing, kb_dir):
     edited = semrob_cli("task", "edit", "--delete", "1", kb=kb_dir)  # the draft
     assert edited.returncode == 0 and "1:" not in edited.stdout
     stopped = semrob_cli("task", "stop", kb=kb_dir)
-    assert stopped.stdout.strip() == "saved Pick_Fruit version 1 (1 steps)"
+    assert stopped.stdout.strip() == "saved Pick_Fruit version 1 (1 step)"
     recorded = semrob_cli("task", "record", "Place_Fruit_inBox", "--from", str(demo),
                           "--model", str(model_path), "--start", "2.6", "--end", "6.2",
                           kb=kb_dir)
@@ -354,7 +354,7 @@ def test_cli_records_edits_lists_shows_and_runs(packing, kb_dir):
     assert provenance["model"] == str(model_path.resolve())
     assert provenance["demonstration"] == str(demo) and 2.0 < provenance["start"] < 6.2
     listed = semrob_cli("task", "list", kb=kb_dir).stdout.splitlines()
-    assert [line.split("\t")[:3] for line in listed] == [["Pick_Fruit", "v1", "1 steps"],
+    assert [line.split("\t")[:3] for line in listed] == [["Pick_Fruit", "v1", "1 step"],
                                                          ["Place_Fruit_inBox", "v1", "3 steps"]]
     assert semrob_cli("task", "list", "--involving", "semrob:Reach",
                       kb=kb_dir).stdout.split("\t")[0] == "Pick_Fruit"

@@ -397,25 +397,29 @@ def recognise_prolog(engine: PrologEngine, module: str, motion: Sequence[str],
     ``untrusted``: the module came from ``PrologEngine.load_untrusted``; the call is bounded
     in time and the Prolog flags it may set are put back.
     """
-    states = np.array(list(map(" ".join, zip(motion, acted_on, in_hand))), dtype=object)
-    if not len(states):
-        return states  # nothing to ask (activity_batch/2 reads "" as one malformed state)
-    distinct, first, inverse = np.unique(states, return_index=True, return_inverse=True)
-    lines = distinct.tolist()
+    states = list(map(" ".join, zip(motion, acted_on, in_hand)))
+    if not states:
+        return np.array([], dtype=object)  # nothing to ask ("" is one malformed state to it)
+    # Distinct states by hashing, in order of first sight: sorting them (np.unique) took
+    # half the time of the whole call on 200,000 states.
+    number: dict[str, int] = {}
+    inverse = np.fromiter((number.setdefault(state, len(number)) for state in states),
+                          dtype=np.intp, count=len(states))
+    lines = list(number)
     for j, line in enumerate(lines):
         if line.count(" ") != 2 or "\n" in line:
             # activity_batch/2 splits its input at spaces and line breaks, which no class
             # IRI holds: such a value names no class, and "" stands for it (both paths answer
             # it as an object the taxonomy does not know; as a motion it fits no rule).
-            i = int(first[j])
+            i = int(np.argmax(inverse == j))  # its first state: such lines are rare
             lines[j] = " ".join("" if " " in v or "\n" in v else v
                                 for v in map(str, (motion[i], acted_on[i], in_hand[i])))
-    limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(distinct)) if untrusted
+    limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(lines)) if untrusted
              else None)
     text = engine.call_text(module, "activity_batch", "\n".join(lines),
                             untrusted_time_limit=limit)
     answers = np.array(text.split("\n") if text else [], dtype=object)
-    if len(answers) != len(distinct):
-        raise PrologError(f"gave {len(answers)} answers for {len(distinct)} states",
+    if len(answers) != len(lines):
+        raise PrologError(f"gave {len(answers)} answers for {len(lines)} states",
                           where=f"{module}:activity_batch/2")
-    return answers[inverse.reshape(-1)]
+    return answers[inverse]

@@ -103,7 +103,7 @@ class TaskStore:
         cls = self.kb.require_class(name)
         tax = self.kb.taxonomy
         values = set(tax.descendants(cls, strict=False)) | set(tax.instances(cls))
-        return sorted(self.index.involving(values))
+        return self.index.involving(values)
 
     # --- writing -------------------------------------------------------------------------------
     def save(self, task: Task) -> Task:

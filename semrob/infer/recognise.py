@@ -265,12 +265,14 @@ class CompiledRecogniser:
         basic = basic_table[np.asarray(motion) * (len(basic_table) // 4) + objects]
         generalised = np.zeros(n, dtype=bool)
         self._fall_back("basic", basic, generalised, basic < 0, motion, acted_on, in_hand)
-        conclusions = np.array([r.activity for r in self.rules] + [UNKNOWN], dtype=object)
-        activity = conclusions[basic]  # -1 picks UNKNOWN
-        self._fall_back("granular", granular, generalised, (activity == GRANULAR) & (granular < 0),
+        conclusions = [r.activity for r in self.rules] + [UNKNOWN]  # index -1: UNKNOWN
+        # Which states the basic step calls granular, by rule number: comparing the activity
+        # names themselves, a Python string comparison per state, took most of the time.
+        to_refine = np.array([c == GRANULAR for c in conclusions])[basic]
+        self._fall_back("granular", granular, generalised, to_refine & (granular < 0),
                         motion, acted_on, in_hand)
-        refine = (activity == GRANULAR) & (granular >= 0)
-        activity[refine] = conclusions[granular[refine]]
+        refine = to_refine & (granular >= 0)
+        activity = np.array(conclusions, dtype=object)[np.where(refine, granular, basic)]
         granular[~refine] = -1
         return Recognised(activity, basic, granular, generalised)
 

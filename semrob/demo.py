@@ -176,7 +176,7 @@ def run(path: Path, say: Callable[[str], None]) -> None:
 
 
 def _tasks(kb: KnowledgeBase, model, demo: Path, say: Callable[[str], None]) -> None:
-    """method §1's task generator on the packing demonstration, then the robot runs it."""
+    """Method §1's task generator on the packing demonstration, then the robot runs it."""
     from semrob.tasks.execution import SimulatedExecutor, instantiate
     from semrob.tasks.store import TaskStore
     from semrob.workflows import activity as wa

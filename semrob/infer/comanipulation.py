@@ -1,6 +1,6 @@
 """The dependency table of a two-hand demonstration and the execution constraints it implies.
 
-method §1: the table records, in order, each recognised activity and the hand that did it;
+Method §1: the table records, in order, each recognised activity and the hand that did it;
 from it come the constraints a robot must keep — which steps run together on both hands
 (their intervals overlap by at least ``overlap``) and which step of one hand must finish before
 a step of the other starts (so it never, say, cuts before the bread is held).

@@ -1,6 +1,6 @@
 """The atomic property detector: per hand and frame, the state (motion, acted-on, in-hand).
 
-method §1. Velocities and distances are smoothed by a second-order low-pass Butterworth
+Method §1. Velocities and distances are smoothed by a second-order low-pass Butterworth
 filter — zero-phase (``filtfilt``) offline, causal (``lfilter``) online. Then, per frame:
 
 - ``motion`` is ``move`` when the filtered speed exceeds ``speed_threshold``, else ``not_move``,

@@ -153,7 +153,7 @@ class _Handler(BaseHTTPRequestHandler):
         line, headers past its limits) as one line of text, as every other error here."""
         self._body_read = False  # the request was not read as one: the connection ends
         status = HTTPStatus(code)
-        self._fail(status, f"{message or status.phrase}")
+        self._fail(status, message or status.phrase)
 
     def _dispatch(self, method: str) -> None:
         url = urlsplit(self.path)
@@ -170,10 +170,10 @@ class _Handler(BaseHTTPRequestHandler):
             if method == "OPTIONS":
                 self._send(HTTPStatus.NO_CONTENT, b"", None, {"Allow": ", ".join(allowed)})
             elif method not in allowed:
+                use = (f"{', '.join(allowed[:-1])} or {allowed[-1]}" if len(allowed) > 1
+                       else allowed[0])
                 raise HttpError(HTTPStatus.METHOD_NOT_ALLOWED, f"{method} is not allowed "
-                                f"here; use {', '.join(allowed[:-1])} or {allowed[-1]}"
-                                if len(allowed) > 1 else f"{method} is not allowed here; use "
-                                f"{allowed[0]}", where=url.path, allow=", ".join(allowed))
+                                f"here; use {use}", where=url.path, allow=", ".join(allowed))
             elif path == "/":
                 self._send(HTTPStatus.OK, _page(), "text/html; charset=utf-8")
             elif path == "/sparql":

@@ -1,6 +1,6 @@
 """Recording a task: start it by name, feed it what was recognised on both hands, stop.
 
-method §1, "Task generator": the activities inferred between the start and the end mark
+Method §1, "Task generator": the activities inferred between the start and the end mark
 become the task's steps, in order; idle stretches are not steps (there is nothing to execute);
 the steps of the two hands are ordered by the dependency table (same hand: one after another;
 across hands: the nearest predecessor, or together when they overlap). The draft can then be

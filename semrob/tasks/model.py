@@ -23,7 +23,7 @@ ROLES: dict[str, str] = {
 # Other names users type for roles.
 ROLE_ALIASES = {"in_hand": "object_in_hand", "object": "object_in_hand", "oh": "object_in_hand",
                 "oa": "acted_on", "place": "target"}
-# method §1's task parameters: "something" is whatever object a step handles (the one reached
+# Method §1's task parameters: "something" is whatever object a step handles (the one reached
 # for, or the one held; the first of these roles a step has), "somewhere" where it goes.
 PARAMETERS = {"something": ("acted_on", "object_in_hand"), "somewhere": ("target",)}
 HANDS = ("left_hand", "right_hand")

@@ -205,7 +205,7 @@ def write_report(evaluation: Evaluation, out: Path | str) -> Path:
     lines = ["# CY101 behaviour-grounded perception", "",
              f"Data: `{data.root}`; {len(evaluation.contexts)} contexts, {len(data.objects)} "
              f"objects in {len(data.category_names)} categories. Figures are cross-validated "
-             "(method §4).", ""]
+             "(method §4 of semrob's README).", ""]
     r = evaluation.recognition
     if r is not None:
         lines += ["## Object recognition (k = 3 per context, 5 folds by trial)", "",

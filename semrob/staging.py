@@ -37,5 +37,7 @@ def write_whole(path: Path, data: bytes) -> None:
     try:
         part.write_bytes(data)
         part.replace(path)
+    except OSError as exc:  # named by the file the caller gave, not by its hidden part
+        raise type(exc)(exc.errno, exc.strerror, str(path)) from None
     finally:
         part.unlink(missing_ok=True)

@@ -193,6 +193,18 @@ def test_a_method_a_resource_does_not_take_is_refused_in_one_line_with_what_it_a
     status, headers, body = request(server.url + "/sparql", method="OPTIONS")
     assert (status, headers["Allow"], body) == (204, "GET, HEAD, POST", b"")
     assert request(server.url + "/nowhere", method="OPTIONS")[0] == 404
+    host = urllib.parse.urlsplit(server.url).netloc
+    whole = raw(server.url, f"OPTIONS * HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+                .encode())
+    assert whole.startswith(b"HTTP/1.1 204") and b"Allow: GET, HEAD, POST" in whole
+    # A body it does not read ends the connection, and the answer says so: the request after
+    # it on the same connection is not taken for one.
+    answer = raw(server.url, f"OPTIONS /tasks HTTP/1.1\r\nHost: {host}\r\nContent-Length: 3"
+                 f"\r\n\r\nabcGET /tasks HTTP/1.1\r\nHost: {host}\r\n\r\n".encode())
+    assert answer.count(b"HTTP/1.1 ") == 1 and b"Connection: close" in answer
+    # An update by GET: the resource's Allow, as for any other method it does not take.
+    status, headers, _ = request(server.url + "/sparql?update=DROP%20ALL")
+    assert (status, headers["Allow"]) == (405, "GET, HEAD, POST")
 
 
 def test_what_the_standard_library_refuses_is_one_line_of_text_too(server):

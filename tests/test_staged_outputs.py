@@ -37,8 +37,9 @@ def test_a_file_written_whole_leaves_no_part_when_writing_fails(tmp_path):
     write_whole(target, b"new")
     assert target.read_bytes() == b"new"
     (tmp_path / "folder").mkdir()
-    with pytest.raises(IsADirectoryError):
+    with pytest.raises(IsADirectoryError) as error:
         write_whole(tmp_path / "folder", b"a folder cannot be replaced by a file")
+    assert error.value.filename == str(tmp_path / "folder")  # not its hidden part
     assert _leftovers(tmp_path) == ["model.json.part"]
     assert (tmp_path / "model.json.part").read_text() == "the user's own"
 

@@ -4,8 +4,9 @@ The text is J48's ``toString``: a title, the tree one branch a line (``|   `` pe
 as ``class (weight/wrong)``, and the counts of leaves and nodes. Numbers go through Weka's own
 ``Utils.roundDouble`` and ``Utils.doubleToString`` and, where those fall back to it, Java 17's
 ``Double.toString`` (:mod:`semrob.export._java_double`), so a tree compares with J48's output as
-text. The tree is walked with a stack of its own, not by recursion: J48 grows chains of hundreds
-of binary splits, deeper than Python's default recursion limit.
+text. The branches are walked with a stack of their own, not by recursion: J48 grows chains of
+hundreds of binary splits, deeper than Python's default recursion limit (the counts of leaves
+and nodes come from the tree, which makes room on the stack for its own walks).
 """
 
 from __future__ import annotations

@@ -408,12 +408,15 @@ def recognise_prolog(engine: PrologEngine, module: str, motion: Sequence[str],
     inverse = np.fromiter((number.setdefault(state, len(number)) for state in states),
                           dtype=np.intp, count=len(states))
     lines = list(number)
-    for j, line in enumerate(lines):
-        if line.count(" ") != 2 or "\n" in line:
-            # activity_batch/2 splits its input at spaces and line breaks, which no class
-            # IRI holds: such a value names no class, and "" stands for it (both paths answer
-            # it as an object the taxonomy does not know; as a motion it fits no rule).
-            i = int(np.argmax(inverse == j))  # its first state: such lines are rare
+    # activity_batch/2 splits its input at spaces and line breaks, which no class IRI holds:
+    # such a value names no class, and "" stands for it (both paths answer it as an object
+    # the taxonomy does not know; as a motion it fits no rule).
+    malformed = {j for j, line in enumerate(lines) if line.count(" ") != 2 or "\n" in line}
+    if malformed:
+        first: dict[int, int] = {}  # each malformed line's first state, found in one pass
+        for i in np.flatnonzero(np.isin(inverse, list(malformed))).tolist():
+            first.setdefault(int(inverse[i]), i)
+        for j, i in first.items():
             lines[j] = " ".join("" if " " in v or "\n" in v else v
                                 for v in map(str, (motion[i], acted_on[i], in_hand[i])))
     limit = (max(UNTRUSTED_FLOOR_S, UNTRUSTED_S_PER_STATE * len(lines)) if untrusted

@@ -15,8 +15,9 @@ Routes:
 - ``GET /tasks`` and ``GET /tasks/NAME`` — the task store's list and one task, as JSON.
 
 Errors answer with a status (400 for a malformed request or query, 403 for a refused one, 404,
-405, 406 for an ``Accept`` no format meets, 411, 413, 415, 500) and one line of text naming
-what is wrong, and close the connection. Requests are served on threads: SPARQL queries read
+405 with the resource's ``Allow``, 406 for an ``Accept`` no format meets, 411, 413, 414, 415,
+431, 500, 501 for a method HTTP does not know) and one line of text naming what is wrong, and
+close the connection. ``OPTIONS`` answers a resource's ``Allow``, or the server's for ``*``. Requests are served on threads: SPARQL queries read
 the store at once (Oxigraph reads from snapshots); updates, Prolog and tasks take the
 knowledge base one at a time, under a lock, as its Prolog engine and caches are one process's.
 
@@ -163,6 +164,9 @@ class _Handler(BaseHTTPRequestHandler):
             None, "0") and not self.headers.get("Transfer-Encoding")
         try:
             self._check_origin()
+            if method == "OPTIONS" and self.path == "*":  # a question about the server itself
+                self._send(HTTPStatus.NO_CONTENT, b"", None, {"Allow": "GET, HEAD, POST"})
+                return
             allowed = _allowed(path)
             if allowed is None:
                 raise HttpError(HTTPStatus.NOT_FOUND, f"no such resource: {url.path}",
@@ -237,7 +241,7 @@ class _Handler(BaseHTTPRequestHandler):
         else:
             if method != "POST":  # an update never comes by GET (the Protocol, 2.2)
                 raise HttpError(HTTPStatus.METHOD_NOT_ALLOWED, "an update comes by POST",
-                                where="update", allow="POST")
+                                where="update", allow=", ".join(_allowed("/sparql")))
             self._update(update, params)
 
     def _query(self, query: str, params: dict[str, list[str]]) -> None:
@@ -357,14 +361,16 @@ class _Handler(BaseHTTPRequestHandler):
 
     def _send(self, status: HTTPStatus, body: bytes, media: str | None,
               headers: dict[str, str] | None = None) -> None:
-        if not self._body_read:
+        headers = dict(headers or {})
+        if not self._body_read:  # a body left unread ends the connection, and says so
             self.close_connection = True
+            headers.setdefault("Connection", "close")
         self.send_response(status)
         if media is not None:
             self.send_header("Content-Type", media)
         if status != HTTPStatus.NO_CONTENT:
             self.send_header("Content-Length", str(len(body)))
-        for name, value in (headers or {}).items():
+        for name, value in headers.items():
             self.send_header(name, value)
         self.end_headers()
         if body and self.command != "HEAD":

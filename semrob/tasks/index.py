@@ -44,7 +44,8 @@ class TaskIndex:
             self._put(name, entry)
 
     def names(self) -> list[str]:
-        """Every current task's name, sorted (kept so through writes)."""
+        """Every current task's name, sorted (kept so through writes: the index's own list,
+        which the next write changes in place; copy it to keep it)."""
         if self._sorted is None:
             self._sorted = sorted(self.entries)
         return self._sorted

@@ -20,3 +20,12 @@ def bracket_depth(text: str, not_brackets: re.Pattern[str]) -> int:
         depth += _DEPTH[char]
         deepest = max(deepest, depth)
     return deepest
+
+
+def nesting_past(text: str, limit: int, not_brackets: re.Pattern[str]) -> int | None:
+    """How deep brackets nest in ``text`` when that is past ``limit``, else None. Text too
+    short, or with too few opening brackets, to nest that deep is not scanned at all."""
+    if len(text) <= limit or sum(text.count(b) for b in "([{") <= limit:
+        return None
+    deepest = bracket_depth(text, not_brackets)
+    return deepest if deepest > limit else None

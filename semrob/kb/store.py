@@ -18,7 +18,7 @@ from typing import IO, Protocol, runtime_checkable
 from pyoxigraph import BlankNode, DefaultGraph, Literal, NamedNode, Quad, Triple
 
 from semrob.errors import QueryError, ValidationError
-from semrob.nesting import bracket_depth
+from semrob.nesting import nesting_past
 
 Term = NamedNode | BlankNode | Literal
 GraphName = NamedNode | BlankNode | DefaultGraph
@@ -189,11 +189,8 @@ def sparql_text(sparql: object, where: str) -> str:
     ValidationError (not text) or QueryError (too deep) otherwise."""
     if not isinstance(sparql, str):
         raise ValidationError(f"SPARQL is text, not {type(sparql).__name__}", where=where)
-    # Cheap first: text shorter than the limit, or with fewer brackets, cannot nest past it.
-    if (len(sparql) > MAX_SPARQL_NESTING
-            and sum(sparql.count(b) for b in "([{") > MAX_SPARQL_NESTING):
-        deepest = bracket_depth(sparql, _NOT_BRACKETS)
-        if deepest > MAX_SPARQL_NESTING:
-            raise QueryError(f"brackets nest {deepest} deep; at most {MAX_SPARQL_NESTING} "
-                             "are taken", where=where)
+    deepest = nesting_past(sparql, MAX_SPARQL_NESTING, _NOT_BRACKETS)
+    if deepest is not None:
+        raise QueryError(f"brackets nest {deepest} deep; at most {MAX_SPARQL_NESTING} "
+                         "are taken", where=where)
     return sparql

@@ -26,7 +26,7 @@ from typing import Any, TextIO
 
 from semrob.errors import (PrologError, PrologSyntaxError, PrologThreadError, PrologTimeoutError,
                            PrologUnavailableError, UnsafeGoalError)
-from semrob.nesting import bracket_depth
+from semrob.nesting import nesting_past
 from semrob.prolog import terms
 
 ENGINE_FILE = Path(__file__).with_name("semrob_engine.pl")
@@ -592,11 +592,8 @@ _NOT_BRACKETS = re.compile(r"'(?:[^'\\]|\\.|'')*'|\"(?:[^\"\\]|\\.|\"\")*\"|`(?:
 
 
 def _check_nesting(goal: str) -> None:
-    # Cheap first: a goal with fewer brackets than the limit cannot nest past it.
-    if sum(goal.count(b) for b in "([{") <= MAX_GOAL_NESTING:
-        return
-    deepest = bracket_depth(goal, _NOT_BRACKETS)
-    if deepest > MAX_GOAL_NESTING:
+    deepest = nesting_past(goal, MAX_GOAL_NESTING, _NOT_BRACKETS)
+    if deepest is not None:
         raise PrologSyntaxError(f"brackets nest {deepest} deep; at most {MAX_GOAL_NESTING} "
                                 "are taken", where=goal[:40])
 
